@@ -1,0 +1,58 @@
+cmake_minimum_required(VERSION 3.22)
+project(oakink VERSION 0.1.0 LANGUAGES CXX)
+
+# Release by default: the geometry and hand code is meant to be fast.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(OAKINK_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(OAKINK_BUILD_BENCH "Build the Google Benchmark programs" ON)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Threads REQUIRED)
+
+# Warnings for the project's own code only (third-party headers are SYSTEM).
+add_library(oakink_warnings INTERFACE)
+target_compile_options(oakink_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
+  -Wno-unused-parameter)
+
+# oakink_add_module(NAME SOURCES... DEPS ...): one library target per module folder.
+function(oakink_add_module name)
+  cmake_parse_arguments(M "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
+  add_library(oakink_${name} STATIC ${M_SOURCES})
+  target_include_directories(oakink_${name} PUBLIC ${PROJECT_SOURCE_DIR}/src)
+  target_link_libraries(oakink_${name} PUBLIC ${M_DEPS} PRIVATE oakink_warnings ${M_PRIVATE_DEPS})
+  add_library(oakink::${name} ALIAS oakink_${name})
+endfunction()
+
+configure_file(src/oakink/core/version.hpp.in ${PROJECT_BINARY_DIR}/generated/oakink/core/version.hpp)
+
+# Modules, in the order the data flows: objects -> knowledge -> interactions -> transfer.
+foreach(module core geom render hand oak repo ink metrics learn tink fit)
+  if(EXISTS ${PROJECT_SOURCE_DIR}/src/oakink/${module}/CMakeLists.txt)
+    add_subdirectory(src/oakink/${module})
+  endif()
+endforeach()
+# Everything at once, for the program, benchmarks and integration tests.
+add_library(oakink_all INTERFACE)
+foreach(module core geom render hand oak repo ink metrics learn tink fit)
+  if(TARGET oakink_${module})
+    target_link_libraries(oakink_all INTERFACE oakink_${module})
+  endif()
+endforeach()
+add_subdirectory(src/cli)
+
+if(OAKINK_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(OAKINK_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

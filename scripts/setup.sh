@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# Installs every dependency of oakink from Debian packages. Idempotent; run as root.
+# Skips the network entirely when everything is already installed.
+set -euo pipefail
+PKGS=(
+  build-essential cmake pkg-config git
+  libeigen3-dev          # dense linear algebra everywhere (meshes, hand layer, solvers)
+  libceres-dev           # nonlinear least squares (Tink pose refinement, annotation fitting)
+  libbullet-dev          # rigid-body simulation (simulation displacement metric)
+  libsqlite3-dev         # the knowledge repository store
+  nlohmann-json3-dev     # JSON input/output
+  libcli11-dev           # command-line parsing
+  libstb-dev             # PNG writing (stb_image_write)
+  libnanoflann-dev       # k-d tree nearest neighbours
+  libgtest-dev libgmock-dev  # tests
+  libbenchmark-dev       # benchmarks
+  python3 python3-numpy python3-scipy  # only to generate pickle test fixtures
+)
+missing=()
+for p in "${PKGS[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]} == 0)); then
+  echo "setup: all ${#PKGS[@]} dependencies are installed"
+  exit 0
+fi
+if [[ $(id -u) -ne 0 ]]; then
+  echo "setup: missing packages (${missing[*]}); run this script as root" >&2
+  exit 1
+fi
+echo "setup: installing ${missing[*]}"
+apt-get update
+DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends "${missing[@]}"

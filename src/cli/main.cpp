@@ -1,0 +1,47 @@
+// oakink: the command-line program. Errors become one sentence on stderr and exit code 1
+// (2 for usage errors).
+#include <algorithm>
+#include <cstdio>
+#include <iostream>
+
+#include "commands.hpp"
+#include "oakink/core/errors.hpp"
+#include "oakink/core/version.hpp"
+
+namespace oakink::cli {
+
+std::vector<std::pair<int, Registrar>>& CommandRegistry::entries() {
+  static std::vector<std::pair<int, Registrar>> e;
+  return e;
+}
+
+bool CommandRegistry::add(int order, Registrar r) {
+  entries().emplace_back(order, std::move(r));
+  return true;
+}
+
+void print_line(const std::string& s) { std::cout << s << "\n"; }
+
+}  // namespace oakink::cli
+
+int main(int argc, char** argv) {
+  CLI::App app{"oakink: hand-object interaction knowledge (Oak, Ink, Tink) in C++. Units: metres inside; "
+               "outputs name their unit."};
+  app.set_version_flag("--version", std::string("oakink ") + oakink::kVersion);
+  app.require_subcommand(1);
+  auto entries = oakink::cli::CommandRegistry::entries();
+  std::stable_sort(entries.begin(), entries.end(), [](auto& a, auto& b) { return a.first < b.first; });
+  for (auto& [order, registrar] : entries) registrar(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const oakink::Error& e) {
+    std::cerr << "oakink: " << e.what() << "\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "oakink: unexpected error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,67 @@
+#pragma once
+// Surface sampling, nearest neighbours and rigid alignment.
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "oakink/geom/mesh.hpp"
+
+namespace oakink::geom {
+
+struct SurfaceSamples {
+  MatX3d points;              // #S by 3 (m)
+  MatX3d normals;             // #S by 3 face normals at the samples
+  std::vector<int> faces;     // face of each sample
+  MatX3d barycentric;         // #S by 3 weights of the face's corners
+};
+
+// Area-uniform random samples, deterministic for a seed.
+SurfaceSamples sample_uniform(const Mesh& mesh, int count, std::uint64_t seed = 0);
+// Poisson-disk samples (sample elimination, Yuksel 2015, from ~5x uniform candidates):
+// close to `count` points with near-maximal minimum spacing.
+SurfaceSamples sample_poisson_disk(const Mesh& mesh, int count, std::uint64_t seed = 0);
+
+// k-d tree over a fixed point set (nanoflann); thread-safe queries.
+class KdTree {
+ public:
+  explicit KdTree(const MatX3d& points);
+  ~KdTree();
+  KdTree(KdTree&&) noexcept;
+  KdTree& operator=(KdTree&&) noexcept;
+  // Index of the nearest point and its squared distance.
+  int nearest(const Vec3& q, double* squared_distance = nullptr) const;
+  // k nearest (sorted by distance); fewer when the set is smaller.
+  void knn(const Vec3& q, int k, std::vector<int>& indices, std::vector<double>& squared_distances) const;
+  // All points within radius (unsorted).
+  void radius(const Vec3& q, double radius_m, std::vector<int>& indices) const;
+  const MatX3d& points() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+enum class IcpMethod { PointToPoint, PointToPlane };
+
+struct IcpOptions {
+  IcpMethod method = IcpMethod::PointToPoint;
+  int max_iterations = 50;
+  double tolerance = 1e-7;         // stop when the RMS residual changes less than this (m)
+  double max_correspondence_m = std::numeric_limits<double>::infinity();
+};
+
+struct IcpResult {
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  Vec3 t = Vec3::Zero();   // target ~ R * source + t
+  double rms_m = 0;        // final RMS point-to-point residual over the correspondences
+  int iterations = 0;
+  bool converged = false;
+  std::string summary() const;
+};
+
+// Rigid ICP aligning `source` (#S by 3) to `target` (#T by 3). Point-to-plane needs
+// target_normals (#T by 3).
+IcpResult icp(const MatX3d& source, const MatX3d& target, const IcpOptions& options = {},
+              const MatX3d* target_normals = nullptr);
+
+}  // namespace oakink::geom

@@ -1,0 +1,28 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Test helpers shared by every module's tests (paths to fixtures and ../shared/data).
+add_library(oakink_testing STATIC testing/testing.cpp)
+target_include_directories(oakink_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(oakink_testing PUBLIC oakink::core GTest::gtest)
+target_compile_definitions(oakink_testing PRIVATE
+  OAKINK_SOURCE_DIR="${PROJECT_SOURCE_DIR}" OAKINK_BINARY_DIR="${PROJECT_BINARY_DIR}")
+
+# One test program per module folder: tests/<module>/*.cpp -> test_<module>.
+foreach(module core geom render hand oak repo ink metrics learn tink fit)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp)
+  if(sources AND TARGET oakink_${module})
+    add_executable(test_${module} ${sources})
+    target_link_libraries(test_${module} PRIVATE oakink_${module} oakink_testing GTest::gtest_main oakink_warnings)
+    gtest_discover_tests(test_${module} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  endif()
+endforeach()
+# Command-line tests run the built program as a subprocess.
+file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
+if(sources)
+  add_executable(test_cli ${sources})
+  target_link_libraries(test_cli PRIVATE oakink_all oakink_testing GTest::gtest_main oakink_warnings)
+  target_compile_definitions(test_cli PRIVATE OAKINK_EXE="$<TARGET_FILE:oakink>")
+  add_dependencies(test_cli oakink)
+  gtest_discover_tests(test_cli DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endif()
