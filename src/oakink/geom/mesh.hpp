@@ -1,6 +1,6 @@
 #pragma once
 // The triangle mesh type every module shares. Units: metres.
-#include <Eigen/Core>
+#include <Eigen/Dense>
 #include <limits>
 #include <string>
 #include <vector>
