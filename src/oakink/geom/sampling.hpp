@@ -15,10 +15,12 @@ struct SurfaceSamples {
   MatX3d barycentric;         // #S by 3 weights of the face's corners
 };
 
-// Area-uniform random samples, deterministic for a seed.
+// Area-uniform random samples (std::mt19937_64), deterministic for a seed.
+// \pre mesh has positive total area; count >= 0
 SurfaceSamples sample_uniform(const Mesh& mesh, int count, std::uint64_t seed = 0);
 // Poisson-disk samples (sample elimination, Yuksel 2015, from ~5x uniform candidates):
-// close to `count` points with near-maximal minimum spacing.
+// exactly `count` points with near-maximal minimum spacing (~0.7-0.8 of the hexagonal
+// packing distance sqrt(2 A / (sqrt(3) count))).
 SurfaceSamples sample_poisson_disk(const Mesh& mesh, int count, std::uint64_t seed = 0);
 
 // k-d tree over a fixed point set (nanoflann); thread-safe queries.
@@ -32,7 +34,7 @@ class KdTree {
   int nearest(const Vec3& q, double* squared_distance = nullptr) const;
   // k nearest (sorted by distance); fewer when the set is smaller.
   void knn(const Vec3& q, int k, std::vector<int>& indices, std::vector<double>& squared_distances) const;
-  // All points within radius (unsorted).
+  // All points closer than radius_m (unsorted).
   void radius(const Vec3& q, double radius_m, std::vector<int>& indices) const;
   const MatX3d& points() const;
 
@@ -54,13 +56,17 @@ struct IcpResult {
   Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
   Vec3 t = Vec3::Zero();   // target ~ R * source + t
   double rms_m = 0;        // final RMS point-to-point residual over the correspondences
-  int iterations = 0;
+  int iterations = 0;      // transform updates made
+  int correspondences = 0; // pairs used by the final residual
   bool converged = false;
+  std::string termination; // why it stopped, one sentence
   std::string summary() const;
 };
 
-// Rigid ICP aligning `source` (#S by 3) to `target` (#T by 3). Point-to-plane needs
-// target_normals (#T by 3).
+// Rigid ICP aligning `source` (#S by 3) to `target` (#T by 3): closest-point pairs from a
+// k-d tree, then Kabsch/SVD (point-to-point) or a linearised 6x6 least squares on the
+// rotation vector and translation (point-to-plane, needs unit target_normals #T by 3).
+// \pre #S >= 3, #T >= 1, finite coordinates
 IcpResult icp(const MatX3d& source, const MatX3d& target, const IcpOptions& options = {},
               const MatX3d* target_normals = nullptr);
 

@@ -14,9 +14,12 @@ enum class SignMethod {
   PseudoNormal,   // angle-weighted pseudo-normal (Baerentzen & Aanaes): exact for watertight
 };
 
-// Reusable signed distance of one mesh; thread-safe queries.
+// Reusable signed distance of one mesh; thread-safe queries. Distance from the BVH; sign from
+// the fast winding number (inside where w > 0.5) or from the pseudo-normal of the closest
+// feature (face, edge or vertex), which needs a welded, consistently oriented closed mesh.
 class SignedDistance {
  public:
+  // \pre mesh has at least one face and passes validate()
   explicit SignedDistance(const Mesh& mesh, SignMethod method = SignMethod::WindingNumber);
   ~SignedDistance();
   SignedDistance(SignedDistance&&) noexcept;
@@ -50,15 +53,21 @@ struct Grid3 {
 };
 
 // Dense signed distance grid with trilinear interpolation. Outside the grid the value is
-// the value at the clamped point plus the distance to the grid box (still an upper-bound-like
-// positive extension), and the gradient points towards the box.
+// the value at the clamped point q plus |p - q|, the distance to the grid box (a positive
+// extension, continuous across the box); its gradient is that of this extension: along the
+// clamped axes it is (p - q) / |p - q|, pointing away from the box, so gradient descent leads
+// back into the grid.
 class SdfGrid {
  public:
   SdfGrid() = default;
-  // Samples `sdf` on the box [bounds.min - padding, bounds.max + padding] at pitch_m.
+  // Samples `sdf` (in parallel) on the box [bounds.min - padding, bounds.max + padding] at
+  // pitch_m; the grid starts at the box's min corner and covers it (the last node may lie up to
+  // one pitch beyond bounds.max + padding); at least 2 nodes per axis.
+  // \pre bounds valid, pitch_m > 0, padding_m >= 0, at most 2^28 nodes
   SdfGrid(const SignedDistance& sdf, const AABB& bounds, double pitch_m, double padding_m = 0);
+  // \pre nx, ny, nz >= 2, pitch > 0, values.size() == nx * ny * nz, values finite
   explicit SdfGrid(Grid3 grid);
-  // Trilinear value (m).
+  // Trilinear value (m). \pre not default-constructed
   double value(const Vec3& p) const;
   // Trilinear value and its analytic gradient (piecewise-smooth derivative of the interpolant).
   double value_and_gradient(const Vec3& p, Vec3* gradient) const;

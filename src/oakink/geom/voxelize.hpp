@@ -1,5 +1,6 @@
 #pragma once
 // Solid voxelisation: the voxels whose centres lie inside a closed mesh.
+#include <cstdint>
 #include <vector>
 
 #include "oakink/geom/mesh.hpp"
@@ -18,10 +19,22 @@ struct VoxelGrid {
   MatX3d centers() const;
 };
 
-// Voxel centres inside `mesh` (parity of ray crossings along +z per column, exact for
-// watertight meshes; use make_watertight first for scans). Grid covers the mesh's box.
-VoxelGrid voxelize_solid(const Mesh& mesh, double pitch_m);
-// Same with `resolution` voxels along the longest side of the bounding cube (OakInk: 128).
-VoxelGrid voxelize_solid_resolution(const Mesh& mesh, int resolution);
+// Which centres count as inside, from the crossings of the +z ray above them.
+enum class FillRule {
+  Parity,   // odd number of crossings: exact for closed meshes, ignores orientation
+  Nonzero,  // non-zero winding (signed crossings): union of overlapping closed outward parts
+};
+
+// Voxel centres inside `mesh` by scan conversion of its triangles onto the (x, y) columns
+// (exact tie-breaking on shared edges, no jitter; exact for watertight meshes; use
+// make_watertight first for scans). The grid's cells cover the mesh's bounding box, centred
+// on it: ceil(extent / pitch_m) cells per axis (an extent that is a whole multiple of the
+// pitch gives exactly that many, centres half a pitch inside the box).
+// \pre mesh non-empty, pitch_m > 0
+VoxelGrid voxelize_solid(const Mesh& mesh, double pitch_m, FillRule rule = FillRule::Parity);
+// `resolution`^3 voxels over the bounding cube (side = longest box side, centred on the
+// box; OakInk: 128), pitch = side / resolution.
+// \pre mesh non-empty with a non-zero bounding box, 1 <= resolution <= 2048
+VoxelGrid voxelize_solid_resolution(const Mesh& mesh, int resolution, FillRule rule = FillRule::Parity);
 
 }  // namespace oakink::geom

@@ -1,0 +1,130 @@
+#pragma once
+// The MANO forward pass (manopth / manotorch semantics) with optional analytic Jacobians.
+//   v_shaped = v_template + shapedirs * beta;  J = J_regressor * v_shaped
+//   v_posed  = v_shaped + posedirs * lrotmin,  lrotmin = (R_j - I) row-major, j = 1..15
+//   G_j = G_parent(j) [R_j | J_j - J_parent(j)];  v = sum_j w_vj G_j [I | -J_j] v_posed + tsl
+// Parameters: pose = 16 x 3 axis-angle (root first, 48 values, radians), shape = #S, tsl = 3 (m).
+// The layer allocates nothing per call: HandOutput holds every buffer and is reused.
+#include <array>
+#include <vector>
+
+#include "oakink/hand/model.hpp"
+
+namespace oakink::hand {
+
+constexpr int kNumJoints = 16;
+constexpr int kPoseDim = 48;
+// 21-keypoint order (wrist, then thumb, index, middle, ring, little from root to tip) as
+// indices into [16 joints, 5 tips (thumb, index, middle, ring, little)].
+constexpr std::array<int, 21> kKeypointOrder{0, 13, 14, 15, 16, 1, 2, 3, 17, 4, 5, 6, 18, 10, 11, 12, 19, 7, 8, 9, 20};
+
+using Pose48 = Eigen::Matrix<double, kPoseDim, 1>;
+using Mat16x3 = Eigen::Matrix<double, 16, 3, Eigen::RowMajor>;
+using Mat21x3 = Eigen::Matrix<double, 21, 3, Eigen::RowMajor>;
+
+// Rotation matrix of an axis-angle vector (Taylor series near 0, exact at 0).
+Eigen::Matrix3d rodrigues(const Eigen::Vector3d& r);
+// Same, plus dR/dr_c (c = 0, 1, 2) when dR is not null.
+void rodrigues(const Eigen::Vector3d& r, Eigen::Matrix3d& R, std::array<Eigen::Matrix3d, 3>* dR);
+// Axis-angle of a rotation matrix (angle in [0, pi]).
+Eigen::Vector3d axis_angle(const Eigen::Matrix3d& R);
+
+// Pose inputs -> the 48 axis-angle values the layer runs on.
+// Axis-angle 48 values; adds model.hands_mean to values 3..47 when flat_hand_mean is false
+// (manopth adds the mean in axis-angle mode too).
+Pose48 pose_from_axis_angle(const HandModel& model, const double* aa48, bool flat_hand_mean = true);
+// PCA: pose[3:48] = coeffs * hands_components[0:N] (+ hands_mean unless flat_hand_mean);
+// root = 3 axis-angle values. \pre N = coeffs.size() <= #components.
+Pose48 pose_from_pca(const HandModel& model, const Eigen::Vector3d& root, const Eigen::VectorXd& coeffs,
+                     bool flat_hand_mean = true);
+// 16 quaternions (w, x, y, z) = 64 values, root first; each is normalised. \pre non-zero.
+Pose48 pose_from_quaternions(const double* quat64);
+
+// The left hand as the mirror image (x -> -x) of a right-hand model: vertices, shape and pose
+// blend shapes, PCA basis and mean mirrored, faces flipped (still outward), side = Left.
+// Pose p on the right hand and mirror_pose(p) on the mirrored model give mirrored meshes.
+HandModel mirror_model(const HandModel& model);
+// (r_x, -r_y, -r_z) per joint: the axis-angle of M R M for the mirror M = diag(-1, 1, 1).
+Pose48 mirror_pose(const Pose48& pose);
+
+// Everything one forward pass produces, plus its workspace. Create with
+// HandLayer::make_output() and reuse across calls (no allocation after the first call).
+struct HandOutput {
+  RowMatXd verts;                            // #V x 3 posed vertices (m)
+  Mat16x3 joints;                            // 16 x 3 posed joints (m)
+  Mat21x3 keypoints;                         // 21 x 3 in kKeypointOrder (m)
+  std::array<Eigen::Matrix4d, 16> transforms;  // global G_j (rest joint frame -> world, tsl included)
+  // Jacobians, filled only when asked; columns = [pose 48 | shape #S | tsl 3].
+  RowMatXd d_verts;      // 3#V x (51 + #S), row 3 v + c
+  RowMatXd d_joints;     // 48 x (51 + #S), row 3 j + c
+  RowMatXd d_keypoints;  // 63 x (51 + #S), row 3 k + c (kKeypointOrder)
+  bool has_jacobians = false;
+
+  // Workspace (internal).
+  RowMatXd v_shaped, v_posed;                     // #V x 3
+  std::array<Eigen::Matrix3d, 16> R;              // local rotations R_j
+  std::array<std::array<Eigen::Matrix3d, 3>, 16> dR;  // dR_j / dr_jc
+  Eigen::Matrix<double, 135, 1> feature;          // lrotmin
+  Mat16x3 J;                                      // rest joints of the shaped hand
+  Mat16x3 origin;                                 // posed joints without tsl
+  std::array<Eigen::Matrix<double, 3, 4>, 16> A;  // G_j [I | -J_j] (without tsl)
+  std::array<Eigen::Matrix3d, 16> W;              // world angular velocity per dr_j: G_j.R * Jr(r_j)
+  RowMatXd D, E;                                  // 48 x #S: d(G_j.t)/dbeta and d(A_j.t)/dbeta
+  bool pattern_ready = false;                   // constant Jacobian entries written
+};
+
+struct ForwardOptions {
+  bool jacobians = false;  // fill d_verts, d_joints, d_keypoints
+};
+
+struct BatchOptions {
+  bool jacobians = false;
+  int threads = 0;  // 0 = all hardware threads
+};
+
+// A prepared model: sparse skinning weights and joint regressor, regressed joint blend shapes.
+class HandLayer {
+ public:
+  // Validates the model (throws InvalidInputError) and precomputes sparse structures.
+  explicit HandLayer(HandModel model);
+
+  const HandModel& model() const { return model_; }
+  int num_vertices() const { return V_; }
+  int num_shape() const { return S_; }
+  int num_params() const { return kPoseDim + S_ + 3; }  // Jacobian columns
+  bool has_pose_blend_shapes() const { return has_posedirs_; }
+  int skin_nonzeros() const { return int(skin_joint_.size()); }
+
+  // Buffers sized for this model (Jacobian buffers only when `jacobians`).
+  HandOutput make_output(bool jacobians = false) const;
+
+  // One hand. pose48: full axis-angle (mean already added; see pose_from_*), shape: #S
+  // values or nullptr (zeros), tsl: 3 values or nullptr (zeros).
+  void forward(const double* pose48, const double* shape, const double* tsl, HandOutput& out,
+               const ForwardOptions& options = {}) const;
+  void forward(const Pose48& pose, const Eigen::VectorXd& shape, const Eigen::Vector3d& tsl, HandOutput& out,
+               const ForwardOptions& options = {}) const;
+
+  // B hands split statically over threads. poses: B x 48, shapes: B x #S (or nullptr),
+  // tsls: B x 3 (or nullptr), row-major. outs is resized to B and reused across calls.
+  void forward_batch(int B, const double* poses, const double* shapes, const double* tsls,
+                     std::vector<HandOutput>& outs, const BatchOptions& options = {}) const;
+
+ private:
+  void prepare(HandOutput& out, bool jacobians) const;
+  void jacobians(HandOutput& out) const;
+
+  HandModel model_;
+  int V_ = 0, S_ = 0;
+  bool has_posedirs_ = false;
+  Mat16x3 J_template_;
+  RowMatXd J_shapedirs_;  // 48 x #S: J_regressor * shapedirs, row 3 j + c
+  // Skinning weights, compressed by vertex: nonzeros skin_begin_[v] .. skin_begin_[v+1].
+  std::vector<int> skin_begin_, skin_joint_;
+  std::vector<double> skin_weight_;
+  // Joints whose rotation moves vertex v (ancestors of its weighted joints, and those).
+  std::vector<int> active_begin_, active_joint_;
+  std::array<std::array<bool, 16>, 16> in_subtree_{};  // in_subtree_[k][j]: j is k or below k
+};
+
+}  // namespace oakink::hand

@@ -1,0 +1,117 @@
+#pragma once
+// Reading and writing hand model files and OakInk hand parameters.
+//
+// Formats:
+// - MANO pickle (MANO_RIGHT.pkl / MANO_LEFT.pkl): read with the restricted unpickler in
+//   pickle.hpp (nothing is executed); written back in the same Python 2 protocol-2 structure
+//   (chumpy Select over Ch for shapedirs, scipy csc_matrix for J_regressor), so Python tools
+//   with chumpy (smplx, manopth, manotorch) load it.
+//   Left hands: MANO_LEFT.pkl has the wrong sign in shapedirs[:, 0, :]; like smplx, the loader
+//   flips it (LoadOptions::fix_left_shapedirs), and save_mano_pickle flips it back, so a
+//   HandModel always holds the corrected blend shapes and files keep MANO's convention.
+// - .oakhand (the project's own format), one file:
+//     bytes 0-7   magic "OAKHAND1"
+//     bytes 8-15  header length H, uint64 little-endian
+//     bytes 16..  H bytes of UTF-8 JSON:
+//                 {"format": "oakhand", "version": 1, "name": str, "side": "right"|"left",
+//                  "tip_vertex_ids": [5 ints],
+//                  "arrays": {NAME: {"dtype": "<f8"|"<i4", "shape": [..], "offset": int,
+//                                    "nbytes": int, "crc32": int}, ...}}
+//     then zero padding to a multiple of 8, then the data section: each array's raw
+//     little-endian C-order bytes at data_start + offset (offsets are multiples of 8).
+//   Arrays (HandModel layout, see model.hpp): v_template <f8 #Vx3, shapedirs <f8 3#Vx#S,
+//   posedirs <f8 3#Vx135, J_regressor <f8 16x#V, weights <f8 #Vx16, parents <i4 16,
+//   faces <i4 #Fx3, hands_components <f8 #Cx45, hands_mean <f8 45, vertex_regions <i4 #V|0,
+//   anchor_vertices <i4 #Ax3, anchor_weights <f8 #Ax2. Doubles are stored bit-exact.
+// - hand_param.pkl (released OakInk grasps): a Python 3 pickle (any protocol 0-5) of a
+//   dict {pose: 48, shape: 10, tsl: 3} numpy arrays (float32 or float64).
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "oakink/hand/model.hpp"
+#include "oakink/hand/pickle.hpp"
+
+namespace oakink::hand {
+
+// Fingertip vertex ids (thumb, index, middle, ring, little) of MANO for a side
+// (manotorch: 745, 317, 444, 556, 673; the left hand uses 445 for the middle tip).
+std::array<int, 5> mano_tip_vertex_ids(Side side);
+
+struct LoadOptions {
+  std::optional<Side> side;                          // default: from the file name ("left" -> Left)
+  std::optional<std::array<int, 5>> tip_vertex_ids;  // default: mano_tip_vertex_ids(side)
+  bool fix_left_shapedirs = true;                    // negate shapedirs[:, 0, :] of a left MANO file
+  bool validate = true;                              // run validate() (weights sum to 1, ...)
+};
+
+// Loads a hand model, detecting the format from the content (.oakhand magic, else pickle).
+HandModel load_model(const std::string& path, const LoadOptions& options = {});
+// Loads MANO_RIGHT.pkl / MANO_LEFT.pkl (or a MANO-structured pickle with another #V).
+// Throws IOError (unreadable/corrupt), SecurityError (forbidden global), InvalidInputError
+// (a key missing or of the wrong shape, naming the key with the expected and actual shape).
+HandModel load_mano_pickle(const std::string& path, const LoadOptions& options = {});
+// Same from an already parsed pickle; doc.source() names the file (and gives the side).
+HandModel mano_from_pickle(const pickle::Document& doc, const LoadOptions& options = {});
+
+// Writes a MANO-structured Python 2 protocol-2 pickle (keys v_template, shapedirs (chumpy
+// Select over Ch), posedirs, J_regressor (scipy csc_matrix), J, weights, kintree_table, f,
+// hands_components, hands_mean, bs_type, bs_style). unfix_left_shapedirs undoes the left fix.
+void save_mano_pickle(const HandModel& model, const std::string& path, bool unfix_left_shapedirs = true);
+std::string mano_pickle_bytes(const HandModel& model, bool unfix_left_shapedirs = true);
+
+// Writes / reads the .oakhand format described above (round trip is bit-exact).
+void save_model(const HandModel& model, const std::string& path);
+HandModel load_oakhand(const std::string& path, const LoadOptions& options = {});
+// Same from memory; `source` names it in messages. Options: only `validate` applies.
+HandModel oakhand_from_bytes(const std::vector<uint8_t>& data, const std::string& source,
+                             const LoadOptions& options = {});
+std::vector<uint8_t> oakhand_bytes(const HandModel& model);
+
+// One OakInk grasp: MANO parameters in the object's canonical frame.
+struct HandParams {
+  Eigen::VectorXd pose;   // 48 axis-angle, root first (radians)
+  Eigen::VectorXd shape;  // #S betas (10 in OakInk)
+  Eigen::Vector3d tsl = Eigen::Vector3d::Zero();  // translation (m)
+};
+
+// Reads a released hand_param.pkl (keys pose, shape, tsl; any array shape with 48 / #S / 3
+// values; other keys ignored). Throws IOError / SecurityError / InvalidInputError.
+HandParams read_hand_params(const std::string& path);
+HandParams hand_params_from_pickle(const pickle::Document& doc);
+// Writes hand_param.pkl as Python 3 numpy would (protocol 3, dict of float32 or float64
+// arrays of shape (48,), (#S,), (3,)).
+void write_hand_params(const std::string& path, const HandParams& params, bool float32 = true);
+
+// What a hand file holds, for `oakink hand info`.
+struct HandFileEntry {
+  std::string key;             // top-level key (dict key or .oakhand array name)
+  std::string type;            // "ndarray", "chumpy Select", "chumpy Ch", "scipy csc_matrix", "str", ...
+  std::string dtype;           // numpy dtype ("<f8", ">f8", "|u1"), empty for non-arrays
+  std::vector<int64_t> shape;  // array / matrix shape, empty for non-arrays
+  std::string value;           // short value for scalars and strings (e.g. "lrotmin")
+};
+struct HandFileInfo {
+  std::string path;
+  std::string format;          // "mano-pickle", "oakhand", "hand-params", "pickle"
+  int pickle_protocol = -1;    // -1 when not a pickle; 0 = no PROTO opcode (protocol 0/1)
+  std::vector<std::string> globals;  // allowed globals the pickle references
+  std::vector<HandFileEntry> entries;
+  bool loads = false;          // loads as a hand model / hand params without error
+  std::string error;           // why not (the exception message), empty when it loads
+  // Hand models only (when loads is true):
+  std::optional<Side> side;
+  std::string side_source;     // "file name", "header", "assumed (file name says neither)"
+  std::array<int, 5> tip_vertex_ids{};
+  int num_vertices = 0, num_faces = 0, num_joints = 0, num_shape = 0, num_pose_components = 0;
+};
+
+// Describes a file (any of the formats above) without throwing for content problems, which
+// go to `error`; throws IOError only when the file cannot be read at all.
+HandFileInfo describe_hand_file(const std::string& path);
+nlohmann::json to_json(const HandFileInfo& info);
+
+}  // namespace oakink::hand

@@ -1,0 +1,425 @@
+#include "oakink/metrics/convex_decomposition.hpp"
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <climits>
+#include <cmath>
+#include <cstdio>
+#include <numeric>
+
+#include "oakink/core/errors.hpp"
+#include "oakink/geom/bvh.hpp"
+#include "oakink/geom/voxelize.hpp"
+#include "oakink/metrics/convex_hull.hpp"
+
+namespace oakink::metrics {
+
+namespace {
+
+using Voxel = std::array<int, 3>;
+
+struct Part {
+  std::vector<Voxel> voxels;
+  std::array<int, 3> lo{}, hi{};  // inclusive voxel bounds
+  double concavity = 0;           // voxel units (voxel volume = 1)
+  bool final = false;
+};
+
+void update_bounds(Part& p) {
+  p.lo = {INT_MAX, INT_MAX, INT_MAX};
+  p.hi = {INT_MIN, INT_MIN, INT_MIN};
+  for (const auto& v : p.voxels)
+    for (int c = 0; c < 3; ++c) {
+      p.lo[c] = std::min(p.lo[c], v[c]);
+      p.hi[c] = std::max(p.hi[c], v[c]);
+    }
+}
+
+// Per row along x (fixed y, z) of the part: the smallest and largest x. Hull candidates of
+// the voxel set come only from these two ends of each row.
+template <class Emit>
+void for_each_row_end(const Part& p, Emit&& emit) {
+  const int ny = p.hi[1] - p.lo[1] + 1, nz = p.hi[2] - p.lo[2] + 1;
+  std::vector<int> lo(std::size_t(ny) * nz, INT_MAX), hi(std::size_t(ny) * nz, INT_MIN);
+  for (const auto& v : p.voxels) {
+    const std::size_t r = std::size_t(v[1] - p.lo[1]) + std::size_t(ny) * (v[2] - p.lo[2]);
+    lo[r] = std::min(lo[r], v[0]);
+    hi[r] = std::max(hi[r], v[0]);
+  }
+  for (int z = 0; z < nz; ++z)
+    for (int y = 0; y < ny; ++y) {
+      const std::size_t r = std::size_t(y) + std::size_t(ny) * z;
+      if (lo[r] == INT_MAX) continue;
+      emit(lo[r], hi[r], y + p.lo[1], z + p.lo[2]);
+    }
+}
+
+// Volume (voxel units) of the hull of the part's voxel centres.
+double centre_hull_volume(const Part& p) {
+  std::vector<double> pts;
+  for_each_row_end(p, [&](int x0, int x1, int y, int z) {
+    pts.insert(pts.end(), {double(x0), double(y), double(z)});
+    if (x1 != x0) pts.insert(pts.end(), {double(x1), double(y), double(z)});
+  });
+  geom::MatX3d P = Eigen::Map<geom::MatX3d>(pts.data(), Eigen::Index(pts.size() / 3), 3);
+  return convex_hull_summary(P).volume_m3;
+}
+
+double concavity_of(const Part& p) { return centre_hull_volume(p) - double(p.voxels.size()); }
+
+// Corners of the part's voxel cubes that can be vertices of their hull (voxel units).
+geom::MatX3d corner_candidates(const Part& p) {
+  std::vector<double> pts;
+  for_each_row_end(p, [&](int x0, int x1, int y, int z) {
+    for (double x : {x0 - 0.5, x1 + 0.5})
+      for (double dy : {-0.5, 0.5})
+        for (double dz : {-0.5, 0.5}) pts.insert(pts.end(), {x, y + dy, z + dz});
+  });
+  return Eigen::Map<geom::MatX3d>(pts.data(), Eigen::Index(pts.size() / 3), 3);
+}
+
+// 2-D convex hull (Andrew's monotone chain) of points, counter-clockwise, no collinear points.
+std::vector<std::array<double, 2>> hull_2d(std::vector<std::array<double, 2>> pts) {
+  std::sort(pts.begin(), pts.end());
+  pts.erase(std::unique(pts.begin(), pts.end()), pts.end());
+  if (pts.size() < 3) return pts;
+  auto cross = [](const std::array<double, 2>& o, const std::array<double, 2>& a, const std::array<double, 2>& b) {
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+  };
+  std::vector<std::array<double, 2>> h(2 * pts.size());
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    while (k >= 2 && cross(h[k - 2], h[k - 1], pts[i]) <= 0) --k;
+    h[k++] = pts[i];
+  }
+  for (std::size_t i = pts.size() - 1, t = k + 1; i-- > 0;) {
+    while (k >= t && cross(h[k - 2], h[k - 1], pts[i]) <= 0) --k;
+    h[k++] = pts[i];
+  }
+  h.resize(k - 1);
+  return h;
+}
+
+struct Cut {
+  int axis = -1;
+  int plane = 0;  // voxels with coordinate <= plane go left
+  double cost = std::numeric_limits<double>::infinity();
+};
+
+// The axis-aligned cut of `p` minimising the summed hull volumes of both sides. Each side's
+// hull is built incrementally slab by slab from the exact 2-D hulls of the slabs' cross
+// sections, so a sweep over all planes of an axis costs two hulls per plane of a few hundred
+// points.
+Cut best_cut(const Part& p) {
+  Cut best;
+  const double n = double(p.voxels.size());
+  for (int a = 0; a < 3; ++a) {
+    const int u = a == 0 ? 1 : 0, v = a == 2 ? 1 : 2;
+    const int na = p.hi[a] - p.lo[a] + 1, nv = p.hi[v] - p.lo[v] + 1;
+    if (na < 2) continue;
+    std::vector<int> umin(std::size_t(na) * nv, INT_MAX), umax(std::size_t(na) * nv, INT_MIN);
+    std::vector<int> slab_count(na, 0);
+    for (const auto& vox : p.voxels) {
+      const std::size_t r = std::size_t(vox[a] - p.lo[a]) * nv + std::size_t(vox[v] - p.lo[v]);
+      umin[r] = std::min(umin[r], vox[u]);
+      umax[r] = std::max(umax[r], vox[u]);
+      ++slab_count[vox[a] - p.lo[a]];
+    }
+    // 3-D points of slab s: its cross-section hull at both faces of the slab.
+    std::vector<std::vector<double>> slab_pts(na);
+    for (int s = 0; s < na; ++s) {
+      std::vector<std::array<double, 2>> pts;
+      for (int r = 0; r < nv; ++r) {
+        const std::size_t idx = std::size_t(s) * nv + r;
+        if (umin[idx] == INT_MAX) continue;
+        const double vv = r + p.lo[v];
+        for (double dv : {-0.5, 0.5}) {
+          pts.push_back({umin[idx] - 0.5, vv + dv});
+          pts.push_back({umax[idx] + 0.5, vv + dv});
+        }
+      }
+      for (const auto& q : hull_2d(std::move(pts)))
+        for (double da : {-0.5, 0.5}) {
+          double xyz[3];
+          xyz[a] = s + p.lo[a] + da;
+          xyz[u] = q[0];
+          xyz[v] = q[1];
+          slab_pts[s].insert(slab_pts[s].end(), xyz, xyz + 3);
+        }
+    }
+    auto sweep = [&](int first, int step, std::vector<double>& volume) {
+      geom::MatX3d acc(0, 3);
+      for (int s = first; s >= 0 && s < na; s += step) {
+        const auto& sp = slab_pts[s];
+        geom::MatX3d pts(acc.rows() + Eigen::Index(sp.size() / 3), 3);
+        pts.topRows(acc.rows()) = acc;
+        pts.bottomRows(Eigen::Index(sp.size() / 3)) =
+            Eigen::Map<const geom::MatX3d>(sp.data(), Eigen::Index(sp.size() / 3), 3);
+        auto h = convex_hull_summary(pts);
+        acc = std::move(h.vertices);
+        volume[s] = h.volume_m3;
+      }
+    };
+    std::vector<double> left(na, 0), right(na, 0);
+    sweep(0, 1, left);
+    sweep(na - 1, -1, right);
+    int count_left = 0;
+    for (int s = 0; s + 1 < na; ++s) {
+      count_left += slab_count[s];
+      if (count_left == 0 || count_left == int(n)) continue;
+      // A tiny balance term breaks ties towards cuts near the middle.
+      const double cost = left[s] + right[s + 1] + 1e-6 * std::abs(2.0 * count_left - n);
+      if (cost < best.cost) best = {a, s + p.lo[a], cost};
+    }
+  }
+  return best;
+}
+
+// 6-connected components of a voxel set, largest first.
+std::vector<Part> components(std::vector<Voxel> voxels) {
+  Part all;
+  all.voxels = std::move(voxels);
+  update_bounds(all);
+  const int nx = all.hi[0] - all.lo[0] + 1, ny = all.hi[1] - all.lo[1] + 1, nz = all.hi[2] - all.lo[2] + 1;
+  auto index = [&](const Voxel& v) {
+    return std::size_t(v[0] - all.lo[0]) + std::size_t(nx) * (std::size_t(v[1] - all.lo[1]) + std::size_t(ny) * (v[2] - all.lo[2]));
+  };
+  std::vector<int> label(std::size_t(nx) * ny * nz, -2);  // -2 empty, -1 unvisited
+  for (const auto& v : all.voxels) label[index(v)] = -1;
+  std::vector<Part> out;
+  std::vector<Voxel> stack;
+  for (const auto& seed : all.voxels) {
+    if (label[index(seed)] != -1) continue;
+    Part comp;
+    const int id = int(out.size());
+    label[index(seed)] = id;
+    stack.push_back(seed);
+    while (!stack.empty()) {
+      const Voxel v = stack.back();
+      stack.pop_back();
+      comp.voxels.push_back(v);
+      for (int c = 0; c < 3; ++c)
+        for (int d : {-1, 1}) {
+          Voxel w = v;
+          w[c] += d;
+          if (w[c] < all.lo[c] || w[c] > all.hi[c]) continue;
+          int& l = label[index(w)];
+          if (l != -1) continue;
+          l = id;
+          stack.push_back(w);
+        }
+    }
+    out.push_back(std::move(comp));
+  }
+  std::stable_sort(out.begin(), out.end(),
+                   [](const Part& x, const Part& y) { return x.voxels.size() > y.voxels.size(); });
+  for (auto& c : out) {
+    std::sort(c.voxels.begin(), c.voxels.end());
+    update_bounds(c);
+  }
+  return out;
+}
+
+// Keeps at most `budget` parts: the smallest components are merged into the largest.
+void limit_parts(std::vector<Part>& parts, int budget) {
+  budget = std::max(budget, 1);
+  while (int(parts.size()) > budget) {
+    Part small = std::move(parts.back());
+    parts.pop_back();
+    parts.front().voxels.insert(parts.front().voxels.end(), small.voxels.begin(), small.voxels.end());
+    update_bounds(parts.front());
+  }
+}
+
+// Hull vertices of `points` reduced to at most max_vertices by farthest-point sampling.
+geom::MatX3d limit_vertices(const geom::MatX3d& hull_vertices, int max_vertices) {
+  const Eigen::Index n = hull_vertices.rows();
+  if (max_vertices <= 0 || n <= max_vertices) return hull_vertices;
+  const geom::Vec3 centre = hull_vertices.colwise().mean().transpose();
+  Eigen::Index first = 0;
+  (hull_vertices.rowwise() - centre.transpose()).rowwise().squaredNorm().maxCoeff(&first);
+  Eigen::VectorXd dist = (hull_vertices.rowwise() - hull_vertices.row(first)).rowwise().squaredNorm();
+  std::vector<Eigen::Index> chosen{first};
+  while (int(chosen.size()) < max_vertices) {
+    Eigen::Index next = 0;
+    dist.maxCoeff(&next);
+    chosen.push_back(next);
+    dist = dist.cwiseMin((hull_vertices.rowwise() - hull_vertices.row(next)).rowwise().squaredNorm());
+  }
+  std::sort(chosen.begin(), chosen.end());
+  geom::MatX3d out(Eigen::Index(chosen.size()), 3);
+  for (std::size_t i = 0; i < chosen.size(); ++i) out.row(Eigen::Index(i)) = hull_vertices.row(chosen[i]);
+  return out;
+}
+
+struct Solid {
+  geom::VoxelGrid grid;
+  std::vector<Voxel> voxels;
+};
+
+Solid voxelise(const geom::Mesh& closed_object, const ConvexDecompositionOptions& options) {
+  require(!closed_object.empty(), "convex_decomposition: the object mesh has no faces.");
+  require(options.resolution >= 2, "convex_decomposition: resolution must be at least 2.");
+  geom::validate(closed_object, "object mesh");
+  Solid s;
+  s.grid = geom::voxelize_solid_resolution(closed_object, options.resolution);
+  const auto& g = s.grid;
+  for (int k = 0; k < g.nz; ++k)
+    for (int j = 0; j < g.ny; ++j)
+      for (int i = 0; i < g.nx; ++i)
+        if (g.occupied[std::size_t(i) + std::size_t(g.nx) * (std::size_t(j) + std::size_t(g.ny) * k)])
+          s.voxels.push_back({i, j, k});
+  if (s.voxels.empty())
+    throw InvalidInputError("convex_decomposition: the object encloses no voxel centre at resolution " +
+                            std::to_string(options.resolution) + "; is it closed?");
+  return s;
+}
+
+void mass_properties(const Solid& s, ConvexDecomposition& out) {
+  const auto& g = s.grid;
+  geom::Vec3 sum = geom::Vec3::Zero();
+  for (const auto& v : s.voxels) sum += g.origin + g.pitch * geom::Vec3(v[0], v[1], v[2]);
+  const double n = double(s.voxels.size());
+  out.center_of_mass = sum / n;
+  Eigen::Matrix3d I = Eigen::Matrix3d::Zero();
+  for (const auto& v : s.voxels) {
+    const geom::Vec3 r = g.origin + g.pitch * geom::Vec3(v[0], v[1], v[2]) - out.center_of_mass;
+    I += r.squaredNorm() * Eigen::Matrix3d::Identity() - r * r.transpose();
+  }
+  // Each voxel is a cube of side `pitch`, not a point: its own inertia is pitch^2 / 6 per kg.
+  out.inertia_per_kg = I / n + (g.pitch * g.pitch / 6.0) * Eigen::Matrix3d::Identity();
+}
+
+// World-space convex mesh of a part: hull of its voxel cubes, snapped and simplified.
+geom::Mesh part_mesh(const Part& p, const geom::VoxelGrid& g, const geom::Bvh* surface, int max_vertices) {
+  geom::MatX3d corners = corner_candidates(p);
+  geom::MatX3d world = (corners * g.pitch).rowwise() + g.origin.transpose();
+  geom::MatX3d hull = convex_hull_summary(world).vertices;
+  if (surface) {
+    geom::MatX3d snapped = hull;
+    for (Eigen::Index i = 0; i < hull.rows(); ++i) {
+      const auto cp = surface->closest_point(hull.row(i).transpose(), g.pitch);
+      if (cp.face >= 0) snapped.row(i) = cp.point.transpose();
+    }
+    auto s = convex_hull_summary(snapped);
+    if (s.volume_m3 > 0) hull = std::move(s.vertices);
+  }
+  geom::Mesh m = convex_hull(limit_vertices(hull, max_vertices));
+  if (m.empty()) m = convex_hull(world);
+  return m;
+}
+
+double parts_volume(const std::vector<geom::Mesh>& parts) {
+  double v = 0;
+  for (const auto& m : parts) {
+    for (int f = 0; f < m.num_faces(); ++f) {
+      geom::Vec3 a, b, c;
+      m.triangle(f, a, b, c);
+      v += a.dot(b.cross(c)) / 6.0;
+    }
+  }
+  return v;
+}
+
+double elapsed_ms(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+std::string ConvexDecompositionReport::summary() const {
+  char buf[512];
+  std::snprintf(buf, sizeof buf,
+                "%d convex parts from %d voxels (pitch %.2f mm) after %d cuts; object %.2f cm^3, "
+                "parts %.2f cm^3, single hull %.2f cm^3; largest concavity left %.3f cm^3; "
+                "stopped: %s; %.0f ms.",
+                parts, voxels, pitch_m * 1e3, cuts, object_volume_m3 * 1e6, parts_volume_m3 * 1e6,
+                single_hull_volume_m3 * 1e6, max_concavity_m3 * 1e6, stop_reason.c_str(), time_ms);
+  return buf;
+}
+
+ConvexDecomposition convex_decomposition(const geom::Mesh& closed_object, const ConvexDecompositionOptions& options) {
+  const auto t0 = std::chrono::steady_clock::now();
+  require(options.max_parts >= 1, "convex_decomposition: max_parts must be at least 1.");
+  const Solid solid = voxelise(closed_object, options);
+  const double n_total = double(solid.voxels.size());
+  const double tolerance = options.concavity_tolerance * n_total;
+
+  std::vector<Part> parts = components(solid.voxels);
+  limit_parts(parts, options.max_parts);
+  for (auto& p : parts) p.concavity = concavity_of(p);
+
+  ConvexDecomposition out;
+  auto& rep = out.report;
+  rep.stop_reason = "every part within the concavity tolerance";
+  while (true) {
+    int worst = -1;
+    for (int i = 0; i < int(parts.size()); ++i)
+      if (!parts[i].final && parts[i].concavity > tolerance && (worst < 0 || parts[i].concavity > parts[worst].concavity))
+        worst = i;
+    if (worst < 0) break;
+    if (int(parts.size()) >= options.max_parts) {
+      rep.stop_reason = "max_parts reached";
+      break;
+    }
+    const Cut cut = best_cut(parts[worst]);
+    if (cut.axis < 0) {
+      parts[worst].final = true;
+      continue;
+    }
+    std::vector<Voxel> left, right;
+    for (const auto& v : parts[worst].voxels) (v[cut.axis] <= cut.plane ? left : right).push_back(v);
+    std::vector<Part> pieces = components(std::move(left));
+    for (auto& c : components(std::move(right))) pieces.push_back(std::move(c));
+    std::stable_sort(pieces.begin(), pieces.end(),
+                     [](const Part& x, const Part& y) { return x.voxels.size() > y.voxels.size(); });
+    limit_parts(pieces, options.max_parts - int(parts.size()) + 1);
+    if (pieces.size() < 2) {
+      parts[worst].final = true;
+      continue;
+    }
+    ++rep.cuts;
+    for (auto& piece : pieces) piece.concavity = concavity_of(piece);
+    parts[worst] = std::move(pieces[0]);
+    for (std::size_t i = 1; i < pieces.size(); ++i) parts.push_back(std::move(pieces[i]));
+  }
+
+  const geom::Bvh surface(closed_object);
+  const double voxel_m3 = std::pow(solid.grid.pitch, 3);
+  for (const auto& p : parts) {
+    out.parts.push_back(part_mesh(p, solid.grid, options.shrinkwrap ? &surface : nullptr, options.max_hull_vertices));
+    rep.max_concavity_m3 = std::max(rep.max_concavity_m3, p.concavity * voxel_m3);
+  }
+  mass_properties(solid, out);
+  rep.parts = int(out.parts.size());
+  rep.voxels = int(solid.voxels.size());
+  rep.pitch_m = solid.grid.pitch;
+  rep.object_volume_m3 = n_total * voxel_m3;
+  rep.parts_volume_m3 = parts_volume(out.parts);
+  rep.single_hull_volume_m3 = convex_hull_summary(closed_object.V).volume_m3;
+  rep.time_ms = elapsed_ms(t0);
+  return out;
+}
+
+ConvexDecomposition single_convex_hull(const geom::Mesh& closed_object, const ConvexDecompositionOptions& options) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const Solid solid = voxelise(closed_object, options);
+  ConvexDecomposition out;
+  const auto hull = convex_hull_summary(closed_object.V);
+  out.parts.push_back(convex_hull(limit_vertices(hull.vertices, options.max_hull_vertices)));
+  mass_properties(solid, out);
+  auto& rep = out.report;
+  rep.parts = 1;
+  rep.voxels = int(solid.voxels.size());
+  rep.pitch_m = solid.grid.pitch;
+  rep.object_volume_m3 = double(solid.voxels.size()) * std::pow(solid.grid.pitch, 3);
+  rep.parts_volume_m3 = parts_volume(out.parts);
+  rep.single_hull_volume_m3 = hull.volume_m3;
+  rep.max_concavity_m3 = hull.volume_m3 - rep.object_volume_m3;
+  rep.stop_reason = "single convex hull requested";
+  rep.time_ms = elapsed_ms(t0);
+  return out;
+}
+
+}  // namespace oakink::metrics

@@ -1,0 +1,147 @@
+#include "oakink/metrics/simulation.hpp"
+
+#include <btBulletDynamicsCommon.h>
+
+#include <chrono>
+#include <cmath>
+
+#include "oakink/core/errors.hpp"
+
+namespace oakink::metrics {
+
+struct GraspSimulator::Impl {
+  SimulationOptions options;
+  // Body frame: the centre of mass and the principal axes of inertia (Bullet wants a diagonal
+  // inertia tensor in the body frame).
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  geom::Vec3 com = geom::Vec3::Zero();
+  geom::Vec3 principal_inertia = geom::Vec3::Ones();  // kg m^2
+  std::vector<std::vector<btScalar>> part_points;     // per part, xyz in the body frame
+};
+
+GraspSimulator::GraspSimulator(const ConvexDecomposition& object, const SimulationOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+  require(!object.parts.empty(), "GraspSimulator: the object has no convex parts.");
+  require(options.steps >= 0 && options.time_step_s > 0 && options.solver_iterations > 0 &&
+              options.object_mass_kg > 0 && options.collision_margin_m >= 0,
+          "GraspSimulator: steps >= 0, time step, solver iterations and mass > 0 and margin >= 0 are needed.");
+  require(object.inertia_per_kg.allFinite() && object.center_of_mass.allFinite(),
+          "GraspSimulator: the object's mass properties are not finite.");
+  auto& m = *impl_;
+  m.options = options;
+  m.com = object.center_of_mass;
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(0.5 * (object.inertia_per_kg + object.inertia_per_kg.transpose()));
+  require(eig.info() == Eigen::Success && eig.eigenvalues().minCoeff() > 0,
+          "GraspSimulator: the object's inertia tensor is not positive definite.");
+  m.R = eig.eigenvectors();
+  if (m.R.determinant() < 0) m.R.col(2) = -m.R.col(2);
+  m.principal_inertia = eig.eigenvalues() * options.object_mass_kg;
+  for (const auto& part : object.parts) {
+    require(part.num_vertices() >= 4, "GraspSimulator: a convex part has fewer than four vertices.");
+    std::vector<btScalar> pts;
+    pts.reserve(std::size_t(part.num_vertices()) * 3);
+    for (int v = 0; v < part.num_vertices(); ++v) {
+      const geom::Vec3 local = m.R.transpose() * (part.vertex(v) - m.com);
+      for (int c = 0; c < 3; ++c) pts.push_back(btScalar(local[c]));
+    }
+    m.part_points.push_back(std::move(pts));
+  }
+}
+
+GraspSimulator::~GraspSimulator() = default;
+GraspSimulator::GraspSimulator(GraspSimulator&&) noexcept = default;
+GraspSimulator& GraspSimulator::operator=(GraspSimulator&&) noexcept = default;
+const SimulationOptions& GraspSimulator::options() const { return impl_->options; }
+
+SimulationResult GraspSimulator::simulate(const geom::Mesh& hand) const {
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto& m = *impl_;
+  const auto& o = m.options;
+  SimulationResult result;
+
+  btDefaultCollisionConfiguration config;
+  btCollisionDispatcher dispatcher(&config);
+  btDbvtBroadphase broadphase;
+  btSequentialImpulseConstraintSolver solver;
+  btDiscreteDynamicsWorld world(&dispatcher, &broadphase, &solver, &config);
+  world.setGravity(btVector3(btScalar(o.gravity.x()), btScalar(o.gravity.y()), btScalar(o.gravity.z())));
+  world.getSolverInfo().m_numIterations = o.solver_iterations;
+
+  // Hand: static concave triangle mesh.
+  std::vector<btScalar> hand_xyz;
+  std::vector<int> hand_idx;
+  std::unique_ptr<btTriangleIndexVertexArray> hand_array;
+  std::unique_ptr<btBvhTriangleMeshShape> hand_shape;
+  std::unique_ptr<btRigidBody> hand_body;
+  if (!hand.empty()) {
+    geom::validate(hand, "hand mesh");
+    hand_xyz.resize(std::size_t(hand.num_vertices()) * 3);
+    for (int v = 0; v < hand.num_vertices(); ++v)
+      for (int c = 0; c < 3; ++c) hand_xyz[std::size_t(v) * 3 + c] = btScalar(hand.V(v, c));
+    hand_idx.assign(hand.F.data(), hand.F.data() + hand.F.size());
+    hand_array = std::make_unique<btTriangleIndexVertexArray>(hand.num_faces(), hand_idx.data(), int(3 * sizeof(int)),
+                                                              hand.num_vertices(), hand_xyz.data(),
+                                                              int(3 * sizeof(btScalar)));
+    hand_shape = std::make_unique<btBvhTriangleMeshShape>(hand_array.get(), true);
+    hand_shape->setMargin(btScalar(o.collision_margin_m));
+    btRigidBody::btRigidBodyConstructionInfo info(0, nullptr, hand_shape.get());
+    info.m_friction = btScalar(o.hand_friction);
+    info.m_restitution = btScalar(o.hand_restitution);
+    hand_body = std::make_unique<btRigidBody>(info);
+    world.addRigidBody(hand_body.get());
+    result.hand_triangles = hand.num_faces();
+  }
+
+  // Object: a compound of convex hulls in its principal frame.
+  btCompoundShape compound(true, int(m.part_points.size()));
+  std::vector<std::unique_ptr<btConvexHullShape>> hulls;
+  btTransform identity;
+  identity.setIdentity();
+  for (const auto& pts : m.part_points) {
+    hulls.push_back(std::make_unique<btConvexHullShape>(pts.data(), int(pts.size() / 3), int(3 * sizeof(btScalar))));
+    hulls.back()->setMargin(btScalar(o.collision_margin_m));
+    compound.addChildShape(identity, hulls.back().get());
+  }
+  compound.setMargin(btScalar(o.collision_margin_m));
+  btMatrix3x3 basis(btScalar(m.R(0, 0)), btScalar(m.R(0, 1)), btScalar(m.R(0, 2)),
+                    btScalar(m.R(1, 0)), btScalar(m.R(1, 1)), btScalar(m.R(1, 2)),
+                    btScalar(m.R(2, 0)), btScalar(m.R(2, 1)), btScalar(m.R(2, 2)));
+  const btTransform start(basis, btVector3(btScalar(m.com.x()), btScalar(m.com.y()), btScalar(m.com.z())));
+  const btVector3 inertia(btScalar(m.principal_inertia.x()), btScalar(m.principal_inertia.y()),
+                          btScalar(m.principal_inertia.z()));
+  btRigidBody::btRigidBodyConstructionInfo info(btScalar(o.object_mass_kg), nullptr, &compound, inertia);
+  info.m_startWorldTransform = start;
+  info.m_friction = btScalar(o.object_friction);
+  info.m_restitution = btScalar(o.object_restitution);
+  btRigidBody body(info);
+  body.setActivationState(DISABLE_DEACTIVATION);  // no sleeping: every step integrates
+  world.addRigidBody(&body);
+
+  // maxSubSteps = 0: exactly one internal step of time_step_s per call, no interpolation.
+  for (int s = 0; s < o.steps; ++s) world.stepSimulation(btScalar(o.time_step_s), 0);
+
+  const btTransform& end = body.getWorldTransform();
+  result.com_start = m.com;
+  result.com_end = geom::Vec3(double(end.getOrigin().x()), double(end.getOrigin().y()), double(end.getOrigin().z()));
+  result.displacement_cm = 100.0 * (result.com_end - result.com_start).norm();
+  const btQuaternion turn = end.getRotation() * start.getRotation().inverse();
+  const double w = std::min(1.0, std::abs(double(turn.getW())));
+  result.rotation_deg = 2.0 * std::acos(w) * 180.0 / M_PI;
+
+  world.removeRigidBody(&body);
+  if (hand_body) world.removeRigidBody(hand_body.get());
+  result.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  return result;
+}
+
+double free_fall_displacement_cm(const SimulationOptions& o) {
+  const double n = o.steps;
+  return 100.0 * o.gravity.norm() * o.time_step_s * o.time_step_s * n * (n + 1) / 2.0;
+}
+
+double simulation_displacement_cm(const geom::Mesh& hand, const geom::Mesh& closed_object,
+                                  const SimulationOptions& options, const ConvexDecompositionOptions& decomposition) {
+  return GraspSimulator(convex_decomposition(closed_object, decomposition), options).simulate(hand).displacement_cm;
+}
+
+}  // namespace oakink::metrics

@@ -1,0 +1,22 @@
+#pragma once
+// Several views of one scene tiled into one picture, with captions.
+#include <string>
+#include <vector>
+
+#include "oakink/render/raster.hpp"
+
+namespace oakink::render {
+
+// Renders `scene` from every camera and tiles the pictures in `columns` columns (0:
+// ceil(sqrt(#cameras))) separated by gap_px of background. titles[i], when given and not
+// empty, is written in the top-left corner of view i. \pre at least one camera; titles
+// empty or one per camera.
+Image render_views(const Scene& scene, const std::vector<Camera>& cameras, const RenderOptions& options = {},
+                   const std::vector<std::string>& titles = {}, int columns = 0, int gap_px = 2);
+
+// A copy of `image` with a band of `background` above it holding `caption` (one or more
+// lines) in `color`, at a font scale chosen from the image width unless scale > 0.
+Image add_caption(const Image& image, const std::string& caption, const Color& color = Color(0, 0, 0),
+                  const Color& background = Color(1, 1, 1), int scale = 0);
+
+}  // namespace oakink::render
