@@ -61,6 +61,7 @@ struct Scene {
   std::unique_ptr<WindingNumber> winding;
   SdfGrid grid;
   std::vector<Vec3> points;  // uniform in the bounding box padded by 20%
+  std::vector<Vec3> near_points;  // within 5 mm of a surface vertex (contact-like queries)
   MatX3d point_matrix;
 
   Scene() {
@@ -94,10 +95,13 @@ struct Scene {
     std::uniform_real_distribution<double> u(0, 1);
     const Vec3 lo = box.min - 0.2 * box.extent(), ext = 1.4 * box.extent();
     points.resize(4096);
+    near_points.resize(4096);
     point_matrix.resize(4096, 3);
+    std::uniform_int_distribution<int> vertex(0, mesh.num_vertices() - 1);
     for (std::size_t i = 0; i < points.size(); ++i) {
       points[i] = lo + Vec3(u(rng), u(rng), u(rng)).cwiseProduct(ext);
       point_matrix.row(Eigen::Index(i)) = points[i].transpose();
+      near_points[i] = mesh.vertex(vertex(rng)) + 0.01 * (Vec3(u(rng), u(rng), u(rng)) - Vec3::Constant(0.5));
     }
   }
 };
@@ -107,22 +111,24 @@ const Scene& scene() {
   return s;
 }
 
+// state.range(0): 0 = points uniform in the padded bounding box, 1 = points near the surface.
 template <class Query>
 void run_queries(benchmark::State& state, Query&& query) {
-  const auto& points = scene().points;
+  const auto& points = state.range(0) == 0 ? scene().points : scene().near_points;
   std::size_t i = 0;
   for (auto _ : state) {
     benchmark::DoNotOptimize(query(points[i]));
     i = (i + 1) % points.size();
   }
   state.counters["queries_per_s"] = benchmark::Counter(double(state.iterations()), benchmark::Counter::kIsRate);
+  state.SetLabel(state.range(0) == 0 ? "box points" : "near-surface points");
 }
 
 void BM_ClosestPoint_Bvh(benchmark::State& state) {
   const Bvh& bvh = scene().sdf->bvh();
   run_queries(state, [&](const Vec3& p) { return bvh.closest_point(p).distance; });
 }
-BENCHMARK(BM_ClosestPoint_Bvh);
+BENCHMARK(BM_ClosestPoint_Bvh)->Arg(0)->Arg(1);
 
 void BM_ClosestPoint_BruteForce(benchmark::State& state) {
   const Mesh& m = scene().mesh;
@@ -136,19 +142,19 @@ void BM_ClosestPoint_BruteForce(benchmark::State& state) {
     return best;
   });
 }
-BENCHMARK(BM_ClosestPoint_BruteForce);
+BENCHMARK(BM_ClosestPoint_BruteForce)->Arg(0);  // cost independent of the points
 
 void BM_SignedDistance_WindingSign(benchmark::State& state) {
   const SignedDistance& sdf = *scene().sdf;
   run_queries(state, [&](const Vec3& p) { return sdf(p); });
 }
-BENCHMARK(BM_SignedDistance_WindingSign);
+BENCHMARK(BM_SignedDistance_WindingSign)->Arg(0)->Arg(1);
 
 void BM_SignedDistance_PseudoNormalSign(benchmark::State& state) {
   const SignedDistance& sdf = *scene().sdf_pseudo;
   run_queries(state, [&](const Vec3& p) { return sdf(p); });
 }
-BENCHMARK(BM_SignedDistance_PseudoNormalSign);
+BENCHMARK(BM_SignedDistance_PseudoNormalSign)->Arg(0)->Arg(1);
 
 // The batched call on all cores, per point (wall-clock rate).
 void BM_SignedDistance_BatchedAllCores(benchmark::State& state) {
@@ -160,11 +166,22 @@ void BM_SignedDistance_BatchedAllCores(benchmark::State& state) {
 }
 BENCHMARK(BM_SignedDistance_BatchedAllCores)->UseRealTime();
 
+// The same 4096 points one by one on one thread, wall-clock: the baseline of the batched call.
+void BM_SignedDistance_SerialLoop(benchmark::State& state) {
+  const SignedDistance& sdf = *scene().sdf;
+  const auto& points = scene().points;
+  for (auto _ : state)
+    for (const Vec3& p : points) benchmark::DoNotOptimize(sdf(p));
+  state.counters["queries_per_s"] =
+      benchmark::Counter(double(state.iterations() * points.size()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_SignedDistance_SerialLoop)->UseRealTime();
+
 void BM_SdfGrid_Value(benchmark::State& state) {
   const SdfGrid& grid = scene().grid;
   run_queries(state, [&](const Vec3& p) { return grid.value(p); });
 }
-BENCHMARK(BM_SdfGrid_Value);
+BENCHMARK(BM_SdfGrid_Value)->Arg(0)->Arg(1);
 
 void BM_SdfGrid_ValueAndGradient(benchmark::State& state) {
   const SdfGrid& grid = scene().grid;
@@ -174,19 +191,19 @@ void BM_SdfGrid_ValueAndGradient(benchmark::State& state) {
     return v + g.x();
   });
 }
-BENCHMARK(BM_SdfGrid_ValueAndGradient);
+BENCHMARK(BM_SdfGrid_ValueAndGradient)->Arg(0)->Arg(1);
 
 void BM_Winding_Fast(benchmark::State& state) {
   const WindingNumber& w = *scene().winding;
   run_queries(state, [&](const Vec3& p) { return w(p); });
 }
-BENCHMARK(BM_Winding_Fast);
+BENCHMARK(BM_Winding_Fast)->Arg(0)->Arg(1);
 
 void BM_Winding_Exact(benchmark::State& state) {
   const Mesh& m = scene().mesh;
   run_queries(state, [&](const Vec3& p) { return winding_number_exact(m, p); });
 }
-BENCHMARK(BM_Winding_Exact);
+BENCHMARK(BM_Winding_Exact)->Arg(0);
 
 }  // namespace
 

@@ -204,21 +204,26 @@ TEST(SdfGrid, GradientMatchesFiniteDifferencesInsideAndOutside) {
   }
 }
 
+// Interpolating the gradient of a field whose level sets have curvature 1 / d errs by about
+// pitch / d; the value errs by a fraction of the pitch (most near the kink at the centre).
 TEST(SdfGrid, SphereGradientIsRadialUnitAndErrorBelowPitch) {
   const SphereGrid& s = sphere_grid();
   std::mt19937 rng(27);
-  double worst_error = 0;
-  for (int i = 0; i < 1000; ++i) {
+  double worst_error = 0, worst_error_away = 0;
+  for (int i = 0; i < 2000; ++i) {
     const Vec3 p = random_point(rng, s.c - Vec3::Constant(1.3 * s.r), s.c + Vec3::Constant(1.3 * s.r));
-    if ((p - s.c).norm() < 3 * s.pitch) continue;  // the SDF has a kink at the centre
     Vec3 grad;
     const double v = s.grid.value_and_gradient(p, &grad);
-    worst_error = std::max(worst_error, std::abs(v - s.sdf(p)));
-    const Vec3 radial = (p - s.c).normalized();
-    EXPECT_NEAR(grad.norm(), 1.0, 0.1);
-    EXPECT_GT(grad.normalized().dot(radial), std::cos(0.15)) << p.transpose();
+    const double d = (p - s.c).norm(), error = std::abs(v - s.sdf(p));
+    worst_error = std::max(worst_error, error);
+    if (d < 2 * s.pitch) continue;
+    if (d > 4 * s.pitch) worst_error_away = std::max(worst_error_away, error);
+    const double tolerance = s.pitch / d + 0.02;
+    EXPECT_NEAR(grad.norm(), 1.0, tolerance) << p.transpose();
+    EXPECT_LT(std::acos(std::min(1.0, grad.normalized().dot((p - s.c) / d))), tolerance) << p.transpose();
   }
-  EXPECT_LT(worst_error, 0.5 * s.pitch);
+  EXPECT_LT(worst_error, s.pitch);
+  EXPECT_LT(worst_error_away, 0.1 * s.pitch);
 }
 
 TEST(SdfGrid, OutsideTheGridAddsTheDistanceToTheBox) {

@@ -116,7 +116,7 @@ TEST(Palette, DeterministicDistinctAndWrapping) {
     const Color c = palette_color(i);
     seen.insert({to_byte(c[0]), to_byte(c[1]), to_byte(c[2])});
     EXPECT_EQ(palette_color(i + kPaletteSize), c);
-    for (int j = 0; j < i; ++j) EXPECT_GT((palette_color(j) - c).norm(), 0.15f) << i << " vs " << j;
+    for (int j = 0; j < i; ++j) EXPECT_GT((palette_color(j) - c).norm(), 0.17f) << i << " vs " << j;
     EXPECT_GT((palette_color(-1) - c).norm(), 0.1f);
   }
   EXPECT_EQ(int(seen.size()), kPaletteSize);

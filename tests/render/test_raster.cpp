@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cstring>
 #include <cmath>
 #include <numbers>
 #include <random>
@@ -100,7 +101,9 @@ TEST(RenderMask, BoxFaceOnFillsExactPixelRectangle) {
     for (int u = 0; u < 200; ++u) {
       const bool expected = u >= 60 && u < 140 && v >= 80 && v < 130;
       ASSERT_EQ(mask.pixel(u, v)[0] == 255, expected) << u << "," << v;
-      if (expected) ASSERT_FLOAT_EQ(depth.at(u, v), 1.0f);
+      if (expected) {
+        ASSERT_FLOAT_EQ(depth.at(u, v), 1.0f);
+      }
     }
 }
 
@@ -388,8 +391,11 @@ TEST(Render, ScalarsGoThroughTheColormap) {
   }
   o.scalar_min = 0, o.scalar_max = 40;  // explicit range
   const Image img2 = render(scene, cam, opt);
-  const Color want = colormap(Colormap::Hot, 20.0 / 40);
-  for (int k = 0; k < 3; ++k) EXPECT_NEAR(img2.pixel(50, 50)[k], 255 * want[k], 1.5);
+  for (int u : {5, 50, 94}) {
+    const double value = 20 + 10 * (u + 0.5 - 50) / 50;
+    const Color want = colormap(Colormap::Hot, value / 40);
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(img2.pixel(u, 50)[k], 255 * want[k], 1.5) << "u " << u;
+  }
 }
 
 TEST(Render, AntialiasingChangesEdgePixelsOnly) {

@@ -1,6 +1,9 @@
 // Multi-view tiles, captions, and a real YCB scan rendered end to end.
 #include <gtest/gtest.h>
 
+#include <cstring>
+
+#include "oakink/core/errors.hpp"
 #include "oakink/geom/io.hpp"
 #include "oakink/render/render.hpp"
 #include "scenes.hpp"

@@ -255,7 +255,7 @@ int Bvh::build(int begin, int end, int depth, const std::vector<Vec3>& centroids
     nodes_[node].count = n;
     return node;
   };
-  if (n <= 2) return make_leaf();
+  if (n <= 4) return make_leaf();
 
   // Binned SAH (Wald 2007): cost = 1 (traversal) + sum over children of area ratio * count.
   int best_axis = -1, best_bin = -1;

@@ -24,7 +24,7 @@ struct RayHit {
 
 // Closest point on triangle (a, b, c) to p (Ericson, Real-Time Collision Detection 5.1.5).
 // Degenerate triangles (collinear or coincident corners) are handled as their edges; a weight
-// is exactly 0 when the point lies on the opposite edge, exactly 1 at a corner.
+// is exactly 0 when the point lies on the opposite edge, exactly 1 at a corner. face is 0.
 ClosestPoint closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c);
 
 // Immutable after construction; queries are thread-safe. Keeps a copy of V and F.

@@ -133,7 +133,8 @@ SurfaceSamples sample_poisson_disk(const Mesh& mesh, int count, std::uint64_t se
     for (int j : found) {
       if (j == i) continue;
       const double d = std::max(d_min, (candidates.points.row(i) - candidates.points.row(j)).norm());
-      const double w = std::pow(1 - d / d_max, 8);
+      double w = 1 - d / d_max;
+      w *= w, w *= w, w *= w;  // ^8
       neighbours.push_back(j);
       pair_weight.push_back(w);
       weight[i] += w;

@@ -57,11 +57,14 @@ void parallel_for(std::size_t n, std::size_t grain, Fn&& fn) {
 // with n the face normal, the sum of the two face normals of an edge, or the angle-weighted
 // sum of the face normals around a vertex, is exact for a closed, oriented manifold.
 struct SignedDistance::Impl {
-  Impl(const Mesh& mesh, SignMethod m) : bvh(mesh), method(m) {
+  Impl(const Mesh& mesh, SignMethod m) : method(m) {
     if (method == SignMethod::WindingNumber) {
       winding.emplace(mesh);
+      bvh = &winding->bvh();  // one tree for both the distance and the sign
       return;
     }
+    own_bvh.emplace(mesh);
+    bvh = &*own_bvh;
     const int nf = mesh.num_faces();
     face_normal.resize(nf);
     edge_normal.resize(std::size_t(3) * nf);
@@ -86,17 +89,18 @@ struct SignedDistance::Impl {
           const double angle = std::acos(std::clamp(e1.dot(e2) / (l1 * l2), -1.0, 1.0));
           vertex_normal[mesh.F(f, k)] += angle * n;
         }
-        edge_sum[edge_key(mesh.F(f, k), mesh.F(f, (k + 1) % 3))] += n;
+        // try_emplace with an explicit zero: Eigen vectors are not zero-initialised.
+        edge_sum.try_emplace(edge_key(mesh.F(f, k), mesh.F(f, (k + 1) % 3)), Vec3::Zero()).first->second += n;
       }
     }
     for (int f = 0; f < nf; ++f)
       for (int k = 0; k < 3; ++k)
-        edge_normal[std::size_t(3) * f + k] = edge_sum[edge_key(mesh.F(f, k), mesh.F(f, (k + 1) % 3))];
+        edge_normal[std::size_t(3) * f + k] = edge_sum.at(edge_key(mesh.F(f, k), mesh.F(f, (k + 1) % 3)));
   }
 
   // Pseudo-normal of the feature of face f that holds the point with weights bary.
   Vec3 pseudo_normal(int f, const Vec3& bary) const {
-    const MatX3i& F = bvh.faces();
+    const MatX3i& F = bvh->faces();
     const int zeros = int(bary[0] == 0) + int(bary[1] == 0) + int(bary[2] == 0);
     if (zeros >= 2) {
       int k;
@@ -111,7 +115,7 @@ struct SignedDistance::Impl {
   }
 
   double query(const Vec3& p, ClosestPoint* closest) const {
-    ClosestPoint cp = bvh.closest_point(p);
+    ClosestPoint cp = bvh->closest_point(p);
     double d = cp.distance;
     if (d > 0) {
       bool inside;
@@ -125,9 +129,10 @@ struct SignedDistance::Impl {
     return d;
   }
 
-  Bvh bvh;
   SignMethod method;
   std::optional<WindingNumber> winding;
+  std::optional<Bvh> own_bvh;  // for SignMethod::PseudoNormal
+  const Bvh* bvh = nullptr;    // winding->bvh() or own_bvh
   std::vector<Vec3> face_normal;    // #F unit normals
   std::vector<Vec3> edge_normal;    // 3 per face: edge F(f, k) -> F(f, k + 1)
   std::vector<Vec3> vertex_normal;  // #V angle-weighted sums
@@ -153,7 +158,7 @@ Eigen::VectorXd SignedDistance::operator()(const MatX3d& points) const {
   return out;
 }
 
-const Bvh& SignedDistance::bvh() const { return impl_->bvh; }
+const Bvh& SignedDistance::bvh() const { return *impl_->bvh; }
 
 Eigen::VectorXd signed_distance(const Mesh& mesh, const MatX3d& points, SignMethod method) {
   return SignedDistance(mesh, method)(points);

@@ -24,10 +24,11 @@ class SignedDistance {
   ~SignedDistance();
   SignedDistance(SignedDistance&&) noexcept;
   SignedDistance& operator=(SignedDistance&&) noexcept;
+  // Signed distance at p (m).
   double operator()(const Vec3& p) const;
-  // Signed distance and the closest surface point.
+  // Signed distance and, when closest is not null, the closest surface point.
   double query(const Vec3& p, ClosestPoint* closest) const;
-  // #P values for #P by 3 points, using all cores.
+  // #P signed distances (m) for #P by 3 points, using all cores (std::thread).
   Eigen::VectorXd operator()(const MatX3d& points) const;
   const Bvh& bvh() const;
 

@@ -54,7 +54,7 @@ int edge_side(const Eigen::Vector2d& u, const Eigen::Vector2d& v, const Eigen::V
   const double e = (b.x() - a.x()) * (p.y() - a.y()) - (b.y() - a.y()) * (p.x() - a.x());
   int s;
   if (e != 0) s = e > 0 ? 1 : -1;
-  else if (b.y() != a.y()) s = 1;  // d e / d eps = -(b.y - a.y)
+  else if (b.y() != a.y()) s = b.y() > a.y() ? -1 : 1;  // d e / d eps = -(b.y - a.y)
   else if (b.x() != a.x()) s = b.x() > a.x() ? 1 : -1;  // d e / d eps^2 = b.x - a.x
   else s = 0;
   *value = forward ? e : -e;

@@ -168,4 +168,6 @@ WindingNumber& WindingNumber::operator=(WindingNumber&&) noexcept = default;
 
 double WindingNumber::operator()(const Vec3& p) const { return impl_->evaluate(p); }
 
+const Bvh& WindingNumber::bvh() const { return impl_->bvh; }
+
 }  // namespace oakink::geom

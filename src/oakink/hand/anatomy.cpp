@@ -224,12 +224,13 @@ Pose48 Anatomy::fist_pose() const {
     a.segment<3>(3 * (joint - 1)) = Eigen::Vector3d(twist, spread, bend) * kDeg;
   };
   for (int f : {1, 4, 7, 10}) {
-    set(f, 0, 0, 82);
+    set(f, 0, 0, 85);
     set(f + 1, 0, 0, 88);
-    set(f + 2, 0, 0, 60);
+    set(f + 2, 0, 0, 72);
   }
-  set(13, 25, 10, 40);
-  set(14, 0, -5, 55);
+  // The thumb pronates and adducts at the CMC and folds over the middle phalanges.
+  set(13, -30, -12, 42);
+  set(14, 0, 0, 60);
   set(15, 0, 0, 50);
   return pose_from_angles(a);
 }

@@ -25,7 +25,10 @@ constexpr uint32_t kRootParentInFile = 4294967295u;      // MANO's kintree_table
 std::string shape_str(const std::vector<int64_t>& s) {
   if (s.empty()) return "scalar";
   std::string out;
-  for (size_t k = 0; k < s.size(); ++k) out += (k ? "x" : "") + std::to_string(s[k]);
+  for (size_t k = 0; k < s.size(); ++k) {
+    if (k) out += 'x';
+    out += std::to_string(s[k]);
+  }
   return out;
 }
 
@@ -242,7 +245,10 @@ class ManoReader {
     for (size_t k = 0; ok && k < actual.size(); ++k) ok = expected[k] < 0 || expected[k] == actual[k];
     if (!ok) {
       std::string e;
-      for (size_t k = 0; k < expected.size(); ++k) e += (k ? "x" : "") + (expected[k] < 0 ? std::string("N") : std::to_string(expected[k]));
+      for (size_t k = 0; k < expected.size(); ++k) {
+        if (k) e += 'x';
+        e += expected[k] < 0 ? std::string("N") : std::to_string(expected[k]);
+      }
       bad(key, "has shape " + shape_str(actual) + ", expected " + e);
     }
   }

@@ -102,25 +102,23 @@ void append_utf8(std::string& out, uint32_t cp) {
   }
 }
 
-// Decodes UTF-8 into code points; false on malformed input.
-bool decode_utf8(std::string_view s, std::vector<uint32_t>& out) {
-  for (size_t i = 0; i < s.size();) {
+// Decodes UTF-8 text whose code points are all below 256 into those bytes (latin-1);
+// false on malformed UTF-8 or a larger code point.
+bool latin1_from_utf8(std::string_view s, std::string& out) {
+  out.clear();
+  out.reserve(s.size());
+  for (size_t i = 0; i < s.size(); ++i) {
     const uint8_t c = uint8_t(s[i]);
-    size_t n;
-    uint32_t cp;
-    if (c < 0x80) { n = 0; cp = c; }
-    else if ((c >> 5) == 6) { n = 1; cp = c & 0x1F; }
-    else if ((c >> 4) == 14) { n = 2; cp = c & 0x0F; }
-    else if ((c >> 3) == 30) { n = 3; cp = c & 0x07; }
-    else return false;
-    if (i + n >= s.size() && n > 0) return false;
-    for (size_t k = 1; k <= n; ++k) {
-      const uint8_t d = uint8_t(s[i + k]);
-      if ((d >> 6) != 2) return false;
-      cp = (cp << 6) | (d & 0x3F);
+    if (c < 0x80) {
+      out.push_back(char(c));
+    } else if ((c >> 5) == 6 && i + 1 < s.size() && (uint8_t(s[i + 1]) >> 6) == 2) {
+      const uint32_t cp = (uint32_t(c & 0x1F) << 6) | (uint8_t(s[i + 1]) & 0x3F);
+      if (cp < 0x80 || cp > 0xFF) return false;  // overlong, or outside latin-1
+      out.push_back(char(cp));
+      ++i;
+    } else {
+      return false;
     }
-    out.push_back(cp);
-    i += n + 1;
   }
   return true;
 }
@@ -167,7 +165,10 @@ int64_t NdArray::size() const {
 std::string NdArray::shape_str() const {
   if (shape.empty()) return "scalar";
   std::string s;
-  for (size_t k = 0; k < shape.size(); ++k) s += (k ? "x" : "") + std::to_string(shape[k]);
+  for (size_t k = 0; k < shape.size(); ++k) {
+    if (k) s += 'x';
+    s += std::to_string(shape[k]);
+  }
   return s;
 }
 
@@ -685,14 +686,8 @@ class Parser {
         std::transform(enc.begin(), enc.end(), enc.begin(), [](char c) { return char(std::tolower(uint8_t(c))); });
         if (enc != "latin1" && enc != "latin-1" && enc != "iso-8859-1" && enc != "iso8859-1" && enc != "l1")
           fail("_codecs.encode with encoding '" + a[1]->s.substr(0, 20) + "' is not supported");
-        std::vector<uint32_t> cps;
-        charge(a[0]->s.size() * sizeof(uint32_t));
-        if (!decode_utf8(a[0]->s, cps)) fail("_codecs.encode of malformed UTF-8 text");
-        std::string out(cps.size(), '\0');
-        for (size_t k = 0; k < cps.size(); ++k) {
-          if (cps[k] > 0xFF) fail("_codecs.encode of text outside latin-1");
-          out[k] = char(cps[k]);
-        }
+        std::string out;
+        if (!latin1_from_utf8(a[0]->s, out)) fail("_codecs.encode of text that is not valid latin-1 UTF-8");
         return make_string(Kind::Bytes, out);
       }
       case GlobalId::Reconstructor: {

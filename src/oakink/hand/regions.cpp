@@ -1,5 +1,6 @@
 #include "oakink/hand/regions.hpp"
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>

@@ -111,7 +111,7 @@ geom::Mesh close_holes_fan(const geom::Mesh& mesh) {
       out.F.row(f++) << v, u, c;
       normal += (mesh.vertex(u) - mesh.vertex(v)).cross(centroid - mesh.vertex(v));
     }
-    if (has_n) out.N.row(c) = normal.norm() > 0 ? (normal.normalized()).transpose() : normal.transpose();
+    if (has_n) out.N.row(c) = (normal.norm() > 0 ? geom::Vec3(normal.normalized()) : normal).transpose();
     if (has_c) out.colors.row(c) = (color / double(n)).transpose();
   }
   out.F.conservativeResize(f, 3);

@@ -4,12 +4,14 @@
 #include <array>
 #include <chrono>
 #include <climits>
+#include <cstdint>
+#include <limits>
 #include <cmath>
 #include <cstdio>
 #include <numeric>
+#include <unordered_map>
 
 #include "oakink/core/errors.hpp"
-#include "oakink/geom/bvh.hpp"
 #include "oakink/geom/voxelize.hpp"
 #include "oakink/metrics/convex_hull.hpp"
 
@@ -22,7 +24,7 @@ using Voxel = std::array<int, 3>;
 struct Part {
   std::vector<Voxel> voxels;
   std::array<int, 3> lo{}, hi{};  // inclusive voxel bounds
-  double concavity = 0;           // voxel units (voxel volume = 1)
+  double concavity = 0;           // m^3: hull volume minus solid volume
   bool final = false;
 };
 
@@ -54,19 +56,6 @@ void for_each_row_end(const Part& p, Emit&& emit) {
       emit(lo[r], hi[r], y + p.lo[1], z + p.lo[2]);
     }
 }
-
-// Volume (voxel units) of the hull of the part's voxel centres.
-double centre_hull_volume(const Part& p) {
-  std::vector<double> pts;
-  for_each_row_end(p, [&](int x0, int x1, int y, int z) {
-    pts.insert(pts.end(), {double(x0), double(y), double(z)});
-    if (x1 != x0) pts.insert(pts.end(), {double(x1), double(y), double(z)});
-  });
-  geom::MatX3d P = Eigen::Map<geom::MatX3d>(pts.data(), Eigen::Index(pts.size() / 3), 3);
-  return convex_hull_summary(P).volume_m3;
-}
-
-double concavity_of(const Part& p) { return centre_hull_volume(p) - double(p.voxels.size()); }
 
 // Corners of the part's voxel cubes that can be vertices of their hull (voxel units).
 geom::MatX3d corner_candidates(const Part& p) {
@@ -111,6 +100,8 @@ struct Cut {
 // hull is built incrementally slab by slab from the exact 2-D hulls of the slabs' cross
 // sections, so a sweep over all planes of an axis costs two hulls per plane of a few hundred
 // points.
+constexpr int kMaxPlanes = 16;
+
 Cut best_cut(const Part& p) {
   Cut best;
   const double n = double(p.voxels.size());
@@ -148,26 +139,29 @@ Cut best_cut(const Part& p) {
           slab_pts[s].insert(slab_pts[s].end(), xyz, xyz + 3);
         }
     }
-    auto sweep = [&](int first, int step, std::vector<double>& volume) {
-      geom::MatX3d acc(0, 3);
+    // Candidate planes: after slab s for s in `cut_after` (at most kMaxPlanes per axis, evenly
+    // spaced, like V-HACD's plane downsampling). A sweep computes hulls only where a volume is
+    // needed, or when the points gathered since the last hull grow large.
+    const int stride = (na - 1 + kMaxPlanes - 1) / kMaxPlanes;
+    std::vector<char> need_left(na, 0), need_right(na, 0);
+    for (int c = stride - 1; c + 1 < na; c += stride) need_left[c] = need_right[c + 1] = 1;
+    auto sweep = [&](int first, int step, const std::vector<char>& need, std::vector<double>& volume) {
+      std::vector<double> acc;
       for (int s = first; s >= 0 && s < na; s += step) {
-        const auto& sp = slab_pts[s];
-        geom::MatX3d pts(acc.rows() + Eigen::Index(sp.size() / 3), 3);
-        pts.topRows(acc.rows()) = acc;
-        pts.bottomRows(Eigen::Index(sp.size() / 3)) =
-            Eigen::Map<const geom::MatX3d>(sp.data(), Eigen::Index(sp.size() / 3), 3);
-        auto h = convex_hull_summary(pts);
-        acc = std::move(h.vertices);
+        acc.insert(acc.end(), slab_pts[s].begin(), slab_pts[s].end());
+        if (!need[s] && acc.size() < 3 * 4096) continue;
+        auto h = convex_hull_summary(Eigen::Map<const geom::MatX3d>(acc.data(), Eigen::Index(acc.size() / 3), 3));
+        acc.assign(h.vertices.data(), h.vertices.data() + h.vertices.size());
         volume[s] = h.volume_m3;
       }
     };
     std::vector<double> left(na, 0), right(na, 0);
-    sweep(0, 1, left);
-    sweep(na - 1, -1, right);
+    sweep(0, 1, need_left, left);
+    sweep(na - 1, -1, need_right, right);
     int count_left = 0;
     for (int s = 0; s + 1 < na; ++s) {
       count_left += slab_count[s];
-      if (count_left == 0 || count_left == int(n)) continue;
+      if (!need_left[s] || count_left == 0 || count_left == int(n)) continue;
       // A tiny balance term breaks ties towards cuts near the middle.
       const double cost = left[s] + right[s + 1] + 1e-6 * std::abs(2.0 * count_left - n);
       if (cost < best.cost) best = {a, s + p.lo[a], cost};
@@ -253,10 +247,116 @@ geom::MatX3d limit_vertices(const geom::MatX3d& hull_vertices, int max_vertices)
   return out;
 }
 
+// The voxelised object with, per voxel, the object's surface vertices nearest to it.
 struct Solid {
   geom::VoxelGrid grid;
   std::vector<Voxel> voxels;
+  geom::MatX3d V;                       // the object's vertices
+  std::vector<int> vertex_start;        // CSR over voxel linear index -> vertex ids
+  std::vector<int> vertex_ids;
+
+  std::size_t index(int i, int j, int k) const {
+    return std::size_t(i) + std::size_t(grid.nx) * (std::size_t(j) + std::size_t(grid.ny) * k);
+  }
+  bool solid(int i, int j, int k) const {
+    return i >= 0 && j >= 0 && k >= 0 && i < grid.nx && j < grid.ny && k < grid.nz && grid.occupied[index(i, j, k)];
+  }
+  geom::Vec3 centre(const Voxel& v) const { return grid.origin + grid.pitch * geom::Vec3(v[0], v[1], v[2]); }
+
+  // Points whose hull is the part: the object's vertices assigned to its voxels and, where the
+  // solid is at least two voxels thick, the corners of its voxels all of whose eight voxels
+  // are solid (they lie inside the object and span the faces cut through it). Only the two
+  // ends of each x-row of such corners can be hull vertices. With `labels` (part id per voxel)
+  // also the centres of the voxel faces shared with other parts, which close the cut faces
+  // of thin walls up to half a voxel from the surface.
+  geom::MatX3d part_points(const Part& p, const std::vector<int>* labels = nullptr, int label = -1) const {
+    std::vector<double> pts;
+    if (labels)
+      for (const auto& v : p.voxels)
+        for (int c = 0; c < 3; ++c)
+          for (int d : {-1, 1}) {
+            Voxel w = v;
+            w[c] += d;
+            if (!solid(w[0], w[1], w[2]) || (*labels)[index(w[0], w[1], w[2])] == label) continue;
+            geom::Vec3 q = centre(v);
+            q[c] += 0.5 * d * grid.pitch;
+            pts.insert(pts.end(), {q.x(), q.y(), q.z()});
+          }
+    for (const auto& v : p.voxels) {
+      const std::size_t idx = index(v[0], v[1], v[2]);
+      for (int t = vertex_start[idx]; t < vertex_start[idx + 1]; ++t) {
+        const int id = vertex_ids[t];
+        pts.insert(pts.end(), {V(id, 0), V(id, 1), V(id, 2)});
+      }
+    }
+    const int ny = p.hi[1] - p.lo[1] + 2, nz = p.hi[2] - p.lo[2] + 2;
+    std::vector<int> lo(std::size_t(ny) * nz, INT_MAX), hi(std::size_t(ny) * nz, INT_MIN);
+    for (const auto& v : p.voxels)
+      for (int c = 0; c < 8; ++c) {
+        const int cx = v[0] + (c & 1), cy = v[1] + ((c >> 1) & 1), cz = v[2] + ((c >> 2) & 1);
+        bool deep = true;
+        for (int n = 0; n < 8 && deep; ++n) deep = solid(cx - (n & 1), cy - ((n >> 1) & 1), cz - ((n >> 2) & 1));
+        if (!deep) continue;
+        const std::size_t r = std::size_t(cy - p.lo[1]) + std::size_t(ny) * (cz - p.lo[2]);
+        lo[r] = std::min(lo[r], cx);
+        hi[r] = std::max(hi[r], cx);
+      }
+    for (int z = 0; z < nz; ++z)
+      for (int y = 0; y < ny; ++y) {
+        const std::size_t r = std::size_t(y) + std::size_t(ny) * z;
+        if (lo[r] == INT_MAX) continue;
+        for (int cx : {lo[r], hi[r]}) {
+          const geom::Vec3 q = grid.origin + grid.pitch * geom::Vec3(cx - 0.5, y + p.lo[1] - 0.5, z + p.lo[2] - 0.5);
+          pts.insert(pts.end(), {q.x(), q.y(), q.z()});
+        }
+      }
+    return Eigen::Map<geom::MatX3d>(pts.data(), Eigen::Index(pts.size() / 3), 3);
+  }
+
+  // Hull of the part; falls back to the hull of its voxel cubes when the points span nothing.
+  HullSummary part_hull(const Part& p, const std::vector<int>* labels = nullptr, int label = -1) const {
+    HullSummary h = convex_hull_summary(part_points(p, labels, label));
+    if (h.volume_m3 > 0) return h;
+    geom::MatX3d world = (corner_candidates(p) * grid.pitch).rowwise() + grid.origin.transpose();
+    return convex_hull_summary(world);
+  }
+  double concavity(const Part& p) const {
+    return part_hull(p).volume_m3 - double(p.voxels.size()) * std::pow(grid.pitch, 3);
+  }
 };
+
+// The object's vertices, thinned when there are many (Bullet's hull costs microseconds a
+// point): one per cell of a grid and per dominant normal direction (so the two sides of a thin
+// wall both stay), the one farthest from the cell's centre (corners and rims survive). The hull of samples a pitch or two apart deviates
+// from the surface's by a fraction of a millimetre on smooth objects.
+constexpr Eigen::Index kMaxSurfacePoints = 8192;
+
+geom::MatX3d surface_samples(const geom::Mesh& mesh, const geom::VoxelGrid& g) {
+  const geom::MatX3d& V = mesh.V;
+  if (V.rows() <= kMaxSurfacePoints) return V;
+  const geom::MatX3d N = geom::vertex_normals(mesh);
+  const double cell = g.pitch * std::max(1.0, std::sqrt(double(V.rows()) / double(kMaxSurfacePoints)));
+  const geom::Vec3 lo = V.colwise().minCoeff().transpose();
+  std::unordered_map<std::uint64_t, std::pair<Eigen::Index, double>> best;
+  for (Eigen::Index v = 0; v < V.rows(); ++v) {
+    const geom::Vec3 q = (V.row(v).transpose() - lo) / cell;
+    const auto i = std::uint64_t(q.x()), j = std::uint64_t(q.y()), k = std::uint64_t(q.z());
+    Eigen::Index axis = 0;
+    N.row(v).cwiseAbs().maxCoeff(&axis);
+    const std::uint64_t side = std::uint64_t(2 * axis + (N(v, axis) < 0));
+    const std::uint64_t key = (i & 0xFFFFF) | ((j & 0xFFFFF) << 20) | ((k & 0xFFFFF) << 40) | (side << 60);
+    const double d = (q - geom::Vec3(double(i) + 0.5, double(j) + 0.5, double(k) + 0.5)).squaredNorm();
+    auto [it, fresh] = best.try_emplace(key, v, d);
+    if (!fresh && (d > it->second.second || (d == it->second.second && v < it->second.first))) it->second = {v, d};
+  }
+  std::vector<Eigen::Index> keep;
+  keep.reserve(best.size());
+  for (const auto& kv : best) keep.push_back(kv.second.first);
+  std::sort(keep.begin(), keep.end());  // deterministic order, whatever the hash map's
+  geom::MatX3d out(Eigen::Index(keep.size()), 3);
+  for (std::size_t i = 0; i < keep.size(); ++i) out.row(Eigen::Index(i)) = V.row(keep[i]);
+  return out;
+}
 
 Solid voxelise(const geom::Mesh& closed_object, const ConvexDecompositionOptions& options) {
   require(!closed_object.empty(), "convex_decomposition: the object mesh has no faces.");
@@ -265,49 +365,56 @@ Solid voxelise(const geom::Mesh& closed_object, const ConvexDecompositionOptions
   Solid s;
   s.grid = geom::voxelize_solid_resolution(closed_object, options.resolution);
   const auto& g = s.grid;
+  s.V = surface_samples(closed_object, g);
   for (int k = 0; k < g.nz; ++k)
     for (int j = 0; j < g.ny; ++j)
       for (int i = 0; i < g.nx; ++i)
-        if (g.occupied[std::size_t(i) + std::size_t(g.nx) * (std::size_t(j) + std::size_t(g.ny) * k)])
-          s.voxels.push_back({i, j, k});
+        if (g.occupied[s.index(i, j, k)]) s.voxels.push_back({i, j, k});
   if (s.voxels.empty())
     throw InvalidInputError("convex_decomposition: the object encloses no voxel centre at resolution " +
                             std::to_string(options.resolution) + "; is it closed?");
+  // Each surface vertex goes to the nearest solid voxel centre among the 5 x 5 x 5 voxels
+  // around it (vertices of features thinner than that stay unassigned).
+  std::vector<std::size_t> owner(std::size_t(s.V.rows()), SIZE_MAX);
+  std::vector<int> count(g.occupied.size() + 1, 0);
+  for (Eigen::Index v = 0; v < s.V.rows(); ++v) {
+    const geom::Vec3 q = (s.V.row(v).transpose() - g.origin) / g.pitch;
+    const int i0 = int(std::lround(q.x())), j0 = int(std::lround(q.y())), k0 = int(std::lround(q.z()));
+    double best = std::numeric_limits<double>::infinity();
+    for (int dk = -2; dk <= 2; ++dk)
+      for (int dj = -2; dj <= 2; ++dj)
+        for (int di = -2; di <= 2; ++di) {
+          const int i = i0 + di, j = j0 + dj, k = k0 + dk;
+          if (!s.solid(i, j, k)) continue;
+          const double d = (q - geom::Vec3(i, j, k)).squaredNorm();
+          if (d < best) {
+            best = d;
+            owner[v] = s.index(i, j, k);
+          }
+        }
+    if (owner[v] != SIZE_MAX) ++count[owner[v] + 1];
+  }
+  s.vertex_start.resize(count.size());
+  std::partial_sum(count.begin(), count.end(), s.vertex_start.begin());
+  s.vertex_ids.resize(std::size_t(s.vertex_start.back()));
+  std::vector<int> fill(s.vertex_start.begin(), s.vertex_start.end() - 1);
+  for (Eigen::Index v = 0; v < s.V.rows(); ++v)
+    if (owner[v] != SIZE_MAX) s.vertex_ids[std::size_t(fill[owner[v]]++)] = int(v);
   return s;
 }
 
 void mass_properties(const Solid& s, ConvexDecomposition& out) {
-  const auto& g = s.grid;
   geom::Vec3 sum = geom::Vec3::Zero();
-  for (const auto& v : s.voxels) sum += g.origin + g.pitch * geom::Vec3(v[0], v[1], v[2]);
+  for (const auto& v : s.voxels) sum += s.centre(v);
   const double n = double(s.voxels.size());
   out.center_of_mass = sum / n;
   Eigen::Matrix3d I = Eigen::Matrix3d::Zero();
   for (const auto& v : s.voxels) {
-    const geom::Vec3 r = g.origin + g.pitch * geom::Vec3(v[0], v[1], v[2]) - out.center_of_mass;
+    const geom::Vec3 r = s.centre(v) - out.center_of_mass;
     I += r.squaredNorm() * Eigen::Matrix3d::Identity() - r * r.transpose();
   }
   // Each voxel is a cube of side `pitch`, not a point: its own inertia is pitch^2 / 6 per kg.
-  out.inertia_per_kg = I / n + (g.pitch * g.pitch / 6.0) * Eigen::Matrix3d::Identity();
-}
-
-// World-space convex mesh of a part: hull of its voxel cubes, snapped and simplified.
-geom::Mesh part_mesh(const Part& p, const geom::VoxelGrid& g, const geom::Bvh* surface, int max_vertices) {
-  geom::MatX3d corners = corner_candidates(p);
-  geom::MatX3d world = (corners * g.pitch).rowwise() + g.origin.transpose();
-  geom::MatX3d hull = convex_hull_summary(world).vertices;
-  if (surface) {
-    geom::MatX3d snapped = hull;
-    for (Eigen::Index i = 0; i < hull.rows(); ++i) {
-      const auto cp = surface->closest_point(hull.row(i).transpose(), g.pitch);
-      if (cp.face >= 0) snapped.row(i) = cp.point.transpose();
-    }
-    auto s = convex_hull_summary(snapped);
-    if (s.volume_m3 > 0) hull = std::move(s.vertices);
-  }
-  geom::Mesh m = convex_hull(limit_vertices(hull, max_vertices));
-  if (m.empty()) m = convex_hull(world);
-  return m;
+  out.inertia_per_kg = I / n + (s.grid.pitch * s.grid.pitch / 6.0) * Eigen::Matrix3d::Identity();
 }
 
 double parts_volume(const std::vector<geom::Mesh>& parts) {
@@ -344,11 +451,12 @@ ConvexDecomposition convex_decomposition(const geom::Mesh& closed_object, const 
   require(options.max_parts >= 1, "convex_decomposition: max_parts must be at least 1.");
   const Solid solid = voxelise(closed_object, options);
   const double n_total = double(solid.voxels.size());
-  const double tolerance = options.concavity_tolerance * n_total;
+  const double voxel_m3 = std::pow(solid.grid.pitch, 3);
+  const double tolerance = options.concavity_tolerance * n_total * voxel_m3;
 
   std::vector<Part> parts = components(solid.voxels);
   limit_parts(parts, options.max_parts);
-  for (auto& p : parts) p.concavity = concavity_of(p);
+  for (auto& p : parts) p.concavity = solid.concavity(p);
 
   ConvexDecomposition out;
   auto& rep = out.report;
@@ -380,16 +488,21 @@ ConvexDecomposition convex_decomposition(const geom::Mesh& closed_object, const 
       continue;
     }
     ++rep.cuts;
-    for (auto& piece : pieces) piece.concavity = concavity_of(piece);
+    for (auto& piece : pieces) piece.concavity = solid.concavity(piece);
     parts[worst] = std::move(pieces[0]);
     for (std::size_t i = 1; i < pieces.size(); ++i) parts.push_back(std::move(pieces[i]));
   }
 
-  const geom::Bvh surface(closed_object);
-  const double voxel_m3 = std::pow(solid.grid.pitch, 3);
-  for (const auto& p : parts) {
-    out.parts.push_back(part_mesh(p, solid.grid, options.shrinkwrap ? &surface : nullptr, options.max_hull_vertices));
-    rep.max_concavity_m3 = std::max(rep.max_concavity_m3, p.concavity * voxel_m3);
+  std::vector<int> labels(solid.grid.occupied.size(), -1);
+  for (int i = 0; i < int(parts.size()); ++i)
+    for (const auto& v : parts[i].voxels) labels[solid.index(v[0], v[1], v[2])] = i;
+  for (int i = 0; i < int(parts.size()); ++i) {
+    const auto& p = parts[i];
+    const geom::MatX3d hull = solid.part_hull(p, &labels, i).vertices;
+    geom::Mesh m = convex_hull(limit_vertices(hull, options.max_hull_vertices));
+    if (m.empty()) m = convex_hull(hull);
+    out.parts.push_back(std::move(m));
+    rep.max_concavity_m3 = std::max(rep.max_concavity_m3, p.concavity);
   }
   mass_properties(solid, out);
   rep.parts = int(out.parts.size());
@@ -397,7 +510,7 @@ ConvexDecomposition convex_decomposition(const geom::Mesh& closed_object, const 
   rep.pitch_m = solid.grid.pitch;
   rep.object_volume_m3 = n_total * voxel_m3;
   rep.parts_volume_m3 = parts_volume(out.parts);
-  rep.single_hull_volume_m3 = convex_hull_summary(closed_object.V).volume_m3;
+  rep.single_hull_volume_m3 = convex_hull_summary(solid.V).volume_m3;
   rep.time_ms = elapsed_ms(t0);
   return out;
 }
@@ -406,7 +519,7 @@ ConvexDecomposition single_convex_hull(const geom::Mesh& closed_object, const Co
   const auto t0 = std::chrono::steady_clock::now();
   const Solid solid = voxelise(closed_object, options);
   ConvexDecomposition out;
-  const auto hull = convex_hull_summary(closed_object.V);
+  const auto hull = convex_hull_summary(solid.V);
   out.parts.push_back(convex_hull(limit_vertices(hull.vertices, options.max_hull_vertices)));
   mass_properties(solid, out);
   auto& rep = out.report;

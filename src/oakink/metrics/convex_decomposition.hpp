@@ -2,9 +2,11 @@
 // Approximate convex decomposition of a closed object for rigid-body simulation (in the
 // spirit of V-HACD, which Debian does not ship): the solid is voxelised, then the part with
 // the largest concavity is cut recursively by the axis-aligned plane that most reduces the
-// summed volume of the pieces' convex hulls, pieces are split into connected components, and
-// each final part becomes the convex hull of its voxels, with vertices near the surface
-// snapped onto it. A mug keeps its cavity open, where a single convex hull fills it.
+// summed volume of the pieces' convex hulls, and pieces are split into connected components.
+// Each part is the convex hull of the object's own surface vertices that fall in its voxels
+// plus the voxel corners deep inside the solid (which span the cut faces), so parts follow the
+// real surface rather than the voxel staircase. A mug keeps its cavity open, where a single
+// convex hull fills it.
 #include <string>
 #include <vector>
 
@@ -14,13 +16,11 @@ namespace oakink::metrics {
 
 struct ConvexDecompositionOptions {
   int resolution = 48;               // voxels along the longest side of the object's box
-  int max_parts = 24;                // at most this many convex parts
-  // A part is cut while its concavity (volume of the hull of its voxel centres minus its voxel
-  // volume; the centres' hull keeps the staircase of a voxelised convex part below zero)
+  int max_parts = 32;                // at most this many convex parts
+  // A part is cut while its concavity (volume of its convex hull minus its solid volume)
   // exceeds this fraction of the object's volume.
-  double concavity_tolerance = 0.004;
+  double concavity_tolerance = 0.01;
   int max_hull_vertices = 64;        // per part (pybullet's V-HACD maxNumVerticesPerCH)
-  bool shrinkwrap = true;            // hull vertices within one voxel of the surface snap onto it
 };
 
 struct ConvexDecompositionReport {

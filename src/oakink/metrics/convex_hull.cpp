@@ -2,6 +2,7 @@
 
 #include <LinearMath/btConvexHullComputer.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -39,12 +40,65 @@ double compute(const geom::MatX3d& points, btConvexHullComputer& hc, std::vector
   return six_volume / 6.0;
 }
 
+// Akl-Toussaint filter: the hull of the points extreme along a few dozen directions is inside
+// the hull of all points, so points strictly inside it cannot be hull vertices. Exact, and it
+// drops most points of large sets cheaply (Bullet's hull costs several microseconds a point).
+geom::MatX3d prefilter(const geom::MatX3d& points) {
+  if (points.rows() < 512) return points;
+  std::vector<Eigen::Index> extreme;
+  for (int dx = -1; dx <= 1; ++dx)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dz = -1; dz <= 1; ++dz) {
+        if (dx == 0 && dy == 0 && dz == 0) continue;
+        Eigen::Index best = 0;
+        (points * geom::Vec3(dx, dy, dz)).maxCoeff(&best);
+        extreme.push_back(best);
+      }
+  std::sort(extreme.begin(), extreme.end());
+  extreme.erase(std::unique(extreme.begin(), extreme.end()), extreme.end());
+  geom::MatX3d core(Eigen::Index(extreme.size()), 3);
+  for (std::size_t i = 0; i < extreme.size(); ++i) core.row(Eigen::Index(i)) = points.row(extreme[i]);
+  btConvexHullComputer hc;
+  std::vector<int> tri;
+  if (compute(core, hc, &tri) == 0) return points;
+  // Outward planes n.x <= d of the core hull, shrunk by a relative margin so rounding never
+  // drops a point on the boundary.
+  const double scale = (points.colwise().maxCoeff() - points.colwise().minCoeff()).norm();
+  std::vector<std::pair<geom::Vec3, double>> planes;
+  double sign = 0;
+  for (std::size_t t = 0; t + 2 < tri.size(); t += 3) {
+    const btVector3& a = hc.vertices[tri[t]];
+    const btVector3& b = hc.vertices[tri[t + 1]];
+    const btVector3& c = hc.vertices[tri[t + 2]];
+    const geom::Vec3 A(a.x(), a.y(), a.z()), B(b.x(), b.y(), b.z()), C(c.x(), c.y(), c.z());
+    const geom::Vec3 n = (B - A).cross(C - A);
+    if (n.norm() == 0) continue;
+    planes.emplace_back(n.normalized(), n.normalized().dot(A));
+    sign += n.dot(A - geom::Vec3(core.colwise().mean().transpose()));
+  }
+  if (sign < 0)
+    for (auto& pl : planes) pl = {-pl.first, -pl.second};
+  const double margin = 1e-9 * scale;
+  std::vector<double> kept;
+  for (Eigen::Index i = 0; i < points.rows(); ++i) {
+    const geom::Vec3 p = points.row(i).transpose();
+    bool inside = true;
+    for (const auto& pl : planes)
+      if (pl.first.dot(p) > pl.second - margin) {
+        inside = false;
+        break;
+      }
+    if (!inside) kept.insert(kept.end(), {p.x(), p.y(), p.z()});
+  }
+  return Eigen::Map<geom::MatX3d>(kept.data(), Eigen::Index(kept.size() / 3), 3);
+}
+
 }  // namespace
 
 HullSummary convex_hull_summary(const geom::MatX3d& points) {
   btConvexHullComputer hc;
   HullSummary s;
-  s.volume_m3 = std::abs(compute(points, hc, nullptr));
+  s.volume_m3 = std::abs(compute(prefilter(points), hc, nullptr));
   s.vertices.resize(hc.vertices.size(), 3);
   for (int v = 0; v < hc.vertices.size(); ++v)
     for (int c = 0; c < 3; ++c) s.vertices(v, c) = double(hc.vertices[v][c]);
@@ -54,7 +108,7 @@ HullSummary convex_hull_summary(const geom::MatX3d& points) {
 geom::Mesh convex_hull(const geom::MatX3d& points) {
   btConvexHullComputer hc;
   std::vector<int> tri;
-  const double volume = compute(points, hc, &tri);
+  const double volume = compute(prefilter(points), hc, &tri);
   geom::Mesh m;
   if (volume == 0) return m;
   m.V.resize(hc.vertices.size(), 3);

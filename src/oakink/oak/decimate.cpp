@@ -65,6 +65,12 @@ class Decimator {
       for (int c = 0; c < 3; ++c) q_[std::size_t(t[std::size_t(c)])] += k;
     }
     for (int i = 0; i < nv; ++i) live_vertices_ += alive_[std::size_t(i)];
+    double area = 0;
+    for (int f = 0; f < nf; ++f) {
+      const auto& t = faces_[std::size_t(f)];
+      area += 0.5 * (pos_[std::size_t(t[1])] - pos_[std::size_t(t[0])]).cross(pos_[std::size_t(t[2])] - pos_[std::size_t(t[0])]).norm();
+    }
+    length_weight_ = nf > 0 ? 1e-3 * area / nf : 0.0;
     cos_limit_ = std::cos(opt_.max_normal_change_deg * M_PI / 180.0);
   }
 
@@ -134,6 +140,9 @@ class Decimator {
       double c = quadric_error(q, x);
       if (c < cost) cost = c, best = x;
     }
+    // On flat patches every collapse costs ~0; a small length term makes short edges go
+    // first there, which keeps triangles well shaped instead of growing huge fans.
+    cost += length_weight_ * (pb - pa).squaredNorm();
     heap_.push({cost, a, b, stamp_[std::size_t(a)], stamp_[std::size_t(b)], best});
   }
 
@@ -171,8 +180,10 @@ class Decimator {
     common_.clear();
     std::set_intersection(na_.begin(), na_.end(), nb_.begin(), nb_.end(), std::back_inserter(common_));
     if (common_ != opposite) return false;
-    // Never collapse a tetrahedron (or anything that small) to a flat pair of faces.
+    // Never collapse a tetrahedron (or anything that small) to a flat pair of faces, and
+    // keep valences bounded (the merged vertex has |N(a) u N(b)| - 2 neighbours).
     if (na_.size() + nb_.size() < 8) return false;
+    if (na_.size() + nb_.size() - 4 > std::size_t(opt_.max_valence)) return false;
     // No face may flip or degenerate.
     for (int v : {a, b})
       for (int f : vf_[std::size_t(v)]) {
@@ -222,6 +233,7 @@ class Decimator {
   std::vector<int> na_, nb_, common_;
   int live_vertices_ = 0;
   double cos_limit_ = 0.5;
+  double length_weight_ = 0;
   double max_error_ = 0;
 };
 

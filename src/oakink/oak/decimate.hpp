@@ -14,6 +14,8 @@ struct DecimateOptions {
   bool keep_label_boundaries = true;
   // A collapse is refused when it turns a face normal by more than this (degrees).
   double max_normal_change_deg = 60;
+  // A collapse is refused when the merged vertex would have more neighbours than this.
+  int max_valence = 16;
 };
 
 struct DecimateReport {

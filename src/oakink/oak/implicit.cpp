@@ -521,7 +521,7 @@ geom::Mesh mesh_implicit(const Implicit& shape, const MeshingOptions& options, M
   require(box.valid() && box.min.allFinite() && box.max.allFinite(), "mesh_implicit: the shape has no finite bounds");
   require(options.target_vertices > 0, "mesh_implicit: target_vertices must be positive");
   double max_pitch = options.max_pitch_m;
-  if (options.min_feature_m > 0) max_pitch = std::min(max_pitch, options.min_feature_m / 1.6);
+  if (options.min_feature_m > 0) max_pitch = std::min(max_pitch, options.min_feature_m / 2.0);
   max_pitch = std::max(max_pitch, options.min_pitch_m);
   // Calibration pass on a coarse grid (~40 cells along the longest side): for a fixed surface
   // the vertex count scales with 1 / pitch^2.

@@ -74,7 +74,7 @@ ImplicitPtr relabel(const ImplicitPtr& shape, int part);
 struct MeshingOptions {
   int target_vertices = 6000;  // vertices of the final mesh (approximately)
   double oversample = 3.0;     // the grid resolves about oversample * target vertices first
-  double min_feature_m = 0;    // thinnest wall/blade; the pitch stays <= min_feature_m / 1.6
+  double min_feature_m = 0;    // thinnest wall/blade; the pitch stays <= min_feature_m / 2
   double min_pitch_m = 0.0003;
   double max_pitch_m = 0.006;
 };

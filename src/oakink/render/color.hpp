@@ -22,7 +22,11 @@ enum class Colormap {
 // Colour of `t` in [0, 1] (clamped; NaN gives the t = 0 colour).
 Color colormap(Colormap map, double t);
 
-// 8-bit channel of a [0, 1] value (clamped, rounded).
-unsigned char to_byte(float v);
+// 8-bit channel of a [0, 1] value (clamped, rounded half up).
+inline unsigned char to_byte(float v) {
+  if (!(v > 0)) return 0;
+  if (v >= 1) return 255;
+  return static_cast<unsigned char>(v * 255.0f + 0.5f);
+}
 
 }  // namespace oakink::render

@@ -26,12 +26,12 @@ std::vector<const geom::Mesh*> Scene::meshes() const {
 
 namespace {
 
-// A corner of a (possibly clipped) triangle: camera position and its barycentric
+// A corner of a (possibly clipped) triangle in image space, with its barycentric
 // coordinates in the original face, so that clipped pieces still report the original face.
 struct Corner {
-  Vector3d p;     // camera coordinates (m)
-  Vector3d bary;  // barycentrics in the original face
-  double sx, sy;  // continuous image coordinates (px)
+  double x, y;  // continuous image coordinates (px)
+  double q;     // 1 / camera depth
+  float bary[3];
 };
 
 // Edge function in a canonical orientation: the value for (a, b) is computed from the
@@ -42,6 +42,7 @@ struct Edge {
   double ax, ay, dx, dy, sign;
   bool include_zero;
   double operator()(double px, double py) const { return sign * (dx * (py - ay) - dy * (px - ax)); }
+  bool covers(double value) const { return value > 0 || (value == 0 && include_zero); }
 };
 
 Edge make_edge(double x0, double y0, double x1, double y1) {
@@ -60,145 +61,159 @@ Edge make_edge(double x0, double y0, double x1, double y1) {
   return e;
 }
 
-class Rasterizer {
- public:
-  Rasterizer(const Intrinsics& in, double near_m)
-      : in_(in), near_(near_m), width_(in.width), height_(in.height) {
-    const std::size_t n = std::size_t(width_) * height_;
-    z_.assign(n, std::numeric_limits<float>::infinity());
-    object_.assign(n, -1);
-    face_.assign(n, -1);
-    b1_.assign(n, 0.0f);
-    b2_.assign(n, 0.0f);
-  }
+// A triangle ready to scan: positively oriented corners, edges and its pixel range.
+struct ScreenTriangle {
+  Corner c[3];
+  Edge e[3];  // e[k] is opposite corner k
+  double inv_area;
+  int object, face;
+  int u0, u1, v0, v1;  // inclusive pixel range whose centres the bounding box holds
+};
 
-  void draw_object(int object_index, const geom::Mesh& mesh, const Camera& cam) {
+// Visibility samples for rows [v_begin, v_end) of the sampled image.
+struct Samples {
+  int width = 0, v_begin = 0, v_end = 0;
+  std::vector<float> z, b1, b2;
+  std::vector<int> object, face;
+  void reset(int w, int vb, int ve) {
+    width = w, v_begin = vb, v_end = ve;
+    const std::size_t n = std::size_t(w) * (ve - vb);
+    z.assign(n, std::numeric_limits<float>::infinity());
+    object.assign(n, -1);
+    face.assign(n, -1);
+    b1.assign(n, 0.0f);
+    b2.assign(n, 0.0f);
+  }
+};
+
+// Clips and projects every face once; rows of the image can then be scanned in strips
+// that stay in cache (supersampled pictures never need a full-size sample buffer).
+class TriangleSetup {
+ public:
+  TriangleSetup(const Intrinsics& in, double near_m) : in_(in), near_(near_m) {}
+
+  void add_object(int object_index, const geom::Mesh& mesh, const Camera& cam) {
     const int nv = mesh.num_vertices();
     cam_.resize(nv);
-    sx_.resize(nv);
-    sy_.resize(nv);
-    for (int i = 0; i < nv; ++i) {
-      cam_[i] = cam.R * mesh.V.row(i).transpose() + cam.t;
-      if (cam_[i].z() >= near_) project(cam_[i], sx_[i], sy_[i]);
-    }
+    for (int i = 0; i < nv; ++i) cam_[i] = cam.R * mesh.V.row(i).transpose() + cam.t;
     for (int f = 0; f < mesh.num_faces(); ++f) {
-      const int i0 = mesh.F(f, 0), i1 = mesh.F(f, 1), i2 = mesh.F(f, 2);
-      const int ids[3] = {i0, i1, i2};
+      const int ids[3] = {mesh.F(f, 0), mesh.F(f, 1), mesh.F(f, 2)};
       int inside = 0;
       for (int k = 0; k < 3; ++k) inside += cam_[ids[k]].z() >= near_;
       if (inside == 0) continue;
       if (inside == 3) {
         Corner c[3];
-        for (int k = 0; k < 3; ++k) c[k] = {cam_[ids[k]], Vector3d::Unit(k), sx_[ids[k]], sy_[ids[k]]};
-        triangle(object_index, f, c[0], c[1], c[2]);
-        continue;
+        for (int k = 0; k < 3; ++k) c[k] = corner(cam_[ids[k]], k);
+        add(object_index, f, c[0], c[1], c[2]);
+      } else {
+        clip(object_index, f, ids);
       }
-      clip_and_draw(object_index, f, ids);
     }
   }
 
-  GeometryBuffers finish() {
-    GeometryBuffers g;
-    g.width = width_;
-    g.height = height_;
-    g.depth = DepthMap(width_, height_);
-    for (std::size_t i = 0; i < z_.size(); ++i)
-      if (object_[i] >= 0) g.depth.z[i] = z_[i];
-    g.object = std::move(object_);
-    g.face = std::move(face_);
-    g.bary1 = std::move(b1_);
-    g.bary2 = std::move(b2_);
-    return g;
-  }
+  const std::vector<ScreenTriangle>& triangles() const { return tris_; }
 
  private:
-  void project(const Vector3d& p, double& x, double& y) const {
-    x = in_.fx * p.x() / p.z() + in_.cx;
-    y = in_.fy * p.y() / p.z() + in_.cy;
+  Corner corner(const Vector3d& p, int k) const {
+    Corner c;
+    c.x = in_.fx * p.x() / p.z() + in_.cx;
+    c.y = in_.fy * p.y() / p.z() + in_.cy;
+    c.q = 1.0 / p.z();
+    c.bary[0] = c.bary[1] = c.bary[2] = 0.0f;
+    if (k >= 0) c.bary[k] = 1.0f;
+    return c;
   }
 
   // Sutherland-Hodgman against z >= near. Intersections are computed from the smaller
   // vertex id so that both faces sharing a clipped edge get the same point.
-  void clip_and_draw(int object_index, int f, const int ids[3]) {
+  void clip(int object_index, int f, const int ids[3]) {
     std::array<Corner, 4> poly;
     int n = 0;
     for (int k = 0; k < 3; ++k) {
-      const int a = ids[k], b = ids[(k + 1) % 3];
+      const int kn = (k + 1) % 3;
+      const int a = ids[k], b = ids[kn];
       const bool a_in = cam_[a].z() >= near_, b_in = cam_[b].z() >= near_;
-      if (a_in) poly[n++] = {cam_[a], Vector3d::Unit(k), sx_[a], sy_[a]};
+      if (a_in) poly[n++] = corner(cam_[a], k);
       if (a_in != b_in) {
         const bool swap = b < a;
-        const int lo = swap ? b : a, hi = swap ? a : b;
-        const Vector3d bl = Vector3d::Unit(swap ? (k + 1) % 3 : k), bh = Vector3d::Unit(swap ? k : (k + 1) % 3);
+        const int lo = swap ? b : a, hi = swap ? a : b, k_lo = swap ? kn : k, k_hi = swap ? k : kn;
         const double s = (near_ - cam_[lo].z()) / (cam_[hi].z() - cam_[lo].z());
-        Corner c;
-        c.p = cam_[lo] + s * (cam_[hi] - cam_[lo]);
-        c.p.z() = near_;
-        c.bary = bl + s * (bh - bl);
-        project(c.p, c.sx, c.sy);
+        Vector3d p = cam_[lo] + s * (cam_[hi] - cam_[lo]);
+        p.z() = near_;
+        Corner c = corner(p, -1);
+        c.bary[k_lo] = float(1 - s);
+        c.bary[k_hi] = float(s);
         poly[n++] = c;
       }
     }
-    for (int k = 1; k + 1 < n; ++k) triangle(object_index, f, poly[0], poly[k], poly[k + 1]);
+    for (int k = 1; k + 1 < n; ++k) add(object_index, f, poly[0], poly[k], poly[k + 1]);
   }
 
-  void triangle(int object_index, int f, Corner c0, Corner c1, Corner c2) {
-    double area = (c1.sx - c0.sx) * (c2.sy - c0.sy) - (c1.sy - c0.sy) * (c2.sx - c0.sx);
+  void add(int object_index, int f, const Corner& a, const Corner& b, const Corner& c) {
+    double area = (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
     if (area == 0 || !std::isfinite(area)) return;
-    if (area < 0) {
-      std::swap(c1, c2);
-      area = -area;
-    }
-    const double min_x = std::min({c0.sx, c1.sx, c2.sx}), max_x = std::max({c0.sx, c1.sx, c2.sx});
-    const double min_y = std::min({c0.sy, c1.sy, c2.sy}), max_y = std::max({c0.sy, c1.sy, c2.sy});
+    ScreenTriangle t;
+    t.c[0] = a;
+    t.c[1] = area > 0 ? b : c;
+    t.c[2] = area > 0 ? c : b;
+    area = std::abs(area);
+    const double min_x = std::min({a.x, b.x, c.x}), max_x = std::max({a.x, b.x, c.x});
+    const double min_y = std::min({a.y, b.y, c.y}), max_y = std::max({a.y, b.y, c.y});
     // Pixel centres u + 0.5 inside [min_x, max_x], clamped to the image.
-    const int u0 = int(std::max(0.0, std::ceil(min_x - 0.5)));
-    const int u1 = int(std::min(double(width_ - 1), std::floor(max_x - 0.5)));
-    const int v0 = int(std::max(0.0, std::ceil(min_y - 0.5)));
-    const int v1 = int(std::min(double(height_ - 1), std::floor(max_y - 0.5)));
-    if (u0 > u1 || v0 > v1) return;
-    const Edge e0 = make_edge(c1.sx, c1.sy, c2.sx, c2.sy);  // opposite corner 0
-    const Edge e1 = make_edge(c2.sx, c2.sy, c0.sx, c0.sy);
-    const Edge e2 = make_edge(c0.sx, c0.sy, c1.sx, c1.sy);
-    const double inv_area = 1.0 / area;
-    const double q0 = 1.0 / c0.p.z(), q1 = 1.0 / c1.p.z(), q2 = 1.0 / c2.p.z();
-    for (int v = v0; v <= v1; ++v) {
-      const double py = v + 0.5;
-      std::size_t row = std::size_t(v) * width_;
-      for (int u = u0; u <= u1; ++u) {
-        const double px = u + 0.5;
-        const double w0 = e0(px, py);
-        if (w0 < 0 || (w0 == 0 && !e0.include_zero)) continue;
-        const double w1 = e1(px, py);
-        if (w1 < 0 || (w1 == 0 && !e1.include_zero)) continue;
-        const double w2 = e2(px, py);
-        if (w2 < 0 || (w2 == 0 && !e2.include_zero)) continue;
-        // Screen-space weights -> perspective-correct ones via 1/z interpolation.
-        const double p0 = w0 * inv_area * q0, p1 = w1 * inv_area * q1, p2 = w2 * inv_area * q2;
-        const double sum = p0 + p1 + p2;
-        if (!(sum > 0)) continue;
-        const double z = 1.0 / sum;
-        const std::size_t idx = row + u;
-        if (!(float(z) < z_[idx])) continue;
-        z_[idx] = float(z);
-        object_[idx] = object_index;
-        face_[idx] = f;
-        const Vector3d b = (p0 * c0.bary + p1 * c1.bary + p2 * c2.bary) * z;
-        b1_[idx] = float(b[1]);
-        b2_[idx] = float(b[2]);
-      }
-    }
+    t.u0 = int(std::max(0.0, std::ceil(min_x - 0.5)));
+    t.u1 = int(std::min(double(in_.width - 1), std::floor(max_x - 0.5)));
+    t.v0 = int(std::max(0.0, std::ceil(min_y - 0.5)));
+    t.v1 = int(std::min(double(in_.height - 1), std::floor(max_y - 0.5)));
+    if (t.u0 > t.u1 || t.v0 > t.v1) return;
+    t.e[0] = make_edge(t.c[1].x, t.c[1].y, t.c[2].x, t.c[2].y);
+    t.e[1] = make_edge(t.c[2].x, t.c[2].y, t.c[0].x, t.c[0].y);
+    t.e[2] = make_edge(t.c[0].x, t.c[0].y, t.c[1].x, t.c[1].y);
+    t.inv_area = 1.0 / area;
+    t.object = object_index;
+    t.face = f;
+    tris_.push_back(t);
   }
 
   Intrinsics in_;
   double near_;
-  int width_, height_;
-  std::vector<float> z_;
-  std::vector<int> object_, face_;
-  std::vector<float> b1_, b2_;
   std::vector<Vector3d> cam_;
-  std::vector<double> sx_, sy_;
+  std::vector<ScreenTriangle> tris_;
 };
+
+// Depth-tested scan of the triangles over the rows of `out`.
+void scan(const std::vector<ScreenTriangle>& tris, Samples& out) {
+  for (const ScreenTriangle& t : tris) {
+    const int v0 = std::max(t.v0, out.v_begin), v1 = std::min(t.v1, out.v_end - 1);
+    if (v0 > v1) continue;
+    const Corner &c0 = t.c[0], &c1 = t.c[1], &c2 = t.c[2];
+    for (int v = v0; v <= v1; ++v) {
+      const double py = v + 0.5;
+      const std::size_t row = std::size_t(v - out.v_begin) * out.width;
+      for (int u = t.u0; u <= t.u1; ++u) {
+        const double px = u + 0.5;
+        const double w0 = t.e[0](px, py);
+        if (!t.e[0].covers(w0)) continue;
+        const double w1 = t.e[1](px, py);
+        if (!t.e[1].covers(w1)) continue;
+        const double w2 = t.e[2](px, py);
+        if (!t.e[2].covers(w2)) continue;
+        // Screen-space weights -> perspective-correct ones via 1/z interpolation.
+        const double p0 = w0 * c0.q, p1 = w1 * c1.q, p2 = w2 * c2.q;
+        const double sum = p0 + p1 + p2;
+        if (!(sum > 0)) continue;
+        const float z = float(1.0 / (sum * t.inv_area));
+        const std::size_t idx = row + u;
+        if (!(z < out.z[idx])) continue;
+        out.z[idx] = z;
+        out.object[idx] = t.object;
+        out.face[idx] = t.face;
+        const double inv = 1.0 / sum;
+        out.b1[idx] = float((p0 * c0.bary[1] + p1 * c1.bary[1] + p2 * c2.bary[1]) * inv);
+        out.b2[idx] = float((p0 * c0.bary[2] + p1 * c1.bary[2] + p2 * c2.bary[2]) * inv);
+      }
+    }
+  }
+}
 
 void check_scene(const Scene& scene, const Camera& camera, double near_m) {
   require(camera.intrinsics.width > 0 && camera.intrinsics.height > 0, "render: image size must be positive");
@@ -212,12 +227,10 @@ void check_scene(const Scene& scene, const Camera& camera, double near_m) {
   }
 }
 
-GeometryBuffers rasterize(const Scene& scene, const Camera& camera, const Intrinsics& in, double near_m) {
-  Rasterizer r(in, near_m);
-  Camera cam = camera;
-  cam.intrinsics = in;
-  for (std::size_t i = 0; i < scene.objects.size(); ++i) r.draw_object(int(i), *scene.objects[i].mesh, cam);
-  return r.finish();
+std::vector<ScreenTriangle> setup(const Scene& scene, const Camera& camera, const Intrinsics& in, double near_m) {
+  TriangleSetup ts(in, near_m);
+  for (std::size_t i = 0; i < scene.objects.size(); ++i) ts.add_object(int(i), *scene.objects[i].mesh, camera);
+  return ts.triangles();
 }
 
 // Per-object data the shading pass reads: resolved colouring and camera-space normals.
@@ -287,22 +300,101 @@ ShadeData prepare(const SceneObject& obj, const Camera& cam, const RenderOptions
   return d;
 }
 
+// Colour of one visible sample (sampled pixel (su, sv), in the sampled intrinsics `in`).
+Color shade(const Scene& scene, const std::vector<ShadeData>& data, const RenderOptions& opt, const Intrinsics& in,
+            const Samples& smp, std::size_t idx, int su, int sv) {
+  const int o = smp.object[idx];
+  const ShadeData& d = data[o];
+  const geom::Mesh& m = *scene.objects[o].mesh;
+  const int f = smp.face[idx];
+  const int i0 = m.F(f, 0), i1 = m.F(f, 1), i2 = m.F(f, 2);
+  const float b1 = smp.b1[idx], b2 = smp.b2[idx], b0 = 1.0f - b1 - b2;
+  Color c;
+  switch (d.coloring) {
+    case Coloring::Vertex:
+    case Coloring::Normal:
+      c = b0 * d.vertex_color[i0] + b1 * d.vertex_color[i1] + b2 * d.vertex_color[i2];
+      break;
+    case Coloring::Label: c = d.vertex_color[b0 >= b1 && b0 >= b2 ? i0 : (b1 >= b2 ? i1 : i2)]; break;
+    case Coloring::Scalar:
+      c = colormap(scene.objects[o].colormap, b0 * d.t[i0] + b1 * d.t[i1] + b2 * d.t[i2]);
+      break;
+    default: c = scene.objects[o].color; break;
+  }
+  if (!opt.shading) return c;
+  // Headlight: a point light at the eye, so the light direction is the view direction.
+  const Vector3d to_eye = -Vector3d((su + 0.5 - in.cx) / in.fx, (sv + 0.5 - in.cy) / in.fy, 1.0).normalized();
+  const Vector3d face_n = (d.cam[i1] - d.cam[i0]).cross(d.cam[i2] - d.cam[i0]);
+  Vector3d n = face_n;
+  if (opt.smooth_normals) {
+    const Vector3d sn = double(b0) * d.normal[i0] + double(b1) * d.normal[i1] + double(b2) * d.normal[i2];
+    if (sn.squaredNorm() > 1e-24) n = sn;
+  }
+  const double len = n.norm();
+  double cosine = len > 0 ? n.dot(to_eye) / len : 1.0;
+  if (opt.two_sided)
+    cosine = std::abs(cosine);
+  else
+    cosine = face_n.dot(to_eye) > 0 ? std::max(cosine, 0.0) : 0.0;
+  return c * float(opt.ambient + opt.diffuse * cosine);
+}
+
 }  // namespace
 
 GeometryBuffers render_geometry(const Scene& scene, const Camera& camera, double near_m) {
   check_scene(scene, camera, near_m);
-  return rasterize(scene, camera, camera.intrinsics, near_m);
+  const Intrinsics& in = camera.intrinsics;
+  Samples smp;
+  smp.reset(in.width, 0, in.height);
+  scan(setup(scene, camera, in, near_m), smp);
+  GeometryBuffers g;
+  g.width = in.width;
+  g.height = in.height;
+  g.depth = DepthMap(in.width, in.height);
+  for (std::size_t i = 0; i < smp.z.size(); ++i)
+    if (smp.object[i] >= 0) g.depth.z[i] = smp.z[i];
+  g.object = std::move(smp.object);
+  g.face = std::move(smp.face);
+  g.bary1 = std::move(smp.b1);
+  g.bary2 = std::move(smp.b2);
+  return g;
 }
 
+namespace {
+// Scans the whole image in strips of about 2^18 samples, calling visit(samples) per strip.
+template <class Visit>
+void scan_strips(const std::vector<ScreenTriangle>& tris, int width, int height, int rows_per_unit, Visit&& visit) {
+  const int strip = std::max(1, (1 << 18) / std::max(1, width * rows_per_unit));
+  Samples smp;
+  for (int v = 0; v < height; v += strip * rows_per_unit) {
+    smp.reset(width, v, std::min(height, v + strip * rows_per_unit));
+    scan(tris, smp);
+    visit(smp);
+  }
+}
+}  // namespace
+
 DepthMap render_depth(const Scene& scene, const Camera& camera, double near_m) {
-  return render_geometry(scene, camera, near_m).depth;
+  check_scene(scene, camera, near_m);
+  const Intrinsics& in = camera.intrinsics;
+  DepthMap depth(in.width, in.height);
+  scan_strips(setup(scene, camera, in, near_m), in.width, in.height, 1, [&](const Samples& smp) {
+    float* out = depth.z.data() + std::size_t(smp.v_begin) * smp.width;
+    for (std::size_t i = 0; i < smp.z.size(); ++i)
+      if (smp.object[i] >= 0) out[i] = smp.z[i];
+  });
+  return depth;
 }
 
 Image render_mask(const Scene& scene, const Camera& camera, double near_m) {
-  GeometryBuffers g = render_geometry(scene, camera, near_m);
-  Image mask(g.width, g.height, 1, 0);
-  for (std::size_t i = 0; i < g.object.size(); ++i)
-    if (g.object[i] >= 0) mask.data[i] = 255;
+  check_scene(scene, camera, near_m);
+  const Intrinsics& in = camera.intrinsics;
+  Image mask(in.width, in.height, 1, 0);
+  scan_strips(setup(scene, camera, in, near_m), in.width, in.height, 1, [&](const Samples& smp) {
+    std::uint8_t* out = mask.data.data() + std::size_t(smp.v_begin) * smp.width;
+    for (std::size_t i = 0; i < smp.object.size(); ++i)
+      if (smp.object[i] >= 0) out[i] = 255;
+  });
   return mask;
 }
 
@@ -312,71 +404,36 @@ Image render(const Scene& scene, const Camera& camera, const RenderOptions& opt)
           "render: supersample must be in 1..8, got " + std::to_string(opt.supersample));
   const int s = opt.supersample;
   const Intrinsics in = camera.intrinsics.scaled(s);
-  GeometryBuffers g = rasterize(scene, camera, in, opt.near_m);
+  const std::vector<ScreenTriangle> tris = setup(scene, camera, in, opt.near_m);
   std::vector<ShadeData> data;
   for (std::size_t i = 0; i < scene.objects.size(); ++i) data.push_back(prepare(scene.objects[i], camera, opt, int(i)));
 
-  const int W = camera.intrinsics.width, H = camera.intrinsics.height;
-  Image out(W, H, opt.alpha ? 4 : 3);
+  const int W = camera.intrinsics.width;
+  Image out(W, camera.intrinsics.height, opt.alpha ? 4 : 3);
   const float inv_n = 1.0f / float(s * s);
-  for (int v = 0; v < H; ++v)
-    for (int u = 0; u < W; ++u) {
-      Color sum = Color::Zero();
-      int covered = 0;
-      for (int dv = 0; dv < s; ++dv)
-        for (int du = 0; du < s; ++du) {
-          const int su = u * s + du, sv = v * s + dv;
-          const std::size_t idx = std::size_t(sv) * g.width + su;
-          const int o = g.object[idx];
-          if (o < 0) continue;
-          ++covered;
-          const ShadeData& d = data[o];
-          const geom::Mesh& m = *scene.objects[o].mesh;
-          const int f = g.face[idx];
-          const int i0 = m.F(f, 0), i1 = m.F(f, 1), i2 = m.F(f, 2);
-          const float b1 = g.bary1[idx], b2 = g.bary2[idx], b0 = 1.0f - b1 - b2;
-          Color c;
-          switch (d.coloring) {
-            case Coloring::Vertex:
-            case Coloring::Normal:
-              c = b0 * d.vertex_color[i0] + b1 * d.vertex_color[i1] + b2 * d.vertex_color[i2];
-              break;
-            case Coloring::Label:
-              c = d.vertex_color[b0 >= b1 && b0 >= b2 ? i0 : (b1 >= b2 ? i1 : i2)];
-              break;
-            case Coloring::Scalar:
-              c = colormap(scene.objects[o].colormap, b0 * d.t[i0] + b1 * d.t[i1] + b2 * d.t[i2]);
-              break;
-            default: c = scene.objects[o].color; break;
+  scan_strips(tris, in.width, in.height, s, [&](const Samples& smp) {
+    for (int v = smp.v_begin / s; v < smp.v_end / s; ++v)
+      for (int u = 0; u < W; ++u) {
+        Color sum = Color::Zero();
+        int covered = 0;
+        for (int dv = 0; dv < s; ++dv)
+          for (int du = 0; du < s; ++du) {
+            const int su = u * s + du, sv = v * s + dv;
+            const std::size_t idx = std::size_t(sv - smp.v_begin) * smp.width + su;
+            if (smp.object[idx] < 0) continue;
+            ++covered;
+            sum += shade(scene, data, opt, in, smp, idx, su, sv);
           }
-          if (opt.shading) {
-            const double z = g.depth.z[idx];
-            const Vector3d p(z * (su + 0.5 - in.cx) / in.fx, z * (sv + 0.5 - in.cy) / in.fy, z);
-            const Vector3d to_eye = -p.normalized();
-            const Vector3d face_n = (d.cam[i1] - d.cam[i0]).cross(d.cam[i2] - d.cam[i0]);
-            Vector3d n = face_n;
-            if (opt.smooth_normals) {
-              Vector3d sn = double(b0) * d.normal[i0] + double(b1) * d.normal[i1] + double(b2) * d.normal[i2];
-              if (sn.squaredNorm() > 1e-24) n = sn;
-            }
-            double cosine = n.norm() > 0 ? n.normalized().dot(to_eye) : 1.0;
-            if (opt.two_sided)
-              cosine = std::abs(cosine);
-            else
-              cosine = face_n.dot(to_eye) > 0 ? std::max(cosine, 0.0) : 0.0;
-            c *= float(opt.ambient + opt.diffuse * cosine);
-          }
-          sum += c;
-        }
-      Color rgb;
-      if (opt.alpha)
-        rgb = covered ? Color(sum / float(covered)) : opt.background;
-      else
-        rgb = (sum + float(s * s - covered) * opt.background) * inv_n;
-      std::uint8_t* px = out.pixel(u, v);
-      for (int k = 0; k < 3; ++k) px[k] = to_byte(rgb[k]);
-      if (opt.alpha) px[3] = to_byte(float(covered) * inv_n);
-    }
+        Color rgb;
+        if (opt.alpha)
+          rgb = covered ? Color(sum / float(covered)) : opt.background;
+        else
+          rgb = (sum + float(s * s - covered) * opt.background) * inv_n;
+        std::uint8_t* px = out.pixel(u, v);
+        for (int k = 0; k < 3; ++k) px[k] = to_byte(rgb[k]);
+        if (opt.alpha) px[3] = to_byte(float(covered) * inv_n);
+      }
+  });
   return out;
 }
 

@@ -1,0 +1,3 @@
+oakink_add_module(oak
+  SOURCES taxonomy.cpp phrases.cpp object.cpp knowledge.cpp implicit.cpp decimate.cpp library.cpp
+  DEPS oakink::geom nlohmann_json::nlohmann_json)

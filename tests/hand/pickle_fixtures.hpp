@@ -1,0 +1,123 @@
+#pragma once
+// Helpers shared by test_pickle.cpp and test_model_io.cpp: fixture paths, the expected
+// values the generator (fixtures/make_fixtures.py) wrote, and a python3 with numpy to
+// generate the MANO-sized fixtures at test time.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <unistd.h>
+#include <vector>
+
+#include "testing/testing.hpp"
+
+namespace oakink::hand::test {
+
+inline std::string fixture_dir() { return oakink::testing::source_dir() + "/tests/hand/fixtures"; }
+inline std::string fixture(const std::string& name) { return fixture_dir() + "/" + name; }
+
+inline nlohmann::json read_json(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot read " + path);
+  return nlohmann::json::parse(in);
+}
+
+// expected.json of the checked-in fixtures.
+inline const nlohmann::json& small_expected() {
+  static const nlohmann::json j = read_json(fixture("expected.json"));
+  return j;
+}
+
+// An expected array: shape and values in C order (from "values" or a raw "bin" file).
+struct Expected {
+  std::vector<int64_t> shape;
+  std::vector<double> f;   // when dtype is f8
+  std::vector<int64_t> i;  // when dtype is i8
+  bool is_float = true;
+};
+
+inline Expected expected_array(const nlohmann::json& e, const std::string& dir = "") {
+  Expected x;
+  x.shape = e.at("shape").get<std::vector<int64_t>>();
+  x.is_float = e.at("dtype").get<std::string>() == "f8";
+  if (e.contains("values")) {
+    if (x.is_float) x.f = e["values"].get<std::vector<double>>();
+    else x.i = e["values"].get<std::vector<int64_t>>();
+  } else {
+    std::ifstream in(dir + "/" + e.at("bin").get<std::string>(), std::ios::binary);
+    in.seekg(0, std::ios::end);
+    size_t n = size_t(in.tellg()) / 8;
+    in.seekg(0);
+    if (x.is_float) {
+      x.f.resize(n);
+      in.read(reinterpret_cast<char*>(x.f.data()), std::streamsize(n * 8));
+    } else {
+      x.i.resize(n);
+      in.read(reinterpret_cast<char*>(x.i.data()), std::streamsize(n * 8));
+    }
+  }
+  return x;
+}
+
+// Bit-exact comparison of doubles (distinguishes -0.0 and +0.0).
+inline bool same_bits(const double* a, const double* b, size_t n) { return std::memcmp(a, b, n * sizeof(double)) == 0; }
+
+// A python3 that imports numpy (env OAKINK_PYTHON, python3, /usr/bin/python3), or nullopt.
+inline std::optional<std::string> python_with_numpy() {
+  static const std::optional<std::string> found = []() -> std::optional<std::string> {
+    std::vector<std::string> candidates;
+    if (const char* env = std::getenv("OAKINK_PYTHON")) candidates.push_back(env);
+    candidates.push_back("python3");
+    candidates.push_back("/usr/bin/python3");
+    for (const auto& c : candidates)
+      if (std::system(("'" + c + "' -c 'import numpy' >/dev/null 2>&1").c_str()) == 0) return c;
+    return std::nullopt;
+  }();
+  return found;
+}
+
+// Runs the generator; returns its exit status (output to `log`).
+inline int run_generator(const std::string& python, const std::string& args, const std::string& log) {
+  std::string cmd = "'" + python + "' '" + fixture("make_fixtures.py") + "' " + args + " >'" + log + "' 2>&1";
+  return std::system(cmd.c_str());
+}
+
+// The full-size MANO-structured fixtures (MANO_RIGHT.pkl, MANO_LEFT.pkl, ...), generated
+// once per test process into a temporary folder; nullopt when python3/numpy is missing.
+inline std::optional<std::string> mano_fixture_dir() {
+  static const std::optional<std::string> dir = []() -> std::optional<std::string> {
+    auto py = python_with_numpy();
+    if (!py) return std::nullopt;
+    namespace fs = std::filesystem;
+    fs::path d = fs::temp_directory_path() / ("oakink_mano_fixtures_" + std::to_string(::getpid()));
+    fs::remove_all(d);
+    fs::create_directories(d);
+    int rc = run_generator(*py, "mano --out '" + d.string() + "'", (d / "log.txt").string());
+    if (rc != 0) {
+      ADD_FAILURE() << "make_fixtures.py mano failed; see " << (d / "log.txt").string();
+      return std::nullopt;
+    }
+    static struct Cleanup {
+      fs::path p;
+      ~Cleanup() {
+        std::error_code ec;
+        fs::remove_all(p, ec);
+      }
+    } cleanup{d};
+    return d.string();
+  }();
+  return dir;
+}
+
+}  // namespace oakink::hand::test
+
+#define OAKINK_REQUIRE_MANO_FIXTURES(var)                                                              \
+  auto var##_opt = ::oakink::hand::test::mano_fixture_dir();                                          \
+  if (!var##_opt) GTEST_SKIP() << "python3 with numpy not found: the MANO-sized fixtures are made at " \
+                                  "test time by tests/hand/fixtures/make_fixtures.py";                \
+  const std::string var = *var##_opt

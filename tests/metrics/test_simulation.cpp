@@ -1,0 +1,81 @@
+#include <gtest/gtest.h>
+
+#include "oakink/metrics/convex_decomposition.hpp"
+#include "oakink/metrics/simulation.hpp"
+#include "shapes.hpp"
+
+namespace oakink::metrics {
+namespace {
+
+using geom::Vec3;
+
+SimulationOptions z_up() {
+  SimulationOptions o;
+  o.gravity = Vec3(0, 0, -9.8);
+  return o;
+}
+
+TEST(Simulation, FreeFallMatchesTheDiscreteIntegrator) {
+  // n steps of v += g dt, x += v dt: |g| dt^2 n (n + 1) / 2.
+  const SimulationOptions o;
+  const double expected = 100 * 9.8 * (1.0 / 240) * (1.0 / 240) * 35 * 36 / 2;
+  EXPECT_NEAR(free_fall_displacement_cm(o), expected, 1e-12);
+  EXPECT_NEAR(expected, 10.71875, 1e-5);
+  EXPECT_NEAR(100 * 0.5 * 9.8 * std::pow(35.0 / 240, 2), 10.421, 1e-3);  // the continuous value
+
+  const geom::Mesh ball = testing::sphere(Vec3(0, 0, 0), 0.03, 2);
+  const GraspSimulator sim(convex_decomposition(ball), o);
+  const geom::Mesh far_hand = testing::box(Vec3(1, 1, 1), Vec3(1.1, 1.1, 1.1));
+  const auto r = sim.simulate(far_hand);
+  EXPECT_NEAR(r.displacement_cm, expected, 1e-6 * expected);
+  // Default gravity is +y (the reference scripts' frame).
+  EXPECT_NEAR(r.com_end.y() - r.com_start.y(), expected / 100, 1e-8);
+  EXPECT_NEAR(r.rotation_deg, 0.0, 1e-6);
+  EXPECT_NEAR(sim.simulate(geom::Mesh{}).displacement_cm, expected, 1e-6 * expected);
+}
+
+// A 3 cm ball pinched between two static plates that press 1 mm into it from +-x.
+geom::Mesh plates(double gap_half_m) {
+  const geom::Mesh a = testing::box(Vec3(gap_half_m, -0.04, -0.04), Vec3(gap_half_m + 0.01, 0.04, 0.04));
+  const geom::Mesh b = testing::box(Vec3(-gap_half_m - 0.01, -0.04, -0.04), Vec3(-gap_half_m, 0.04, 0.04));
+  return geom::concatenate({&a, &b});
+}
+
+TEST(Simulation, PinchedBallStaysAndAFreeOneFalls) {
+  const geom::Mesh ball = testing::sphere(Vec3(0, 0, 0), 0.03, 3);
+  const GraspSimulator sim(convex_decomposition(ball), z_up());
+  const auto held = sim.simulate(plates(0.029));
+  EXPECT_LT(held.displacement_cm, 0.5) << held.displacement_cm;
+  const auto loose = sim.simulate(plates(0.035));
+  EXPECT_NEAR(loose.displacement_cm, free_fall_displacement_cm(z_up()), 1e-6);
+}
+
+TEST(Simulation, IsDeterministic) {
+  const geom::Mesh ball = testing::sphere(Vec3(0, 0, 0), 0.03, 3);
+  const GraspSimulator sim(convex_decomposition(ball), z_up());
+  const geom::Mesh hand = plates(0.0285);
+  const auto a = sim.simulate(hand), b = sim.simulate(hand);
+  EXPECT_EQ(a.com_end, b.com_end);
+  EXPECT_EQ(a.displacement_cm, b.displacement_cm);
+}
+
+// A cup hung on a static rod whose square end rests on the cavity floor from inside. The
+// decomposition keeps the cavity open, so the cup stays; its single convex hull swallows the
+// rod and is thrown out.
+TEST(Simulation, CupOnARodInsideItsCavityNeedsTheDecomposition) {
+  testing::CupShape cup;
+  const geom::Mesh mesh = testing::cup_mesh(cup);
+  const geom::Mesh rod = testing::box(Vec3(-0.008, -0.008, cup.floor - 0.0005), Vec3(0.008, 0.008, cup.height + 0.05));
+  const auto decomposed = GraspSimulator(convex_decomposition(mesh), z_up()).simulate(rod);
+  EXPECT_LT(decomposed.displacement_cm, 0.5) << decomposed.displacement_cm;
+  const auto hull = GraspSimulator(single_convex_hull(mesh), z_up()).simulate(rod);
+  EXPECT_GT(hull.displacement_cm, 1.0) << hull.displacement_cm;
+}
+
+TEST(Simulation, OneOffFunction) {
+  const geom::Mesh ball = testing::sphere(Vec3(0, 0, 0), 0.03, 2);
+  EXPECT_NEAR(simulation_displacement_cm(geom::Mesh{}, ball), free_fall_displacement_cm(), 1e-6);
+}
+
+}  // namespace
+}  // namespace oakink::metrics
