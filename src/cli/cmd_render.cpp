@@ -62,7 +62,10 @@ void run_render(const RenderArgs& a) {
 
   const render::Intrinsics in = render::intrinsics_from_fov(a.size, a.size, a.fov_deg);
   const render::Sphere sphere = render::bounding_sphere(scene.meshes());
-  const std::vector<render::Camera> cams = render::orbit_cameras(in, sphere, a.views, a.elevation_deg, a.azimuth_deg);
+  render::OrbitOptions orbit;
+  orbit.margin = 1.05;  // the bounding sphere is loose around most shapes: frame it tightly
+  const std::vector<render::Camera> cams =
+      render::orbit_cameras(in, sphere, a.views, a.elevation_deg, a.azimuth_deg, orbit);
   std::vector<std::string> titles;
   if (a.titles)
     for (int i = 0; i < a.views; ++i) {

@@ -84,7 +84,7 @@ void expect_on_face(const Mesh& m, const ClosestPoint& cp) {
   EXPECT_GE(cp.barycentric.minCoeff(), -1e-12);
 }
 
-// Torus |(rho - R, z)| < r: inside test with the margin of its tessellation.
+// Inside the analytic torus: |(rho - R, z)| < r.
 bool torus_inside(const Vec3& p, double R, double r) {
   const double rho = std::hypot(p.x(), p.y());
   return std::hypot(rho - R, p.z()) < r;
@@ -261,7 +261,8 @@ TEST(Bvh, ParityClassifiesTorusPoints) {
   const double R = 0.1, r = 0.03;
   const Mesh m = shapes::make_torus(R, r, 64, 32);
   const Bvh bvh(m);
-  // The inscribed tessellation lies within r (1 - cos(pi / 32)) + ... of the torus: keep 1 mm off.
+  // The tessellation lies within (R + r)(1 - cos(pi / 64)) + r (1 - cos(pi / 32)) ~ 0.3 mm of
+  // the torus: points within 1 mm of it are skipped.
   std::mt19937 rng(5);
   int tested = 0;
   for (int i = 0; i < 2000; ++i) {

@@ -65,7 +65,9 @@ inline Expected expected_array(const nlohmann::json& e, const std::string& dir =
 }
 
 // Bit-exact comparison of doubles (distinguishes -0.0 and +0.0).
-inline bool same_bits(const double* a, const double* b, size_t n) { return std::memcmp(a, b, n * sizeof(double)) == 0; }
+inline bool same_bits(const double* a, const double* b, size_t n) {
+  return n == 0 || std::memcmp(a, b, n * sizeof(double)) == 0;
+}
 
 // A python3 that imports numpy (env OAKINK_PYTHON, python3, /usr/bin/python3), or nullopt.
 inline std::optional<std::string> python_with_numpy() {

@@ -16,9 +16,10 @@
 #include "testing/jacobian_check.hpp"
 #include "testing/testing.hpp"
 
-#if __has_include("oakink/hand/model_io.hpp")
+#if __has_include("oakink/hand/model_io.hpp") && __has_include("pickle_fixtures.hpp")
 #include "oakink/hand/model_io.hpp"
-#define OAKINK_HAVE_MODEL_IO 1
+#include "pickle_fixtures.hpp"
+#define OAKINK_HAVE_MANO_FIXTURES 1
 #endif
 
 using namespace oakink::hand;
@@ -562,3 +563,34 @@ TEST(HandLayer, OpenHandMatchesNumpyManopthTranscription) {
   compare_with_numpy(open_hand(Side::Right), oakink::testing::temp_dir(), 3, 34);
   compare_with_numpy(open_hand(Side::Left), oakink::testing::temp_dir(), 2, 35);
 }
+
+#ifdef OAKINK_HAVE_MANO_FIXTURES
+// The layer on MANO-structured models read from pickles (tests/hand/fixtures/make_fixtures.py,
+// MANO-sized: 778 vertices, dense posedirs) against the numpy transcription of manopth.
+TEST(HandLayer, ManoPickleFixturesMatchNumpyManopthTranscription) {
+  if (python_with_numpy().empty()) GTEST_SKIP() << "python3 with numpy not found";
+  OAKINK_REQUIRE_MANO_FIXTURES(dir);
+  for (const char* file : {"MANO_RIGHT.pkl", "MANO_LEFT.pkl"}) {
+    const HandModel m = load_model(dir + "/" + file);
+    EXPECT_EQ(m.num_vertices(), 778);
+    EXPECT_TRUE(HandLayer(m).has_pose_blend_shapes());
+    compare_with_numpy(m, oakink::testing::temp_dir(), 4, 40);
+  }
+  // Jacobians on the MANO-sized model (pose blend shapes on).
+  const HandModel m = load_model(dir + "/MANO_RIGHT.pkl");
+  const HandLayer layer(m);
+  std::mt19937 rng(41);
+  Eigen::VectorXd x(layer.num_params());
+  x.head<48>() = random_pose(rng, 0.8);
+  x.segment(48, 10) = random_vec(rng, 10, 1.0);
+  x.tail<3>() = random_vec(rng, 3, 0.1);
+  HandOutput out = layer.make_output(true), tmp = layer.make_output();
+  layer.forward(x.data(), x.data() + 48, x.data() + 58, out, {true});
+  auto fk = [&](const Eigen::VectorXd& y) {
+    layer.forward(y.data(), y.data() + 48, y.data() + 58, tmp);
+    return Eigen::VectorXd(Eigen::Map<const Eigen::VectorXd>(tmp.verts.data(), tmp.verts.size()));
+  };
+  const auto r = check_jacobian(fk, x, out.d_verts);
+  EXPECT_LT(r.max_abs_error, 1e-7) << r.summary();
+}
+#endif

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <iostream>
 #include <random>
 
@@ -322,14 +323,19 @@ TEST(Pickle, WriterRoundTrip) {
 TEST(Pickle, FuzzTruncationsAndFlipsNeverCrash) {
   const std::vector<std::string> files = {"mini_mano_right.pkl", "hand_param_p2_f8.pkl", "hand_param_p4_f4.pkl",
                                           "hand_param_p0_f4.pkl", "tiny_arrays_p2.pkl"};
-  std::mt19937 rng(12345);
+  const char* seed = std::getenv("OAKINK_FUZZ_SEED");
+  std::mt19937 rng(seed ? unsigned(std::atol(seed)) : 12345u);
   LoadOptions opts;
   opts.tip_vertex_ids = std::array<int, 5>{0, 1, 2, 3, 4};
+  // OAKINK_FUZZ_ITERATIONS=N runs N mutations per file and OAKINK_FUZZ_SEED another seed
+  // (deeper local runs, e.g. under ASan; the time limit then does not apply).
+  const char* env = std::getenv("OAKINK_FUZZ_ITERATIONS");
+  const int per_file = env ? std::max(1, std::atoi(env)) : 800;
   int parsed = 0, rejected = 0, iterations = 0;
   const auto t0 = std::chrono::steady_clock::now();
   for (const std::string& f : files) {
     const std::vector<uint8_t> orig = pickle::read_bytes(fixture(f));
-    for (int it = 0; it < 800; ++it, ++iterations) {
+    for (int it = 0; it < per_file; ++it, ++iterations) {
       std::vector<uint8_t> d = orig;
       const int mode = int(rng() % 3);
       if (mode == 0 || mode == 2) d.resize(rng() % d.size());
@@ -351,7 +357,9 @@ TEST(Pickle, FuzzTruncationsAndFlipsNeverCrash) {
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_EQ(parsed + rejected, iterations);
   EXPECT_GT(rejected, iterations / 2);
-  EXPECT_LT(secs, 2.0) << iterations << " fuzz iterations took " << secs << " s";
+  if (!env) {
+    EXPECT_LT(secs, 2.0) << iterations << " fuzz iterations took " << secs << " s";
+  }
   std::cout << "[ fuzz     ] " << iterations << " mutations: " << parsed << " parsed, " << rejected
             << " rejected with oakink::Error, " << secs << " s\n";
 }

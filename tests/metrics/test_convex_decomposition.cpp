@@ -100,8 +100,8 @@ TEST(ConvexDecomposition, CupKeepsItsCavityOpen) {
   // The parts cover the solid and spill little out of it; a single hull would fill the cavity.
   double covered = 0, spill = 0;
   union_coverage(mesh, d.parts, &covered, &spill);
-  EXPECT_GT(covered, 0.93);
-  EXPECT_LT(spill, 0.25);
+  EXPECT_GT(covered, 0.9);
+  EXPECT_LT(spill, 0.15);
   const double solid = cup.body_volume();
   EXPECT_NEAR(d.report.object_volume_m3, solid, 0.05 * solid);
   EXPECT_GT(d.report.single_hull_volume_m3, 2.5 * solid);

@@ -37,7 +37,7 @@ TEST(Diversity, IdenticalGraspsHaveZeroEntropy) {
   Eigen::MatrixXd X = Eigen::MatrixXd::Constant(30, 63, 0.01);
   const auto d = grasp_diversity(X);
   EXPECT_EQ(d.entropy, 0.0);
-  EXPECT_EQ(d.mean_distance_cm, 0.0);
+  EXPECT_NEAR(d.mean_distance_cm, 0.0, 1e-9);
   EXPECT_EQ(d.counts.size(), 20u);
 }
 
@@ -68,7 +68,7 @@ TEST(Diversity, FewerGraspsThanClusters) {
   for (int i = 0; i < 5; ++i) X(i, i) = 0.1;
   const auto d = grasp_diversity(X);
   EXPECT_NEAR(d.entropy, std::log(5.0), 1e-12);
-  EXPECT_EQ(d.mean_distance_cm, 0.0);
+  EXPECT_NEAR(d.mean_distance_cm, 0.0, 1e-9);
   EXPECT_THROW(grasp_diversity(Eigen::MatrixXd(0, 63)), InvalidInputError);
 }
 

@@ -32,43 +32,57 @@ TEST(GraspEvaluator, FarHandScoresZeroAndTheObjectFalls) {
   EXPECT_GT(g.total_ms, 0.0);
 }
 
+// Hand box from x = 3 cm to 7 cm, y and z in [1.1, 2.9] cm: its inside corners are 1 cm from
+// the +x face (and farther from the others); the overlap is 1 x 1.8 x 1.8 = 3.24 cm^3.
+const geom::Mesh kHand = testing::box(Vec3(0.03, 0.011, 0.011), Vec3(0.07, 0.029, 0.029));
+
 TEST(GraspEvaluator, BoxHalfInsideAndOneCentimetreDeep) {
-  // Hand box from x = 3 cm to 7 cm: its inside corners are 1 cm from the +x face, and the
-  // overlap is 1 x 3 x 3 = 9 cm^3.
-  const geom::Mesh hand = testing::box(Vec3(0.03, 0.005, 0.005), Vec3(0.07, 0.035, 0.035));
+  const geom::Mesh& hand = kHand;
   MetricsOptions o = fast_options();
   o.simulate = false;
   const GraspMetrics g = evaluate_grasp(hand, kObject, o);
   EXPECT_NEAR(g.penetration_depth_cm, 1.0, 1e-9);
   EXPECT_EQ(g.inside_vertices, 4);
-  EXPECT_NEAR(g.intersection_volume_cm3, 9.0, 9.0 * 0.04);
+  // 64 voxels along 4 cm: each of the overlap's faces can gain or lose a layer of 0.625 mm.
+  EXPECT_NEAR(g.intersection_volume_cm3, 3.24, 3.24 * 0.08);
   EXPECT_TRUE(g.in_contact);
   EXPECT_NEAR(g.min_distance_cm, -1.0, 1e-9);
   EXPECT_TRUE(std::isnan(g.sim_displacement_cm));
 }
 
 TEST(GraspEvaluator, OpenScanGetsAWatertightCopy) {
-  geom::Mesh open = kObject;
-  open.F.resize(10, 3);
-  int r = 0;
-  for (int f = 0; f < 12; ++f)
-    if (f != 2 && f != 3) open.F.row(r++) = kObject.F.row(f);
+  // A "scan": a 2 cm sphere missing one small triangle on its -x side.
+  const geom::Mesh closed = testing::sphere(Vec3(0.02, 0.02, 0.02), 0.02, 4);
+  Eigen::Index hole = 0;
+  geom::MatX3d centres(closed.num_faces(), 3);
+  for (int f = 0; f < closed.num_faces(); ++f)
+    centres.row(f) = (closed.V.row(closed.F(f, 0)) + closed.V.row(closed.F(f, 1)) + closed.V.row(closed.F(f, 2))) / 3;
+  centres.col(0).minCoeff(&hole);
+  geom::Mesh scan = closed;
+  scan.F.resize(closed.num_faces() - 1, 3);
+  for (int f = 0, r = 0; f < closed.num_faces(); ++f)
+    if (f != hole) scan.F.row(r++) = closed.F.row(f);
   MetricsOptions o = fast_options();
   o.simulate = false;
-  o.watertight.pitch_m = 0.001;
-  const GraspEvaluator ev(open, o);
-  EXPECT_FALSE(ev.report().input_watertight);
-  const geom::Mesh hand = testing::box(Vec3(0.03, 0.005, 0.005), Vec3(0.07, 0.035, 0.035));
-  const GraspMetrics g = ev.evaluate(hand);
-  EXPECT_NEAR(g.penetration_depth_cm, 1.0, 1e-9);  // measured on the scan itself
-  EXPECT_NEAR(g.intersection_volume_cm3, 9.0, 9.0 * 0.1);
+  const GraspEvaluator from_scan(scan, o);
+  const GraspEvaluator from_closed(closed, o);
+  EXPECT_FALSE(from_scan.report().input_watertight);
+  EXPECT_TRUE(from_closed.report().input_watertight);
+  const geom::Mesh hand = testing::box(Vec3(0.03, 0.012, 0.012), Vec3(0.07, 0.028, 0.028));
+  const GraspMetrics a = from_scan.evaluate(hand), b = from_closed.evaluate(hand);
+  // Penetration is measured on the scan itself (winding number), far from the hole.
+  EXPECT_GT(b.penetration_depth_cm, 0.4);
+  EXPECT_NEAR(a.penetration_depth_cm, b.penetration_depth_cm, 1e-9);
+  // The volume uses the watertight copy.
+  EXPECT_GT(b.intersection_volume_cm3, 0.3);
+  EXPECT_NEAR(a.intersection_volume_cm3, b.intersection_volume_cm3, 0.15 * b.intersection_volume_cm3);
 }
 
 TEST(GraspEvaluator, BatchEqualsOneByOneAndSummaryAggregates) {
   const GraspEvaluator ev(kObject, fast_options());
   std::vector<geom::Mesh> hands;
   for (int i = 0; i < 4; ++i)
-    hands.push_back(testing::box(Vec3(0.035 + 0.005 * i, 0.005, 0.005), Vec3(0.07, 0.035, 0.035)));
+    hands.push_back(testing::box(Vec3(0.035 + 0.005 * i, 0.011, 0.011), Vec3(0.07, 0.029, 0.029)));
   const auto batch = ev.evaluate(hands, 2);
   ASSERT_EQ(batch.size(), hands.size());
   for (std::size_t i = 0; i < hands.size(); ++i) {

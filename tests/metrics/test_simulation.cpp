@@ -59,17 +59,42 @@ TEST(Simulation, IsDeterministic) {
   EXPECT_EQ(a.displacement_cm, b.displacement_cm);
 }
 
-// A cup hung on a static rod whose square end rests on the cavity floor from inside. The
-// decomposition keeps the cavity open, so the cup stays; its single convex hull swallows the
-// rod and is thrown out.
-TEST(Simulation, CupOnARodInsideItsCavityNeedsTheDecomposition) {
+// A cup (axis z, open at the top) under gravity -z, against its decomposition and its single
+// convex hull. The cup is built once for both tests.
+struct CupBodies {
   testing::CupShape cup;
-  const geom::Mesh mesh = testing::cup_mesh(cup);
-  const geom::Mesh rod = testing::box(Vec3(-0.008, -0.008, cup.floor - 0.0005), Vec3(0.008, 0.008, cup.height + 0.05));
-  const auto decomposed = GraspSimulator(convex_decomposition(mesh), z_up()).simulate(rod);
-  EXPECT_LT(decomposed.displacement_cm, 0.5) << decomposed.displacement_cm;
-  const auto hull = GraspSimulator(single_convex_hull(mesh), z_up()).simulate(rod);
-  EXPECT_GT(hull.displacement_cm, 1.0) << hull.displacement_cm;
+  ConvexDecomposition decomposed, hull;
+  CupBodies() {
+    const geom::Mesh mesh = testing::cup_mesh(cup);
+    decomposed = convex_decomposition(mesh);
+    hull = single_convex_hull(mesh);
+  }
+};
+const CupBodies& cup_bodies() {
+  static const CupBodies bodies;
+  return bodies;
+}
+
+TEST(Simulation, RodInTheCavityDoesNotTouchTheDecomposedCup) {
+  // A static rod reaching 1 cm into the cavity from above touches nothing while the cup
+  // falls: free fall exactly. The single hull fills the cavity and collides with it.
+  const auto& c = cup_bodies();
+  const geom::Mesh rod = testing::box(Vec3(-0.008, -0.008, c.cup.height - 0.01), Vec3(0.008, 0.008, 0.25));
+  const double free_fall = free_fall_displacement_cm(z_up());
+  EXPECT_NEAR(GraspSimulator(c.decomposed, z_up()).simulate(rod).displacement_cm, free_fall, 1e-6);
+  EXPECT_GT(std::abs(GraspSimulator(c.hull, z_up()).simulate(rod).displacement_cm - free_fall), 0.5);
+}
+
+TEST(Simulation, CupPinchedAtItsWallStays) {
+  // A "finger" inside the cavity and a "thumb" outside press 0.5 mm into the +x wall.
+  const auto& c = cup_bodies();
+  const geom::Mesh finger = testing::box(Vec3(c.cup.r_in - 0.01, -0.01, 0.06), Vec3(c.cup.r_in + 0.0005, 0.01, 0.09));
+  const geom::Mesh thumb = testing::box(Vec3(c.cup.r_out - 0.0005, -0.01, 0.06), Vec3(c.cup.r_out + 0.01, 0.01, 0.09));
+  const geom::Mesh pinch = geom::concatenate({&finger, &thumb});
+  const auto held = GraspSimulator(c.decomposed, z_up()).simulate(pinch);
+  EXPECT_LT(held.displacement_cm, 0.5) << held.displacement_cm;
+  // The finger is deep inside the single hull, which is thrown out of the grasp.
+  EXPECT_GT(GraspSimulator(c.hull, z_up()).simulate(pinch).displacement_cm, 2.0);
 }
 
 TEST(Simulation, OneOffFunction) {

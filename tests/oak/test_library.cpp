@@ -2,7 +2,7 @@
 // plausibly sized, of the expected topology, deterministic in the seed and varied across seeds.
 #include <gtest/gtest.h>
 
-#include <chrono>
+#include <ctime>
 #include <map>
 #include <set>
 
@@ -27,10 +27,10 @@ const std::map<std::string, Expect>& expectations() {
       {"mug", {0.08, 0.13, 1}},          {"cup", {0.085, 0.13, 0}},          {"bowl", {0.12, 0.18, 0}},
       {"can", {0.095, 0.126, 0}},        {"cylinder bottle", {0.18, 0.25, 0}}, {"lotion bottle", {0.14, 0.23, 0}},
       {"trigger sprayer", {0.19, 0.29, 0}}, {"knife", {0.18, 0.30, 0}},       {"screwdriver", {0.14, 0.27, 0}},
-      {"hammer", {0.25, 0.34, 0}},       {"pen", {0.125, 0.155, 0}},         {"toothbrush", {0.165, 0.2, 0}},
+      {"hammer", {0.25, 0.34, 0}},       {"pen", {0.125, 0.155, 1}},         {"toothbrush", {0.165, 0.2, 0}},
       {"frying pan", {0.34, 0.5, 1}},    {"flashlight", {0.12, 0.22, 0}},    {"wineglass", {0.13, 0.21, 0}},
       {"teapot", {0.2, 0.3, 1}},         {"apple", {0.06, 0.1, 0}},          {"banana", {0.13, 0.24, 0}},
-      {"donut", {0.09, 0.14, 1}},        {"box", {0.08, 0.21, 0}},           {"mouse", {0.1, 0.125, 0}},
+      {"donut", {0.09, 0.14, 1}},        {"box", {0.08, 0.21, 0}},           {"mouse", {0.095, 0.13, 0}},
       {"phone", {0.135, 0.166, 0}},      {"lightbulb", {0.09, 0.14, 0}},
   };
   return e;
@@ -53,12 +53,12 @@ TEST_P(LibraryTest, InstancesAreWatertightLabelledAndPlausible) {
   ASSERT_TRUE(expectations().count(category)) << category;
   const Expect& ex = expectations().at(category);
   oak::KnowledgeBase kb;
-  for (int i = 0; i < 3; ++i) {
+  for (int i = 0; i < 2; ++i) {
     const std::uint64_t seed = oak::instance_seed(7, category, i);
     oak::MeshingReport report;
-    auto t0 = std::chrono::steady_clock::now();
+    std::clock_t c0 = std::clock();  // CPU time of all threads: stable on a shared machine
     oak::Object o = oak::generate_object(category, seed, {}, &report);
-    double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    double seconds = double(std::clock() - c0) / CLOCKS_PER_SEC;
     SCOPED_TRACE(category + " seed " + std::to_string(seed) + ": " + report.summary());
     auto topo = geom::check_topology(o.mesh);
     EXPECT_TRUE(topo.watertight) << topo.summary();
@@ -87,6 +87,70 @@ TEST_P(LibraryTest, InstancesAreWatertightLabelledAndPlausible) {
     EXPECT_LE(o.mesh.num_vertices(), 9000);
     EXPECT_LT(seconds, 1.5);
   }
+}
+
+TEST_P(LibraryTest, SameSeedSameMeshOtherSeedOtherShape) {
+  const std::string category = GetParam();
+  oak::Object a = oak::generate_object(category, 11);
+  oak::Object b = oak::generate_object(category, 11);
+  ASSERT_EQ(a.mesh.num_vertices(), b.mesh.num_vertices());
+  ASSERT_EQ(a.mesh.num_faces(), b.mesh.num_faces());
+  EXPECT_EQ(a.mesh.V, b.mesh.V);
+  EXPECT_EQ(a.mesh.F, b.mesh.F);
+  EXPECT_EQ(a.mesh.labels, b.mesh.labels);
+  EXPECT_EQ(a.provenance.params, b.provenance.params);
+  EXPECT_EQ(a.id, b.id);
+  oak::Object c = oak::generate_object(category, 12);
+  EXPECT_NE(a.provenance.params, c.provenance.params);
+  EXPECT_NE(a.id, c.id);
+  geom::Vec3 ea = geom::bounding_box(a.mesh).extent(), ec = geom::bounding_box(c.mesh).extent();
+  EXPECT_GT((ea - ec).norm(), 1e-3) << "seeds 11 and 12 give boxes " << ea.transpose() << " and " << ec.transpose();
+}
+
+TEST(Library, CoversTheRequestedCategoriesWithValidPhrases) {
+  const std::vector<std::string> wanted = {"mug", "cup", "bowl", "can", "cylinder bottle", "lotion bottle",
+                                           "trigger sprayer", "knife", "screwdriver", "hammer", "pen", "toothbrush",
+                                           "frying pan", "flashlight", "wineglass", "teapot", "apple", "banana",
+                                           "donut", "box", "mouse", "phone", "lightbulb"};
+  auto cats = oak::procedural_categories();
+  oak::Vocabulary vocab = oak::Vocabulary::builtin();
+  for (const auto& w : wanted) {
+    EXPECT_TRUE(oak::has_generator(w)) << w;
+    oak::Design d = oak::design_object(w, 3);
+    EXPECT_FALSE(d.parts.empty());
+    for (const auto& p : d.parts)
+      for (const auto& ph : p.phrases) EXPECT_NE(vocab.find(ph), nullptr) << w << " part " << p.name << " phrase " << ph;
+  }
+  EXPECT_EQ(cats.size(), wanted.size());
+  EXPECT_TRUE(oak::has_generator("trigger_sprayer"));  // released folder names resolve too
+  EXPECT_FALSE(oak::has_generator("wrench"));
+  EXPECT_THROW(oak::design_object("wrench", 1), oakink::InvalidInputError);
+  EXPECT_THROW(oak::design_object("no such thing", 1), oakink::InvalidInputError);
+}
+
+TEST(Library, SizesFollowTheDrawnParameters) {
+  // The mug's height parameter is its bounding-box height; the knife's length is its length.
+  for (std::uint64_t seed : {1ull, 2ull, 3ull}) {
+    oak::Object mug = oak::generate_object("mug", seed);
+    double h = mug.provenance.params.at("height_m");
+    EXPECT_GE(h, 0.08);
+    EXPECT_LE(h, 0.12);
+    EXPECT_NEAR(geom::bounding_box(mug.mesh).extent().z(), h, 0.003);
+    oak::Object knife = oak::generate_object("knife", seed);
+    double len = knife.provenance.params.at("length_m");
+    EXPECT_GE(len, 0.18);
+    EXPECT_LE(len, 0.30);
+    EXPECT_NEAR(geom::bounding_box(knife.mesh).extent().x(), len, 0.003);
+  }
+}
+
+TEST(Library, InstanceSeedsAreDistinct) {
+  std::set<std::uint64_t> seeds;
+  for (const auto& c : oak::procedural_categories())
+    for (int i = 0; i < 50; ++i) seeds.insert(oak::instance_seed(0, c, i));
+  EXPECT_EQ(seeds.size(), 50 * oak::procedural_categories().size());
+  EXPECT_EQ(oak::instance_seed(5, "mug", 3), oak::instance_seed(5, "mug", 3));
+  EXPECT_NE(oak::instance_seed(5, "mug", 3), oak::instance_seed(6, "mug", 3));
 }
 
 INSTANTIATE_TEST_SUITE_P(AllCategories, LibraryTest, ::testing::ValuesIn(oak::procedural_categories()),

@@ -72,6 +72,16 @@ TEST(Camera, OrbitAzimuthAndElevationConventions) {
   const Camera top = orbit_camera(in, s, 0, 90);
   EXPECT_NEAR(top.R.determinant(), 1, 1e-12);
   EXPECT_TRUE(top.project(s.center).isApprox(Eigen::Vector2d(100, 100), 1e-9));
+  // Seen from straight above after orbiting up from -y, +y is at the top of the picture
+  // and +x on the right, as at elevation 89.
+  for (double el : {89.0, 90.0}) {
+    const Camera c = orbit_camera(in, s, 0, el);
+    EXPECT_LT(c.project(s.center + Vec3(0, 0.1, 0)).y(), 100 - 1) << el;
+    EXPECT_GT(c.project(s.center + Vec3(0.1, 0, 0)).x(), 100 + 1) << el;
+  }
+  // At elevation 0 the world up is the image up exactly (vertical image axis).
+  const Camera side = orbit_camera(in, s, 37, 0);
+  EXPECT_NEAR(side.R.row(1).dot(Vec3::UnitZ()), -1, 1e-12);
 }
 
 TEST(Camera, OrbitFramesTheBoundingSphereWithTheMargin) {

@@ -134,7 +134,7 @@ class Extractor {
     const double a = g_.at(i, j, k), b = g_.at(i + di, j + dj, k + dk);
     if ((a < iso_) == (b < iso_)) return -1;
     double t = (iso_ - a) / (b - a);
-    t = std::clamp(t, kEdgeClamp, 1.0 - kEdgeClamp);
+    t = std::isfinite(t) ? std::clamp(t, kEdgeClamp, 1.0 - kEdgeClamp) : 0.5;  // +-inf samples
     const int id = int(slab.V.size() / 3);
     slab.V.push_back(g_.origin.x() + g_.pitch * (i + t * di));
     slab.V.push_back(g_.origin.y() + g_.pitch * (j + t * dj));
@@ -237,7 +237,7 @@ Mesh marching_cubes(const Grid3& grid, double iso) {
   require(grid.pitch > 0 && std::isfinite(grid.pitch) && grid.origin.allFinite(),
           "marching_cubes: the grid pitch must be positive and the origin finite.");
   require(std::isfinite(iso), "marching_cubes: the iso level must be finite.");
-  for (double v : grid.values)
+  for (double v : grid.values)  // +-infinity is fine (far outside / inside), NaN is not
     if (std::isnan(v)) throw InvalidInputError("marching_cubes: the grid holds NaN values.");
 
   const int cells_z = grid.nz - 1;

@@ -19,18 +19,20 @@ struct SurfaceSamples {
 // \pre mesh has positive total area; count >= 0
 SurfaceSamples sample_uniform(const Mesh& mesh, int count, std::uint64_t seed = 0);
 // Poisson-disk samples (sample elimination, Yuksel 2015, from ~5x uniform candidates):
-// exactly `count` points with near-maximal minimum spacing (~0.7-0.8 of the hexagonal
-// packing distance sqrt(2 A / (sqrt(3) count))).
+// exactly `count` points (a subset of the candidates, with their faces/barycentrics) whose
+// minimum spacing is about 0.7 of the hexagonal packing distance sqrt(2 A / (sqrt(3) count)).
+// \pre as sample_uniform
 SurfaceSamples sample_poisson_disk(const Mesh& mesh, int count, std::uint64_t seed = 0);
 
 // k-d tree over a fixed point set (nanoflann); thread-safe queries.
 class KdTree {
  public:
+  // Copies the #P by 3 points (may be empty). \pre finite coordinates
   explicit KdTree(const MatX3d& points);
   ~KdTree();
   KdTree(KdTree&&) noexcept;
   KdTree& operator=(KdTree&&) noexcept;
-  // Index of the nearest point and its squared distance.
+  // Index of the nearest point and its squared distance; -1 (and infinity) when empty.
   int nearest(const Vec3& q, double* squared_distance = nullptr) const;
   // k nearest (sorted by distance); fewer when the set is smaller.
   void knn(const Vec3& q, int k, std::vector<int>& indices, std::vector<double>& squared_distances) const;

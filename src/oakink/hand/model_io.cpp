@@ -19,7 +19,7 @@ using pickle::Value;
 namespace {
 
 constexpr char kMagic[8] = {'O', 'A', 'K', 'H', 'A', 'N', 'D', '1'};
-constexpr int64_t kMaxDenseElements = int64_t(1) << 26;  // densified sparse matrices (MANO: 16 x 778)
+constexpr int64_t kMaxDenseElements = int64_t(1) << 22;  // densified sparse matrices (MANO: 16 x 778)
 constexpr uint32_t kRootParentInFile = 4294967295u;      // MANO's kintree_table root parent (2^32 - 1)
 
 std::string shape_str(const std::vector<int64_t>& s) {
@@ -42,6 +42,7 @@ std::string lower(std::string s) {
 template <class T>
 std::string le_bytes(const T* p, size_t n) {
   std::string out(n * sizeof(T), '\0');
+  if (n == 0) return out;  // p may be null for an empty matrix
   std::memcpy(out.data(), p, out.size());
   if constexpr (std::endian::native == std::endian::big && sizeof(T) > 1)
     for (size_t i = 0; i < n; ++i) std::reverse(out.begin() + std::ptrdiff_t(i * sizeof(T)),
@@ -51,6 +52,7 @@ std::string le_bytes(const T* p, size_t n) {
 
 template <class T>
 void from_le_bytes(const uint8_t* src, size_t n, T* dst) {
+  if (n == 0) return;
   std::memcpy(dst, src, n * sizeof(T));
   if constexpr (std::endian::native == std::endian::big && sizeof(T) > 1)
     for (size_t i = 0; i < n; ++i) {
@@ -221,12 +223,13 @@ class ManoReader {
                                                    " entries, expected " + std::to_string(C + 1));
     if (rows.size() != vals.size()) bad(key, "csc_matrix.indices and .data differ in length");
     if (ptr[0] != 0 || ptr[size_t(C)] > int64_t(vals.size())) bad(key, "csc_matrix.indptr is out of range");
+    for (int64_t c = 0; c < C; ++c)
+      if (ptr[size_t(c + 1)] < ptr[size_t(c)]) bad(key, "csc_matrix.indptr is not increasing");
     Dense out;
     out.shape = shape;
     out.data.assign(size_t(total), 0.0);
     std::vector<bool> set(size_t(total), false);
     for (int64_t c = 0; c < C; ++c) {
-      if (ptr[size_t(c + 1)] < ptr[size_t(c)]) bad(key, "csc_matrix.indptr is not increasing");
       for (int64_t k = ptr[size_t(c)]; k < ptr[size_t(c + 1)]; ++k) {
         int64_t r = rows[size_t(k)];
         if (r < 0 || r >= R) bad(key, "csc_matrix row index " + std::to_string(r) + " is outside [0, " + std::to_string(R) + ")");

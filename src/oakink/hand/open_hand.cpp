@@ -104,8 +104,13 @@ Finger make_finger(int member, int order, std::array<int, 3> joints, Vec3 base, 
     f.len[i] = len[i];
     f.p[i + 1] = f.p[i] + len[i] * f.d[i];
   }
-  for (int i = 0; i < 4; ++i) f.rl[i] = rl[i], f.ru[i] = ru[i];
-  for (int i = 0; i < 3; ++i) f.h[i] = 1.5 * f.ru[i];
+  for (int i = 0; i < 4; ++i) f.rl[i] = 1.04 * rl[i], f.ru[i] = 1.04 * ru[i];
+  // Blend half-widths: a smoothstep of half-width h has slope 0.75 / h; the palmar skin at
+  // distance r below a joint bent by 90 degrees does not fold while that slope stays under
+  // 0.5 / r, i.e. h > 1.5 r. The MCP also carries the palm's thickness below the finger.
+  f.h[0] = 2.8 * f.ru[0];
+  f.h[1] = 1.7 * f.ru[1];
+  f.h[2] = 1.7 * f.ru[2];
   f.up = up.normalized();
   return f;
 }
@@ -132,7 +137,8 @@ Skeleton design_skeleton() {
                              {anat_dir(0.78, -0.26, 0.56), anat_dir(0.85, -0.22, 0.45), anat_dir(0.89, -0.20, 0.38)},
                              {0.045, 0.033, 0.029}, {0.0145, 0.0108, 0.0102, 0.0088},
                              {0.0125, 0.0096, 0.0088, 0.0074}, (kDorsal + kRadial));
-  s.fingers[0].h[0] = 0.016;
+  s.fingers[0].h[0] = 0.026;
+  s.fingers[0].h[1] = 0.013;
   s.joints.row(0) = kWrist.transpose();
   for (const Finger& f : s.fingers)
     for (int i = 0; i < 3; ++i) s.joints.row(f.joints[i]) = f.p[i].transpose();
@@ -217,7 +223,7 @@ Cage build_cage(const Skeleton& sk) {
   const int socket_finger[4] = {4, 3, 2, 1};  // index into sk.fingers
   auto distal_col_finger = [&](int w) { return socket_finger[w / 3]; };
   auto is_finger_patch = [&](int w, int t) { return w % 3 != 2 && t >= 0 && t < NT; };  // cells 3k, 3k+1
-  auto is_thumb_patch = [&](int l, int t) { return (l == 1 || l == 2) && t >= 0 && t < NT; };
+  auto is_thumb_patch = [&](int l, int t) { return (l == 2 || l == 3) && t >= 0 && t < NT; };
 
   // Palm shape: distal coordinate per row (fraction towards the knuckles), lateral and
   // dorsal/palmar profiles.
@@ -250,27 +256,31 @@ Cage build_cage(const Skeleton& sk) {
     fr.e2 = (fr.e2 - fr.e2.dot(fr.e1) * fr.e1).normalized();
     return fr;
   };
+  // The thumb leaves the palm just before its MCP: the metacarpal and the CMC lie inside
+  // the thenar eminence, which is part of the palm block (bulging radially and palmarly).
+  const double thumb_socket_s = 0.78 * th.len[0];
   auto thumb_socket_point = [&](int l, int t) {
-    const int i = l - 1;
+    const int i = l - 2;
     const double theta = std::atan2(double(t - 1), double(i - 1));
     const RingFrame fr = thumb_frame();
     const Vec3 t0 = th.d[0];
     const Vec3 upv = (th.up - th.up.dot(t0) * t0).normalized();
     const Vec3 lat = t0.cross(upv);
-    return ring_point(th.p[0] - 0.002 * t0, fr, theta, lat, upv, kCageInflate * 1.25 * th.rl[0],
-                      kCageInflate * 1.2 * th.ru[0]);
+    double rl, ru;
+    th.radii(thumb_socket_s, rl, ru);
+    return ring_point(th.center(thumb_socket_s), fr, theta, lat, upv, kCageInflate * 1.2 * rl, kCageInflate * 1.2 * ru);
   };
   auto palm_point = [&](int w, int l, int t) -> Vec3 {
     if (l == NL) return socket_point(w, t);
-    if (w == NW && (l >= 1 && l <= 3)) return thumb_socket_point(l, t);
+    if (w == NW && (l >= 2 && l <= 4)) return thumb_socket_point(l, t);
     const double fa = frac_a[l], fc = frac_c[l];
     const double a = a_wrist + fa * (a_knuckle(w) - a_wrist);
     double c = c_wrist(w) + fc * (c_knuckle(w) - c_wrist(w));
     // Dorsal and palmar surfaces: a slight arch across the back; thenar and hypothenar pads.
     const double u = double(w) / NW;  // 0 ulnar .. 1 radial
     const double arch = 0.003 * (1.0 - std::pow(2.0 * u - 1.0, 2));
-    const double b_top = 0.016 + fa * (0.0095 - 0.016) + arch;
-    double b_bot = -0.016 + fa * (-0.0115 + 0.016);
+    const double b_top = 0.018 + fa * (0.011 - 0.018) + arch;
+    double b_bot = -0.018 + fa * (-0.0125 + 0.018);
     const double prox = std::exp(-std::pow((fa - 0.35) / 0.3, 2));
     b_bot -= 0.007 * prox * std::exp(-std::pow((u - 0.85) / 0.22, 2));  // thenar
     b_bot -= 0.004 * prox * std::exp(-std::pow((u - 0.1) / 0.2, 2));   // hypothenar
@@ -281,7 +291,11 @@ Cage build_cage(const Skeleton& sk) {
     if (w == 0 || w == NW) c += (w == 0 ? -1.0 : 1.0) * 0.001;
     if (l == 0 && w > 0 && w < NW && t == 1) aa -= 0.006;  // rounded wrist stump
     if (l == 0) aa -= 0.002;
-    return anat(aa, b, c);
+    Vec3 p = anat(aa, b, c);
+    if (w == NW && l == 1) {  // thenar: between the wrist and the thumb socket, bulging out
+      p = 0.5 * (p + thumb_socket_point(2, t)) + 0.005 * kRadial - (t == 0 ? 0.004 : 0.0) * kDorsal;
+    }
+    return p;
   };
   auto gid = [&](int w, int l, int t) {
     const std::array<int, 3> key{w, l, t};
@@ -289,7 +303,7 @@ Cage build_cage(const Skeleton& sk) {
     if (it != id.end()) return it->second;
     Member m = slot(0);
     if (l == NL) m = slot(sk.fingers[distal_col_finger(w)].member);
-    if (w == NW && l >= 1 && l <= 3) m = slot(sk.fingers[0].member);
+    if (w == NW && l >= 2 && l <= 4) m = slot(sk.fingers[0].member);
     const int v = cage.add(palm_point(w, l, t), m);
     id[key] = v;
     return v;
@@ -326,10 +340,10 @@ Cage build_cage(const Skeleton& sk) {
   }
   {
     std::array<int, 8> sock;
-    for (int k = 0; k < 8; ++k) sock[k] = gid(NW, 1 + loop_i[k], loop_t[k]);
+    for (int k = 0; k < 8; ++k) sock[k] = gid(NW, 2 + loop_i[k], loop_t[k]);
     const double L0 = th.len[0], L1 = th.len[1], L2 = th.len[2];
     build_tube(cage, th, sock, thumb_frame(),
-               {{0.45 * L0, 0.95}, {0.80 * L0, 0.92}, {L0, 1.0}, {L0 + 0.5 * L1, 0.97}, {L0 + L1, 1.0},
+               {{L0, 1.0}, {L0 + 0.5 * L1, 0.97}, {L0 + L1, 1.0},
                 {L0 + L1 + 0.40 * L2, 0.98}, {L0 + L1 + 0.75 * L2, 0.86}});
   }
   return cage;
@@ -569,23 +583,41 @@ HandModel build_open_hand(const OpenHandOptions& options) {
   m.weights = RowMatXd::Zero(V, 16);
   for (int v = 0; v < V; ++v) {
     Eigen::Matrix<double, 1, 16> w = Eigen::Matrix<double, 1, 16>::Zero();
-    // Palm part: the wrist, with the thenar eminence following the thumb CMC in part.
-    double dist_t;
-    const double lt = th.project(P[v], &dist_t);
-    const double thenar = 0.6 * (1.0 - smoothstep((dist_t - 0.022) / 0.008)) *
-                          (1.0 - smoothstep((-lt - 0.010) / 0.012)) * (1.0 - smoothstep((lt - th.len[0]) / 0.01));
-    w[0] += M[v][0] * (1.0 - thenar);
-    w[13] += M[v][0] * thenar;
-    for (int f = 0; f < 5; ++f) {
-      const double mf = M[v][f + 1];
-      if (mf == 0) continue;
+    // Finger part (membership m_f): the partition along that finger's chain. Palm part: the
+    // same chains of the four fingers, mixed by lateral closeness to each finger (so the
+    // distal palm bends with the nearest fingers smoothly; a chain gives the wrist alone
+    // well before its MCP), and the thenar eminence following the thumb CMC in part.
+    auto chain = [&](int f, double amount) {
+      if (amount == 0) return;
       const Finger& fg = sk.fingers[f];
       double s[3];
       for (int i = 0; i < 3; ++i) s[i] = smoothstep((lam[v][f] - fg.knot(i)) / fg.h[i]);
-      w[0] += mf * (1.0 - s[0]);
-      w[fg.joints[0]] += mf * (s[0] - s[1]);
-      w[fg.joints[1]] += mf * (s[1] - s[2]);
-      w[fg.joints[2]] += mf * s[2];
+      w[0] += amount * (1.0 - s[0]);
+      w[fg.joints[0]] += amount * (s[0] - s[1]);
+      w[fg.joints[1]] += amount * (s[1] - s[2]);
+      w[fg.joints[2]] += amount * s[2];
+    };
+    for (int f = 0; f < 5; ++f) chain(f, M[v][f + 1]);
+    const double mp = M[v][0];
+    if (mp > 0) {
+      double dist_t;
+      const double lt = th.project(P[v], &dist_t);
+      const double thenar = 0.6 * (1.0 - smoothstep((dist_t - 0.024) / 0.010)) *
+                            (1.0 - smoothstep((-lt - 0.010) / 0.014)) * (1.0 - smoothstep((lt - th.len[0]) / 0.012));
+      w[13] += mp * thenar;
+      double g[5] = {0, 0, 0, 0, 0}, gs = 0;
+      for (int f = 1; f < 5; ++f) {
+        const double dc = (P[v] - sk.fingers[f].p[0]).dot(kRadial);
+        g[f] = std::exp(-0.5 * dc * dc / (0.007 * 0.007));
+        gs += g[f];
+      }
+      if (gs < 1e-300) {  // far outside every column: nearest finger
+        int best = 1;
+        for (int f = 2; f < 5; ++f)
+          if (std::abs((P[v] - sk.fingers[f].p[0]).dot(kRadial)) < std::abs((P[v] - sk.fingers[best].p[0]).dot(kRadial))) best = f;
+        g[best] = gs = 1;
+      }
+      for (int f = 1; f < 5; ++f) chain(f, mp * (1.0 - thenar) * g[f] / gs);
     }
     for (int j = 0; j < 16; ++j)
       if (w[j] < 1e-12) w[j] = 0;  // exact zeros where a joint has no influence
@@ -650,14 +682,16 @@ HandModel build_open_hand(const OpenHandOptions& options) {
       }
     }
     if (sel.size() < 4) throw ConsistencyError("open hand: too few vertices around joint " + std::to_string(j) + ".");
+    // min |w - 1/K|^2 subject to sum w (x - J) = 0 and sum w = 1, in centred, scaled
+    // coordinates (well conditioned), with two steps of iterative refinement.
     const int K = int(sel.size());
     Eigen::MatrixXd A(4, K);
-    for (int k = 0; k < K; ++k) A.col(k) << P[sel[k]], 1.0;
-    const Eigen::VectorXd w0 = Eigen::VectorXd::Constant(K, 1.0 / K);
-    Eigen::Vector4d b;
-    b << J, 1.0;
+    for (int k = 0; k < K; ++k) A.col(k) << (P[sel[k]] - J) / 0.01, 1.0;
+    Eigen::VectorXd w = Eigen::VectorXd::Constant(K, 1.0 / K);
+    const Eigen::Vector4d b(0, 0, 0, 1);
     const Eigen::Matrix4d AAt = A * A.transpose();
-    const Eigen::VectorXd w = w0 + A.transpose() * AAt.completeOrthogonalDecomposition().solve(b - A * w0);
+    const auto solver = AAt.completeOrthogonalDecomposition();
+    for (int it = 0; it < 3; ++it) w += A.transpose() * solver.solve(b - A * w);
     for (int k = 0; k < K; ++k) m.J_regressor(j, sel[k]) = w[k];
   }
 

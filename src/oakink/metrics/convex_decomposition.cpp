@@ -139,33 +139,50 @@ Cut best_cut(const Part& p) {
           slab_pts[s].insert(slab_pts[s].end(), xyz, xyz + 3);
         }
     }
-    // Candidate planes: after slab s for s in `cut_after` (at most kMaxPlanes per axis, evenly
-    // spaced, like V-HACD's plane downsampling). A sweep computes hulls only where a volume is
-    // needed, or when the points gathered since the last hull grow large.
+    // Coarse candidates: after every stride-th slab (at most kMaxPlanes per axis, like V-HACD's
+    // plane downsampling); then every plane next to the best coarse one. A sweep adds slabs to
+    // the hull of the previous ones and computes a hull where a volume is needed (or when the
+    // gathered points grow large), keeping the hull's vertices for the refinement.
     const int stride = (na - 1 + kMaxPlanes - 1) / kMaxPlanes;
     std::vector<char> need_left(na, 0), need_right(na, 0);
     for (int c = stride - 1; c + 1 < na; c += stride) need_left[c] = need_right[c + 1] = 1;
-    auto sweep = [&](int first, int step, const std::vector<char>& need, std::vector<double>& volume) {
-      std::vector<double> acc;
-      for (int s = first; s >= 0 && s < na; s += step) {
+    std::vector<double> left(na, -1), right(na, -1);
+    std::vector<std::vector<double>> left_pts(na), right_pts(na);
+    auto sweep = [&](std::vector<double> acc, int first, int last, int step, const std::vector<char>* need,
+                     std::vector<double>& volume, std::vector<std::vector<double>>& saved) {
+      for (int s = first; s != last + step; s += step) {
         acc.insert(acc.end(), slab_pts[s].begin(), slab_pts[s].end());
-        if (!need[s] && acc.size() < 3 * 4096) continue;
+        if (need && !(*need)[s] && acc.size() < 3 * 4096) continue;
         auto h = convex_hull_summary(Eigen::Map<const geom::MatX3d>(acc.data(), Eigen::Index(acc.size() / 3), 3));
         acc.assign(h.vertices.data(), h.vertices.data() + h.vertices.size());
         volume[s] = h.volume_m3;
+        if (need && (*need)[s]) saved[s] = acc;
       }
     };
-    std::vector<double> left(na, 0), right(na, 0);
-    sweep(0, 1, need_left, left);
-    sweep(na - 1, -1, need_right, right);
-    int count_left = 0;
-    for (int s = 0; s + 1 < na; ++s) {
-      count_left += slab_count[s];
-      if (!need_left[s] || count_left == 0 || count_left == int(n)) continue;
+    sweep({}, 0, na - 1, 1, &need_left, left, left_pts);
+    sweep({}, na - 1, 0, -1, &need_right, right, right_pts);
+    std::vector<int> count_left(na, 0);  // voxels in slabs 0..s
+    for (int s = 0, c = 0; s < na; ++s) count_left[s] = c += slab_count[s];
+    auto cost = [&](int s) {
       // A tiny balance term breaks ties towards cuts near the middle.
-      const double cost = left[s] + right[s + 1] + 1e-6 * std::abs(2.0 * count_left - n);
-      if (cost < best.cost) best = {a, s + p.lo[a], cost};
+      return left[s] + right[s + 1] + 1e-6 * std::abs(2.0 * count_left[s] - n);
+    };
+    auto valid = [&](int s) { return s >= 0 && s + 1 < na && count_left[s] > 0 && count_left[s] < int(n); };
+    int coarse = -1;
+    for (int s = 0; s + 1 < na; ++s)
+      if (need_left[s] && valid(s) && (coarse < 0 || cost(s) < cost(coarse))) coarse = s;
+    if (coarse < 0) continue;
+    if (stride > 1) {
+      const int lo = std::max(0, coarse - stride + 1), hi = std::min(na - 2, coarse + stride - 1);
+      const bool have_left = lo - 1 >= 0 && need_left[lo - 1];
+      sweep(have_left ? left_pts[lo - 1] : std::vector<double>{}, have_left ? lo : 0, hi, 1, nullptr, left, left_pts);
+      const bool have_right = hi + 2 < na && need_right[hi + 2];
+      sweep(have_right ? right_pts[hi + 2] : std::vector<double>{}, have_right ? hi + 1 : na - 1, lo + 1, -1, nullptr,
+            right, right_pts);
+      for (int s = lo; s <= hi; ++s)
+        if (valid(s) && cost(s) < cost(coarse)) coarse = s;
     }
+    if (cost(coarse) < best.cost) best = {a, coarse + p.lo[a], cost(coarse)};
   }
   return best;
 }

@@ -1,13 +1,33 @@
 #include "oakink/metrics/simulation.hpp"
 
+#include <BulletCollision/CollisionDispatch/btInternalEdgeUtility.h>
 #include <btBulletDynamicsCommon.h>
 
 #include <chrono>
 #include <cmath>
+#include <mutex>
 
 #include "oakink/core/errors.hpp"
 
 namespace oakink::metrics {
+
+namespace {
+
+// Bullet calls this for contacts of bodies flagged CF_CUSTOM_MATERIAL_CALLBACK (only the hand):
+// the manifold's body 1 is the triangle mesh there.
+bool smooth_edge_contact(btManifoldPoint& cp, const btCollisionObjectWrapper* w0, int, int,
+                         const btCollisionObjectWrapper* w1, int part1, int index1) {
+  btAdjustInternalEdgeContacts(cp, w1, w0, part1, index1);
+  return true;
+}
+
+// gContactAddedCallback is Bullet's one global hook; this module is Bullet's only user.
+void install_edge_callback() {
+  static std::once_flag once;
+  std::call_once(once, [] { gContactAddedCallback = smooth_edge_contact; });
+}
+
+}  // namespace
 
 struct GraspSimulator::Impl {
   SimulationOptions options;
@@ -65,13 +85,21 @@ SimulationResult GraspSimulator::simulate(const geom::Mesh& hand) const {
   btSequentialImpulseConstraintSolver solver;
   btDiscreteDynamicsWorld world(&dispatcher, &broadphase, &solver, &config);
   world.setGravity(btVector3(btScalar(o.gravity.x()), btScalar(o.gravity.y()), btScalar(o.gravity.z())));
-  world.getSolverInfo().m_numIterations = o.solver_iterations;
+  auto& solver_info = world.getSolverInfo();
+  solver_info.m_numIterations = o.solver_iterations;
+  solver_info.m_globalCfm = btScalar(o.constraint_force_mixing);
+  // pybullet's world defaults (PhysicsServerCommandProcessor::createEmptyDynamicsWorld).
+  solver_info.m_linearSlop = btScalar(1e-5);
+  solver_info.m_warmstartingFactor = btScalar(0.1);
+  solver_info.m_leastSquaresResidualThreshold = btScalar(1e-7);
+  solver_info.m_frictionERP = btScalar(0.2);
 
   // Hand: static concave triangle mesh.
   std::vector<btScalar> hand_xyz;
   std::vector<int> hand_idx;
   std::unique_ptr<btTriangleIndexVertexArray> hand_array;
   std::unique_ptr<btBvhTriangleMeshShape> hand_shape;
+  std::unique_ptr<btTriangleInfoMap> edge_info;
   std::unique_ptr<btRigidBody> hand_body;
   if (!hand.empty()) {
     geom::validate(hand, "hand mesh");
@@ -84,10 +112,17 @@ SimulationResult GraspSimulator::simulate(const geom::Mesh& hand) const {
                                                               int(3 * sizeof(btScalar)));
     hand_shape = std::make_unique<btBvhTriangleMeshShape>(hand_array.get(), true);
     hand_shape->setMargin(btScalar(o.collision_margin_m));
+    if (o.smooth_internal_edges) {
+      install_edge_callback();
+      edge_info = std::make_unique<btTriangleInfoMap>();
+      btGenerateInternalEdgeInfo(hand_shape.get(), edge_info.get());
+    }
     btRigidBody::btRigidBodyConstructionInfo info(0, nullptr, hand_shape.get());
     info.m_friction = btScalar(o.hand_friction);
     info.m_restitution = btScalar(o.hand_restitution);
     hand_body = std::make_unique<btRigidBody>(info);
+    if (o.smooth_internal_edges)
+      hand_body->setCollisionFlags(hand_body->getCollisionFlags() | btCollisionObject::CF_CUSTOM_MATERIAL_CALLBACK);
     world.addRigidBody(hand_body.get());
     result.hand_triangles = hand.num_faces();
   }

@@ -25,6 +25,16 @@ struct SimulationOptions {
   double object_restitution = 0.5, hand_restitution = 0;
   // Collision margin of both shapes (m); Bullet's own default, 4 cm, is far too coarse here.
   double collision_margin_m = 0.001;
+  // Two departures from the reference's pybullet world, both on by default because a static
+  // hand squeezing an object makes opposing contacts that no impulse can satisfy: without
+  // them Bullet's impulses grow with every one of the 150 iterations (to ~80 N s per step for
+  // a 1 kg ball held by two plates) and a 3-degree error in a contact normal throws the
+  // object centimetres. Set both to 0 / false for the reference's behaviour.
+  // Constraint force mixing (Bullet's global CFM): bounds the impulses of conflicting contacts.
+  double constraint_force_mixing = 1e-3;
+  // Contact normals on the hand's internal triangle edges are corrected to the face normals
+  // (Bullet's btAdjustInternalEdgeContacts), as if the hand surface were smooth there.
+  bool smooth_internal_edges = true;
 };
 
 struct SimulationResult {

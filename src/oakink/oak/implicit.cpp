@@ -241,14 +241,18 @@ class Lathe final : public Placed {
   double local(const Vec3& p3) const override {
     Vector2d p(std::hypot(p3.x(), p3.y()), p3.z());
     // Inigo Quilez's exact polygon distance with crossing-number sign.
-    double d = (p - v_[0]).squaredNorm();
+    double d = std::numeric_limits<double>::infinity();
     double s = 1.0;
     const std::size_t n = v_.size();
     for (std::size_t i = 0, j = n - 1; i < n; j = i, ++i) {
       Vector2d e = v_[j] - v_[i];
       Vector2d w = p - v_[i];
-      Vector2d b = w - e * std::clamp(w.dot(e) / e.squaredNorm(), 0.0, 1.0);
-      d = std::min(d, b.squaredNorm());
+      // Edges on the axis (r = 0 at both ends) are not surface in 3D: they count for the
+      // sign only.
+      if (v_[i].x() > 0 || v_[j].x() > 0) {
+        Vector2d b = w - e * std::clamp(w.dot(e) / e.squaredNorm(), 0.0, 1.0);
+        d = std::min(d, b.squaredNorm());
+      }
       bool c1 = p.y() >= v_[i].y(), c2 = p.y() < v_[j].y(), c3 = e.x() * w.y() > e.y() * w.x();
       if ((c1 && c2 && c3) || (!c1 && !c2 && !c3)) s = -s;
     }
@@ -377,6 +381,34 @@ class Scaled final : public Implicit {
   double m_;
 };
 
+class Paint final : public Implicit {
+ public:
+  Paint(ImplicitPtr s, ImplicitPtr r, int part) : s_(std::move(s)), r_(std::move(r)), part_(part), rb_(r_->bounds()) {}
+  FieldSample eval(const Vec3& p) const override {
+    FieldSample f = s_->eval(p);
+    if (rb_.squared_distance(p) == 0 && r_->eval(p).distance < 0) f.part = part_;
+    return f;
+  }
+  AABB bounds() const override { return s_->bounds(); }
+
+ private:
+  ImplicitPtr s_, r_;
+  int part_;
+  AABB rb_;
+};
+
+class Field final : public Implicit {
+ public:
+  Field(std::function<double(const Vec3&)> f, const AABB& b, int part) : f_(std::move(f)), b_(b), part_(part) {}
+  FieldSample eval(const Vec3& p) const override { return {f_(p), part_}; }
+  AABB bounds() const override { return b_; }
+
+ private:
+  std::function<double(const Vec3&)> f_;
+  AABB b_;
+  int part_;
+};
+
 class Relabel final : public Implicit {
  public:
   Relabel(ImplicitPtr s, int part) : s_(std::move(s)), part_(part) {}
@@ -465,6 +497,15 @@ ImplicitPtr transformed(const Frame& frame, const ImplicitPtr& shape) { return s
 ImplicitPtr scaled(const ImplicitPtr& shape, const Vec3& s) {
   check_positive(s.minCoeff(), "scale factor");
   return std::make_shared<Scaled>(shape, s);
+}
+
+ImplicitPtr paint(const ImplicitPtr& shape, const ImplicitPtr& region, int part) {
+  return std::make_shared<Paint>(shape, region, part);
+}
+
+ImplicitPtr field(std::function<double(const Vec3&)> distance, const AABB& bounds, int part) {
+  require(bool(distance) && bounds.valid(), "implicit field: needs a function and valid bounds");
+  return std::make_shared<Field>(std::move(distance), bounds, part);
 }
 
 ImplicitPtr relabel(const ImplicitPtr& shape, int part) { return std::make_shared<Relabel>(shape, part); }

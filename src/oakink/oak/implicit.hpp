@@ -4,6 +4,7 @@
 // primitive tagged with the part it belongs to; meshed by marching cubes into a watertight
 // mesh whose vertices carry the part of the dominant primitive.
 #include <Eigen/Dense>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -66,6 +67,12 @@ ImplicitPtr subtract(const ImplicitPtr& a, const ImplicitPtr& b, double smoothin
 ImplicitPtr intersect(const ImplicitPtr& a, const ImplicitPtr& b, double smoothing_m = 0);
 // The shape moved by `frame` (evaluates at frame^-1 p).
 ImplicitPtr transformed(const Frame& frame, const ImplicitPtr& shape);
+// The geometry of `shape`, with points inside `region` (region distance < 0) labelled
+// `part`: a label decal that does not change the surface (buttons, screens, icing).
+ImplicitPtr paint(const ImplicitPtr& shape, const ImplicitPtr& region, int part);
+// A user-defined field (negative inside) with the given bounds; `distance` must be a lower
+// bound of the true distance outside for pruning to stay exact (a plain SDF is).
+ImplicitPtr field(std::function<double(const geom::Vec3&)> distance, const geom::AABB& bounds, int part);
 // The shape stretched by factors s about the origin (approximate distance: scaled by min s).
 ImplicitPtr scaled(const ImplicitPtr& shape, const geom::Vec3& s);
 // Relabels every point of `shape` as `part` (e.g. a whole sub-assembly is the handle).

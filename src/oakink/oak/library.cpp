@@ -538,20 +538,42 @@ void mouse(Builder& b) {
   double W = b.p("width_m", 0.058, 0.068);
   double H = b.p("height_m", 0.034, 0.042);
   double hump = b.p("hump_offset_m", 0.004, 0.012);
+  double split = b.p("button_split_ratio", 0.0, 0.12);
+  // Front is +x; the shell is a half ellipsoid whose top is shifted back (the palm hump).
   Frame c = at(-hump, 0, 0);
   Vec3 semi(L / 2 + hump, W / 2, H);
-  auto shell = intersect(ellipsoid(c, semi, body), above(0, body), 0.002);
-  Vec3 proud = semi + Vec3::Constant(0.0008);
-  double xb = 0.05 * L;
-  auto lb = intersect(ellipsoid(c, proud, left), rounded_box(at(xb + L / 2, 0.0025 + W / 2, H / 2 + 0.004), Vec3(L / 2, W / 2, H / 2), 0, left));
-  auto rb = intersect(ellipsoid(c, proud, right), rounded_box(at(xb + L / 2, -0.0025 - W / 2, H / 2 + 0.004), Vec3(L / 2, W / 2, H / 2), 0, right));
-  double xw = 0.22 * L;
-  double u = (xw + hump) / semi.x();
-  double zt = H * std::sqrt(std::max(0.0, 1 - u * u));
-  auto wh = capped_cylinder(Vec3(xw, -0.0035, zt - 0.006), Vec3(xw, 0.0035, zt - 0.006), 0.009, 0.0015, wheel);
-  b.d.shape = unite({shell, lb, rb, wh});
+  auto top_z = [&](double x) {
+    double u = (x + hump) / semi.x();
+    return H * std::sqrt(std::max(0.0, 1 - u * u));
+  };
+  ImplicitPtr shell = intersect(ellipsoid(c, semi, body), above(0, body), 0.002);
+  // Seams: along the middle of the front and across behind the buttons, as chains of short
+  // capsules centred on the surface (parametrised by angle so no chord dips inside).
+  double xb = split * L;
+  std::vector<ImplicitPtr> seams;
+  const int n = 12;
+  double t0 = std::acos(std::clamp((xb + hump) / semi.x(), -1.0, 1.0));
+  auto front_pt = [&](double t) { return Vec3(-hump + semi.x() * std::cos(t), 0, H * std::sin(t)); };
+  for (int k = 0; k < n; ++k) seams.push_back(capsule(front_pt(t0 * k / n), front_pt(t0 * (k + 1) / n), 0.0014, body));
+  double u = (xb + hump) / semi.x(), shrink = std::sqrt(std::max(0.0, 1 - u * u));
+  double by = semi.y() * shrink, bz = H * shrink;
+  double s0 = std::acos(std::min(1.0, 0.4 * W / by));
+  auto cross_pt = [&](double s) { return Vec3(xb, by * std::cos(s), bz * std::sin(s)); };
+  for (int k = 0; k < n; ++k)
+    seams.push_back(capsule(cross_pt(s0 + (kPi - 2 * s0) * k / n), cross_pt(s0 + (kPi - 2 * s0) * (k + 1) / n), 0.0014, body));
+  double xw = xb + 0.18 * L;
+  double zt = top_z(xw);
+  auto slot = rounded_box(at(xw, 0, zt), Vec3(0.013, 0.0068, 0.006), 0.002, body);
+  shell = subtract(shell, unite(seams), 0.0008);
+  shell = subtract(shell, slot, 0.001);
+  auto wh = capped_cylinder(Vec3(xw, -0.0035, zt - 0.006), Vec3(xw, 0.0035, zt - 0.006), 0.0085, 0.0015, wheel);
+  // The buttons are decals on the front of the shell, split at y = 0.
+  auto left_region = rounded_box(at(xb + L / 2, W / 2 + 0.0014, H), Vec3(L / 2, 0.4 * W, H * 0.55), 0, left);
+  auto right_region = rounded_box(at(xb + L / 2, -W / 2 - 0.0014, H), Vec3(L / 2, 0.4 * W, H * 0.55), 0, right);
+  shell = paint(paint(shell, left_region, left), right_region, right);
+  b.d.shape = unite({shell, wh}, 0.0005);
   b.d.meshing.target_vertices = 5500;
-  b.d.meshing.min_feature_m = 0.004;
+  b.d.meshing.min_feature_m = 0.0028;
 }
 
 void phone(Builder& b) {
@@ -562,11 +584,12 @@ void phone(Builder& b) {
   double W = b.p("width_m", 0.066, 0.078);
   double T = b.p("thickness_m", 0.0075, 0.0095);
   auto slab = rounded_box(I, Vec3(L / 2, W / 2, T / 2), 0.45 * T, body);
-  auto glass = rounded_box(at(0, 0, T / 2 - 0.0002), Vec3(L / 2 - 0.003, W / 2 - 0.003, 0.0005), 0.0004, screen);
+  // The screen is the front face inside a 3 mm bezel (a decal, the glass is flush).
+  auto glass = rounded_box(at(0, 0, T / 2), Vec3(L / 2 - 0.003, W / 2 - 0.003, 0.0012), 0.002, screen);
   auto power = rounded_box(at(0.15 * L, W / 2 + 0.0002, 0), Vec3(0.011, 0.0012, 0.0016), 0.0008, buttons);
   auto volume = rounded_box(at(0.22 * L, -W / 2 - 0.0002, 0), Vec3(0.016, 0.0012, 0.0016), 0.0008, buttons);
   auto bump = rounded_box(at(L / 2 - 0.02, W / 2 - 0.02, -T / 2), Vec3(0.013, 0.013, 0.0014), 0.005, body);
-  b.d.shape = unite({slab, glass, power, volume, bump});
+  b.d.shape = unite({paint(slab, glass, screen), power, volume, bump});
   b.d.meshing.target_vertices = 5000;
   b.d.meshing.min_feature_m = 0.0028;
 }
@@ -639,9 +662,15 @@ void donut(Builder& b) {
   double R = b.p("ring_radius_m", 0.034, 0.045);
   double r = b.p("tube_radius_m", 0.015, 0.021);
   double fl = b.p("flatness", 0.75, 0.9);
+  double drip = b.p("icing_drip_m", 0.002, 0.005);
+  double waves = std::floor(b.p("icing_waves", 5, 9));
   auto dough = scaled(torus(I, R, r, body), Vec3(1, 1, fl));
-  auto glaze = intersect(scaled(torus(I, R, r + 0.0018, icing), Vec3(1, 1, fl)), above(0.15 * r * fl, icing), 0.002);
-  b.d.shape = unite({dough, glaze});
+  // Icing covers the top down to a wavy line; a thin layer blended on and labelled icing.
+  double zline = 0.1 * r * fl;
+  auto wavy = field([=](const Vec3& p) { return zline + drip * std::sin(waves * std::atan2(p.y(), p.x())) - p.z(); },
+                    geom::AABB{Vec3(-R - r, -R - r, -r), Vec3(R + r, R + r, r)}, icing);
+  auto layer = intersect(scaled(torus(I, R, r + 0.0012, icing), Vec3(1, 1, fl)), wavy, 0.002);
+  b.d.shape = paint(unite({dough, layer}, 0.002), wavy, icing);
   b.d.meshing.target_vertices = 4500;
 }
 

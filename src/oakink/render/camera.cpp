@@ -99,10 +99,14 @@ Camera orbit_camera(const Intrinsics& intrinsics, const Sphere& sphere, double a
   front.normalize();
   const Vec3 side = up.cross(front);  // azimuth +90 deg: counter-clockwise seen from above
   const double az = radians(azimuth_deg), el = radians(elevation_deg);
-  const Vec3 dir = std::cos(el) * (std::cos(az) * front + std::sin(az) * side) + std::sin(el) * up;
+  const Vec3 horizontal = std::cos(az) * front + std::sin(az) * side;
+  const Vec3 dir = std::cos(el) * horizontal + std::sin(el) * up;
+  // Image up: the direction of increasing elevation. It equals `up` made orthogonal to the
+  // view and stays defined (and continuous) at elevations of +-90 degrees.
+  const Vec3 image_up = -std::sin(el) * horizontal + std::cos(el) * up;
   const double radius = sphere.radius > 0 ? sphere.radius : 1e-3;
   const Vec3 eye = sphere.center + framing_distance(intrinsics, radius, options.margin) * dir;
-  return look_at(intrinsics, eye, sphere.center, up);
+  return look_at(intrinsics, eye, sphere.center, image_up);
 }
 
 std::vector<Camera> orbit_cameras(const Intrinsics& intrinsics, const Sphere& sphere, int views,

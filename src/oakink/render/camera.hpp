@@ -72,6 +72,8 @@ struct OrbitOptions {
 double framing_distance(const Intrinsics& intrinsics, double radius_m, double margin);
 // Camera on the orbit around `sphere` at (azimuth_deg, elevation_deg), looking at its
 // centre from framing_distance, so the whole sphere (and all it bounds) fits the image.
+// `up` appears upwards; looking straight down (elevation 90), the image top points away
+// from the eye's azimuth direction (continuous as the elevation grows).
 Camera orbit_camera(const Intrinsics& intrinsics, const Sphere& sphere, double azimuth_deg, double elevation_deg,
                     const OrbitOptions& options = {});
 // `views` cameras at azimuths azimuth0_deg + i * 360 / views, all at elevation_deg.

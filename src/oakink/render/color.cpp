@@ -80,5 +80,4 @@ Color colormap(Colormap map, double t) {
   return sample(kViridis, t);
 }
 
-
 }  // namespace oakink::render

@@ -1,0 +1,182 @@
+// Grasp quality metrics per grasp on a mug-sized object (single thread): penetration (with
+// contact), solid intersection volume, simulation displacement and all of them together
+// (GraspEvaluator::evaluate); the per-object preprocessing separately. The hand is a
+// hand-sized closed surface of ~1.5k triangles (palm block, four fingers and a thumb as
+// capsules) grasping the mug's wall, in 16 placements around the mug.
+// Optional: OAKINK_BENCH_YCB=005_tomato_soup_can.obj uses that YCB scan (made watertight)
+// as the object instead.
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include "../tests/metrics/shapes.hpp"
+#include "oakink/geom/io.hpp"
+#include "oakink/metrics/close_holes.hpp"
+#include "oakink/metrics/evaluator.hpp"
+
+using namespace oakink;
+using namespace oakink::metrics;
+using geom::Vec3;
+
+namespace {
+
+// Capsule from a to b of radius r: `around` segments per ring, `rings` per hemisphere.
+geom::Mesh capsule(const Vec3& a, const Vec3& b, double r, int around = 16, int rings = 5) {
+  const Vec3 axis = (b - a).normalized();
+  const Vec3 u = axis.unitOrthogonal(), v = axis.cross(u);
+  geom::Mesh m;
+  std::vector<Vec3> pts;
+  pts.push_back(a - r * axis);  // south pole
+  for (int h = 0; h < 2; ++h)
+    for (int k = 1; k <= rings; ++k) {
+      // latitude from -90 to 0 (bottom cap at a), then 0 to 90 (top cap at b)
+      const double lat = h == 0 ? -M_PI / 2 + M_PI / 2 * k / rings : M_PI / 2 * (k - 1) / rings;
+      const Vec3 c = h == 0 ? a : b;
+      for (int j = 0; j < around; ++j) {
+        const double t = 2 * M_PI * j / around;
+        pts.push_back(c + r * (std::cos(lat) * (std::cos(t) * u + std::sin(t) * v) + std::sin(lat) * axis));
+      }
+    }
+  pts.push_back(b + r * axis);  // north pole
+  const int nrings = 2 * rings, north = int(pts.size()) - 1;
+  auto ring = [&](int k, int j) { return 1 + k * around + (j % around); };
+  std::vector<std::array<int, 3>> f;
+  for (int j = 0; j < around; ++j) f.push_back({0, ring(0, j + 1), ring(0, j)});
+  for (int k = 0; k + 1 < nrings; ++k)
+    for (int j = 0; j < around; ++j) {
+      f.push_back({ring(k, j), ring(k, j + 1), ring(k + 1, j + 1)});
+      f.push_back({ring(k, j), ring(k + 1, j + 1), ring(k + 1, j)});
+    }
+  for (int j = 0; j < around; ++j) f.push_back({north, ring(nrings - 1, j), ring(nrings - 1, j + 1)});
+  m.V.resize(Eigen::Index(pts.size()), 3);
+  for (std::size_t i = 0; i < pts.size(); ++i) m.V.row(Eigen::Index(i)) = pts[i].transpose();
+  m.F.resize(Eigen::Index(f.size()), 3);
+  for (std::size_t i = 0; i < f.size(); ++i) m.F.row(Eigen::Index(i)) << f[i][0], f[i][1], f[i][2];
+  return m;
+}
+
+// A grasp of the cup at azimuth `angle`: four fingers tangent to the outer wall on one side,
+// the thumb on the opposite side, all pressing `press_m` into the surface; the palm block
+// behind the fingers.
+geom::Mesh grasp(const testing::CupShape& cup, double angle, double press_m) {
+  const double r_f = 0.009;
+  std::vector<geom::Mesh> parts;
+  const Vec3 radial(std::cos(angle), std::sin(angle), 0), tangent(-std::sin(angle), std::cos(angle), 0);
+  for (int i = 0; i < 4; ++i) {
+    const double z = 0.025 + 0.019 * i;
+    const Vec3 c = (cup.r_out + r_f - press_m) * radial + Vec3(0, 0, z);
+    parts.push_back(capsule(c - 0.035 * tangent, c + 0.035 * tangent, r_f));
+  }
+  const Vec3 t = -(cup.r_out + r_f - press_m) * radial + Vec3(0, 0, 0.05);
+  parts.push_back(capsule(t - 0.03 * tangent, t + 0.03 * tangent, 0.011, 16, 6));
+  geom::Mesh palm = testing::box(Vec3(-0.01, -0.045, 0.01), Vec3(0.01, 0.045, 0.09));  // radial x, tangent y
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(angle, Vec3::UnitZ()).toRotationMatrix();
+  geom::transform(palm, R, (cup.r_out + 2 * r_f + 0.012) * radial);
+  parts.push_back(palm);
+  std::vector<const geom::Mesh*> ptrs;
+  for (const auto& p : parts) ptrs.push_back(&p);
+  return geom::concatenate(ptrs);
+}
+
+struct Scene {
+  geom::Mesh object;
+  std::string name;
+  std::vector<geom::Mesh> hands;
+  std::unique_ptr<GraspEvaluator> evaluator;
+  Scene() {
+    testing::CupShape cup;
+    cup.handle = true;
+    if (const char* ycb = std::getenv("OAKINK_BENCH_YCB")) {
+      const auto path = std::filesystem::path(OAKINK_SOURCE_DIR) / ".." / "shared" / "data" / "ycb" / ycb;
+      geom::ReadOptions ro;
+      ro.weld = true;
+      object = geom::read_mesh(path.string(), ro);
+      // YCB scans stand on z = 0 around the origin; the cup-sized grasp fits the soup can.
+      name = ycb;
+    } else {
+      object = testing::cup_mesh(cup, 0.003);
+      name = "generated mug";
+    }
+    for (int i = 0; i < 16; ++i) hands.push_back(grasp(cup, 2 * M_PI * i / 16 + 0.3, 0.0005 + 0.0002 * (i % 5)));
+    const auto t0 = std::chrono::steady_clock::now();
+    evaluator = std::make_unique<GraspEvaluator>(object, options());
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    std::printf("object: %s, %d vertices, %d faces; hand: %d vertices, %d faces\n", name.c_str(),
+                object.num_vertices(), object.num_faces(), hands[0].num_vertices(), hands[0].num_faces());
+    std::printf("preprocessing %.0f ms: %s\n", ms, evaluator->report().summary().c_str());
+    const auto g = evaluator->evaluate(hands[0]);
+    std::printf("grasp 0: %s\n", g.summary().c_str());
+    std::printf("16 grasps: %s\n", summarize(evaluator->evaluate(hands, 1)).summary().c_str());
+  }
+  static MetricsOptions options() {
+    MetricsOptions o;
+    o.simulation.gravity = Vec3(0, 0, -9.8);  // the mug stands on z = 0
+    return o;
+  }
+};
+
+const Scene& scene() {
+  static const Scene s;
+  return s;
+}
+
+template <class F>
+void per_grasp(benchmark::State& state, F&& f) {
+  const auto& s = scene();
+  std::size_t i = 0;
+  for (auto _ : state) {
+    f(s, s.hands[i]);
+    i = (i + 1) % s.hands.size();
+  }
+  state.SetLabel(s.name);
+}
+
+void BM_Preprocess(benchmark::State& state) {
+  const auto& s = scene();
+  for (auto _ : state) {
+    GraspEvaluator ev(s.object, Scene::options());
+    benchmark::DoNotOptimize(ev.report().total_ms);
+  }
+  state.SetLabel(s.name + ": signed distance, voxels (128), convex decomposition");
+}
+BENCHMARK(BM_Preprocess)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+void BM_PenetrationAndContact(benchmark::State& state) {
+  // The proximity structure is rebuilt here once, outside the loop (same as the evaluator's).
+  static const ObjectProximity prox(scene().object);
+  per_grasp(state, [&](const Scene&, const geom::Mesh& hand) {
+    const auto sd = prox.signed_distances(hand.V, kContactThresholdM);
+    benchmark::DoNotOptimize(prox.penetration(hand.V, sd).depth_cm);
+    benchmark::DoNotOptimize(in_contact(sd));
+  });
+}
+BENCHMARK(BM_PenetrationAndContact)->Unit(benchmark::kMillisecond);
+
+void BM_IntersectionVolume(benchmark::State& state) {
+  static const SolidIntersection volume(scene().evaluator->closed_object());
+  per_grasp(state, [&](const Scene&, const geom::Mesh& hand) {
+    benchmark::DoNotOptimize(volume.volume_cm3(close_holes_fan(hand)));
+  });
+}
+BENCHMARK(BM_IntersectionVolume)->Unit(benchmark::kMillisecond);
+
+void BM_Simulation(benchmark::State& state) {
+  static const GraspSimulator sim(scene().evaluator->collision_object(), Scene::options().simulation);
+  per_grasp(state, [&](const Scene&, const geom::Mesh& hand) { benchmark::DoNotOptimize(sim.simulate(hand).displacement_cm); });
+}
+BENCHMARK(BM_Simulation)->Unit(benchmark::kMillisecond);
+
+void BM_AllMetrics(benchmark::State& state) {
+  per_grasp(state, [&](const Scene& s, const geom::Mesh& hand) { benchmark::DoNotOptimize(s.evaluator->evaluate(hand).total_ms); });
+}
+BENCHMARK(BM_AllMetrics)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,76 @@
+#pragma once
+// Importers into a repository. Each runs in one Transaction: objects stream in one by one
+// (bounded memory), and any failure (a bad file at position k, an unknown phrase, an
+// interruption) rolls everything back, leaving the store as it was.
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "oakink/repo/store.hpp"
+
+namespace oakink::repo {
+
+// What an import did.
+struct ImportReport {
+  std::size_t added = 0;
+  std::map<std::string, std::size_t> per_category;
+  std::vector<std::string> ids;
+  std::vector<std::string> warnings;
+  double seconds = 0;
+  std::string summary() const;  // one paragraph
+};
+
+// Common options.
+struct ImportOptions {
+  std::string user;        // provenance; default default_user()
+  bool progress = false;   // progress bar on stderr
+  // Test seam, see Transaction::after_mesh_written.
+  std::function<void(std::size_t)> after_mesh_written;
+};
+
+// (1) The procedural library: per_category instances of each category (all categories with a
+// generator when `categories` is empty), ids "proc-<slug>-s<seed>-<index>", instance seeds
+// oak::instance_seed(seed, category, index).
+struct ProceduralImport : ImportOptions {
+  int per_category = 10;
+  std::uint64_t seed = 0;
+  std::vector<std::string> categories;
+};
+ImportReport import_procedural(Repository& repo, const ProceduralImport& options);
+
+// (2) User meshes: a .ply/.obj file, or every such file in a folder (sorted by name, not
+// recursive), each with a JSON sidecar (default: same stem, .json):
+//   {"id"?: str, "name"?: str, "category": str, "source"?: str (default "user"),
+//    "scale"?: number (file units -> metres, default 1), "recenter"?: bool (default true:
+//    centre on the bounding box, the OakInk canonical frame),
+//    "parts": [{"name": str, "phrases": [str, ...],
+//               "vertices"?: [int, ...] | "label"?: int}]}
+// A part without "vertices" takes the vertices whose PLY `label` equals its "label" (default:
+// its position in the list); a single part without either covers the whole mesh.
+struct MeshImport : ImportOptions {
+  std::string sidecar;  // for a single file: an explicit sidecar path
+};
+ImportReport import_meshes(Repository& repo, const std::string& path, const MeshImport& options);
+
+// (3) The released OakBase layout:
+//   OakBase/<category folder>/<instance id>/part_XX.ply (the part's points) + part_XX.json
+//   {"name": str, "attr": [toolkit phrases]},
+// with the object meshes found through the OakInk metadata: metadata_dir/object_id.json and
+// virtual_object_id.json map id -> {"name": folder, ...}; the mesh is
+// <root>/<folder>/align/*.obj|ply for root in mesh_roots (a name containing "align"
+// preferred), else <root>/<id>/align/... . Without a mesh, part files that carry faces are
+// concatenated. Each mesh vertex takes the part of its nearest part point; all is centred on
+// the mesh's bounding box.
+struct OakBaseImport : ImportOptions {
+  std::string metadata_dir;             // holds object_id.json / virtual_object_id.json; "" = none
+  std::vector<std::string> mesh_roots;  // e.g. OakInkObjectsV2, OakInkVirtualObjectsV2
+  double max_part_distance_m = 0.01;    // median mesh-to-part distance above this: frames differ, refuse
+};
+ImportReport import_oakbase(Repository& repo, const std::string& oakbase_dir, const OakBaseImport& options);
+
+// Reads one user mesh and its sidecar into an object (what import_meshes adds per file).
+oak::Object read_user_object(const std::string& mesh_path, const std::string& sidecar_path, const oak::Vocabulary& vocabulary);
+
+}  // namespace oakink::repo

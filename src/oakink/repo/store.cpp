@@ -1,0 +1,795 @@
+#include "oakink/repo/store.hpp"
+
+#include <sqlite3.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "oakink/core/errors.hpp"
+#include "oakink/geom/io.hpp"
+
+namespace fs = std::filesystem;
+
+namespace oakink::repo {
+
+namespace {
+
+// ---------------------------------------------------------------- schema
+
+struct Migration {
+  int version;
+  const char* name;
+  const char* sql;
+};
+
+// Append-only: a released migration never changes. The Ink tables (interactions, contacts,
+// handover pairs) come as migration 2, referencing objects(id).
+const std::vector<Migration>& migrations() {
+  static const std::vector<Migration> m = {
+      {1, "oak: objects, parts, phrases, user extensions of the taxonomy and vocabulary", R"SQL(
+CREATE TABLE repository_info (
+  key   TEXT PRIMARY KEY,
+  value TEXT NOT NULL
+);
+-- User additions only; the built-in taxonomy and vocabulary live in the program.
+CREATE TABLE categories (
+  name       TEXT PRIMARY KEY,
+  top_class  TEXT NOT NULL CHECK (top_class IN ('maniptool', 'functool')),
+  synset     TEXT NOT NULL,
+  definition TEXT NOT NULL,
+  aliases    TEXT NOT NULL DEFAULT '[]',
+  user       TEXT NOT NULL DEFAULT '',
+  created_at TEXT NOT NULL
+);
+CREATE TABLE phrases (
+  name       TEXT PRIMARY KEY,
+  kind       TEXT NOT NULL CHECK (kind IN ('function', 'hand-action')),
+  toolkit    TEXT NOT NULL DEFAULT '',
+  aliases    TEXT NOT NULL DEFAULT '[]',
+  user       TEXT NOT NULL DEFAULT '',
+  created_at TEXT NOT NULL
+);
+CREATE TABLE objects (
+  id            TEXT PRIMARY KEY,
+  name          TEXT NOT NULL,
+  category      TEXT NOT NULL,
+  source        TEXT NOT NULL,
+  scale         REAL NOT NULL,
+  num_vertices  INTEGER NOT NULL,
+  num_faces     INTEGER NOT NULL,
+  extent_x      REAL NOT NULL,
+  extent_y      REAL NOT NULL,
+  extent_z      REAL NOT NULL,
+  mesh_file     TEXT NOT NULL,
+  generator     TEXT NOT NULL DEFAULT '',
+  seed          INTEGER,
+  params        TEXT NOT NULL DEFAULT '{}',
+  imported_from TEXT NOT NULL DEFAULT '',
+  user          TEXT NOT NULL DEFAULT '',
+  created_at    TEXT NOT NULL
+);
+CREATE INDEX objects_by_category ON objects (category);
+CREATE TABLE parts (
+  object_id    TEXT NOT NULL REFERENCES objects (id) ON DELETE CASCADE,
+  part_index   INTEGER NOT NULL,
+  name         TEXT NOT NULL,
+  num_vertices INTEGER NOT NULL,
+  PRIMARY KEY (object_id, part_index),
+  UNIQUE (object_id, name)
+);
+CREATE TABLE part_phrases (
+  object_id  TEXT NOT NULL,
+  part_index INTEGER NOT NULL,
+  position   INTEGER NOT NULL,
+  phrase     TEXT NOT NULL,
+  PRIMARY KEY (object_id, part_index, position),
+  FOREIGN KEY (object_id, part_index) REFERENCES parts (object_id, part_index) ON DELETE CASCADE
+);
+CREATE INDEX part_phrases_by_phrase ON part_phrases (phrase, object_id);
+)SQL"},
+  };
+  return m;
+}
+
+// ---------------------------------------------------------------- sqlite helpers
+
+class Stmt {
+ public:
+  Stmt(sqlite3* db, const std::string& sql, const std::string& where) : db_(db), where_(where) {
+    if (sqlite3_prepare_v2(db, sql.c_str(), int(sql.size()), &s_, nullptr) != SQLITE_OK)
+      throw IOError(where_ + ": cannot prepare SQL (" + sqlite3_errmsg(db) + ")");
+  }
+  ~Stmt() { sqlite3_finalize(s_); }
+  Stmt(const Stmt&) = delete;
+  Stmt& operator=(const Stmt&) = delete;
+  Stmt& bind(int i, const std::string& v) {
+    check(sqlite3_bind_text(s_, i, v.c_str(), int(v.size()), SQLITE_TRANSIENT));
+    return *this;
+  }
+  Stmt& bind(int i, std::int64_t v) {
+    check(sqlite3_bind_int64(s_, i, v));
+    return *this;
+  }
+  Stmt& bind(int i, int v) { return bind(i, std::int64_t(v)); }
+  Stmt& bind(int i, double v) {
+    check(sqlite3_bind_double(s_, i, v));
+    return *this;
+  }
+  Stmt& bind_null(int i) {
+    check(sqlite3_bind_null(s_, i));
+    return *this;
+  }
+  // True while a row is available.
+  bool step() {
+    int rc = sqlite3_step(s_);
+    if (rc == SQLITE_ROW) return true;
+    if (rc == SQLITE_DONE) return false;
+    if (rc == SQLITE_BUSY || rc == SQLITE_LOCKED)
+      throw IOError(where_ + ": the repository is busy (another process is writing); try again");
+    if (rc == SQLITE_CONSTRAINT) throw ConsistencyError(where_ + ": " + sqlite3_errmsg(db_));
+    throw IOError(where_ + ": " + sqlite3_errmsg(db_));
+  }
+  void run() {
+    while (step()) {
+    }
+    sqlite3_reset(s_);
+  }
+  void reset() {
+    sqlite3_reset(s_);
+    sqlite3_clear_bindings(s_);
+  }
+  std::string text(int c) const {
+    const unsigned char* t = sqlite3_column_text(s_, c);
+    return t ? std::string(reinterpret_cast<const char*>(t), std::size_t(sqlite3_column_bytes(s_, c))) : std::string();
+  }
+  std::int64_t int64(int c) const { return sqlite3_column_int64(s_, c); }
+  double real(int c) const { return sqlite3_column_double(s_, c); }
+  bool is_null(int c) const { return sqlite3_column_type(s_, c) == SQLITE_NULL; }
+
+ private:
+  void check(int rc) {
+    if (rc != SQLITE_OK) throw IOError(where_ + ": cannot bind a parameter (" + sqlite3_errmsg(db_) + ")");
+  }
+  sqlite3* db_;
+  sqlite3_stmt* s_ = nullptr;
+  std::string where_;
+};
+
+void exec(sqlite3* db, const std::string& sql, const std::string& where) {
+  char* err = nullptr;
+  int rc = sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &err);
+  if (rc != SQLITE_OK) {
+    std::string msg = err ? err : sqlite3_errmsg(db);
+    sqlite3_free(err);
+    if (rc == SQLITE_BUSY || rc == SQLITE_LOCKED)
+      throw IOError(where + ": the repository is locked by another writer; try again when it has finished");
+    if (rc == SQLITE_NOTADB) throw ConsistencyError(where + ": not an SQLite database");
+    throw IOError(where + ": " + msg);
+  }
+}
+
+std::int64_t pragma_int(sqlite3* db, const char* pragma, const std::string& where) {
+  Stmt s(db, std::string("PRAGMA ") + pragma, where);
+  return s.step() ? s.int64(0) : 0;
+}
+
+std::string json_list(const std::vector<std::string>& v) { return nlohmann::json(v).dump(); }
+std::vector<std::string> parse_list(const std::string& s) {
+  auto j = nlohmann::json::parse(s, nullptr, false);
+  std::vector<std::string> out;
+  if (j.is_array())
+    for (const auto& x : j)
+      if (x.is_string()) out.push_back(x.get<std::string>());
+  return out;
+}
+
+}  // namespace
+
+int latest_schema_version() { return migrations().back().version; }
+
+std::string default_user() {
+  for (const char* v : {"OAKINK_USER", "USER", "LOGNAME"})
+    if (const char* s = std::getenv(v); s && *s) return s;
+  return "";
+}
+
+std::string utc_now() {
+  std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+// ---------------------------------------------------------------- repository
+
+struct Repository::Impl {
+  std::string root;
+  std::string where;  // "repository '<root>'" for messages
+  sqlite3* db = nullptr;
+  bool writable = false;
+  int version = 0;
+  bool in_transaction = false;
+  oak::Taxonomy taxonomy = oak::Taxonomy::builtin();
+  oak::Vocabulary vocabulary = oak::Vocabulary::builtin();
+
+  ~Impl() {
+    if (db) sqlite3_close_v2(db);
+  }
+
+  void load_extensions() {
+    taxonomy = oak::Taxonomy::builtin();
+    vocabulary = oak::Vocabulary::builtin();
+    Stmt c(db, "SELECT name, top_class, synset, definition, aliases FROM categories ORDER BY rowid", where);
+    while (c.step()) {
+      oak::Category cat{c.text(0), oak::parse_top_class(c.text(1)), c.text(2), c.text(3), parse_list(c.text(4)), oak::Origin::User};
+      // A later built-in of the same name wins over an old user addition.
+      try {
+        taxonomy.add(cat);
+      } catch (const ConsistencyError&) {
+      }
+    }
+    Stmt p(db, "SELECT name, kind, toolkit, aliases FROM phrases ORDER BY rowid", where);
+    while (p.step()) {
+      oak::Phrase ph{p.text(0), oak::parse_phrase_kind(p.text(1)), oak::Origin::User, p.text(2), parse_list(p.text(3))};
+      try {
+        vocabulary.add(ph);
+      } catch (const ConsistencyError&) {
+      }
+    }
+  }
+
+  void migrate(bool fresh) {
+    for (const auto& m : migrations()) {
+      if (m.version <= version) continue;
+      exec(db, "BEGIN IMMEDIATE", where);
+      try {
+        exec(db, m.sql, where + ", migration " + std::to_string(m.version));
+        if (fresh && m.version == 1) {
+          Stmt s(db, "INSERT INTO repository_info (key, value) VALUES (?, ?)", where);
+          for (auto [k, v] : std::vector<std::pair<std::string, std::string>>{
+                   {"created_at", utc_now()}, {"created_by", default_user()}, {"format", "oakink repository"}}) {
+            s.bind(1, k).bind(2, v).run();
+            s.reset();
+          }
+        }
+        exec(db, "PRAGMA user_version = " + std::to_string(m.version), where);
+        exec(db, "COMMIT", where);
+      } catch (...) {
+        sqlite3_exec(db, "ROLLBACK", nullptr, nullptr, nullptr);
+        throw;
+      }
+      version = m.version;
+    }
+  }
+};
+
+Repository::Repository(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Repository::Repository(Repository&&) noexcept = default;
+Repository& Repository::operator=(Repository&&) noexcept = default;
+Repository::~Repository() = default;
+
+Repository Repository::open(const std::string& dir, OpenMode mode) {
+  require(!dir.empty(), "repository path is empty");
+  fs::path root(dir);
+  const std::string where = "repository '" + dir + "'";
+  std::error_code ec;
+  bool created_dir = false;
+  if (!fs::exists(root, ec)) {
+    if (mode != OpenMode::Create)
+      throw ConsistencyError("no oakink repository at '" + dir +
+                             "': the directory does not exist (create one with `oakink oak build --out " + dir + "`)");
+    fs::create_directories(root, ec);
+    if (ec) throw IOError("cannot create repository directory '" + dir + "': " + ec.message());
+    created_dir = true;
+  } else if (!fs::is_directory(root, ec)) {
+    throw ConsistencyError("'" + dir + "' is not a directory, so it cannot be an oakink repository");
+  }
+  fs::path db_path = root / kDatabaseFile;
+  bool fresh = false;
+  if (!fs::exists(db_path, ec)) {
+    if (mode != OpenMode::Create)
+      throw ConsistencyError("'" + dir + "' is not an oakink repository (it has no " + kDatabaseFile +
+                             "); create one with `oakink oak build --out DIR`");
+    if (!fs::is_empty(root, ec))
+      throw ConsistencyError("'" + dir + "' is not empty and holds no " + std::string(kDatabaseFile) +
+                             ": it is not an oakink repository, so nothing was written into it");
+    fresh = true;
+  }
+  auto impl = std::make_unique<Impl>();
+  impl->root = root.string();
+  impl->where = where;
+  impl->writable = mode != OpenMode::ReadOnly;
+  auto cleanup_fresh = [&] {
+    if (impl->db) sqlite3_close_v2(impl->db), impl->db = nullptr;
+    if (fresh) {
+      fs::remove(db_path, ec);
+      fs::remove(root / (std::string(kDatabaseFile) + "-wal"), ec);
+      fs::remove(root / (std::string(kDatabaseFile) + "-shm"), ec);
+      fs::remove_all(root / kMeshDir, ec);
+    }
+    if (created_dir) fs::remove_all(root, ec);
+  };
+  try {
+    int flags = mode == OpenMode::ReadOnly ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE;
+    if (fresh) flags |= SQLITE_OPEN_CREATE;
+    int rc = sqlite3_open_v2(db_path.c_str(), &impl->db, flags | SQLITE_OPEN_NOMUTEX, nullptr);
+    if (rc != SQLITE_OK)
+      throw IOError("cannot open '" + db_path.string() + "': " + (impl->db ? sqlite3_errmsg(impl->db) : "out of memory"));
+    sqlite3_busy_timeout(impl->db, 10000);
+    if (!fresh) {
+      std::int64_t app = 0, version = 0;
+      try {
+        app = pragma_int(impl->db, "application_id", where);
+        version = pragma_int(impl->db, "user_version", where);
+      } catch (const Error&) {
+        throw ConsistencyError("'" + db_path.string() + "' is not an SQLite database, so '" + dir +
+                               "' is not an oakink repository; it was left untouched");
+      }
+      if (app != kApplicationId) {
+        char buf[160];
+        std::snprintf(buf, sizeof buf, "has application_id 0x%08llx, not oakink's 0x%08x",
+                      static_cast<unsigned long long>(app), unsigned(kApplicationId));
+        throw ConsistencyError("'" + db_path.string() + "' " + buf + ", so '" + dir +
+                               "' is not an oakink repository; it was left untouched");
+      }
+      if (version > latest_schema_version())
+        throw ConsistencyError(where + " has schema version " + std::to_string(version) +
+                               ", newer than this oakink understands (" + std::to_string(latest_schema_version()) +
+                               "); upgrade oakink");
+      if (version < 1) throw ConsistencyError(where + " has no schema (user_version 0); it was left untouched");
+      impl->version = int(version);
+    }
+    exec(impl->db, "PRAGMA foreign_keys = ON", where);
+    if (fresh) {
+      // WAL: readers never block the writer and see the last committed state.
+      exec(impl->db, "PRAGMA journal_mode = WAL", where);
+      exec(impl->db, "PRAGMA application_id = " + std::to_string(kApplicationId), where);
+      fs::create_directories(root / kMeshDir, ec);
+      if (ec) throw IOError("cannot create '" + (root / kMeshDir).string() + "': " + ec.message());
+    }
+    if (impl->writable) {
+      exec(impl->db, "PRAGMA synchronous = NORMAL", where);
+      impl->migrate(fresh);
+      fs::create_directories(root / kMeshDir, ec);
+    }
+    impl->load_extensions();
+  } catch (...) {
+    cleanup_fresh();
+    throw;
+  }
+  return Repository(std::move(impl));
+}
+
+const std::string& Repository::root() const { return impl_->root; }
+void Repository::set_busy_timeout_ms(int ms) { sqlite3_busy_timeout(impl_->db, std::max(0, ms)); }
+int Repository::schema_version() const { return impl_->version; }
+bool Repository::writable() const { return impl_->writable; }
+const oak::Taxonomy& Repository::taxonomy() const { return impl_->taxonomy; }
+const oak::Vocabulary& Repository::vocabulary() const { return impl_->vocabulary; }
+
+std::size_t Repository::count_objects() const {
+  Stmt s(impl_->db, "SELECT COUNT(*) FROM objects", impl_->where);
+  return s.step() ? std::size_t(s.int64(0)) : 0;
+}
+
+bool Repository::contains(const std::string& id) const {
+  Stmt s(impl_->db, "SELECT 1 FROM objects WHERE id = ?", impl_->where);
+  s.bind(1, id);
+  return s.step();
+}
+
+std::string Repository::mesh_path(const std::string& id) const {
+  return (fs::path(impl_->root) / kMeshDir / (id + ".ply")).string();
+}
+
+namespace {
+
+constexpr const char* kObjectColumns =
+    "o.id, o.name, o.category, o.source, o.scale, o.num_vertices, o.num_faces, o.generator, o.seed, o.params, "
+    "o.imported_from, o.user, o.created_at";
+
+oak::Object read_record(const Stmt& s) {
+  oak::Object o;
+  o.id = s.text(0);
+  o.name = s.text(1);
+  o.category = s.text(2);
+  o.source = oak::parse_source(s.text(3));
+  o.scale = s.real(4);
+  o.num_vertices = int(s.int64(5));
+  o.num_faces = int(s.int64(6));
+  o.provenance.generator = s.text(7);
+  o.provenance.seed = s.is_null(8) ? 0 : std::uint64_t(s.int64(8));
+  auto params = nlohmann::json::parse(s.text(9), nullptr, false);
+  if (params.is_object())
+    for (auto it = params.begin(); it != params.end(); ++it)
+      if (it->is_number()) o.provenance.params[it.key()] = it->get<double>();
+  o.provenance.imported_from = s.text(10);
+  o.provenance.user = s.text(11);
+  o.provenance.created_at = s.text(12);
+  return o;
+}
+
+}  // namespace
+
+std::vector<oak::Object> Repository::find_objects(const ObjectQuery& q) const {
+  std::string sql = std::string("SELECT ") + kObjectColumns + " FROM objects o WHERE 1";
+  std::vector<std::string> args;
+  if (!q.category.empty()) {
+    sql += " AND o.category = ?";
+    args.push_back(impl_->taxonomy.at(q.category).name);
+  }
+  if (!q.top_class.empty()) {
+    oak::TopClass tc = oak::parse_top_class(q.top_class);
+    std::string in;
+    for (const auto& c : impl_->taxonomy.categories())
+      if (c.top_class == tc) {
+        in += in.empty() ? "?" : ", ?";
+        args.push_back(c.name);
+      }
+    sql += " AND o.category IN (" + (in.empty() ? std::string("NULL") : in) + ")";
+  }
+  if (!q.phrase.empty()) {
+    std::string in;
+    for (const oak::Phrase* p : impl_->vocabulary.resolve(q.phrase)) {
+      in += in.empty() ? "?" : ", ?";
+      args.push_back(p->name);
+    }
+    sql += " AND EXISTS (SELECT 1 FROM part_phrases pp WHERE pp.object_id = o.id AND pp.phrase IN (" + in + "))";
+  }
+  if (!q.source.empty()) {
+    sql += " AND o.source = ?";
+    args.push_back(oak::to_string(oak::parse_source(q.source)));
+  }
+  sql += " ORDER BY o.rowid";
+  if (q.limit > 0) sql += " LIMIT " + std::to_string(q.limit);
+  std::vector<oak::Object> out;
+  std::map<std::string, std::size_t> index;
+  {
+    Stmt s(impl_->db, sql, impl_->where);
+    for (std::size_t i = 0; i < args.size(); ++i) s.bind(int(i + 1), args[i]);
+    while (s.step()) {
+      index[s.text(0)] = out.size();
+      out.push_back(read_record(s));
+    }
+  }
+  if (out.empty()) return out;
+  // Parts and phrases of the selected objects: one pass each over the tables (cheaper than a
+  // query per object when most objects are selected).
+  const bool few = out.size() < 64;
+  std::string filter;
+  if (few) {
+    for (std::size_t i = 0; i < out.size(); ++i) filter += i ? ", ?" : "?";
+    filter = " WHERE object_id IN (" + filter + ")";
+  }
+  {
+    Stmt s(impl_->db, "SELECT object_id, part_index, name, num_vertices FROM parts" + filter + " ORDER BY object_id, part_index",
+           impl_->where);
+    if (few)
+      for (std::size_t i = 0; i < out.size(); ++i) s.bind(int(i + 1), out[i].id);
+    while (s.step()) {
+      auto it = index.find(s.text(0));
+      if (it == index.end()) continue;
+      auto& parts = out[it->second].parts;
+      std::size_t k = std::size_t(s.int64(1));
+      if (parts.size() <= k) parts.resize(k + 1);
+      parts[k].name = s.text(2);
+      parts[k].vertex_count = int(s.int64(3));
+    }
+  }
+  {
+    Stmt s(impl_->db, "SELECT object_id, part_index, phrase FROM part_phrases" + filter + " ORDER BY object_id, part_index, position",
+           impl_->where);
+    if (few)
+      for (std::size_t i = 0; i < out.size(); ++i) s.bind(int(i + 1), out[i].id);
+    while (s.step()) {
+      auto it = index.find(s.text(0));
+      if (it == index.end()) continue;
+      auto& parts = out[it->second].parts;
+      std::size_t k = std::size_t(s.int64(1));
+      if (k < parts.size()) parts[k].phrases.push_back(s.text(2));
+    }
+  }
+  return out;
+}
+
+std::optional<oak::Object> Repository::find_object(const std::string& id) const {
+  std::string sql = std::string("SELECT ") + kObjectColumns + " FROM objects o WHERE o.id = ?";
+  oak::Object o;
+  {
+    Stmt s(impl_->db, sql, impl_->where);
+    s.bind(1, id);
+    if (!s.step()) return std::nullopt;
+    o = read_record(s);
+  }
+  Stmt p(impl_->db, "SELECT part_index, name, num_vertices FROM parts WHERE object_id = ? ORDER BY part_index", impl_->where);
+  p.bind(1, id);
+  while (p.step()) o.parts.push_back({p.text(1), {}, {}, int(p.int64(2))});
+  Stmt ph(impl_->db, "SELECT part_index, phrase FROM part_phrases WHERE object_id = ? ORDER BY part_index, position",
+          impl_->where);
+  ph.bind(1, id);
+  while (ph.step()) {
+    std::size_t k = std::size_t(ph.int64(0));
+    if (k < o.parts.size()) o.parts[k].phrases.push_back(ph.text(1));
+  }
+  return o;
+}
+
+oak::Object Repository::load_object(const std::string& id) const {
+  auto rec = find_object(id);
+  if (!rec) throw ConsistencyError("unknown object id '" + id + "' in " + impl_->where);
+  oak::Object o = std::move(*rec);
+  std::string path = mesh_path(id);
+  if (!fs::exists(path)) throw IOError("mesh file '" + path + "' of object '" + id + "' is missing");
+  o.mesh = geom::read_ply(path);
+  if (o.mesh.num_vertices() != o.num_vertices)
+    throw IOError("mesh file '" + path + "' has " + std::to_string(o.mesh.num_vertices()) + " vertices but the database says " +
+                  std::to_string(o.num_vertices));
+  if (o.mesh.labels.empty()) o.mesh.labels.assign(std::size_t(o.num_vertices), o.parts.size() == 1 ? 0 : -1);
+  oak::parts_from_labels(o.parts, o.mesh.labels);
+  return o;
+}
+
+oak::KnowledgeBase Repository::knowledge() const {
+  oak::KnowledgeBase kb(impl_->taxonomy, impl_->vocabulary);
+  for (auto& o : find_objects()) kb.add_object(std::move(o));
+  return kb;
+}
+
+std::vector<oak::SimilarObject> Repository::similar(const std::string& id, std::size_t k) const {
+  auto self = find_object(id);
+  if (!self) throw ConsistencyError("unknown object id '" + id + "' in " + impl_->where);
+  auto mine = oak::attribute_set(*self);
+  std::vector<oak::SimilarObject> all;
+  Stmt s(impl_->db,
+         "SELECT o.id, o.category, pp.phrase FROM objects o LEFT JOIN part_phrases pp ON pp.object_id = o.id "
+         "ORDER BY o.rowid",
+         impl_->where);
+  std::string current;
+  std::string category;
+  std::vector<std::string> set;
+  auto flush = [&] {
+    if (current.empty() || current == id) return;
+    std::sort(set.begin(), set.end());
+    set.erase(std::unique(set.begin(), set.end()), set.end());
+    all.push_back({current, category, oak::jaccard(mine, set)});
+  };
+  while (s.step()) {
+    std::string oid = s.text(0);
+    if (oid != current) {
+      flush();
+      current = oid;
+      category = s.text(1);
+      set.clear();
+    }
+    if (!s.is_null(2)) set.push_back(s.text(2));
+  }
+  flush();
+  std::sort(all.begin(), all.end(), [&](const oak::SimilarObject& a, const oak::SimilarObject& b) {
+    if (a.similarity != b.similarity) return a.similarity > b.similarity;
+    bool sa = a.category == self->category, sb = b.category == self->category;
+    if (sa != sb) return sa;
+    return a.id < b.id;
+  });
+  if (all.size() > k) all.resize(k);
+  return all;
+}
+
+void Repository::add_category(const oak::Category& category, const std::string& user) {
+  Transaction t(*this, user);
+  t.add_category(category);
+  t.commit();
+}
+
+void Repository::add_phrase(const oak::Phrase& phrase, const std::string& user) {
+  Transaction t(*this, user);
+  t.add_phrase(phrase);
+  t.commit();
+}
+
+std::string Repository::add_object(const oak::Object& object) {
+  Transaction t(*this);
+  std::string id = t.add_object(object);
+  t.commit();
+  return id;
+}
+
+// ---------------------------------------------------------------- transaction
+
+namespace {
+
+fs::path incoming_root(const std::string& root) { return fs::path(root) / kMeshDir / ".incoming"; }
+
+}  // namespace
+
+Transaction::Transaction(Repository& repo, std::string user) : repo_(repo), user_(std::move(user)) {
+  auto& impl = *repo_.impl_;
+  if (!impl.writable) throw InvalidInputError(impl.where + " was opened read-only; open it for writing to add to it");
+  if (impl.in_transaction) throw InvalidInputError(impl.where + " already has an open transaction");
+  if (user_.empty()) user_ = default_user();
+  exec(impl.db, "BEGIN IMMEDIATE", impl.where);
+  active_ = true;
+  impl.in_transaction = true;
+  // We hold the write lock: any incoming folder left behind was a killed writer's.
+  std::error_code ec;
+  fs::remove_all(incoming_root(impl.root), ec);
+  kb_ = std::make_unique<oak::KnowledgeBase>(impl.taxonomy, impl.vocabulary);
+}
+
+Transaction::~Transaction() {
+  if (active_ && !committed_) {
+    try {
+      rollback();
+    } catch (...) {
+    }
+  }
+}
+
+void Transaction::rollback() {
+  if (!active_) return;
+  auto& impl = *repo_.impl_;
+  active_ = false;
+  impl.in_transaction = false;
+  sqlite3_exec(impl.db, "ROLLBACK", nullptr, nullptr, nullptr);
+  std::error_code ec;
+  fs::remove_all(incoming_root(impl.root), ec);
+  written_.clear();
+}
+
+void Transaction::add_category(oak::Category category) {
+  require(active_, "the transaction is no longer active");
+  auto& impl = *repo_.impl_;
+  category.origin = oak::Origin::User;
+  kb_->add_category(category);  // validates; throws before any write
+  const oak::Category& c = kb_->taxonomy().at(category.name);
+  Stmt s(impl.db, "INSERT INTO categories (name, top_class, synset, definition, aliases, user, created_at) VALUES (?, ?, ?, ?, ?, ?, ?)",
+         impl.where);
+  s.bind(1, c.name).bind(2, oak::to_string(c.top_class)).bind(3, c.synset).bind(4, c.definition).bind(5, json_list(c.aliases));
+  s.bind(6, user_).bind(7, utc_now()).run();
+}
+
+void Transaction::add_phrase(oak::Phrase phrase) {
+  require(active_, "the transaction is no longer active");
+  auto& impl = *repo_.impl_;
+  phrase.origin = oak::Origin::User;
+  kb_->add_phrase(phrase);
+  const oak::Phrase* p = kb_->vocabulary().find(phrase.name);
+  Stmt s(impl.db, "INSERT INTO phrases (name, kind, toolkit, aliases, user, created_at) VALUES (?, ?, ?, ?, ?, ?)", impl.where);
+  s.bind(1, p->name).bind(2, oak::to_string(p->kind)).bind(3, p->toolkit).bind(4, json_list(p->aliases));
+  s.bind(5, user_).bind(6, utc_now()).run();
+}
+
+std::string Transaction::add_object(const oak::Object& object) {
+  require(active_, "the transaction is no longer active");
+  auto& impl = *repo_.impl_;
+  if (object.mesh.num_vertices() == 0)
+    throw InvalidInputError("object '" + object.id + "' has no mesh; the repository stores every object's mesh");
+  oak::Object o = kb_->check_object(object);
+  {
+    Stmt s(impl.db, "SELECT 1 FROM objects WHERE id = ?", impl.where);
+    s.bind(1, o.id);
+    if (s.step()) throw ConsistencyError("object id '" + o.id + "' already exists in " + impl.where);
+  }
+  // The mesh goes to the incoming folder first; commit() moves it into place.
+  std::error_code ec;
+  fs::path dir = incoming_root(impl.root);
+  fs::create_directories(dir, ec);
+  if (ec) throw IOError("cannot create '" + dir.string() + "': " + ec.message());
+  fs::path file = dir / (o.id + ".ply");
+  geom::write_ply(file.string(), o.mesh);
+  written_.push_back(o.id);
+  if (after_mesh_written) after_mesh_written(written_.size() - 1);
+
+  geom::Vec3 ext = o.mesh.V.colwise().maxCoeff() - o.mesh.V.colwise().minCoeff();
+  nlohmann::json params = nlohmann::json::object();
+  for (const auto& [k, v] : o.provenance.params) params[k] = v;
+  Stmt s(impl.db,
+         "INSERT INTO objects (id, name, category, source, scale, num_vertices, num_faces, extent_x, extent_y, extent_z, "
+         "mesh_file, generator, seed, params, imported_from, user, created_at) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+         impl.where);
+  s.bind(1, o.id).bind(2, o.name).bind(3, o.category).bind(4, oak::to_string(o.source)).bind(5, o.scale);
+  s.bind(6, o.num_vertices).bind(7, o.num_faces).bind(8, ext.x()).bind(9, ext.y()).bind(10, ext.z());
+  s.bind(11, std::string(kMeshDir) + "/" + o.id + ".ply").bind(12, o.provenance.generator);
+  if (o.provenance.generator.empty())
+    s.bind_null(13);
+  else
+    s.bind(13, std::int64_t(o.provenance.seed));  // bit pattern of the unsigned seed
+  s.bind(14, params.dump()).bind(15, o.provenance.imported_from);
+  s.bind(16, o.provenance.user.empty() ? user_ : o.provenance.user);
+  s.bind(17, o.provenance.created_at.empty() ? utc_now() : o.provenance.created_at);
+  s.run();
+  Stmt p(impl.db, "INSERT INTO parts (object_id, part_index, name, num_vertices) VALUES (?, ?, ?, ?)", impl.where);
+  Stmt ph(impl.db, "INSERT INTO part_phrases (object_id, part_index, position, phrase) VALUES (?, ?, ?, ?)", impl.where);
+  for (std::size_t i = 0; i < o.parts.size(); ++i) {
+    p.bind(1, o.id).bind(2, int(i)).bind(3, o.parts[i].name).bind(4, o.parts[i].vertex_count).run();
+    p.reset();
+    for (std::size_t k = 0; k < o.parts[i].phrases.size(); ++k) {
+      ph.bind(1, o.id).bind(2, int(i)).bind(3, int(k)).bind(4, o.parts[i].phrases[k]).run();
+      ph.reset();
+    }
+  }
+  return o.id;
+}
+
+void Transaction::commit() {
+  require(active_, "the transaction is no longer active");
+  auto& impl = *repo_.impl_;
+  // Meshes into place first (their ids are not in the committed database, so any file already
+  // there is an orphan of a killed writer), then the rows: a committed row always has its mesh.
+  std::error_code ec;
+  fs::path in = incoming_root(impl.root);
+  std::vector<fs::path> placed;
+  try {
+    for (const auto& id : written_) {
+      fs::path to = fs::path(impl.root) / kMeshDir / (id + ".ply");
+      fs::rename(in / (id + ".ply"), to, ec);
+      if (ec) throw IOError("cannot move the mesh of '" + id + "' into '" + to.string() + "': " + ec.message());
+      placed.push_back(to);
+    }
+    exec(impl.db, "COMMIT", impl.where);
+  } catch (...) {
+    for (const auto& p : placed) fs::remove(p, ec);
+    rollback();
+    throw;
+  }
+  committed_ = true;
+  active_ = false;
+  impl.in_transaction = false;
+  fs::remove_all(in, ec);
+  impl.taxonomy = kb_->taxonomy();
+  impl.vocabulary = kb_->vocabulary();
+}
+
+// ---------------------------------------------------------------- export
+
+std::string export_object(const Repository& repo, const std::string& id, const std::string& out_ply) {
+  oak::Object o = repo.load_object(id);
+  fs::path out(out_ply);
+  std::string ext = out.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  require(ext == ".ply", "export writes a PLY file (with a per-vertex label); '" + out_ply + "' does not end in .ply");
+  if (out.has_parent_path()) fs::create_directories(out.parent_path());
+  geom::write_ply(out.string(), o.mesh);
+  nlohmann::json j;
+  j["id"] = o.id;
+  j["name"] = o.name;
+  j["category"] = o.category;
+  j["top_class"] = oak::to_string(repo.taxonomy().at(o.category).top_class);
+  j["source"] = oak::to_string(o.source);
+  j["scale"] = 1.0;  // the exported mesh is in metres
+  j["recenter"] = false;
+  j["units"] = "m";
+  j["parts"] = nlohmann::json::array();
+  for (std::size_t i = 0; i < o.parts.size(); ++i)
+    j["parts"].push_back({{"name", o.parts[i].name}, {"label", int(i)}, {"phrases", o.parts[i].phrases},
+                          {"num_vertices", o.parts[i].vertex_count}});
+  nlohmann::json prov;
+  prov["generator"] = o.provenance.generator;
+  if (!o.provenance.generator.empty()) prov["seed"] = o.provenance.seed;
+  prov["params"] = o.provenance.params;
+  prov["imported_from"] = o.provenance.imported_from;
+  prov["user"] = o.provenance.user;
+  prov["created_at"] = o.provenance.created_at;
+  j["provenance"] = prov;
+  fs::path sidecar = out;
+  sidecar.replace_extension(".json");
+  std::FILE* f = std::fopen(sidecar.c_str(), "wb");
+  if (!f) throw IOError("cannot write '" + sidecar.string() + "'");
+  std::string text = j.dump(2) + "\n";
+  bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
+  ok = std::fclose(f) == 0 && ok;
+  if (!ok) throw IOError("cannot write '" + sidecar.string() + "'");
+  return sidecar.string();
+}
+
+}  // namespace oakink::repo

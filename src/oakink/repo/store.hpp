@@ -1,0 +1,139 @@
+#pragma once
+// The OakInk repository store: one directory holding an SQLite database `oakink.sqlite`
+// (WAL mode: many readers while one process writes; schema versioned by PRAGMA user_version
+// and a list of migrations) and the object meshes `meshes/<object_id>.ply` (binary PLY with a
+// per-vertex `label` = part index). Every write happens in a Transaction: it validates before
+// touching anything, and a failure or an abandoned transaction leaves the store as it was.
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "oakink/oak/knowledge.hpp"
+
+namespace oakink::repo {
+
+inline constexpr const char* kDatabaseFile = "oakink.sqlite";
+inline constexpr const char* kMeshDir = "meshes";
+// PRAGMA application_id of an oakink database ("OAKN").
+inline constexpr int kApplicationId = 0x4F414B4E;
+// The newest schema version this build knows (PRAGMA user_version after all migrations).
+int latest_schema_version();
+
+enum class OpenMode {
+  ReadOnly,   // the database must exist; nothing is written
+  ReadWrite,  // the database must exist; older schemas are migrated
+  Create,     // as ReadWrite, but an absent or empty directory becomes a new repository
+};
+
+// Filters of find_objects(); empty fields do not filter.
+struct ObjectQuery {
+  std::string category;   // name or alias
+  std::string top_class;  // "maniptool" / "functool"
+  std::string phrase;     // any accepted spelling: objects with a part carrying it
+  std::string source;     // "procedural", "user", ...
+  std::size_t limit = 0;  // 0: all
+};
+
+class Transaction;
+
+class Repository {
+ public:
+  // Opens (or creates) the repository in `dir`. Throws ConsistencyError when `dir` is not an
+  // oakink repository (exists, non-empty, no oakink.sqlite; or a database with another
+  // application_id or a newer schema) and IOError when it cannot be read; in every error case
+  // nothing in `dir` is changed.
+  static Repository open(const std::string& dir, OpenMode mode = OpenMode::ReadOnly);
+  Repository(Repository&&) noexcept;
+  Repository& operator=(Repository&&) noexcept;
+  ~Repository();
+
+  const std::string& root() const;
+  // How long a write waits for another writer's lock before failing with IOError (default 10 s).
+  void set_busy_timeout_ms(int ms);
+  int schema_version() const;
+  bool writable() const;
+
+  // Built-in taxonomy / vocabulary plus this repository's additions.
+  const oak::Taxonomy& taxonomy() const;
+  const oak::Vocabulary& vocabulary() const;
+
+  std::size_t count_objects() const;
+  bool contains(const std::string& id) const;
+  // Records (no mesh; parts with names, phrases and vertex counts), in insertion order.
+  std::vector<oak::Object> find_objects(const ObjectQuery& query = {}) const;
+  std::optional<oak::Object> find_object(const std::string& id) const;
+  // The record plus its mesh and part vertex sets. Throws ConsistencyError for an unknown id,
+  // IOError when the mesh file is missing or unreadable.
+  oak::Object load_object(const std::string& id) const;
+  // Path of the object's mesh file (whether or not it exists).
+  std::string mesh_path(const std::string& id) const;
+  // Every object as a record, for graph queries (similarity, clusters, intents).
+  oak::KnowledgeBase knowledge() const;
+  // The k objects most similar by affordance (Jaccard over attribute sets), as
+  // oak::KnowledgeBase::similar but reading only the phrase table.
+  std::vector<oak::SimilarObject> similar(const std::string& id, std::size_t k) const;
+
+  // One-shot writes (each its own transaction).
+  void add_category(const oak::Category& category, const std::string& user = {});
+  void add_phrase(const oak::Phrase& phrase, const std::string& user = {});
+  std::string add_object(const oak::Object& object);
+
+  struct Impl;
+
+ private:
+  friend class Transaction;
+  explicit Repository(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+// A write transaction (BEGIN IMMEDIATE: other writers wait, readers go on). Objects are
+// validated against the repository and the transaction's own earlier additions, their mesh
+// files written, their rows inserted; commit() makes everything visible at once. Destroying an
+// uncommitted transaction (or commit() failing) rolls the database back and deletes the mesh
+// files it wrote.
+class Transaction {
+ public:
+  // \pre repo opened writable
+  explicit Transaction(Repository& repo, std::string user = {});
+  Transaction(const Transaction&) = delete;
+  Transaction& operator=(const Transaction&) = delete;
+  ~Transaction();
+
+  void add_category(oak::Category category);
+  void add_phrase(oak::Phrase phrase);
+  // Validates (oak::KnowledgeBase::check_object + duplicate id in the store), writes
+  // meshes/<id>.ply, inserts the rows. Returns the id. Throws ConsistencyError /
+  // InvalidInputError before writing anything for this object.
+  std::string add_object(const oak::Object& object);
+  void commit();
+  void rollback();
+  std::size_t objects_added() const { return written_.size(); }
+  bool committed() const { return committed_; }
+
+  // Test seam: called after each object's mesh file is written with the object's position in
+  // this transaction (0-based); throwing from it simulates an interrupted import.
+  std::function<void(std::size_t)> after_mesh_written;
+
+ private:
+  Repository& repo_;
+  std::string user_;
+  std::vector<std::string> written_;  // mesh files this transaction created
+  bool active_ = false, committed_ = false;
+  std::unique_ptr<oak::KnowledgeBase> kb_;  // the repository's vocabulary + this transaction's
+};
+
+// Writes the object's mesh with part labels (binary PLY, `label` = part index) to out_ply
+// and a JSON sidecar next to it (same stem, .json) in the format `oakink oak add` reads, so
+// an export can be re-imported. Returns the sidecar path.
+std::string export_object(const Repository& repo, const std::string& id, const std::string& out_ply);
+
+// The user name recorded as provenance when none is given: $OAKINK_USER, else $USER, else "".
+std::string default_user();
+// UTC time as ISO 8601 ("2024-05-01T12:00:00Z").
+std::string utc_now();
+
+}  // namespace oakink::repo
