@@ -2,7 +2,8 @@
 // contact), solid intersection volume, simulation displacement and all of them together
 // (GraspEvaluator::evaluate); the per-object preprocessing separately. The hand is a
 // hand-sized closed surface of ~1.5k triangles (palm block, four fingers and a thumb as
-// capsules) grasping the mug's wall, in 16 placements around the mug.
+// capsules) grasping the mug's wall, in 16 placements around the mug (the hand's solid
+// overlaps the wall by the press depth, as generated grasps do).
 // Optional: OAKINK_BENCH_YCB=005_tomato_soup_can.obj uses that YCB scan (made watertight)
 // as the object instead.
 #include <benchmark/benchmark.h>
@@ -26,25 +27,32 @@ using geom::Vec3;
 
 namespace {
 
-// Capsule from a to b of radius r: `around` segments per ring, `rings` per hemisphere.
-geom::Mesh capsule(const Vec3& a, const Vec3& b, double r, int around = 16, int rings = 5) {
+// Capsule from a to b of radius r: `around` segments per ring, `caps` rings per hemisphere
+// and rings every `step_m` along the cylinder (so vertices sample the whole surface, as a
+// hand mesh's do).
+geom::Mesh capsule(const Vec3& a, const Vec3& b, double r, int around = 12, int caps = 3, double step_m = 0.007) {
   const Vec3 axis = (b - a).normalized();
   const Vec3 u = axis.unitOrthogonal(), v = axis.cross(u);
-  geom::Mesh m;
-  std::vector<Vec3> pts;
-  pts.push_back(a - r * axis);  // south pole
-  for (int h = 0; h < 2; ++h)
-    for (int k = 1; k <= rings; ++k) {
-      // latitude from -90 to 0 (bottom cap at a), then 0 to 90 (top cap at b)
-      const double lat = h == 0 ? -M_PI / 2 + M_PI / 2 * k / rings : M_PI / 2 * (k - 1) / rings;
-      const Vec3 c = h == 0 ? a : b;
-      for (int j = 0; j < around; ++j) {
-        const double t = 2 * M_PI * j / around;
-        pts.push_back(c + r * (std::cos(lat) * (std::cos(t) * u + std::sin(t) * v) + std::sin(lat) * axis));
-      }
+  const double length = (b - a).norm();
+  const int body = std::max(1, int(std::ceil(length / step_m)));
+  std::vector<std::pair<Vec3, double>> rings;  // ring centre and radius, from a's pole to b's
+  for (int k = 1; k <= caps; ++k) {
+    const double lat = -M_PI / 2 + M_PI / 2 * k / caps;
+    rings.push_back({a + r * std::sin(lat) * axis, r * std::cos(lat)});
+  }
+  for (int k = 1; k <= body; ++k) rings.push_back({a + (length * k / body) * axis, r});
+  for (int k = 1; k < caps; ++k) {
+    const double lat = M_PI / 2 * k / caps;
+    rings.push_back({b + r * std::sin(lat) * axis, r * std::cos(lat)});
+  }
+  std::vector<Vec3> pts{a - r * axis};
+  for (const auto& [c, rr] : rings)
+    for (int j = 0; j < around; ++j) {
+      const double t = 2 * M_PI * j / around;
+      pts.push_back(c + rr * (std::cos(t) * u + std::sin(t) * v));
     }
-  pts.push_back(b + r * axis);  // north pole
-  const int nrings = 2 * rings, north = int(pts.size()) - 1;
+  pts.push_back(b + r * axis);
+  const int nrings = int(rings.size()), north = int(pts.size()) - 1;
   auto ring = [&](int k, int j) { return 1 + k * around + (j % around); };
   std::vector<std::array<int, 3>> f;
   for (int j = 0; j < around; ++j) f.push_back({0, ring(0, j + 1), ring(0, j)});
@@ -54,6 +62,7 @@ geom::Mesh capsule(const Vec3& a, const Vec3& b, double r, int around = 16, int 
       f.push_back({ring(k, j), ring(k + 1, j + 1), ring(k + 1, j)});
     }
   for (int j = 0; j < around; ++j) f.push_back({north, ring(nrings - 1, j), ring(nrings - 1, j + 1)});
+  geom::Mesh m;
   m.V.resize(Eigen::Index(pts.size()), 3);
   for (std::size_t i = 0; i < pts.size(); ++i) m.V.row(Eigen::Index(i)) = pts[i].transpose();
   m.F.resize(Eigen::Index(f.size()), 3);
@@ -73,8 +82,9 @@ geom::Mesh grasp(const testing::CupShape& cup, double angle, double press_m) {
     const Vec3 c = (cup.r_out + r_f - press_m) * radial + Vec3(0, 0, z);
     parts.push_back(capsule(c - 0.035 * tangent, c + 0.035 * tangent, r_f));
   }
-  const Vec3 t = -(cup.r_out + r_f - press_m) * radial + Vec3(0, 0, 0.05);
-  parts.push_back(capsule(t - 0.03 * tangent, t + 0.03 * tangent, 0.011, 16, 6));
+  const double r_t = 0.011;
+  const Vec3 t = -(cup.r_out + r_t - press_m) * radial + Vec3(0, 0, 0.05);
+  parts.push_back(capsule(t - 0.03 * tangent, t + 0.03 * tangent, r_t));
   geom::Mesh palm = testing::box(Vec3(-0.01, -0.045, 0.01), Vec3(0.01, 0.045, 0.09));  // radial x, tangent y
   const Eigen::Matrix3d R = Eigen::AngleAxisd(angle, Vec3::UnitZ()).toRotationMatrix();
   geom::transform(palm, R, (cup.r_out + 2 * r_f + 0.012) * radial);
@@ -103,7 +113,9 @@ struct Scene {
       object = testing::cup_mesh(cup, 0.003);
       name = "generated mug";
     }
-    for (int i = 0; i < 16; ++i) hands.push_back(grasp(cup, 2 * M_PI * i / 16 + 0.3, 0.0005 + 0.0002 * (i % 5)));
+    // 16 azimuths away from the handle (at azimuth 0), pressing 0.5 to 1.3 mm.
+    for (int i = 0; i < 16; ++i)
+      hands.push_back(grasp(cup, 0.9 + (2 * M_PI - 1.8) * i / 15, 0.0005 + 0.0002 * (i % 5)));
     const auto t0 = std::chrono::steady_clock::now();
     evaluator = std::make_unique<GraspEvaluator>(object, options());
     const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -117,6 +129,10 @@ struct Scene {
   static MetricsOptions options() {
     MetricsOptions o;
     o.simulation.gravity = Vec3(0, 0, -9.8);  // the mug stands on z = 0
+    if (std::getenv("XEDGE")) o.simulation.smooth_internal_edges = false;
+    if (std::getenv("XHV")) o.decomposition.max_hull_vertices = std::atoi(std::getenv("XHV"));
+    if (std::getenv("XPARTS")) o.decomposition.max_parts = std::atoi(std::getenv("XPARTS"));
+    if (std::getenv("XMARGIN")) o.simulation.collision_margin_m = std::atof(std::getenv("XMARGIN"));
     return o;
   }
 };

@@ -141,8 +141,8 @@ void run_demo(const std::string& out_dir, const std::string& data_dir) {
     geom::write_mesh(out_dir + "/power_drill_watertight.ply", closed);
     std::cerr << "demo: signed distance grid (2 mm pitch) vs exact queries\n";
     t0 = Clock::now();
-    geom::SignedDistance exact(closed);
-    geom::SdfGrid grid(exact, geom::bounding_box(closed), 0.002, 0.01);
+    geom::SignedDistance exact(raw);
+    geom::SdfGrid grid(exact, geom::bounding_box(raw), 0.002, 0.01);
     js["sdf_grid_build_s"] = seconds_since(t0);
     js["sdf_grid_vs_exact"] = compare_grid(exact, grid, 2000);
     write_views(out_dir + "/power_drill.png", {&raw}, "YCB 035 power drill scan");

@@ -1,8 +1,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <numbers>
-#include <random>
 
 #include "oakink/core/errors.hpp"
 #include "oakink/geom/voxelize.hpp"

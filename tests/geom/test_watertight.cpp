@@ -2,7 +2,6 @@
 
 #include <chrono>
 #include <cmath>
-#include <numbers>
 
 #include "oakink/core/errors.hpp"
 #include "oakink/geom/checks.hpp"

@@ -103,8 +103,7 @@ TEST(ImportMeshes, ReadsAFolderWithSidecars) {
 TEST(ImportMeshes, ABadFileAtPositionKImportsNothing) {
   std::string base = oakink::testing::temp_dir();
   std::string dir = user_folder(base);
-  auto r0 = repo::Repository::open(base + "/r", repo::OpenMode::Create);
-  r0.add_object(oak::generate_object("box", 1));
+  repo::Repository::open(base + "/r", repo::OpenMode::Create).add_object(oak::generate_object("box", 1));
   const auto before = snapshot(base + "/r");
   struct Case {
     const char* file;
@@ -169,8 +168,9 @@ OakBaseFixture make_oakbase(const std::string& base) {
   f.meta = f.root + "/shape/metaV2";
   f.objects = f.root + "/shape/OakInkObjectsV2";
   f.virtual_objects = f.root + "/shape/OakInkVirtualObjectsV2";
-  f.sprayer = oak::generate_object("trigger sprayer", 21);
-  f.mug = oak::generate_object("mug", 22);
+  static const oak::Object sprayer = oak::generate_object("trigger sprayer", 21), mug = oak::generate_object("mug", 22);
+  f.sprayer = sprayer;
+  f.mug = mug;
   const std::vector<std::vector<std::string>> sprayer_attrs = {
       {"contain_sth", "held_by_hand"}, {"held_by_hand"}, {"trigger_sth", "pressed/unpressed_by_hand"}, {"spray_sth"}};
   const std::vector<std::vector<std::string>> mug_attrs = {{"contain_sth", "held_by_hand"}, {"held_by_hand"}};
@@ -259,8 +259,7 @@ TEST(ImportOakBase, ReadsTheReleasedLayoutWithMetadata) {
 
 TEST(ImportOakBase, RefusesBrokenReleasesAndImportsNothing) {
   std::string base = oakink::testing::temp_dir();
-  auto r0 = repo::Repository::open(base + "/r", repo::OpenMode::Create);
-  r0.add_object(oak::generate_object("box", 2));
+  repo::Repository::open(base + "/r", repo::OpenMode::Create).add_object(oak::generate_object("box", 2));
   const auto before = snapshot(base + "/r");
   auto expect_refused = [&](const OakBaseFixture& f, const repo::OakBaseImport& o, const char* needle) {
     {

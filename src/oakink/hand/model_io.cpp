@@ -297,6 +297,24 @@ void write_set(pickle::Writer& w) {
   w.put();
 }
 
+void write_key(pickle::Writer& w, const char* key);
+
+// The bookkeeping attributes chumpy's Ch.__new__ creates and Ch.__getstate__ keeps
+// (__setstate__ and later evaluation rely on them being present).
+void write_chumpy_bookkeeping(pickle::Writer& w) {
+  write_key(w, "_dirty_vars");
+  write_set(w);
+  write_key(w, "_itr");
+  w.none();
+  write_key(w, "_make_dense");
+  w.boolean(false);
+  write_key(w, "_make_sparse");
+  w.boolean(false);
+  write_key(w, "_depends_on_deps");
+  w.empty_dict();
+  w.put();
+}
+
 void write_key(pickle::Writer& w, const char* key) {
   w.py2_str(key);
   w.put();
@@ -447,11 +465,7 @@ std::string mano_pickle_bytes(const HandModel& model, bool unfix_left_shapedirs)
     w.mark();
     write_key(w, "x");
     write_matrix(w, sd, {V, 3, S});
-    write_key(w, "_dirty_vars");
-    write_set(w);
-    write_key(w, "_depends_on_deps");
-    w.empty_dict();
-    w.put();
+    write_chumpy_bookkeeping(w);
     w.setitems();
     w.build();
     write_key(w, "idxs");
@@ -464,8 +478,7 @@ std::string mano_pickle_bytes(const HandModel& model, bool unfix_left_shapedirs)
     w.integer(S);
     w.tuple(3);
     w.put();
-    write_key(w, "_dirty_vars");
-    write_set(w);
+    write_chumpy_bookkeeping(w);
     w.setitems();
     w.build();
   }

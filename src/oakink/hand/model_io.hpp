@@ -58,15 +58,19 @@ HandModel load_mano_pickle(const std::string& path, const LoadOptions& options =
 HandModel mano_from_pickle(const pickle::Document& doc, const LoadOptions& options = {});
 
 // Writes a MANO-structured Python 2 protocol-2 pickle (keys v_template, shapedirs (chumpy
-// Select over Ch), posedirs, J_regressor (scipy csc_matrix), J, weights, kintree_table, f,
-// hands_components, hands_mean, bs_type, bs_style). unfix_left_shapedirs undoes the left fix.
+// Select over a Ch of #V x 3 x #S), posedirs, J_regressor (scipy csc_matrix), J (recomputed
+// as J_regressor * v_template), weights, kintree_table (int64, root 2^32-1), f (uint32),
+// hands_components / hands_mean (when present), bs_type, bs_style). Not written: MANO's
+// hands_coeffs (not kept in HandModel), vertex_regions and anchors (no MANO key; use
+// .oakhand). unfix_left_shapedirs undoes the left fix. \pre validate(model) passes.
 void save_mano_pickle(const HandModel& model, const std::string& path, bool unfix_left_shapedirs = true);
 std::string mano_pickle_bytes(const HandModel& model, bool unfix_left_shapedirs = true);
 
 // Writes / reads the .oakhand format described above (round trip is bit-exact).
 void save_model(const HandModel& model, const std::string& path);
 HandModel load_oakhand(const std::string& path, const LoadOptions& options = {});
-// Same from memory; `source` names it in messages. Options: only `validate` applies.
+// Same from memory; `source` names it in messages. options.side / tip_vertex_ids, when set,
+// override the header; fix_left_shapedirs does not apply (the file holds corrected values).
 HandModel oakhand_from_bytes(const std::vector<uint8_t>& data, const std::string& source,
                              const LoadOptions& options = {});
 std::vector<uint8_t> oakhand_bytes(const HandModel& model);

@@ -187,7 +187,8 @@ Vec3 ring_point(const Vec3& c, const RingFrame& fr, double theta, const Vec3& la
   return c + r * dir;
 }
 
-constexpr double kCageInflate = 1.11;  // Catmull-Clark shrinks an 8-sided ring to ~0.9 of its radius
+constexpr double kCageInflate = 1.11;
+constexpr double kThumbSocket = 0.78;  // where the thumb tube leaves the palm (fraction of the metacarpal)  // Catmull-Clark shrinks an 8-sided ring to ~0.9 of its radius
 
 // Builds the finger tube from a socket loop (8 cage vertex ids, theta = 45 deg * k in the
 // frame fr0) to a closed tip.
@@ -239,7 +240,7 @@ Cage build_cage(const Skeleton& sk) {
     const Vec3 upv = (f.up - f.up.dot(t0) * t0).normalized();
     const Vec3 lat = t0.cross(upv).dot(kRadial) >= 0 ? Vec3(t0.cross(upv)) : Vec3(-t0.cross(upv));
     RingFrame fr{lat, upv};
-    Vec3 p = ring_point(f.p[0] + 0.003 * t0, fr, theta, lat, upv, kCageInflate * 1.05 * f.rl[0],
+    Vec3 p = ring_point(f.p[0] + 0.003 * t0, fr, theta, lat, upv, kCageInflate * 0.95 * f.rl[0],
                         kCageInflate * 1.10 * f.ru[0]);
     p += -0.0065 * std::sin(theta) * t0;
     return p;
@@ -258,7 +259,7 @@ Cage build_cage(const Skeleton& sk) {
   };
   // The thumb leaves the palm just before its MCP: the metacarpal and the CMC lie inside
   // the thenar eminence, which is part of the palm block (bulging radially and palmarly).
-  const double thumb_socket_s = 0.78 * th.len[0];
+  const double thumb_socket_s = kThumbSocket * th.len[0];
   auto thumb_socket_point = [&](int l, int t) {
     const int i = l - 2;
     const double theta = std::atan2(double(t - 1), double(i - 1));
@@ -580,6 +581,7 @@ HandModel build_open_hand(const OpenHandOptions& options) {
 
   // Skinning weights.
   const Finger& th = sk.fingers[0];
+  const double thumb_socket_s = kThumbSocket * th.len[0];
   m.weights = RowMatXd::Zero(V, 16);
   for (int v = 0; v < V; ++v) {
     Eigen::Matrix<double, 1, 16> w = Eigen::Matrix<double, 1, 16>::Zero();
@@ -587,11 +589,18 @@ HandModel build_open_hand(const OpenHandOptions& options) {
     // same chains of the four fingers, mixed by lateral closeness to each finger (so the
     // distal palm bends with the nearest fingers smoothly; a chain gives the wrist alone
     // well before its MCP), and the thenar eminence following the thumb CMC in part.
+    // The skin between the thumb socket and the palm (the first web, the thenar edge) does
+    // not follow the thumb past its socket: its arc length is held at the socket's unless
+    // the vertex is fully on the thumb (continuous in the membership).
+    double lam_thumb = lam[v][0];
+    if (lam_thumb > thumb_socket_s)
+      lam_thumb = thumb_socket_s + (lam_thumb - thumb_socket_s) * smoothstep((M[v][1] - 0.75) / 0.25);
     auto chain = [&](int f, double amount) {
       if (amount == 0) return;
       const Finger& fg = sk.fingers[f];
+      const double lf = f == 0 ? lam_thumb : lam[v][f];
       double s[3];
-      for (int i = 0; i < 3; ++i) s[i] = smoothstep((lam[v][f] - fg.knot(i)) / fg.h[i]);
+      for (int i = 0; i < 3; ++i) s[i] = smoothstep((lf - fg.knot(i)) / fg.h[i]);
       w[0] += amount * (1.0 - s[0]);
       w[fg.joints[0]] += amount * (s[0] - s[1]);
       w[fg.joints[1]] += amount * (s[1] - s[2]);
@@ -624,21 +633,29 @@ HandModel build_open_hand(const OpenHandOptions& options) {
     m.weights.row(v) = w / w.sum();
   }
 
-  // Regions: palm (15 distal, 16 proximal) or finger segment by arc length.
+  // Regions: palm (15 distal, 16 proximal; the thenar eminence over the thumb metacarpal,
+  // which follows the CMC, counts as thumb proximal) or finger segment by arc length; a
+  // vertex shared by two fingers (a web) goes to the one it is closer to the base of.
   m.vertex_regions.resize(V);
   for (int v = 0; v < V; ++v) {
-    int best = 0;
-    for (int k = 1; k < 6; ++k)
-      if (M[v][k] > M[v][best]) best = k;
-    if (best == 0) {
+    if (M[v][0] >= 0.5) {
       const double a = (P[v] - kWrist).dot(kDistal);
-      m.vertex_regions[v] = a > 0.047 ? 15 : 16;
-    } else {
-      const Finger& fg = sk.fingers[best - 1];
-      const double s = lam[v][best - 1];
-      const int seg = s < fg.knot(1) ? 0 : s < fg.knot(2) ? 1 : 2;
-      m.vertex_regions[v] = 3 * fg.order + seg;
+      m.vertex_regions[v] = m.weights(v, 13) >= 0.45 ? 0 : a > 0.047 ? 15 : 16;
+      continue;
     }
+    int best = -1;
+    for (int k = 1; k < 6; ++k) {
+      if (best < 0 || M[v][k] > M[v][best] + 1e-9) {
+        best = k;
+      } else if (M[v][k] > M[v][best] - 1e-9 &&
+                 lam[v][k - 1] / sk.fingers[k - 1].total() < lam[v][best - 1] / sk.fingers[best - 1].total()) {
+        best = k;
+      }
+    }
+    const Finger& fg = sk.fingers[best - 1];
+    const double s = lam[v][best - 1];
+    const int seg = s < fg.knot(1) ? 0 : s < fg.knot(2) ? 1 : 2;
+    m.vertex_regions[v] = 3 * fg.order + seg;
   }
 
   // Fingertip vertices: the most distal vertex of each finger along its last bone.

@@ -566,7 +566,6 @@ class Parser {
                         "; only numpy, chumpy and scipy data classes are allowed and nothing is executed");
   }
 
-  static std::string string_of(const Value* v) { return v->s; }
   bool as_int(const Value* v, int64_t& out) const {
     if (v->kind == Kind::Int) { out = v->i; return true; }
     if (v->kind == Kind::Bool) { out = v->b; return true; }

@@ -243,15 +243,32 @@ void limit_parts(std::vector<Part>& parts, int budget) {
   }
 }
 
-// Hull vertices of `points` reduced to at most max_vertices by farthest-point sampling.
+// Hull vertices reduced to at most max_vertices: the extreme vertex along each of
+// max_vertices directions spread evenly over the sphere (in the part's box-normalised
+// coordinates, so long thin parts keep their ends and sides), then farthest-point sampling
+// for any budget left. The extremes keep the hull's volume far better than sampling alone.
 geom::MatX3d limit_vertices(const geom::MatX3d& hull_vertices, int max_vertices) {
   const Eigen::Index n = hull_vertices.rows();
   if (max_vertices <= 0 || n <= max_vertices) return hull_vertices;
-  const geom::Vec3 centre = hull_vertices.colwise().mean().transpose();
-  Eigen::Index first = 0;
-  (hull_vertices.rowwise() - centre.transpose()).rowwise().squaredNorm().maxCoeff(&first);
-  Eigen::VectorXd dist = (hull_vertices.rowwise() - hull_vertices.row(first)).rowwise().squaredNorm();
-  std::vector<Eigen::Index> chosen{first};
+  const geom::Vec3 lo = hull_vertices.colwise().minCoeff().transpose(), hi = hull_vertices.colwise().maxCoeff().transpose();
+  const geom::Vec3 centre = 0.5 * (lo + hi);
+  const geom::Vec3 half = (0.5 * (hi - lo)).cwiseMax(geom::Vec3::Constant(1e-12));
+  const geom::MatX3d q = (hull_vertices.rowwise() - centre.transpose()).array().rowwise() / half.transpose().array();
+  std::vector<char> taken(std::size_t(n), 0);
+  std::vector<Eigen::Index> chosen;
+  const double golden = M_PI * (3.0 - std::sqrt(5.0));
+  for (int i = 0; i < max_vertices; ++i) {
+    const double z = 1.0 - (2.0 * i + 1.0) / max_vertices, r = std::sqrt(std::max(0.0, 1.0 - z * z));
+    const geom::Vec3 d(r * std::cos(golden * i), r * std::sin(golden * i), z);
+    Eigen::Index best = 0;
+    (q * d).maxCoeff(&best);
+    if (!taken[best]) {
+      taken[best] = 1;
+      chosen.push_back(best);
+    }
+  }
+  Eigen::VectorXd dist = Eigen::VectorXd::Constant(n, std::numeric_limits<double>::infinity());
+  for (Eigen::Index c : chosen) dist = dist.cwiseMin((hull_vertices.rowwise() - hull_vertices.row(c)).rowwise().squaredNorm());
   while (int(chosen.size()) < max_vertices) {
     Eigen::Index next = 0;
     dist.maxCoeff(&next);

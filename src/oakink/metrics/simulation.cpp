@@ -135,6 +135,9 @@ SimulationResult GraspSimulator::simulate(const geom::Mesh& hand) const {
   for (const auto& pts : m.part_points) {
     hulls.push_back(std::make_unique<btConvexHullShape>(pts.data(), int(pts.size() / 3), int(3 * sizeof(btScalar))));
     hulls.back()->setMargin(btScalar(o.collision_margin_m));
+    // The hull caches its bounding box with the margin it had (Bullet's default 4 cm): redo it,
+    // or every part overlaps most of the hand's triangles.
+    hulls.back()->recalcLocalAabb();
     compound.addChildShape(identity, hulls.back().get());
   }
   compound.setMargin(btScalar(o.collision_margin_m));

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <limits>
 
 #include "oakink/core/errors.hpp"
@@ -51,27 +52,44 @@ Color Image::get(int u, int v) const {
 }
 
 void write_png(const std::string& path, const Image& image) {
-  if (image.empty()) throw IOError("cannot write " + path + ": the image is empty");
+  if (image.empty()) throw IOError("cannot write PNG '" + path + "': the image is empty.");
   if (image.channels != 1 && image.channels != 3 && image.channels != 4)
-    throw IOError("cannot write " + path + ": " + std::to_string(image.channels) + " channels (need 1, 3 or 4)");
+    throw IOError("cannot write PNG '" + path + "': " + std::to_string(image.channels) +
+                  " channels (need 1, 3 or 4).");
   if (image.data.size() != std::size_t(image.width) * image.height * image.channels)
-    throw IOError("cannot write " + path + ": pixel buffer size does not match " + std::to_string(image.width) +
-                  "x" + std::to_string(image.height));
+    throw IOError("cannot write PNG '" + path + "': the pixel buffer does not hold " + std::to_string(image.width) +
+                  "x" + std::to_string(image.height) + " pixels.");
   int ok = stbi_write_png(path.c_str(), image.width, image.height, image.channels, image.data.data(),
                           image.width * image.channels);
-  if (!ok) throw IOError("cannot write " + path + " (missing folder or no permission?)");
+  if (!ok) {
+    const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+    std::error_code ec;
+    if (!parent.empty() && !std::filesystem::is_directory(parent, ec))
+      throw IOError("cannot write PNG '" + path + "': folder '" + parent.string() + "' does not exist.");
+    throw IOError("cannot write PNG '" + path + "': no permission or disk full.");
+  }
 }
+
+namespace {
+std::string reason() {
+  const char* r = stbi_failure_reason();
+  return r ? r : "not a PNG file";
+}
+}  // namespace
 
 Image read_png(const std::string& path, int channels) {
   if (channels != 0 && channels != 1 && channels != 3 && channels != 4)
     throw InvalidInputError("read_png: channels must be 0, 1, 3 or 4, got " + std::to_string(channels));
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec))
+    throw IOError("cannot read PNG '" + path + "': no such file.");
   int w = 0, h = 0, file_channels = 0;
   if (!stbi_info(path.c_str(), &w, &h, &file_channels))
-    throw IOError("cannot read " + path + ": " + (stbi_failure_reason() ? stbi_failure_reason() : "not a PNG"));
+    throw IOError("cannot read PNG '" + path + "': " + reason() + ".");
   int want = channels != 0 ? channels : (file_channels == 2 ? 4 : file_channels);
   unsigned char* pixels = stbi_load(path.c_str(), &w, &h, &file_channels, want);
   if (!pixels)
-    throw IOError("cannot read " + path + ": " + (stbi_failure_reason() ? stbi_failure_reason() : "not a PNG"));
+    throw IOError("cannot read PNG '" + path + "': " + reason() + ".");
   Image img(w, h, want);
   std::memcpy(img.data.data(), pixels, img.data.size());
   stbi_image_free(pixels);

@@ -94,6 +94,7 @@ class TriangleSetup {
 
   void add_object(int object_index, const geom::Mesh& mesh, const Camera& cam) {
     const int nv = mesh.num_vertices();
+    tris_.reserve(tris_.size() + mesh.num_faces());
     cam_.resize(nv);
     for (int i = 0; i < nv; ++i) cam_[i] = cam.R * mesh.V.row(i).transpose() + cam.t;
     for (int f = 0; f < mesh.num_faces(); ++f) {
@@ -111,7 +112,7 @@ class TriangleSetup {
     }
   }
 
-  const std::vector<ScreenTriangle>& triangles() const { return tris_; }
+  std::vector<ScreenTriangle> take_triangles() { return std::move(tris_); }
 
  private:
   Corner corner(const Vector3d& p, int k) const {
@@ -230,7 +231,7 @@ void check_scene(const Scene& scene, const Camera& camera, double near_m) {
 std::vector<ScreenTriangle> setup(const Scene& scene, const Camera& camera, const Intrinsics& in, double near_m) {
   TriangleSetup ts(in, near_m);
   for (std::size_t i = 0; i < scene.objects.size(); ++i) ts.add_object(int(i), *scene.objects[i].mesh, camera);
-  return ts.triangles();
+  return ts.take_triangles();
 }
 
 // Per-object data the shading pass reads: resolved colouring and camera-space normals.

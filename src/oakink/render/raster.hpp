@@ -37,7 +37,8 @@ struct SceneObject {
 
 struct Scene {
   std::vector<SceneObject> objects;
-  // Appends an object for `mesh` (kept by pointer) and returns it for further settings.
+  // Appends an object for `mesh` (kept by pointer) and returns it for further settings
+  // (the reference is valid until the next add).
   SceneObject& add(const geom::Mesh& mesh, Coloring coloring = Coloring::Auto);
   // Pointers to the meshes, in order (for bounding_sphere).
   std::vector<const geom::Mesh*> meshes() const;
@@ -73,6 +74,7 @@ DepthMap render_depth(const Scene& scene, const Camera& camera, double near_m = 
 Image render_mask(const Scene& scene, const Camera& camera, double near_m = 1e-3);
 // Shaded colour picture (RGB, or RGBA with options.alpha) of size camera.intrinsics.
 // \pre per-object attributes match the meshes (colors / labels / scalar #V rows) when used.
+// Single-threaded and free of global state: render several views from several threads.
 Image render(const Scene& scene, const Camera& camera, const RenderOptions& options = {});
 
 }  // namespace oakink::render

@@ -321,8 +321,12 @@ Repository Repository::open(const std::string& dir, OpenMode mode) {
     if (created_dir) fs::remove_all(root, ec);
   };
   try {
-    int flags = mode == OpenMode::ReadOnly ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE;
+    // Read-only use still opens the file read-write when it can (with PRAGMA query_only):
+    // the last connection to close then removes the -wal/-shm files, so reading leaves the
+    // directory exactly as it was. A read-only file falls back to a read-only connection.
+    int flags = SQLITE_OPEN_READWRITE;
     if (fresh) flags |= SQLITE_OPEN_CREATE;
+    if (mode == OpenMode::ReadOnly && ::access(db_path.c_str(), W_OK) != 0) flags = SQLITE_OPEN_READONLY;
     int rc = sqlite3_open_v2(db_path.c_str(), &impl->db, flags | SQLITE_OPEN_NOMUTEX, nullptr);
     if (rc != SQLITE_OK)
       throw IOError("cannot open '" + db_path.string() + "': " + (impl->db ? sqlite3_errmsg(impl->db) : "out of memory"));
@@ -351,6 +355,7 @@ Repository Repository::open(const std::string& dir, OpenMode mode) {
       impl->version = int(version);
     }
     exec(impl->db, "PRAGMA foreign_keys = ON", where);
+    if (mode == OpenMode::ReadOnly) exec(impl->db, "PRAGMA query_only = ON", where);
     if (fresh) {
       // WAL: readers never block the writer and see the last committed state.
       exec(impl->db, "PRAGMA journal_mode = WAL", where);

@@ -1,0 +1,337 @@
+// `oakink hand ...`: the hand model. export-open writes the open hand (MANO pickle and the
+// own format), forward runs the layer on parameter sets, info describes a model file,
+// check reports anatomical limit violations, render draws a posed hand coloured by region.
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "oakink/core/errors.hpp"
+#include "oakink/geom/checks.hpp"
+#include "oakink/geom/io.hpp"
+#include "oakink/hand/anatomy.hpp"
+#include "oakink/hand/layer.hpp"
+#include "oakink/hand/model_io.hpp"
+#include "oakink/hand/open_hand.hpp"
+#include "oakink/hand/regions.hpp"
+#include "oakink/render/raster.hpp"
+#include "oakink/render/views.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace oakink::cli {
+namespace {
+
+using namespace oakink::hand;
+
+// `open` / `open-left` are the embedded open hand; anything else is a file (MANO pickle or
+// .oakhand). assets_dir: manotorch region/anchor files for models that lack them.
+HandModel resolve_model(const std::string& spec, const std::string& assets_dir) {
+  HandModel m;
+  if (spec == "open" || spec == "open-right") m = open_hand(Side::Right);
+  else if (spec == "open-left") m = open_hand(Side::Left);
+  else if (!fs::exists(spec))
+    throw IOError("model file " + spec + " does not exist (use a MANO_RIGHT.pkl / MANO_LEFT.pkl, an .oakhand file, "
+                  "or 'open' / 'open-left' for the embedded open hand).");
+  else m = load_model(spec);
+  if (!assets_dir.empty()) apply_region_assets(m, load_region_assets(assets_dir, m.num_vertices()));
+  return m;
+}
+
+json read_json_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw IOError("cannot open " + path + ".");
+  try {
+    return json::parse(in);
+  } catch (const json::parse_error& e) {
+    throw IOError(path + " is not valid JSON: " + e.what());
+  }
+}
+
+// Flattens nested numeric arrays (e.g. 16 x 3) into values; throws naming `what`.
+std::vector<double> numbers(const json& j, const std::string& what) {
+  std::vector<double> out;
+  std::function<void(const json&)> rec = [&](const json& x) {
+    if (x.is_array()) {
+      for (const auto& e : x) rec(e);
+    } else if (x.is_number()) {
+      out.push_back(x.get<double>());
+    } else {
+      throw InvalidInputError(what + " holds a non-number (" + std::string(x.type_name()) + ").");
+    }
+  };
+  rec(j);
+  return out;
+}
+
+std::vector<double> exact(const json& obj, const char* key, std::size_t n, const std::string& where) {
+  std::vector<double> v = numbers(obj.at(key), where + key);
+  if (v.size() != n)
+    throw InvalidInputError(where + key + " has " + std::to_string(v.size()) + " values, expected " + std::to_string(n) + ".");
+  return v;
+}
+
+struct ParamSet {
+  Pose48 pose;
+  Eigen::VectorXd shape;
+  Eigen::Vector3d tsl;
+};
+
+// One parameter set: {"pose": 48} (axis-angle) or {"quat": 64} (w, x, y, z per joint) or
+// {"pca": N, "root": 3}; "flat_hand_mean" (default true) applies to pose and pca;
+// "shape": #S (default zeros), "tsl": 3 (default zeros).
+ParamSet parse_params(const HandModel& m, const json& e, std::size_t index) {
+  const std::string where = "params[" + std::to_string(index) + "]: ";
+  if (!e.is_object()) throw InvalidInputError(where + "expected an object with \"pose\", \"shape\", \"tsl\".");
+  ParamSet p;
+  const bool flat = e.value("flat_hand_mean", true);
+  const int has = int(e.contains("pose")) + int(e.contains("quat")) + int(e.contains("pca"));
+  if (has != 1) throw InvalidInputError(where + "give exactly one of \"pose\" (48), \"quat\" (64) or \"pca\" (N).");
+  if (e.contains("pose")) {
+    const auto v = exact(e, "pose", 48, where);
+    p.pose = pose_from_axis_angle(m, v.data(), flat);
+  } else if (e.contains("quat")) {
+    const auto v = exact(e, "quat", 64, where);
+    p.pose = pose_from_quaternions(v.data());
+  } else {
+    const auto c = numbers(e.at("pca"), where + "pca");
+    if (int(c.size()) > m.hands_components.rows())
+      throw InvalidInputError(where + "pca has " + std::to_string(c.size()) + " values, expected at most " +
+                              std::to_string(m.hands_components.rows()) + " (the model's components).");
+    Eigen::Vector3d root = Eigen::Vector3d::Zero();
+    if (e.contains("root")) {
+      const auto r = exact(e, "root", 3, where);
+      root = Eigen::Vector3d(r[0], r[1], r[2]);
+    }
+    p.pose = pose_from_pca(m, root, Eigen::Map<const Eigen::VectorXd>(c.data(), Eigen::Index(c.size())), flat);
+  }
+  p.shape = Eigen::VectorXd::Zero(m.num_shape());
+  if (e.contains("shape")) {
+    const auto s = exact(e, "shape", std::size_t(m.num_shape()), where);
+    p.shape = Eigen::Map<const Eigen::VectorXd>(s.data(), m.num_shape());
+  }
+  p.tsl.setZero();
+  if (e.contains("tsl")) {
+    const auto t = exact(e, "tsl", 3, where);
+    p.tsl = Eigen::Vector3d(t[0], t[1], t[2]);
+  }
+  return p;
+}
+
+std::vector<ParamSet> read_params(const HandModel& m, const std::string& path) {
+  const json j = read_json_file(path);
+  std::vector<ParamSet> out;
+  if (j.is_array()) {
+    for (std::size_t i = 0; i < j.size(); ++i) out.push_back(parse_params(m, j[i], i));
+  } else {
+    out.push_back(parse_params(m, j, 0));
+  }
+  if (out.empty()) throw InvalidInputError(path + " holds no parameter sets.");
+  return out;
+}
+
+json rows_json(const double* data, int rows) {
+  json a = json::array();
+  for (int r = 0; r < rows; ++r) a.push_back({data[3 * r], data[3 * r + 1], data[3 * r + 2]});
+  return a;
+}
+
+void hand_forward(const std::string& model_spec, const std::string& assets, const std::string& params_path,
+                  const std::string& out_path) {
+  const HandModel m = resolve_model(model_spec, assets);
+  const std::vector<ParamSet> sets = read_params(m, params_path);
+  const HandLayer layer(m);
+  const int B = int(sets.size()), S = m.num_shape();
+  std::vector<double> poses(std::size_t(B) * 48), shapes(std::size_t(B) * S), tsls(std::size_t(B) * 3);
+  for (int b = 0; b < B; ++b) {
+    std::copy(sets[b].pose.data(), sets[b].pose.data() + 48, poses.begin() + 48 * b);
+    std::copy(sets[b].shape.data(), sets[b].shape.data() + S, shapes.begin() + std::ptrdiff_t(S) * b);
+    std::copy(sets[b].tsl.data(), sets[b].tsl.data() + 3, tsls.begin() + 3 * b);
+  }
+  std::vector<HandOutput> outs;
+  layer.forward_batch(B, poses.data(), shapes.data(), tsls.data(), outs);
+  const bool anchors = m.anchor_vertices.size() == std::size_t(kNumAnchors);
+  json result = json::array();
+  std::vector<double> a(3 * kNumAnchors);
+  for (int b = 0; b < B; ++b) {
+    json e;
+    e["verts_m"] = rows_json(outs[b].verts.data(), m.num_vertices());
+    e["joints21_m"] = rows_json(outs[b].keypoints.data(), 21);
+    if (anchors) {
+      anchor_positions(m, outs[b].verts.data(), a.data());
+      e["anchors_m"] = rows_json(a.data(), kNumAnchors);
+    }
+    result.push_back(std::move(e));
+  }
+  std::ofstream out(out_path);
+  if (!out) throw IOError("cannot write " + out_path + ".");
+  out << result.dump() << "\n";
+  if (!out) throw IOError("failed writing " + out_path + ".");
+  std::cerr << "wrote " << out_path << ": " << B << " hand" << (B == 1 ? "" : "s") << " of " << m.num_vertices()
+            << " vertices" << (anchors ? " with 32 anchors" : " (no anchors: pass --assets DIR for a MANO file)") << "\n";
+}
+
+json open_hand_info(const HandModel& m) {
+  const Mat16x3 J = m.J_regressor * m.v_template;
+  geom::Mesh mesh;
+  mesh.V = m.v_template;
+  mesh.F = m.faces;
+  const auto topo = geom::check_topology(mesh);
+  json names = json::array();
+  for (const auto& n : open_hand_shape_names()) names.push_back(n);
+  return {{"name", m.name},
+          {"format", "embedded open hand"},
+          {"side", m.side == Side::Right ? "right" : "left"},
+          {"vertices", m.num_vertices()},
+          {"faces", int(m.faces.rows())},
+          {"joints", m.num_joints()},
+          {"shape_components", names},
+          {"pose_components", int(m.hands_components.rows())},
+          {"pose_blend_shapes", false},
+          {"tip_vertex_ids", m.tip_vertex_ids},
+          {"regions", kNumRegions},
+          {"anchors", int(m.anchor_vertices.size())},
+          {"watertight", topo.watertight},
+          {"volume_cm3", geom::signed_volume(mesh) * 1e6},
+          {"wrist_to_middle_tip_cm", (m.v_template.row(m.tip_vertex_ids[2]) - J.row(0)).norm() * 100}};
+}
+
+void hand_info(const std::string& spec) {
+  if (spec == "open" || spec == "open-right" || spec == "open-left") {
+    print_line(open_hand_info(open_hand(spec == "open-left" ? Side::Left : Side::Right)).dump(2));
+    return;
+  }
+  if (!fs::exists(spec)) throw IOError("model file " + spec + " does not exist.");
+  print_line(to_json(describe_hand_file(spec)).dump(2));
+}
+
+void hand_export_open(const std::string& dir) {
+  fs::create_directories(dir);
+  json written = json::array();
+  for (Side side : {Side::Right, Side::Left}) {
+    const HandModel m = open_hand(side);
+    const std::string stem = (fs::path(dir) / (side == Side::Right ? "open_hand_right" : "open_hand_left")).string();
+    save_mano_pickle(m, stem + ".pkl");
+    save_model(m, stem + ".oakhand");
+    save_region_assets(stem + "_assets", m);
+    geom::Mesh mesh;
+    mesh.V = m.v_template;
+    mesh.F = m.faces;
+    mesh.labels = m.vertex_regions;
+    geom::write_mesh(stem + ".ply", mesh);
+    for (const char* ext : {".pkl", ".oakhand", ".ply", "_assets"}) written.push_back(stem + ext);
+  }
+  print_line(json{{"written", written},
+                  {"note", "MANO-format pickles load in manopth / manotorch / smplx (with chumpy); *_assets hold "
+                           "face_vertex_idx.txt, anchor_weight.txt, merged_vertex_assignment.txt"}}
+                 .dump(2));
+}
+
+void hand_check(const std::string& model_spec, const std::string& params_path) {
+  const HandModel m = resolve_model(model_spec, "");
+  const Anatomy anatomy(m);
+  json out = json::array();
+  for (const ParamSet& p : read_params(m, params_path)) {
+    const AnatomyReport r = anatomy.check(p.pose);
+    json v = json::array();
+    for (const auto& x : r.violations)
+      v.push_back({{"joint", x.joint}, {"joint_name", joint_name(x.joint)}, {"angle", x.angle},
+                   {"value_deg", x.value_deg}, {"limit_deg", x.limit_deg}, {"excess_deg", x.excess_deg}});
+    out.push_back({{"ok", r.ok()}, {"summary", r.summary()}, {"cost_rad2", anatomy.cost(p.pose)}, {"violations", v}});
+  }
+  print_line(out.dump(2));
+}
+
+void hand_render(const std::string& model_spec, const std::string& pose_spec, const std::string& out_path, int size,
+                 const std::string& title) {
+  const HandModel m = resolve_model(model_spec, "");
+  Pose48 pose = Pose48::Zero();
+  Eigen::VectorXd shape = Eigen::VectorXd::Zero(m.num_shape());
+  if (pose_spec == "fist") {
+    pose = Anatomy(m).fist_pose();
+  } else if (pose_spec == "mean") {
+    pose.tail<45>() = m.hands_mean;
+  } else if (pose_spec != "rest") {
+    const auto sets = read_params(m, pose_spec);
+    pose = sets[0].pose;
+    shape = sets[0].shape;
+  }
+  const HandLayer layer(m);
+  HandOutput out = layer.make_output();
+  layer.forward(pose, shape, Eigen::Vector3d::Zero(), out);
+  geom::Mesh mesh;
+  mesh.V = out.verts;
+  mesh.F = m.faces;
+  if (!m.vertex_regions.empty()) mesh.labels = m.vertex_regions;
+  render::Scene scene;
+  scene.add(mesh, mesh.labels.empty() ? render::Coloring::Uniform : render::Coloring::Label);
+  const render::Sphere sphere = render::bounding_sphere(scene.meshes());
+  const render::Intrinsics K = render::intrinsics_from_fov(size, size, 30);
+  // MANO axes: fingers -x (up in the pictures), back of the hand +y, thumb +z.
+  render::OrbitOptions o;
+  o.up = Eigen::Vector3d(-1, 0, 0);
+  o.front = Eigen::Vector3d(0, 1, 0);
+  std::vector<render::Camera> cams{render::orbit_camera(K, sphere, 0, 0, o), render::orbit_camera(K, sphere, 180, 0, o),
+                                   render::orbit_camera(K, sphere, 270, 0, o), render::orbit_camera(K, sphere, 215, 35, o)};
+  render::RenderOptions ro;
+  ro.supersample = 2;
+  render::Image img = render::render_views(scene, cams, ro, {"back", "palm", "thumb side", "three-quarter"}, 4, 4);
+  if (!title.empty()) img = render::add_caption(img, title);
+  render::write_png(out_path, img);
+  std::cerr << "wrote " << out_path << "\n";
+}
+
+void add_hand_commands(CLI::App& app) {
+  auto* hand = app.add_subcommand("hand", "Hand model: MANO files and the open hand; forward pass, anatomy, pictures");
+  hand->require_subcommand(1);
+  const std::string model_help =
+      "Hand model: a MANO_RIGHT.pkl / MANO_LEFT.pkl, an .oakhand file, or 'open' / 'open-left' (embedded)";
+
+  auto* exp = hand->add_subcommand("export-open", "Write the open hand (right and left) as MANO pickles, .oakhand, PLY "
+                                                  "and region/anchor assets");
+  static std::string exp_dir;
+  exp->add_option("--out", exp_dir, "Output folder")->required();
+  exp->callback([] { hand_export_open(exp_dir); });
+
+  auto* fwd = hand->add_subcommand("forward", "Posed vertices, 21 keypoints and anchors (m) of parameter sets");
+  static std::string fwd_model = "open", fwd_params, fwd_out, fwd_assets;
+  fwd->add_option("--model", fwd_model, model_help)->capture_default_str();
+  fwd->add_option("--params", fwd_params,
+                  "JSON list of {\"pose\": 48 | \"quat\": 64 | \"pca\": N (+ \"root\": 3), \"shape\": 10, \"tsl\": 3, "
+                  "\"flat_hand_mean\": true}")
+      ->required();
+  fwd->add_option("--out", fwd_out, "Output JSON: list of {verts_m, joints21_m, anchors_m}")->required();
+  fwd->add_option("--assets", fwd_assets, "manotorch anchor assets folder (face_vertex_idx.txt, anchor_weight.txt, "
+                                          "merged_vertex_assignment.txt) for a MANO model");
+  fwd->callback([] { hand_forward(fwd_model, fwd_assets, fwd_params, fwd_out); });
+
+  auto* info = hand->add_subcommand("info", "What a hand model file holds (keys, shapes, side, tips) as JSON");
+  static std::string info_model = "open";
+  info->add_option("--model", info_model, model_help)->capture_default_str();
+  info->callback([] { hand_info(info_model); });
+
+  auto* check = hand->add_subcommand("check", "Anatomical limit violations (twist / spread / bend) of parameter sets");
+  static std::string check_model = "open", check_params;
+  check->add_option("--model", check_model, model_help)->capture_default_str();
+  check->add_option("--params", check_params, "JSON parameter sets, as for `hand forward`")->required();
+  check->callback([] { hand_check(check_model, check_params); });
+
+  auto* ren = hand->add_subcommand("render", "Picture of a posed hand coloured by region (four views, PNG)");
+  static std::string ren_model = "open", ren_pose = "rest", ren_out, ren_title;
+  static int ren_size = 400;
+  ren->add_option("--model", ren_model, model_help)->capture_default_str();
+  ren->add_option("--pose", ren_pose, "rest, fist, mean (the PCA mean pose) or a parameter JSON file (first set)")
+      ->capture_default_str();
+  ren->add_option("--out", ren_out, "Output PNG")->required();
+  ren->add_option("--size", ren_size, "Pixels per view")->check(CLI::Range(64, 4096))->capture_default_str();
+  ren->add_option("--title", ren_title, "Caption above the views");
+  ren->callback([] { hand_render(ren_model, ren_pose, ren_out, ren_size, ren_title); });
+}
+
+}  // namespace
+
+OAKINK_REGISTER_COMMANDS(30, add_hand_commands);
+
+}  // namespace oakink::cli
