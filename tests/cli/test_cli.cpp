@@ -1,0 +1,152 @@
+// The `oakink` program run as a user would: exit codes, stdout, stderr, files.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <unistd.h>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "oakink/geom/checks.hpp"
+#include "oakink/geom/io.hpp"
+#include "oakink/render/image.hpp"
+#include "testing/testing.hpp"
+
+namespace {
+
+struct CliRun {
+  int code = -1;
+  std::string out, err;
+};
+
+// Runs `oakink ARGS` with stdout and stderr captured to files.
+CliRun run_oakink(const std::string& args) {
+  // Captures go to their own folder: temp_dir() would wipe the test's inputs.
+  static int counter = 0;
+  std::string dir = (std::filesystem::temp_directory_path() /
+                     ("oakink_cli_" + std::to_string(::getpid()) + "_" + std::to_string(counter++))).string();
+  std::filesystem::create_directories(dir);
+  std::string cmd = std::string(OAKINK_EXE) + " " + args + " >" + dir + "/out.txt 2>" + dir + "/err.txt";
+  CliRun r;
+  int status = std::system(cmd.c_str());
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  auto slurp = [](const std::string& p) {
+    std::ifstream in(p);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  };
+  r.out = slurp(dir + "/out.txt");
+  r.err = slurp(dir + "/err.txt");
+  std::filesystem::remove_all(dir);
+  return r;
+}
+
+// A 2 cm cube centred at the origin, written as OBJ with a quad per side.
+std::string write_cube(const std::string& dir) {
+  std::string path = dir + "/cube.obj";
+  std::ofstream o(path);
+  o << "# cube\nmtllib missing.mtl\n";
+  for (int i = 0; i < 8; ++i)
+    o << "v " << ((i & 1) ? 0.01 : -0.01) << " " << ((i & 2) ? 0.01 : -0.01) << " " << ((i & 4) ? 0.01 : -0.01) << "\n";
+  // Outward quads (1-based).
+  o << "f 1 3 4 2\nf 5 6 8 7\nf 1 2 6 5\nf 3 7 8 4\nf 1 5 7 3\nf 2 4 8 6\n";
+  return path;
+}
+
+}  // namespace
+
+TEST(Cli, VersionAndHelp) {
+  CliRun r = run_oakink("--version");
+  EXPECT_EQ(r.code, 0);
+  EXPECT_NE(r.out.find("oakink "), std::string::npos);
+  r = run_oakink("--help");
+  EXPECT_EQ(r.code, 0);
+  for (const char* group : {"mesh", "render", "demo"}) EXPECT_NE(r.out.find(group), std::string::npos) << group;
+}
+
+TEST(Cli, MeshInfoJsonOfCube) {
+  std::string dir = oakink::testing::temp_dir();
+  std::string cube = write_cube(dir);
+  CliRun r = run_oakink("mesh info --json " + cube);
+  ASSERT_EQ(r.code, 0) << r.err;
+  auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["vertices"], 8);
+  EXPECT_EQ(j["faces"], 12);
+  EXPECT_EQ(j["watertight"], true);
+  EXPECT_NEAR(j["volume_m3"].get<double>(), 8e-6, 1e-12);
+  EXPECT_NEAR(j["bbox_min_m"][0].get<double>(), -0.01, 1e-12);
+  EXPECT_NEAR(j["bbox_max_m"][2].get<double>(), 0.01, 1e-12);
+}
+
+TEST(Cli, MissingFileIsOneSentenceAndNonZero) {
+  CliRun r = run_oakink("mesh info /nonexistent/thing.obj");
+  EXPECT_NE(r.code, 0);
+  EXPECT_TRUE(r.out.empty());
+  EXPECT_NE(r.err.find("thing.obj"), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+}
+
+TEST(Cli, TruncatedFileNamesTheLine) {
+  std::string dir = oakink::testing::temp_dir();
+  std::ofstream(dir + "/bad.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n";
+  CliRun r = run_oakink("mesh info " + dir + "/bad.obj");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.err.find("bad.obj"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("4"), std::string::npos) << r.err;  // line 4
+}
+
+TEST(Cli, MeshSdfMatchesCubeDistances) {
+  std::string dir = oakink::testing::temp_dir();
+  std::string cube = write_cube(dir);
+  std::ofstream(dir + "/pts.txt") << "0 0 0\n0.03 0 0\n# comment\n\n0 0.005 0\n";
+  CliRun r = run_oakink("mesh sdf " + cube + " --points " + dir + "/pts.txt");
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::istringstream in(r.out);
+  double a, b, c;
+  in >> a >> b >> c;
+  EXPECT_NEAR(a, -0.01, 1e-9);
+  EXPECT_NEAR(b, 0.02, 1e-9);
+  EXPECT_NEAR(c, -0.005, 1e-9);
+  std::ofstream(dir + "/bad.txt") << "0 0\n";
+  r = run_oakink("mesh sdf " + cube + " --points " + dir + "/bad.txt");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.err.find("bad.txt:1"), std::string::npos) << r.err;
+}
+
+TEST(Cli, WatertightWritesClosedMesh) {
+  std::string dir = oakink::testing::temp_dir();
+  std::string cube = write_cube(dir);
+  CliRun r = run_oakink("mesh watertight " + cube + " " + dir + "/closed.ply --pitch-mm 1");
+  ASSERT_EQ(r.code, 0) << r.err;
+  auto mesh = oakink::geom::read_mesh(dir + "/closed.ply");
+  auto topo = oakink::geom::check_topology(mesh);
+  EXPECT_TRUE(topo.watertight);
+  EXPECT_NEAR(oakink::geom::signed_volume(mesh), 8e-6, 1e-6);
+}
+
+TEST(Cli, RenderWritesPicture) {
+  std::string dir = oakink::testing::temp_dir();
+  std::string cube = write_cube(dir);
+  CliRun r = run_oakink("render " + cube + " -o " + dir + "/cube.png --views 2 --size 64");
+  ASSERT_EQ(r.code, 0) << r.err;
+  auto img = oakink::render::read_png(dir + "/cube.png");
+  EXPECT_GE(img.width, 128);
+  // Something non-white was drawn.
+  int dark = 0;
+  for (int v = 0; v < img.height; ++v)
+    for (int u = 0; u < img.width; ++u) dark += img.get(u, v).sum() < 2.5f;
+  EXPECT_GT(dark, 500);
+}
+
+TEST(Cli, MeshInfoOfYcbScan) {
+  OAKINK_REQUIRE_YCB(path, "011_banana.obj");
+  CliRun r = run_oakink("mesh info --json --weld " + path);
+  ASSERT_EQ(r.code, 0) << r.err;
+  auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["faces"], 15728);
+  EXPECT_GT(j["bbox_size_m"][0].get<double>(), 0.15);
+}

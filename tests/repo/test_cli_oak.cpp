@@ -1,0 +1,166 @@
+// The `oakink oak` commands, run as a subprocess: build, list, query, export, render; refused
+// additions exit non-zero and leave the store byte-for-byte as it was.
+// The program is found next to this test's build folder (<build>/oakink); the tests skip when
+// it has not been built.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "oakink/geom/io.hpp"
+#include "repo_testing.hpp"
+#include "testing/testing.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using repo_testing::snapshot;
+
+namespace {
+
+std::string exe() {
+  std::error_code ec;
+  fs::path self = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) return "";
+  fs::path p = self.parent_path().parent_path() / "oakink";
+  return fs::exists(p) ? p.string() : "";
+}
+
+struct Run {
+  int code;
+  std::string out, err;
+};
+
+// Runs `oakink <args>` in `cwd` with an optional environment prefix.
+Run oakink(const std::string& args, const std::string& cwd, const std::string& env = "") {
+  std::string out = cwd + "/.stdout", err = cwd + "/.stderr";
+  std::string cmd = "cd '" + cwd + "' && " + env + " '" + exe() + "' " + args + " > '" + out + "' 2> '" + err + "'";
+  int status = std::system(cmd.c_str());
+  auto slurp = [](const std::string& p) {
+    std::ifstream in(p);
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+  };
+  Run r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
+  fs::remove(out);
+  fs::remove(err);
+  return r;
+}
+
+#define REQUIRE_OAKINK()                                                  \
+  if (exe().empty()) GTEST_SKIP() << "the oakink program is not built next to this test"
+
+}  // namespace
+
+TEST(OakCli, BuildsListsQueriesExportsAndRenders) {
+  REQUIRE_OAKINK();
+  std::string dir = oakink::testing::temp_dir();
+  Run b = oakink("oak build --out lib --per-category 1 --categories mug,knife --no-progress", dir);
+  ASSERT_EQ(b.code, 0) << b.err;
+  EXPECT_NE(b.out.find("imported 2 objects"), std::string::npos) << b.out;
+  Run objs = oakink("oak objects --repo lib --json", dir);
+  ASSERT_EQ(objs.code, 0) << objs.err;
+  json j = json::parse(objs.out);
+  ASSERT_EQ(j.size(), 2u);
+  EXPECT_EQ(j[0]["id"], "proc-mug-s0-0000");
+  EXPECT_EQ(j[0]["category"], "mug");
+  EXPECT_EQ(j[0]["top_class"], "maniptool");
+  EXPECT_TRUE(j[0].contains("name"));
+  Run cut = oakink("oak objects --repo lib --attribute \"cut sth\" --json", dir);
+  ASSERT_EQ(cut.code, 0) << cut.err;
+  json jc = json::parse(cut.out);
+  ASSERT_EQ(jc.size(), 1u);
+  EXPECT_EQ(jc[0]["category"], "knife");
+  // The default repository is $OAKINK_REPO.
+  Run env = oakink("oak objects --category knife --json", dir, "OAKINK_REPO=lib");
+  ASSERT_EQ(env.code, 0) << env.err;
+  EXPECT_EQ(json::parse(env.out).size(), 1u);
+  Run cats = oakink("oak categories --json", dir);
+  ASSERT_EQ(cats.code, 0) << cats.err;
+  json jt = json::parse(cats.out);
+  EXPECT_EQ(jt.size(), 34u);  // 33 of the paper + squeeze tube of the release
+  for (const auto& c : jt) EXPECT_TRUE(c["top_class"] == "maniptool" || c["top_class"] == "functool");
+  Run parts = oakink("oak parts proc-mug-s0-0000 --repo lib --json", dir);
+  ASSERT_EQ(parts.code, 0) << parts.err;
+  json jp = json::parse(parts.out);
+  EXPECT_EQ(jp["parts"][1]["name"], "handle");
+  EXPECT_EQ(jp["intents"][0]["intent"], "use");
+  EXPECT_EQ(jp["intents"][0]["part"], "handle");
+  Run sim = oakink("oak similar proc-knife-s0-0000 --repo lib --top 1 --json", dir);
+  ASSERT_EQ(sim.code, 0) << sim.err;
+  EXPECT_EQ(json::parse(sim.out)[0]["id"], "proc-mug-s0-0000");
+  Run ex = oakink("oak export proc-mug-s0-0000 out/mug.ply --repo lib", dir);
+  ASSERT_EQ(ex.code, 0) << ex.err;
+  EXPECT_EQ(oakink::geom::read_ply(dir + "/out/mug.ply").labels.size(), 5500u);
+  EXPECT_TRUE(fs::exists(dir + "/out/mug.json"));
+  Run ren = oakink("oak render proc-knife-s0-0000 -o knife.png --size 128 --repo lib", dir);
+  ASSERT_EQ(ren.code, 0) << ren.err;
+  EXPECT_GT(fs::file_size(dir + "/knife.png"), 1000u);
+  // Unknown ids and non-repositories: one sentence, exit code 1.
+  Run missing = oakink("oak parts nothing --repo lib", dir);
+  EXPECT_EQ(missing.code, 1);
+  EXPECT_NE(missing.err.find("unknown object id 'nothing'"), std::string::npos) << missing.err;
+  Run norepo = oakink("oak objects --repo nowhere", dir);
+  EXPECT_EQ(norepo.code, 1);
+  EXPECT_NE(norepo.err.find("no oakink repository"), std::string::npos) << norepo.err;
+  EXPECT_FALSE(fs::exists(dir + "/nowhere"));
+}
+
+TEST(OakCli, RefusedAdditionsExitNonZeroAndLeaveTheStoreByteForByte) {
+  REQUIRE_OAKINK();
+  std::string dir = oakink::testing::temp_dir();
+  ASSERT_EQ(oakink("oak build --out lib --per-category 1 --categories box --no-progress", dir).code, 0);
+  oakink::geom::Mesh m = repo_testing::labelled_box();
+  fs::create_directories(dir + "/in");
+  fs::create_directories(dir + "/batch");
+  oakink::geom::write_ply(dir + "/in/thing.ply", m);
+  const auto before = snapshot(dir + "/lib");
+  struct Case {
+    std::string sidecar, needle;
+  };
+  const std::vector<Case> cases = {
+      {R"({"category": "box", "parts": [{"name": "body", "phrases": ["teleport sth"]}, {"name": "lid", "phrases": ["cover sth"]}]})",
+       "unknown attribute phrase 'teleport sth'"},
+      {R"({"category": "box", "parts": [{"name": "body", "phrases": ["contain sth"], "vertices": [0, 1, 99]}]})", "names vertex 99"},
+      {R"({"id": "proc-box-s0-0000", "category": "box", "parts": [{"name": "body", "phrases": ["contain sth"]}, {"name": "lid", "phrases": ["cover sth"]}]})",
+       "already exists"},
+      {R"({"category": "toaster", "parts": [{"name": "body", "phrases": ["contain sth"]}, {"name": "lid", "phrases": ["cover sth"]}]})",
+       "unknown category 'toaster'"},
+      {R"({"parts": [{"name": "body", "phrases": ["contain sth"]}]})", "names no \"category\""},
+  };
+  for (const auto& c : cases) {
+    repo_testing::write_text(dir + "/in/thing.json", c.sidecar);
+    Run r = oakink("oak add in/thing.ply --repo lib", dir);
+    EXPECT_NE(r.code, 0) << c.sidecar;
+    EXPECT_NE(r.err.find(c.needle), std::string::npos) << r.err;
+    EXPECT_EQ(repo_testing::differences(before, snapshot(dir + "/lib")), "") << c.sidecar;
+  }
+  // A folder whose third mesh is broken: nothing of the first two lands.
+  for (int i = 0; i < 3; ++i) {
+    std::string stem = dir + "/batch/m" + std::to_string(i);
+    oakink::geom::write_ply(stem + ".ply", m);
+    repo_testing::write_text(stem + ".json", i < 2 ? R"({"category": "box", "parts": [{"name": "body", "phrases": ["contain sth"]}, {"name": "lid", "phrases": ["cover sth"]}]})"
+                                                   : R"({"category": "box", "parts": [{"name": "body", "phrases": ["fly sth"]}, {"name": "lid", "phrases": ["cover sth"]}]})");
+  }
+  Run batch = oakink("oak add batch --repo lib --no-progress", dir);
+  EXPECT_NE(batch.code, 0);
+  EXPECT_NE(batch.err.find("file 3 of 3"), std::string::npos) << batch.err;
+  EXPECT_EQ(repo_testing::differences(before, snapshot(dir + "/lib")), "");
+  // A good addition then goes through.
+  fs::remove(dir + "/batch/m2.ply");
+  fs::remove(dir + "/batch/m2.json");
+  Run ok = oakink("oak add batch --repo lib --no-progress", dir);
+  EXPECT_EQ(ok.code, 0) << ok.err;
+  EXPECT_NE(ok.out.find("imported 2 objects"), std::string::npos) << ok.out;
+  // Building into a folder that is not a repository is refused and leaves it alone.
+  repo_testing::write_text(dir + "/notes/todo.txt", "keep me");
+  auto notes = snapshot(dir + "/notes");
+  Run into = oakink("oak build --out notes --per-category 1 --categories box --no-progress", dir);
+  EXPECT_EQ(into.code, 1);
+  EXPECT_NE(into.err.find("not an oakink repository"), std::string::npos) << into.err;
+  EXPECT_EQ(repo_testing::differences(notes, snapshot(dir + "/notes")), "");
+}
