@@ -29,13 +29,13 @@ std::string exe() {
   return fs::exists(p) ? p.string() : "";
 }
 
-struct Run {
+struct CliRun {
   int code;
   std::string out, err;
 };
 
 // Runs `oakink <args>` in `cwd` with an optional environment prefix.
-Run oakink(const std::string& args, const std::string& cwd, const std::string& env = "") {
+CliRun run_oakink(const std::string& args, const std::string& cwd, const std::string& env = "") {
   std::string out = cwd + "/.stdout", err = cwd + "/.stderr";
   std::string cmd = "cd '" + cwd + "' && " + env + " '" + exe() + "' " + args + " > '" + out + "' 2> '" + err + "'";
   int status = std::system(cmd.c_str());
@@ -45,7 +45,7 @@ Run oakink(const std::string& args, const std::string& cwd, const std::string& e
     s << in.rdbuf();
     return s.str();
   };
-  Run r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
+  CliRun r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
   fs::remove(out);
   fs::remove(err);
   return r;
@@ -59,10 +59,10 @@ Run oakink(const std::string& args, const std::string& cwd, const std::string& e
 TEST(OakCli, BuildsListsQueriesExportsAndRenders) {
   REQUIRE_OAKINK();
   std::string dir = oakink::testing::temp_dir();
-  Run b = oakink("oak build --out lib --per-category 1 --categories mug,knife --no-progress", dir);
+  CliRun b = run_oakink("oak build --out lib --per-category 1 --categories mug,knife --no-progress", dir);
   ASSERT_EQ(b.code, 0) << b.err;
   EXPECT_NE(b.out.find("imported 2 objects"), std::string::npos) << b.out;
-  Run objs = oakink("oak objects --repo lib --json", dir);
+  CliRun objs = run_oakink("oak objects --repo lib --json", dir);
   ASSERT_EQ(objs.code, 0) << objs.err;
   json j = json::parse(objs.out);
   ASSERT_EQ(j.size(), 2u);
@@ -70,41 +70,41 @@ TEST(OakCli, BuildsListsQueriesExportsAndRenders) {
   EXPECT_EQ(j[0]["category"], "mug");
   EXPECT_EQ(j[0]["top_class"], "maniptool");
   EXPECT_TRUE(j[0].contains("name"));
-  Run cut = oakink("oak objects --repo lib --attribute \"cut sth\" --json", dir);
+  CliRun cut = run_oakink("oak objects --repo lib --attribute \"cut sth\" --json", dir);
   ASSERT_EQ(cut.code, 0) << cut.err;
   json jc = json::parse(cut.out);
   ASSERT_EQ(jc.size(), 1u);
   EXPECT_EQ(jc[0]["category"], "knife");
   // The default repository is $OAKINK_REPO.
-  Run env = oakink("oak objects --category knife --json", dir, "OAKINK_REPO=lib");
+  CliRun env = run_oakink("oak objects --category knife --json", dir, "OAKINK_REPO=lib");
   ASSERT_EQ(env.code, 0) << env.err;
   EXPECT_EQ(json::parse(env.out).size(), 1u);
-  Run cats = oakink("oak categories --json", dir);
+  CliRun cats = run_oakink("oak categories --json", dir);
   ASSERT_EQ(cats.code, 0) << cats.err;
   json jt = json::parse(cats.out);
   EXPECT_EQ(jt.size(), 34u);  // 33 of the paper + squeeze tube of the release
   for (const auto& c : jt) EXPECT_TRUE(c["top_class"] == "maniptool" || c["top_class"] == "functool");
-  Run parts = oakink("oak parts proc-mug-s0-0000 --repo lib --json", dir);
+  CliRun parts = run_oakink("oak parts proc-mug-s0-0000 --repo lib --json", dir);
   ASSERT_EQ(parts.code, 0) << parts.err;
   json jp = json::parse(parts.out);
   EXPECT_EQ(jp["parts"][1]["name"], "handle");
   EXPECT_EQ(jp["intents"][0]["intent"], "use");
   EXPECT_EQ(jp["intents"][0]["part"], "handle");
-  Run sim = oakink("oak similar proc-knife-s0-0000 --repo lib --top 1 --json", dir);
+  CliRun sim = run_oakink("oak similar proc-knife-s0-0000 --repo lib --top 1 --json", dir);
   ASSERT_EQ(sim.code, 0) << sim.err;
   EXPECT_EQ(json::parse(sim.out)[0]["id"], "proc-mug-s0-0000");
-  Run ex = oakink("oak export proc-mug-s0-0000 out/mug.ply --repo lib", dir);
+  CliRun ex = run_oakink("oak export proc-mug-s0-0000 out/mug.ply --repo lib", dir);
   ASSERT_EQ(ex.code, 0) << ex.err;
   EXPECT_EQ(oakink::geom::read_ply(dir + "/out/mug.ply").labels.size(), 5500u);
   EXPECT_TRUE(fs::exists(dir + "/out/mug.json"));
-  Run ren = oakink("oak render proc-knife-s0-0000 -o knife.png --size 128 --repo lib", dir);
+  CliRun ren = run_oakink("oak render proc-knife-s0-0000 -o knife.png --size 128 --repo lib", dir);
   ASSERT_EQ(ren.code, 0) << ren.err;
   EXPECT_GT(fs::file_size(dir + "/knife.png"), 1000u);
   // Unknown ids and non-repositories: one sentence, exit code 1.
-  Run missing = oakink("oak parts nothing --repo lib", dir);
+  CliRun missing = run_oakink("oak parts nothing --repo lib", dir);
   EXPECT_EQ(missing.code, 1);
   EXPECT_NE(missing.err.find("unknown object id 'nothing'"), std::string::npos) << missing.err;
-  Run norepo = oakink("oak objects --repo nowhere", dir);
+  CliRun norepo = run_oakink("oak objects --repo nowhere", dir);
   EXPECT_EQ(norepo.code, 1);
   EXPECT_NE(norepo.err.find("no oakink repository"), std::string::npos) << norepo.err;
   EXPECT_FALSE(fs::exists(dir + "/nowhere"));
@@ -113,7 +113,7 @@ TEST(OakCli, BuildsListsQueriesExportsAndRenders) {
 TEST(OakCli, RefusedAdditionsExitNonZeroAndLeaveTheStoreByteForByte) {
   REQUIRE_OAKINK();
   std::string dir = oakink::testing::temp_dir();
-  ASSERT_EQ(oakink("oak build --out lib --per-category 1 --categories box --no-progress", dir).code, 0);
+  ASSERT_EQ(run_oakink("oak build --out lib --per-category 1 --categories box --no-progress", dir).code, 0);
   oakink::geom::Mesh m = repo_testing::labelled_box();
   fs::create_directories(dir + "/in");
   fs::create_directories(dir + "/batch");
@@ -134,7 +134,7 @@ TEST(OakCli, RefusedAdditionsExitNonZeroAndLeaveTheStoreByteForByte) {
   };
   for (const auto& c : cases) {
     repo_testing::write_text(dir + "/in/thing.json", c.sidecar);
-    Run r = oakink("oak add in/thing.ply --repo lib", dir);
+    CliRun r = run_oakink("oak add in/thing.ply --repo lib", dir);
     EXPECT_NE(r.code, 0) << c.sidecar;
     EXPECT_NE(r.err.find(c.needle), std::string::npos) << r.err;
     EXPECT_EQ(repo_testing::differences(before, snapshot(dir + "/lib")), "") << c.sidecar;
@@ -146,20 +146,20 @@ TEST(OakCli, RefusedAdditionsExitNonZeroAndLeaveTheStoreByteForByte) {
     repo_testing::write_text(stem + ".json", i < 2 ? R"({"category": "box", "parts": [{"name": "body", "phrases": ["contain sth"]}, {"name": "lid", "phrases": ["cover sth"]}]})"
                                                    : R"({"category": "box", "parts": [{"name": "body", "phrases": ["fly sth"]}, {"name": "lid", "phrases": ["cover sth"]}]})");
   }
-  Run batch = oakink("oak add batch --repo lib --no-progress", dir);
+  CliRun batch = run_oakink("oak add batch --repo lib --no-progress", dir);
   EXPECT_NE(batch.code, 0);
   EXPECT_NE(batch.err.find("file 3 of 3"), std::string::npos) << batch.err;
   EXPECT_EQ(repo_testing::differences(before, snapshot(dir + "/lib")), "");
   // A good addition then goes through.
   fs::remove(dir + "/batch/m2.ply");
   fs::remove(dir + "/batch/m2.json");
-  Run ok = oakink("oak add batch --repo lib --no-progress", dir);
+  CliRun ok = run_oakink("oak add batch --repo lib --no-progress", dir);
   EXPECT_EQ(ok.code, 0) << ok.err;
   EXPECT_NE(ok.out.find("imported 2 objects"), std::string::npos) << ok.out;
   // Building into a folder that is not a repository is refused and leaves it alone.
   repo_testing::write_text(dir + "/notes/todo.txt", "keep me");
   auto notes = snapshot(dir + "/notes");
-  Run into = oakink("oak build --out notes --per-category 1 --categories box --no-progress", dir);
+  CliRun into = run_oakink("oak build --out notes --per-category 1 --categories box --no-progress", dir);
   EXPECT_EQ(into.code, 1);
   EXPECT_NE(into.err.find("not an oakink repository"), std::string::npos) << into.err;
   EXPECT_EQ(repo_testing::differences(notes, snapshot(dir + "/notes")), "");

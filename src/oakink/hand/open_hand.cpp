@@ -120,16 +120,16 @@ Skeleton design_skeleton() {
   // Bone lengths follow adult anthropometry (phalanx length ratios after Buchholz et al.
   // 1992) scaled to a wrist-to-middle-tip length of about 18.6 cm; the fingers splay a little.
   const Vec3 up = kDorsal;
-  s.fingers[1] = make_finger(2, 1, {1, 2, 3}, anat(0.083, -0.003, 0.022),
+  s.fingers[1] = make_finger(2, 1, {1, 2, 3}, anat(0.083, -0.003, 0.0245),
                              {anat_dir(1, 0, 0.07), anat_dir(1, 0, 0.06), anat_dir(1, 0, 0.05)}, {0.043, 0.025, 0.0215},
                              {0.0090, 0.0084, 0.0075, 0.0066}, {0.0082, 0.0076, 0.0066, 0.0056}, up);
   s.fingers[2] = make_finger(3, 2, {4, 5, 6}, anat(0.087, -0.002, 0.001),
                              {anat_dir(1, 0, 0.0), anat_dir(1, 0, 0.0), anat_dir(1, 0, 0.0)}, {0.047, 0.029, 0.0235},
                              {0.0093, 0.0088, 0.0078, 0.0068}, {0.0084, 0.0079, 0.0068, 0.0058}, up);
-  s.fingers[3] = make_finger(4, 3, {10, 11, 12}, anat(0.081, -0.004, -0.019),
+  s.fingers[3] = make_finger(4, 3, {10, 11, 12}, anat(0.081, -0.004, -0.0205),
                              {anat_dir(1, 0, -0.07), anat_dir(1, 0, -0.06), anat_dir(1, 0, -0.05)}, {0.044, 0.028, 0.0225},
                              {0.0087, 0.0082, 0.0073, 0.0064}, {0.0079, 0.0074, 0.0064, 0.0054}, up);
-  s.fingers[4] = make_finger(5, 4, {7, 8, 9}, anat(0.071, -0.008, -0.037),
+  s.fingers[4] = make_finger(5, 4, {7, 8, 9}, anat(0.071, -0.008, -0.0405),
                              {anat_dir(1, 0, -0.16), anat_dir(1, 0, -0.14), anat_dir(1, 0, -0.12)}, {0.035, 0.021, 0.0205},
                              {0.0077, 0.0072, 0.0064, 0.0056}, {0.0070, 0.0065, 0.0057, 0.0049}, up);
   // Thumb: CMC inside the thenar eminence; metacarpal, proximal and distal phalanx.
@@ -224,7 +224,7 @@ Cage build_cage(const Skeleton& sk) {
   const int socket_finger[4] = {4, 3, 2, 1};  // index into sk.fingers
   auto distal_col_finger = [&](int w) { return socket_finger[w / 3]; };
   auto is_finger_patch = [&](int w, int t) { return w % 3 != 2 && t >= 0 && t < NT; };  // cells 3k, 3k+1
-  auto is_thumb_patch = [&](int l, int t) { return (l == 2 || l == 3) && t >= 0 && t < NT; };
+  auto is_thumb_patch = [&](int l, int t) { return (l == 1 || l == 2) && t >= 0 && t < NT; };
 
   // Palm shape: distal coordinate per row (fraction towards the knuckles), lateral and
   // dorsal/palmar profiles.
@@ -248,7 +248,7 @@ Cage build_cage(const Skeleton& sk) {
   // Lateral coordinate of column w at the knuckles (from the sockets) and at the wrist.
   auto c_knuckle = [&](int w) { return (socket_point(w, 1) - kWrist).dot(kRadial); };
   auto a_knuckle = [&](int w) { return (socket_point(w, 1) - kWrist).dot(kDistal); };
-  auto c_wrist = [&](int w) { return -0.029 + 0.054 * double(w) / NW; };
+  auto c_wrist = [&](int w) { return -0.031 + 0.058 * double(w) / NW; };
   const Finger& th = sk.fingers[0];
   auto thumb_frame = [&]() {
     RingFrame fr;
@@ -261,7 +261,7 @@ Cage build_cage(const Skeleton& sk) {
   // the thenar eminence, which is part of the palm block (bulging radially and palmarly).
   const double thumb_socket_s = kThumbSocket * th.len[0];
   auto thumb_socket_point = [&](int l, int t) {
-    const int i = l - 2;
+    const int i = l - 1;
     const double theta = std::atan2(double(t - 1), double(i - 1));
     const RingFrame fr = thumb_frame();
     const Vec3 t0 = th.d[0];
@@ -273,7 +273,7 @@ Cage build_cage(const Skeleton& sk) {
   };
   auto palm_point = [&](int w, int l, int t) -> Vec3 {
     if (l == NL) return socket_point(w, t);
-    if (w == NW && (l >= 2 && l <= 4)) return thumb_socket_point(l, t);
+    if (w == NW && (l >= 1 && l <= 3)) return thumb_socket_point(l, t);
     const double fa = frac_a[l], fc = frac_c[l];
     const double a = a_wrist + fa * (a_knuckle(w) - a_wrist);
     double c = c_wrist(w) + fc * (c_knuckle(w) - c_wrist(w));
@@ -293,9 +293,7 @@ Cage build_cage(const Skeleton& sk) {
     if (l == 0 && w > 0 && w < NW && t == 1) aa -= 0.006;  // rounded wrist stump
     if (l == 0) aa -= 0.002;
     Vec3 p = anat(aa, b, c);
-    if (w == NW && l == 1) {  // thenar: between the wrist and the thumb socket, bulging out
-      p = 0.5 * (p + thumb_socket_point(2, t)) + 0.005 * kRadial - (t == 0 ? 0.004 : 0.0) * kDorsal;
-    }
+    if (w == NW && l == 0) p += 0.004 * kRadial - (t == 0 ? 0.003 : 0.0) * kDorsal;  // thenar towards the wrist
     return p;
   };
   auto gid = [&](int w, int l, int t) {
@@ -304,7 +302,7 @@ Cage build_cage(const Skeleton& sk) {
     if (it != id.end()) return it->second;
     Member m = slot(0);
     if (l == NL) m = slot(sk.fingers[distal_col_finger(w)].member);
-    if (w == NW && l >= 2 && l <= 4) m = slot(sk.fingers[0].member);
+    if (w == NW && l >= 1 && l <= 3) m = slot(sk.fingers[0].member);
     const int v = cage.add(palm_point(w, l, t), m);
     id[key] = v;
     return v;
@@ -341,7 +339,7 @@ Cage build_cage(const Skeleton& sk) {
   }
   {
     std::array<int, 8> sock;
-    for (int k = 0; k < 8; ++k) sock[k] = gid(NW, 2 + loop_i[k], loop_t[k]);
+    for (int k = 0; k < 8; ++k) sock[k] = gid(NW, 1 + loop_i[k], loop_t[k]);
     const double L0 = th.len[0], L1 = th.len[1], L2 = th.len[2];
     build_tube(cage, th, sock, thumb_frame(),
                {{L0, 1.0}, {L0 + 0.5 * L1, 0.97}, {L0 + L1, 1.0},
@@ -686,19 +684,28 @@ HandModel build_open_hand(const OpenHandOptions& options) {
           member = fg.member;
           radius = 2.2 * std::max(fg.rl[i], fg.ru[i]);
         }
+    // The joint's cross-section: vertices of its finger (plus the palm around an MCP and
+    // the thenar around the CMC) in a slab across the bone, thick enough to hold vertices
+    // on both sides of the joint (else the centre may not be an affine combination).
+    bool first_joint = member == 0;
+    for (const Finger& fg : sk.fingers) first_joint |= fg.joints[0] == j;
     double slab = member == 0 ? 0.005 : 0.0025;
     std::vector<int> sel;
-    for (int tries = 0; tries < 8 && sel.size() < 12; ++tries, slab *= 1.5) {
+    for (int tries = 0; tries < 12; ++tries, slab *= 1.3) {
       sel.clear();
+      int below = 0, above = 0;
       for (int v = 0; v < V; ++v) {
         const Vec3 d = P[v] - J;
         const double along = d.dot(dir);
         if (std::abs(along) > slab || (d - along * dir).norm() > radius) continue;
-        if (member == 0 ? M[v][0] < 0.5 : M[v][member] < 0.45) continue;
+        const double mem = member == 0 ? M[v][0] : M[v][member] + (first_joint ? M[v][0] : 0.0);
+        if (mem < 0.45) continue;
         sel.push_back(v);
+        below += along < -1e-4;
+        above += along > 1e-4;
       }
+      if (sel.size() >= 12 && below >= 3 && above >= 3) break;
     }
-    if (sel.size() < 4) throw ConsistencyError("open hand: too few vertices around joint " + std::to_string(j) + ".");
     // min |w - 1/K|^2 subject to sum w (x - J) = 0 and sum w = 1, in centred, scaled
     // coordinates (well conditioned), with two steps of iterative refinement.
     const int K = int(sel.size());
@@ -709,6 +716,8 @@ HandModel build_open_hand(const OpenHandOptions& options) {
     const Eigen::Matrix4d AAt = A * A.transpose();
     const auto solver = AAt.completeOrthogonalDecomposition();
     for (int it = 0; it < 3; ++it) w += A.transpose() * solver.solve(b - A * w);
+    if ((A * w - b).norm() > 1e-10)
+      throw ConsistencyError("open hand: the joint regressor cannot reproduce joint " + std::to_string(j) + ".");
     for (int k = 0; k < K; ++k) m.J_regressor(j, sel[k]) = w[k];
   }
 

@@ -1,11 +1,16 @@
 #include "oakink/metrics/simulation.hpp"
 
 #include <BulletCollision/CollisionDispatch/btInternalEdgeUtility.h>
+#include <BulletCollision/CollisionShapes/btTriangleShape.h>
 #include <btBulletDynamicsCommon.h>
 
 #include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <cmath>
+#include <algorithm>
 #include <mutex>
+#include <vector>
 
 #include "oakink/core/errors.hpp"
 
@@ -20,6 +25,117 @@ bool smooth_edge_contact(btManifoldPoint& cp, const btCollisionObjectWrapper* w0
   btAdjustInternalEdgeContacts(cp, w1, w0, part1, index1);
   return true;
 }
+
+// A convex hull (a part of the object) against the hand's triangle mesh: Bullet's
+// btConvexConcaveCollisionAlgorithm, plus an exact separating-axis test along each
+// triangle's normal before the per-triangle GJK. A triangle whose plane has the whole hull
+// (with both margins and the manifold's contact threshold) on one side can produce no contact,
+// so skipping it changes nothing but the time: most triangles of a grasping hand that overlap
+// a part's bounding box are of that kind (the pinching finger's far side, neighbouring fingers).
+class HullMeshAlgorithm : public btActivatingCollisionAlgorithm {
+ public:
+  HullMeshAlgorithm(const btCollisionAlgorithmConstructionInfo& ci, const btCollisionObjectWrapper* body0,
+                    const btCollisionObjectWrapper* body1, bool swapped)
+      : btActivatingCollisionAlgorithm(ci, body0, body1), swapped_(swapped) {
+    const btCollisionObjectWrapper* convex = swapped ? body1 : body0;
+    const btCollisionObjectWrapper* mesh = swapped ? body0 : body1;
+    manifold_ = m_dispatcher->getNewManifold(convex->getCollisionObject(), mesh->getCollisionObject());
+  }
+  ~HullMeshAlgorithm() override {
+    if (manifold_) m_dispatcher->releaseManifold(manifold_);
+  }
+  void processCollision(const btCollisionObjectWrapper* body0, const btCollisionObjectWrapper* body1,
+                        const btDispatcherInfo& info, btManifoldResult* result) override {
+    const btCollisionObjectWrapper* convex = swapped_ ? body1 : body0;
+    const btCollisionObjectWrapper* mesh = swapped_ ? body0 : body1;
+    const auto* hull = static_cast<const btConvexHullShape*>(convex->getCollisionShape());
+    const auto* concave = static_cast<const btConcaveShape*>(mesh->getCollisionShape());
+    result->setPersistentManifold(manifold_);
+    manifold_->setBodies(convex->getCollisionObject(), mesh->getCollisionObject());
+    const btTransform hull_in_mesh = mesh->getWorldTransform().inverse() * convex->getWorldTransform();
+    Triangles cb;
+    cb.algorithm = this;
+    cb.convex = convex;
+    cb.mesh = mesh;
+    cb.info = &info;
+    cb.result = result;
+    cb.triangle_margin = concave->getMargin();
+    cb.reach = hull->getMargin() + cb.triangle_margin + manifold_->getContactBreakingThreshold() + btScalar(1e-6);
+    cb.points.resize(std::size_t(hull->getNumPoints()));
+    for (int i = 0; i < hull->getNumPoints(); ++i) cb.points[std::size_t(i)] = hull_in_mesh * hull->getUnscaledPoints()[i];
+    btVector3 lo, hi;
+    hull->getAabb(hull_in_mesh, lo, hi);
+    const btScalar extra = cb.triangle_margin + result->m_closestPointDistanceThreshold;
+    concave->processAllTriangles(&cb, lo - btVector3(extra, extra, extra), hi + btVector3(extra, extra, extra));
+    result->refreshContactPoints();
+  }
+  btScalar calculateTimeOfImpact(btCollisionObject*, btCollisionObject*, const btDispatcherInfo&, btManifoldResult*) override {
+    return btScalar(1);  // no continuous collision detection
+  }
+  void getAllContactManifolds(btManifoldArray& manifolds) override {
+    if (manifold_) manifolds.push_back(manifold_);
+  }
+  struct CreateFunc : public btCollisionAlgorithmCreateFunc {
+    btCollisionAlgorithm* CreateCollisionAlgorithm(btCollisionAlgorithmConstructionInfo& ci, const btCollisionObjectWrapper* body0,
+                                                   const btCollisionObjectWrapper* body1) override {
+      void* mem = ci.m_dispatcher1->allocateCollisionAlgorithm(int(sizeof(HullMeshAlgorithm)));
+      return new (mem) HullMeshAlgorithm(ci, body0, body1, m_swapped);
+    }
+  };
+
+ private:
+  // Per-triangle work of btConvexTriangleCallback::processTriangle, after the plane test.
+  struct Triangles : public btTriangleCallback {
+    HullMeshAlgorithm* algorithm = nullptr;
+    const btCollisionObjectWrapper* convex = nullptr;
+    const btCollisionObjectWrapper* mesh = nullptr;
+    const btDispatcherInfo* info = nullptr;
+    btManifoldResult* result = nullptr;
+    btScalar triangle_margin = 0, reach = 0;
+    std::vector<btVector3> points;  // hull vertices in the mesh's frame
+    void processTriangle(btVector3* t, int part, int index) override {
+      btVector3 n = (t[1] - t[0]).cross(t[2] - t[0]);
+      const btScalar len = n.length();
+      if (len > 0) {
+        n /= len;
+        const btScalar d = n.dot(t[0]);
+        btScalar lo = BT_LARGE_FLOAT, hi = -BT_LARGE_FLOAT;
+        for (const btVector3& p : points) {
+          const btScalar s = n.dot(p) - d;
+          lo = std::min(lo, s);
+          hi = std::max(hi, s);
+        }
+        if (!std::getenv("XNOCULL") && (lo > reach || hi < -reach)) { return; }  // the triangle's plane separates it from the hull
+        if (std::getenv("XCOUNT")) { static long n = 0; if (++n % 100000 == 0) std::fprintf(stderr, "processed %ld\n", n); }
+      }
+      btDispatcher* dispatcher = algorithm->m_dispatcher;
+      btTriangleShape shape(t[0], t[1], t[2]);
+      shape.setMargin(triangle_margin);
+      btCollisionObjectWrapper wrap(mesh, &shape, mesh->getCollisionObject(), mesh->getWorldTransform(), part, index);
+      btCollisionAlgorithm* pair = dispatcher->findAlgorithm(convex, &wrap, algorithm->manifold_, BT_CONTACT_POINT_ALGORITHMS);
+      const btCollisionObjectWrapper* saved = nullptr;
+      const bool mesh_is_0 = result->getBody0Internal() == mesh->getCollisionObject();
+      if (mesh_is_0) {
+        saved = result->getBody0Wrap();
+        result->setBody0Wrap(&wrap);
+        result->setShapeIdentifiersA(part, index);
+      } else {
+        saved = result->getBody1Wrap();
+        result->setBody1Wrap(&wrap);
+        result->setShapeIdentifiersB(part, index);
+      }
+      pair->processCollision(convex, &wrap, *info, result);
+      if (mesh_is_0)
+        result->setBody0Wrap(saved);
+      else
+        result->setBody1Wrap(saved);
+      pair->~btCollisionAlgorithm();
+      dispatcher->freeCollisionAlgorithm(pair);
+    }
+  };
+  btPersistentManifold* manifold_ = nullptr;
+  bool swapped_;
+};
 
 // gContactAddedCallback is Bullet's one global hook; this module is Bullet's only user.
 void install_edge_callback() {
@@ -81,6 +197,12 @@ SimulationResult GraspSimulator::simulate(const geom::Mesh& hand) const {
 
   btDefaultCollisionConfiguration config;
   btCollisionDispatcher dispatcher(&config);
+  HullMeshAlgorithm::CreateFunc hull_mesh, mesh_hull;
+  mesh_hull.m_swapped = true;
+  if (o.cull_separated_triangles) {
+    dispatcher.registerCollisionCreateFunc(CONVEX_HULL_SHAPE_PROXYTYPE, TRIANGLE_MESH_SHAPE_PROXYTYPE, &hull_mesh);
+    dispatcher.registerCollisionCreateFunc(TRIANGLE_MESH_SHAPE_PROXYTYPE, CONVEX_HULL_SHAPE_PROXYTYPE, &mesh_hull);
+  }
   btDbvtBroadphase broadphase;
   btSequentialImpulseConstraintSolver solver;
   btDiscreteDynamicsWorld world(&dispatcher, &broadphase, &solver, &config);

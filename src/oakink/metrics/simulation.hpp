@@ -35,6 +35,9 @@ struct SimulationOptions {
   // Contact normals on the hand's internal triangle edges are corrected to the face normals
   // (Bullet's btAdjustInternalEdgeContacts), as if the hand surface were smooth there.
   bool smooth_internal_edges = true;
+  // Skip hand triangles whose plane separates them from an object part before Bullet's
+  // per-triangle GJK. Exact (the same contacts, bit for bit); several times faster.
+  bool cull_separated_triangles = true;
 };
 
 struct SimulationResult {
