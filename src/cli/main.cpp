@@ -35,7 +35,8 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help / --version exit 0; every usage error (unknown flag, bad value) exits 2.
+    return app.exit(e) == 0 ? 0 : 2;
   } catch (const oakink::Error& e) {
     std::cerr << "oakink: " << e.what() << "\n";
     return 1;

@@ -68,6 +68,16 @@ TEST(Cli, VersionAndHelp) {
   for (const char* group : {"mesh", "render", "demo"}) EXPECT_NE(r.out.find(group), std::string::npos) << group;
 }
 
+TEST(Cli, UsageErrorsExitTwo) {
+  CliRun r = run_oakink("mesh info --no-such-flag x.obj");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_FALSE(r.err.empty());
+  r = run_oakink("render --color-by nonsense -o /dev/null x.obj");
+  EXPECT_EQ(r.code, 2);
+  r = run_oakink("");  // a subcommand is required
+  EXPECT_EQ(r.code, 2);
+}
+
 TEST(Cli, MeshInfoJsonOfCube) {
   std::string dir = oakink::testing::temp_dir();
   std::string cube = write_cube(dir);
