@@ -12,6 +12,7 @@ PKGS=(
   libcli11-dev           # command-line parsing
   libstb-dev             # PNG writing (stb_image_write)
   libnanoflann-dev       # k-d tree nearest neighbours
+  libtorch-dev           # DeepSDF shape models for Tink (learn module only; CPU)
   libgtest-dev libgmock-dev  # tests
   libbenchmark-dev       # benchmarks
   python3 python3-numpy python3-scipy  # only to generate pickle test fixtures
