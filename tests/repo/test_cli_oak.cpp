@@ -12,6 +12,8 @@
 #include <sstream>
 
 #include "oakink/geom/io.hpp"
+#include "oakink/oak/library.hpp"
+#include "oakink/repo/store.hpp"
 #include "repo_testing.hpp"
 #include "testing/testing.hpp"
 
@@ -163,4 +165,24 @@ TEST(OakCli, RefusedAdditionsExitNonZeroAndLeaveTheStoreByteForByte) {
   EXPECT_EQ(into.code, 1);
   EXPECT_NE(into.err.find("not an oakink repository"), std::string::npos) << into.err;
   EXPECT_EQ(repo_testing::differences(notes, snapshot(dir + "/notes")), "");
+}
+
+TEST(OakCli, AnotherProcessReadsTheLastCommitWhileAWriterHoldsTheLock) {
+  REQUIRE_OAKINK();
+  std::string dir = oakink::testing::temp_dir();
+  ASSERT_EQ(run_oakink("oak build --out lib --per-category 2 --categories box --no-progress", dir).code, 0);
+  auto writer = oakink::repo::Repository::open(dir + "/lib", oakink::repo::OpenMode::ReadWrite);
+  auto count_in_other_process = [&] {
+    CliRun r = run_oakink("oak objects --repo lib --json", dir);
+    EXPECT_EQ(r.code, 0) << r.err;
+    return r.code == 0 ? json::parse(r.out).size() : std::size_t(0);
+  };
+  {
+    oakink::repo::Transaction t(writer);
+    for (int i = 0; i < 3; ++i) t.add_object(oakink::oak::generate_object("box", 100 + std::uint64_t(i)));
+    // The other process is not blocked by the open write and sees the committed state only.
+    EXPECT_EQ(count_in_other_process(), 2u);
+    t.commit();
+  }
+  EXPECT_EQ(count_in_other_process(), 5u);
 }

@@ -340,3 +340,56 @@ TEST(Store, ExportsMeshWithLabelsAndASidecarThatReimports) {
   EXPECT_THROW(repo::export_object(r, mug.id, base + "/out/mug.obj"), oakink::InvalidInputError);
   EXPECT_THROW(repo::export_object(r, "nope", base + "/out/x.ply"), oakink::ConsistencyError);
 }
+
+TEST(Store, MigratesOlderSchemasAndRollsBackAFailedMigration) {
+  std::string dir = oakink::testing::temp_dir() + "/repo";
+  const std::string db = dir + "/oakink.sqlite";
+  repo::Repository::open(dir, repo::OpenMode::Create).add_object(box_object("b0"));
+  ASSERT_EQ(repo::schema_migrations().size(), std::size_t(repo::latest_schema_version()));
+  // A next version (as the Ink tables will come): a table referencing objects(id).
+  std::vector<repo::Migration> next = repo::schema_migrations();
+  const int v = int(next.size()) + 1;
+  next.push_back({v, "test: interactions", R"SQL(
+CREATE TABLE interactions (
+  id        TEXT PRIMARY KEY,
+  object_id TEXT NOT NULL REFERENCES objects (id),
+  intent    TEXT NOT NULL
+);
+INSERT INTO interactions (id, object_id, intent) SELECT 'g-' || id, id, 'use' FROM objects;
+)SQL"});
+  std::vector<repo::Migration> broken = next;
+  broken.back().sql = "CREATE TABLE interactions (id TEXT PRIMARY KEY); INSERT INTO no_such_table VALUES (1);";
+  const auto before = snapshot(dir);
+  // Read-only never migrates.
+  EXPECT_EQ(repo::Repository::open(dir, repo::OpenMode::ReadOnly, next).schema_version(), v - 1);
+  EXPECT_EQ(repo_testing::differences(before, snapshot(dir)), "");
+  // A failing migration: refused with the migration named, the store as it was.
+  try {
+    repo::Repository::open(dir, repo::OpenMode::ReadWrite, broken);
+    ADD_FAILURE() << "the broken migration was accepted";
+  } catch (const oakink::IOError& e) {
+    EXPECT_NE(std::string(e.what()).find("migration " + std::to_string(v) + " (test: interactions)"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(repo_testing::differences(before, snapshot(dir)), "");
+  // Lists that skip or reorder versions are refused before anything is opened.
+  std::vector<repo::Migration> gap = next;
+  gap.back().version = v + 1;
+  EXPECT_THROW(repo::Repository::open(dir, repo::OpenMode::ReadWrite, gap), oakink::InvalidInputError);
+  // The good migration: applied once, data kept, recorded.
+  {
+    auto r = repo::Repository::open(dir, repo::OpenMode::ReadWrite, next);
+    EXPECT_EQ(r.schema_version(), v);
+    EXPECT_EQ(r.count_objects(), 1u);
+  }
+  EXPECT_EQ(repo::Repository::open(dir, repo::OpenMode::ReadWrite, next).schema_version(), v);
+  // This build (without the test migration) now refuses the newer store and leaves it alone.
+  const auto migrated = snapshot(dir);
+  EXPECT_THROW(repo::Repository::open(dir, repo::OpenMode::ReadWrite), oakink::ConsistencyError);
+  EXPECT_EQ(repo_testing::differences(migrated, snapshot(dir)), "");
+  // (Read-only SQL connections leave -wal/-shm files behind, so these checks come last.)
+  EXPECT_EQ(std::stoi(sql_text(db, "PRAGMA user_version")), v);
+  EXPECT_EQ(sql_text(db, "SELECT object_id FROM interactions WHERE id = 'g-b0'"), "b0");
+  EXPECT_EQ(sql_text(db, "SELECT count(*) FROM interactions"), "1");
+  EXPECT_NE(sql_text(db, "SELECT value FROM repository_info WHERE key = 'migration.1'"), "");
+  EXPECT_EQ(sql_text(db, "SELECT value FROM repository_info WHERE key = 'migration." + std::to_string(v) + "'").rfind("test: interactions", 0), 0u);
+}

@@ -428,8 +428,17 @@ void hammer(Builder& b) {
   double xh = L - 0.016;
   auto neck = rounded_box(at(xh, 0, 0), Vec3(0.018, 0.0135, 0.022), 0.005, head);
   auto face = capped_cylinder(Vec3(xh, 0, 0), Vec3(xh, 0, 0.45 * Lhd), rf, 0.002, head);
-  auto claw = round_cone(Vec3(xh, 0, -0.01), Vec3(xh - 0.018, 0, -0.55 * Lhd), 0.85 * rf, 0.0045, head);
-  auto slot = rounded_box(at(xh - 0.014, 0, -0.47 * Lhd), Vec3(0.02, 0.0024, 0.13 * Lhd), 0.001, head);
+  // The claw: a tapering blade curving back towards the handle, thin along the handle (x) and
+  // as wide as the face across it (y), split by a V slot at its end.
+  const double sx = 0.55;
+  const Vec3 c[4] = {Vec3(0, 0, -0.004), Vec3(-0.004 / sx, 0, -0.3 * Lhd), Vec3(-0.014 / sx, 0, -0.48 * Lhd),
+                     Vec3(-0.028 / sx, 0, -0.58 * Lhd)};
+  const double rc[4] = {0.95 * rf, 0.85 * rf, 0.65 * rf, 0.4 * rf};
+  std::vector<ImplicitPtr> blade;
+  for (int k = 0; k < 3; ++k) blade.push_back(round_cone(c[k], c[k + 1], rc[k], rc[k + 1], head));
+  auto claw = transformed(at(xh, 0, 0), scaled(unite(blade, 0.004), Vec3(sx, 1, 1)));
+  auto slot = rounded_box(Frame::rotate(Vec3::UnitY(), 0.5, Vec3(xh - 0.02, 0, -0.5 * Lhd)), Vec3(0.03, 0.0022, 0.12 * Lhd),
+                          0.001, head);
   auto metal = subtract(unite({neck, face, claw}, 0.006), slot, 0.001);
   b.d.shape = unite({hd, metal}, 0.003);
   b.d.meshing.target_vertices = 5500;
@@ -567,9 +576,11 @@ void mouse(Builder& b) {
   shell = subtract(shell, unite(seams), 0.0008);
   shell = subtract(shell, slot, 0.001);
   auto wh = capped_cylinder(Vec3(xw, -0.0035, zt - 0.006), Vec3(xw, 0.0035, zt - 0.006), 0.0085, 0.0015, wheel);
-  // The buttons are decals on the front of the shell, split at y = 0.
-  auto left_region = rounded_box(at(xb + L / 2, W / 2 + 0.0014, H), Vec3(L / 2, 0.4 * W, H * 0.55), 0, left);
-  auto right_region = rounded_box(at(xb + L / 2, -W / 2 - 0.0014, H), Vec3(L / 2, 0.4 * W, H * 0.55), 0, right);
+  // The buttons are decals on the top of the shell in front of the cross seam, from the middle
+  // seam (y = 0) out to 36% of the width and down to 30% of the height, so they reach the
+  // nose and leave the sides to the body.
+  auto left_region = rounded_box(at(xb + L / 2, 0.18 * W, H), Vec3(L / 2, 0.18 * W, 0.7 * H), 0, left);
+  auto right_region = rounded_box(at(xb + L / 2, -0.18 * W, H), Vec3(L / 2, 0.18 * W, 0.7 * H), 0, right);
   shell = paint(paint(shell, left_region, left), right_region, right);
   b.d.shape = unite({shell, wh}, 0.0005);
   b.d.meshing.target_vertices = 5500;

@@ -25,15 +25,9 @@ namespace {
 
 // ---------------------------------------------------------------- schema
 
-struct Migration {
-  int version;
-  const char* name;
-  const char* sql;
-};
-
 // Append-only: a released migration never changes. The Ink tables (interactions, contacts,
 // handover pairs) come as migration 2, referencing objects(id).
-const std::vector<Migration>& migrations() {
+const std::vector<Migration>& builtin_migrations() {
   static const std::vector<Migration> m = {
       {1, "oak: objects, parts, phrases, user extensions of the taxonomy and vocabulary", R"SQL(
 CREATE TABLE repository_info (
@@ -194,7 +188,9 @@ std::vector<std::string> parse_list(const std::string& s) {
 
 }  // namespace
 
-int latest_schema_version() { return migrations().back().version; }
+const std::vector<Migration>& schema_migrations() { return builtin_migrations(); }
+
+int latest_schema_version() { return schema_migrations().back().version; }
 
 std::string default_user() {
   for (const char* v : {"OAKINK_USER", "USER", "LOGNAME"})
@@ -249,12 +245,20 @@ struct Repository::Impl {
     }
   }
 
-  void migrate(bool fresh) {
-    for (const auto& m : migrations()) {
+  void migrate(bool fresh, const std::vector<Migration>& migrations) {
+    for (const auto& m : migrations) {
       if (m.version <= version) continue;
       exec(db, "BEGIN IMMEDIATE", where);
       try {
-        exec(db, m.sql, where + ", migration " + std::to_string(m.version));
+        // Another writer may have migrated between our version check and the lock.
+        if (pragma_int(db, "user_version", where) >= m.version) {
+          exec(db, "COMMIT", where);
+          version = m.version;
+          continue;
+        }
+        exec(db, m.sql, where + ", migration " + std::to_string(m.version) + " (" + m.name + ")");
+        Stmt info(db, "INSERT OR REPLACE INTO repository_info (key, value) VALUES (?, ?)", where);
+        info.bind(1, "migration." + std::to_string(m.version)).bind(2, m.name + " (applied " + utc_now() + ")").run();
         if (fresh && m.version == 1) {
           Stmt s(db, "INSERT INTO repository_info (key, value) VALUES (?, ?)", where);
           for (auto [k, v] : std::vector<std::pair<std::string, std::string>>{
@@ -279,8 +283,16 @@ Repository::Repository(Repository&&) noexcept = default;
 Repository& Repository::operator=(Repository&&) noexcept = default;
 Repository::~Repository() = default;
 
-Repository Repository::open(const std::string& dir, OpenMode mode) {
+Repository Repository::open(const std::string& dir, OpenMode mode) { return open(dir, mode, schema_migrations()); }
+
+Repository Repository::open(const std::string& dir, OpenMode mode, const std::vector<Migration>& migrations) {
   require(!dir.empty(), "repository path is empty");
+  require(!migrations.empty(), "the migration list is empty");
+  for (std::size_t i = 0; i < migrations.size(); ++i)
+    require(migrations[i].version == int(i) + 1, "migration " + std::to_string(i) + " has version " +
+                                                     std::to_string(migrations[i].version) + ", expected " +
+                                                     std::to_string(i + 1) + " (versions run 1, 2, ... in order)");
+  const int latest = migrations.back().version;
   fs::path root(dir);
   const std::string where = "repository '" + dir + "'";
   std::error_code ec;
@@ -347,9 +359,9 @@ Repository Repository::open(const std::string& dir, OpenMode mode) {
         throw ConsistencyError("'" + db_path.string() + "' " + buf + ", so '" + dir +
                                "' is not an oakink repository; it was left untouched");
       }
-      if (version > latest_schema_version())
+      if (version > latest)
         throw ConsistencyError(where + " has schema version " + std::to_string(version) +
-                               ", newer than this oakink understands (" + std::to_string(latest_schema_version()) +
+                               ", newer than this oakink understands (" + std::to_string(latest) +
                                "); upgrade oakink");
       if (version < 1) throw ConsistencyError(where + " has no schema (user_version 0); it was left untouched");
       impl->version = int(version);
@@ -365,7 +377,7 @@ Repository Repository::open(const std::string& dir, OpenMode mode) {
     }
     if (impl->writable) {
       exec(impl->db, "PRAGMA synchronous = NORMAL", where);
-      impl->migrate(fresh);
+      impl->migrate(fresh, migrations);
       fs::create_directories(root / kMeshDir, ec);
     }
     impl->load_extensions();
@@ -428,7 +440,7 @@ oak::Object read_record(const Stmt& s) {
 }  // namespace
 
 std::vector<oak::Object> Repository::find_objects(const ObjectQuery& q) const {
-  std::string sql = std::string("SELECT ") + kObjectColumns + " FROM objects o WHERE 1";
+  std::string sql = " FROM objects o WHERE 1";  // the filters, shared by the queries below
   std::vector<std::string> args;
   if (!q.category.empty()) {
     sql += " AND o.category = ?";
@@ -450,18 +462,19 @@ std::vector<oak::Object> Repository::find_objects(const ObjectQuery& q) const {
       in += in.empty() ? "?" : ", ?";
       args.push_back(p->name);
     }
-    sql += " AND EXISTS (SELECT 1 FROM part_phrases pp WHERE pp.object_id = o.id AND pp.phrase IN (" + in + "))";
+    sql += " AND o.id IN (SELECT pp.object_id FROM part_phrases pp WHERE pp.phrase IN (" + in + "))";
   }
   if (!q.source.empty()) {
     sql += " AND o.source = ?";
     args.push_back(oak::to_string(oak::parse_source(q.source)));
   }
+  const bool filtered = !args.empty() || q.limit > 0;
   sql += " ORDER BY o.rowid";
   if (q.limit > 0) sql += " LIMIT " + std::to_string(q.limit);
   std::vector<oak::Object> out;
   std::map<std::string, std::size_t> index;
   {
-    Stmt s(impl_->db, sql, impl_->where);
+    Stmt s(impl_->db, std::string("SELECT ") + kObjectColumns + sql, impl_->where);
     for (std::size_t i = 0; i < args.size(); ++i) s.bind(int(i + 1), args[i]);
     while (s.step()) {
       index[s.text(0)] = out.size();
@@ -469,19 +482,17 @@ std::vector<oak::Object> Repository::find_objects(const ObjectQuery& q) const {
     }
   }
   if (out.empty()) return out;
-  // Parts and phrases of the selected objects: one pass each over the tables (cheaper than a
-  // query per object when most objects are selected).
-  const bool few = out.size() < 64;
-  std::string filter;
-  if (few) {
-    for (std::size_t i = 0; i < out.size(); ++i) filter += i ? ", ?" : "?";
-    filter = " WHERE object_id IN (" + filter + ")";
-  }
+  // Parts and phrases of the selected objects: the same filters as a subquery, answered from
+  // the (object_id, part_index) keys; a plain scan when every object is selected.
+  const std::string filter = filtered ? " WHERE object_id IN (SELECT o.id" + sql + ")" : "";
+  auto bind_filter = [&](Stmt& st) {
+    if (filtered)
+      for (std::size_t i = 0; i < args.size(); ++i) st.bind(int(i + 1), args[i]);
+  };
   {
     Stmt s(impl_->db, "SELECT object_id, part_index, name, num_vertices FROM parts" + filter + " ORDER BY object_id, part_index",
            impl_->where);
-    if (few)
-      for (std::size_t i = 0; i < out.size(); ++i) s.bind(int(i + 1), out[i].id);
+    bind_filter(s);
     while (s.step()) {
       auto it = index.find(s.text(0));
       if (it == index.end()) continue;
@@ -495,8 +506,7 @@ std::vector<oak::Object> Repository::find_objects(const ObjectQuery& q) const {
   {
     Stmt s(impl_->db, "SELECT object_id, part_index, phrase FROM part_phrases" + filter + " ORDER BY object_id, part_index, position",
            impl_->where);
-    if (few)
-      for (std::size_t i = 0; i < out.size(); ++i) s.bind(int(i + 1), out[i].id);
+    bind_filter(s);
     while (s.step()) {
       auto it = index.find(s.text(0));
       if (it == index.end()) continue;

@@ -20,6 +20,18 @@ inline constexpr const char* kDatabaseFile = "oakink.sqlite";
 inline constexpr const char* kMeshDir = "meshes";
 // PRAGMA application_id of an oakink database ("OAKN").
 inline constexpr int kApplicationId = 0x4F414B4E;
+// One step of the schema. Migrations are append-only: version k+1 follows version k, and a
+// released migration never changes. Each runs in its own transaction together with the
+// PRAGMA user_version bump, so a failing migration leaves the store at the version before.
+// The Ink tables (interactions, contacts, handover pairs) arrive as the next entries of
+// schema_migrations(), referencing objects(id).
+struct Migration {
+  int version = 0;
+  std::string name;  // one line, recorded in repository_info as "migration.<version>"
+  std::string sql;   // one or more statements
+};
+// The migrations this build applies, versions 1, 2, ... in order.
+const std::vector<Migration>& schema_migrations();
 // The newest schema version this build knows (PRAGMA user_version after all migrations).
 int latest_schema_version();
 
@@ -47,6 +59,10 @@ class Repository {
   // application_id or a newer schema) and IOError when it cannot be read; in every error case
   // nothing in `dir` is changed.
   static Repository open(const std::string& dir, OpenMode mode = OpenMode::ReadOnly);
+  // As above with another migration list (versions 1..n in order, or InvalidInputError), for
+  // trying a new migration on a copy of a store before it joins schema_migrations(). A
+  // writable open applies the missing ones; a read-only open never migrates.
+  static Repository open(const std::string& dir, OpenMode mode, const std::vector<Migration>& migrations);
   Repository(Repository&&) noexcept;
   Repository& operator=(Repository&&) noexcept;
   ~Repository();
