@@ -124,15 +124,11 @@ struct Scene {
     std::printf("preprocessing %.0f ms: %s\n", ms, evaluator->report().summary().c_str());
     const auto g = evaluator->evaluate(hands[0]);
     std::printf("grasp 0: %s\n", g.summary().c_str());
-    std::printf("16 grasps: %s\n", summarize(evaluator->evaluate(hands, 1)).summary().c_str());
+    std::printf("%s\n", summarize(evaluator->evaluate(hands, 1)).summary().c_str());
   }
   static MetricsOptions options() {
     MetricsOptions o;
     o.simulation.gravity = Vec3(0, 0, -9.8);  // the mug stands on z = 0
-    if (std::getenv("XEDGE")) o.simulation.smooth_internal_edges = false;
-    if (std::getenv("XHV")) o.decomposition.max_hull_vertices = std::atoi(std::getenv("XHV"));
-    if (std::getenv("XPARTS")) o.decomposition.max_parts = std::atoi(std::getenv("XPARTS"));
-    if (std::getenv("XMARGIN")) o.simulation.collision_margin_m = std::atof(std::getenv("XMARGIN"));
     return o;
   }
 };
@@ -163,30 +159,56 @@ void BM_Preprocess(benchmark::State& state) {
 }
 BENCHMARK(BM_Preprocess)->Unit(benchmark::kMillisecond)->Iterations(3);
 
-void BM_PenetrationAndContact(benchmark::State& state) {
-  // The proximity structure is rebuilt here once, outside the loop (same as the evaluator's).
+// The proximity structure of the object, built once outside the loops (as the evaluator's).
+const ObjectProximity& proximity() {
   static const ObjectProximity prox(scene().object);
+  return prox;
+}
+
+void BM_Contact(benchmark::State& state) {
+  // Signed distances of the hand's vertices (exact only within the 5 mm threshold).
   per_grasp(state, [&](const Scene&, const geom::Mesh& hand) {
-    const auto sd = prox.signed_distances(hand.V, kContactThresholdM);
-    benchmark::DoNotOptimize(prox.penetration(hand.V, sd).depth_cm);
-    benchmark::DoNotOptimize(in_contact(sd));
+    benchmark::DoNotOptimize(in_contact(proximity().signed_distances(hand.V, kContactThresholdM)));
   });
 }
-BENCHMARK(BM_PenetrationAndContact)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Contact)->Unit(benchmark::kMillisecond);
+
+void BM_PenetrationAndContact(benchmark::State& state) {
+  // Penetration reuses contact's signed distances: the increment over BM_Contact is its cost.
+  const auto method = state.range(0) ? PenetrationMethod::NearestObjectVertex : PenetrationMethod::SurfaceDistance;
+  per_grasp(state, [&](const Scene&, const geom::Mesh& hand) {
+    const auto sd = proximity().signed_distances(hand.V, kContactThresholdM);
+    benchmark::DoNotOptimize(proximity().penetration(hand.V, sd, method).depth_cm);
+    benchmark::DoNotOptimize(in_contact(sd));
+  });
+  state.SetLabel(state.range(0) ? "to the nearest object vertex (OakInk)" : "to the surface (ObMan)");
+}
+BENCHMARK(BM_PenetrationAndContact)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 void BM_IntersectionVolume(benchmark::State& state) {
-  static const SolidIntersection volume(scene().evaluator->closed_object());
+  // Arg 0: 128 voxels along the longest side (OakInk); 5: ObMan's 5 mm pitch.
+  static const SolidIntersection oakink(scene().evaluator->closed_object());
+  static const SolidIntersection obman(scene().evaluator->closed_object(), IntersectionOptions{128, 0.005});
+  const SolidIntersection& volume = state.range(0) ? obman : oakink;
   per_grasp(state, [&](const Scene&, const geom::Mesh& hand) {
     benchmark::DoNotOptimize(volume.volume_cm3(close_holes_fan(hand)));
   });
+  state.SetLabel(state.range(0) ? "5 mm pitch (ObMan)" : "128 voxels along the longest side (OakInk)");
 }
-BENCHMARK(BM_IntersectionVolume)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_IntersectionVolume)->Arg(0)->Arg(5)->Unit(benchmark::kMillisecond);
 
 void BM_Simulation(benchmark::State& state) {
-  static const GraspSimulator sim(scene().evaluator->collision_object(), Scene::options().simulation);
+  // Arg 1: the default (convex decomposition, triangle culling); 0: culling off (Bullet's own
+  // convex-concave algorithm); 2: the object as a single convex hull.
+  SimulationOptions o = Scene::options().simulation;
+  o.cull_separated_triangles = state.range(0) != 0;
+  static const ConvexDecomposition hull = single_convex_hull(scene().evaluator->closed_object());
+  const GraspSimulator sim(state.range(0) == 2 ? hull : scene().evaluator->collision_object(), o);
   per_grasp(state, [&](const Scene&, const geom::Mesh& hand) { benchmark::DoNotOptimize(sim.simulate(hand).displacement_cm); });
+  const char* labels[] = {"decomposition, no culling", "decomposition, culling", "single convex hull, culling"};
+  state.SetLabel(labels[state.range(0)]);
 }
-BENCHMARK(BM_Simulation)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Simulation)->Arg(1)->Arg(0)->Arg(2)->Unit(benchmark::kMillisecond);
 
 void BM_AllMetrics(benchmark::State& state) {
   per_grasp(state, [&](const Scene& s, const geom::Mesh& hand) { benchmark::DoNotOptimize(s.evaluator->evaluate(hand).total_ms); });

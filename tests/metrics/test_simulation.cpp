@@ -97,6 +97,36 @@ TEST(Simulation, CupPinchedAtItsWallStays) {
   EXPECT_GT(GraspSimulator(c.hull, z_up()).simulate(pinch).displacement_cm, 2.0);
 }
 
+TEST(Simulation, TriangleCullingChangesNothing) {
+  // The plane test before Bullet's per-triangle GJK only skips triangles that cannot make a
+  // contact: with and without it every step is the same, bit for bit. Scenes with many hand
+  // triangles near the object: two finely tessellated "fingertips" (spheres of 1 cm, 1280
+  // triangles each) pinching a ball 0.6 mm deep, and the fingertips pressing the cup's wall
+  // from inside and outside, where the object slips and turns a little.
+  auto tips = [](const Vec3& a, const Vec3& b) {
+    const geom::Mesh s = testing::sphere(a, 0.01, 3), t = testing::sphere(b, 0.01, 3);
+    return geom::concatenate({&s, &t});
+  };
+  SimulationOptions culled = z_up(), plain = z_up();
+  plain.cull_separated_triangles = false;
+  const geom::Mesh ball = testing::sphere(Vec3(0, 0, 0), 0.03, 3);
+  const ConvexDecomposition ball_parts = convex_decomposition(ball);
+  const geom::Mesh pinch = tips(Vec3(0.0394, 0, 0.002), Vec3(-0.0394, 0, 0.002));
+  const auto a = GraspSimulator(ball_parts, culled).simulate(pinch);
+  const auto b = GraspSimulator(ball_parts, plain).simulate(pinch);
+  EXPECT_EQ(a.com_end, b.com_end);
+  EXPECT_EQ(a.rotation_deg, b.rotation_deg);
+  EXPECT_LT(a.displacement_cm, free_fall_displacement_cm(z_up()) - 1.0);  // the tips do hold it
+
+  const auto& c = cup_bodies();
+  const geom::Mesh wall = tips(Vec3(c.cup.r_in - 0.0096, 0, 0.07), Vec3(c.cup.r_out + 0.0096, 0.003, 0.075));
+  const auto d = GraspSimulator(c.decomposed, culled).simulate(wall);
+  const auto e = GraspSimulator(c.decomposed, plain).simulate(wall);
+  EXPECT_EQ(d.com_end, e.com_end);
+  EXPECT_EQ(d.rotation_deg, e.rotation_deg);
+  EXPECT_GT(std::abs(d.displacement_cm - free_fall_displacement_cm(z_up())), 1e-3);  // the tips touch it
+}
+
 TEST(Simulation, OneOffFunction) {
   const geom::Mesh ball = testing::sphere(Vec3(0, 0, 0), 0.03, 2);
   EXPECT_NEAR(simulation_displacement_cm(geom::Mesh{}, ball), free_fall_displacement_cm(), 1e-6);

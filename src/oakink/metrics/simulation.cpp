@@ -1,14 +1,13 @@
 #include "oakink/metrics/simulation.hpp"
 
 #include <BulletCollision/CollisionDispatch/btInternalEdgeUtility.h>
+#include <LinearMath/btAabbUtil2.h>
 #include <BulletCollision/CollisionShapes/btTriangleShape.h>
 #include <btBulletDynamicsCommon.h>
 
-#include <chrono>
-#include <cstdio>
-#include <cstdlib>
-#include <cmath>
 #include <algorithm>
+#include <chrono>
+#include <cmath>
 #include <mutex>
 #include <vector>
 
@@ -26,12 +25,23 @@ bool smooth_edge_contact(btManifoldPoint& cp, const btCollisionObjectWrapper* w0
   return true;
 }
 
+// Separating planes of one convex part, in its shape's frame: the outward normals of the
+// part's faces (near-parallel ones merged), each with the largest offset of the hull's points.
+struct HullPlanes {
+  std::vector<btVector3> normals;
+  std::vector<btScalar> offsets;
+};
+
 // A convex hull (a part of the object) against the hand's triangle mesh: Bullet's
-// btConvexConcaveCollisionAlgorithm, plus an exact separating-axis test along each
-// triangle's normal before the per-triangle GJK. A triangle whose plane has the whole hull
-// (with both margins and the manifold's contact threshold) on one side can produce no contact,
-// so skipping it changes nothing but the time: most triangles of a grasping hand that overlap
-// a part's bounding box are of that kind (the pinching finger's far side, neighbouring fingers).
+// btConvexConcaveCollisionAlgorithm (as Debian builds Bullet 3.24, i.e. with
+// BT_ENABLE_CONVEX_CONCAVE_EARLY_OUT: a triangle whose plane has the hull, margin included,
+// farther than the contact threshold on one side is skipped), plus one more test before the
+// per-triangle GJK: a triangle that lies beyond one of the hull's face planes by more than
+// both margins and the contact threshold is farther from the hull than that along this axis,
+// hence in Euclidean distance, so GJK could report no contact for it. Skipping it changes
+// nothing but the time (the test TriangleCullingChangesNothing checks it against
+// Bullet's own algorithm): most triangles of a finger that overlap a part's bounding box and
+// pass Bullet's plane test lie beside the part, not on it.
 class HullMeshAlgorithm : public btActivatingCollisionAlgorithm {
  public:
   HullMeshAlgorithm(const btCollisionAlgorithmConstructionInfo& ci, const btCollisionObjectWrapper* body0,
@@ -52,21 +62,24 @@ class HullMeshAlgorithm : public btActivatingCollisionAlgorithm {
     const auto* concave = static_cast<const btConcaveShape*>(mesh->getCollisionShape());
     result->setPersistentManifold(manifold_);
     manifold_->setBodies(convex->getCollisionObject(), mesh->getCollisionObject());
-    const btTransform hull_in_mesh = mesh->getWorldTransform().inverse() * convex->getWorldTransform();
     Triangles cb;
     cb.algorithm = this;
     cb.convex = convex;
     cb.mesh = mesh;
     cb.info = &info;
     cb.result = result;
+    cb.planes = static_cast<const HullPlanes*>(hull->getUserPointer());
     cb.triangle_margin = concave->getMargin();
-    cb.reach = hull->getMargin() + cb.triangle_margin + manifold_->getContactBreakingThreshold() + btScalar(1e-6);
-    cb.points.resize(std::size_t(hull->getNumPoints()));
-    for (int i = 0; i < hull->getNumPoints(); ++i) cb.points[std::size_t(i)] = hull_in_mesh * hull->getUnscaledPoints()[i];
-    btVector3 lo, hi;
-    hull->getAabb(hull_in_mesh, lo, hi);
+    cb.contact_threshold = manifold_->getContactBreakingThreshold() + result->m_closestPointDistanceThreshold;
+    cb.reach = hull->getMargin() + cb.triangle_margin + cb.contact_threshold + btScalar(1e-6);
+    cb.mesh_in_hull = convex->getWorldTransform().inverse() * mesh->getWorldTransform();
+    // As btConvexTriangleCallback::setTimeStepAndCounters.
+    const btTransform hull_in_mesh = mesh->getWorldTransform().inverse() * convex->getWorldTransform();
+    hull->getAabb(hull_in_mesh, cb.aabb_min, cb.aabb_max);
     const btScalar extra = cb.triangle_margin + result->m_closestPointDistanceThreshold;
-    concave->processAllTriangles(&cb, lo - btVector3(extra, extra, extra), hi + btVector3(extra, extra, extra));
+    cb.aabb_min -= btVector3(extra, extra, extra);
+    cb.aabb_max += btVector3(extra, extra, extra);
+    concave->processAllTriangles(&cb, cb.aabb_min, cb.aabb_max);
     result->refreshContactPoints();
   }
   btScalar calculateTimeOfImpact(btCollisionObject*, btCollisionObject*, const btDispatcherInfo&, btManifoldResult*) override {
@@ -84,30 +97,47 @@ class HullMeshAlgorithm : public btActivatingCollisionAlgorithm {
   };
 
  private:
-  // Per-triangle work of btConvexTriangleCallback::processTriangle, after the plane test.
+  // btConvexTriangleCallback::processTriangle with the face-plane test before GJK.
   struct Triangles : public btTriangleCallback {
     HullMeshAlgorithm* algorithm = nullptr;
     const btCollisionObjectWrapper* convex = nullptr;
     const btCollisionObjectWrapper* mesh = nullptr;
     const btDispatcherInfo* info = nullptr;
     btManifoldResult* result = nullptr;
-    btScalar triangle_margin = 0, reach = 0;
-    std::vector<btVector3> points;  // hull vertices in the mesh's frame
-    void processTriangle(btVector3* t, int part, int index) override {
-      btVector3 n = (t[1] - t[0]).cross(t[2] - t[0]);
-      const btScalar len = n.length();
-      if (len > 0) {
-        n /= len;
-        const btScalar d = n.dot(t[0]);
-        btScalar lo = BT_LARGE_FLOAT, hi = -BT_LARGE_FLOAT;
-        for (const btVector3& p : points) {
-          const btScalar s = n.dot(p) - d;
-          lo = std::min(lo, s);
-          hi = std::max(hi, s);
-        }
-        if (!std::getenv("XNOCULL") && (lo > reach || hi < -reach)) { return; }  // the triangle's plane separates it from the hull
-        if (std::getenv("XCOUNT")) { static long n = 0; if (++n % 100000 == 0) std::fprintf(stderr, "processed %ld\n", n); }
+    const HullPlanes* planes = nullptr;
+    btScalar triangle_margin = 0, contact_threshold = 0, reach = 0;
+    btTransform mesh_in_hull;
+    btVector3 aabb_min, aabb_max;  // the hull's box in the mesh's frame, grown as Bullet grows it
+
+    // Bullet's early out, operation for operation (so that its decisions are the same).
+    bool bullet_separated(const btVector3* t) const {
+      const btVector3 v0 = mesh->getWorldTransform() * t[0];
+      const btVector3 v1 = mesh->getWorldTransform() * t[1];
+      const btVector3 v2 = mesh->getWorldTransform() * t[2];
+      btVector3 normal = (v1 - v0).cross(v2 - v0);
+      normal.normalize();
+      const auto* shape = static_cast<const btConvexShape*>(convex->getCollisionShape());
+      for (int side = 0; side < 2; ++side) {
+        const btVector3 local = shape->localGetSupportingVertex(convex->getWorldTransform().getBasis().inverse() * normal);
+        const btVector3 world = convex->getWorldTransform() * local;
+        if (normal.dot(v0) - normal.dot(world) > contact_threshold) return true;
+        normal *= -1;
       }
+      return false;
+    }
+    bool beyond_a_face(const btVector3* t) const {
+      if (!planes) return false;
+      const btVector3 a = mesh_in_hull * t[0], b = mesh_in_hull * t[1], c = mesh_in_hull * t[2];
+      for (std::size_t k = 0; k < planes->normals.size(); ++k) {
+        const btVector3& n = planes->normals[k];
+        const btScalar lo = std::min({n.dot(a), n.dot(b), n.dot(c)});
+        if (lo - planes->offsets[k] > reach) return true;
+      }
+      return false;
+    }
+    void processTriangle(btVector3* t, int part, int index) override {
+      if (!TestTriangleAgainstAabb2(t, aabb_min, aabb_max)) return;
+      if (beyond_a_face(t) || bullet_separated(t)) return;  // the first culls more
       btDispatcher* dispatcher = algorithm->m_dispatcher;
       btTriangleShape shape(t[0], t[1], t[2]);
       shape.setMargin(triangle_margin);
@@ -153,6 +183,7 @@ struct GraspSimulator::Impl {
   geom::Vec3 com = geom::Vec3::Zero();
   geom::Vec3 principal_inertia = geom::Vec3::Ones();  // kg m^2
   std::vector<std::vector<btScalar>> part_points;     // per part, xyz in the body frame
+  std::vector<HullPlanes> part_planes;                // per part, in the body frame
 };
 
 GraspSimulator::GraspSimulator(const ConvexDecomposition& object, const SimulationOptions& options)
@@ -180,7 +211,23 @@ GraspSimulator::GraspSimulator(const ConvexDecomposition& object, const Simulati
       const geom::Vec3 local = m.R.transpose() * (part.vertex(v) - m.com);
       for (int c = 0; c < 3; ++c) pts.push_back(btScalar(local[c]));
     }
+    HullPlanes planes;
+    for (int f = 0; f < part.num_faces(); ++f) {
+      const geom::Vec3 a = part.vertex(part.F(f, 0)), b = part.vertex(part.F(f, 1)), c = part.vertex(part.F(f, 2));
+      const geom::Vec3 n = m.R.transpose() * (b - a).cross(c - a);
+      if (!(n.norm() > 0)) continue;
+      const btVector3 u(btScalar(n.x() / n.norm()), btScalar(n.y() / n.norm()), btScalar(n.z() / n.norm()));
+      bool known = false;
+      for (const btVector3& v : planes.normals) known = known || u.dot(v) > btScalar(1 - 1e-9);
+      if (known) continue;
+      // The offset supports every point, so the test is exact whatever the faces are.
+      btScalar d = -BT_LARGE_FLOAT;
+      for (std::size_t i = 0; i < pts.size(); i += 3) d = std::max(d, u.dot(btVector3(pts[i], pts[i + 1], pts[i + 2])));
+      planes.normals.push_back(u);
+      planes.offsets.push_back(d);
+    }
     m.part_points.push_back(std::move(pts));
+    m.part_planes.push_back(std::move(planes));
   }
 }
 
@@ -254,8 +301,10 @@ SimulationResult GraspSimulator::simulate(const geom::Mesh& hand) const {
   std::vector<std::unique_ptr<btConvexHullShape>> hulls;
   btTransform identity;
   identity.setIdentity();
-  for (const auto& pts : m.part_points) {
+  for (std::size_t p = 0; p < m.part_points.size(); ++p) {
+    const auto& pts = m.part_points[p];
     hulls.push_back(std::make_unique<btConvexHullShape>(pts.data(), int(pts.size() / 3), int(3 * sizeof(btScalar))));
+    hulls.back()->setUserPointer(const_cast<HullPlanes*>(&m.part_planes[p]));  // read only, by HullMeshAlgorithm
     hulls.back()->setMargin(btScalar(o.collision_margin_m));
     // The hull caches its bounding box with the margin it had (Bullet's default 4 cm): redo it,
     // or every part overlaps most of the hand's triangles.

@@ -35,8 +35,9 @@ struct SimulationOptions {
   // Contact normals on the hand's internal triangle edges are corrected to the face normals
   // (Bullet's btAdjustInternalEdgeContacts), as if the hand surface were smooth there.
   bool smooth_internal_edges = true;
-  // Skip hand triangles whose plane separates them from an object part before Bullet's
-  // per-triangle GJK. Exact (the same contacts, bit for bit); several times faster.
+  // Skip hand triangles that lie beyond one of an object part's face planes (farther than both
+  // margins and the contact threshold) before Bullet's per-triangle GJK. Exact: the same
+  // contacts, bit for bit, as Bullet's own convex-concave algorithm (false).
   bool cull_separated_triangles = true;
 };
 
