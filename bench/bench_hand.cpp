@@ -3,7 +3,10 @@
 // ~1.75k vertices) and a MANO-sized model (778 vertices, dense posedirs, 10 shape
 // components, sparse skinning like MANO's). Reference: manotorch's forward pass takes
 // about 550 us per hand on this machine (FACTS.md section 4).
-//   build-*/bench/bench_hand --benchmark_counters_tabular=true
+// Reading the output: BM_ForwardOne's Time is the time per hand; BM_ForwardBatch's Time is
+// per batch of 1024 (wall clock), its items_per_second hands per second (1e6 / that = us
+// per hand).
+//   build-*/bench/bench_hand --benchmark_min_time=0.2 --benchmark_repetitions=3
 #include <benchmark/benchmark.h>
 
 #include <random>
@@ -72,7 +75,6 @@ void BM_ForwardOne(benchmark::State& state) {
     benchmark::DoNotOptimize(out.verts.data());
     benchmark::ClobberMemory();
   }
-  state.counters["us_per_hand"] = benchmark::Counter(1e-6, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
   state.SetLabel(std::string(state.range(0) == 0 ? "open hand " : "MANO-sized ") + std::to_string(l.num_vertices()) + " verts" +
                  (jac ? ", Jacobians" : ""));
 }
@@ -91,9 +93,7 @@ void BM_ForwardBatch(benchmark::State& state) {
     l.forward_batch(B, poses.data(), shapes.data(), tsls.data(), outs, {jac, threads});
     benchmark::DoNotOptimize(outs.data());
   }
-  state.SetItemsProcessed(state.iterations() * B);
-  state.counters["us_per_hand"] =
-      benchmark::Counter(1e-6 * B, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.SetItemsProcessed(state.iterations() * B);  // items_per_second = hands per second
   state.SetLabel(std::string(state.range(0) == 0 ? "open hand" : "MANO-sized") + ", batch 1024, " +
                  std::to_string(threads) + " thread" + (threads > 1 ? "s" : "") + (jac ? ", Jacobians" : ""));
 }

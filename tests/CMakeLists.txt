@@ -26,3 +26,10 @@ if(sources)
   add_dependencies(test_cli oakink)
   gtest_discover_tests(test_cli DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endif()
+# The hand commands are tested from the hand program (tests/hand/test_cli_hand.cpp; it reads
+# the rendered PNGs back).
+if(TARGET test_hand AND TARGET oakink)
+  target_compile_definitions(test_hand PRIVATE OAKINK_EXE="$<TARGET_FILE:oakink>")
+  target_link_libraries(test_hand PRIVATE oakink_render)
+  add_dependencies(test_hand oakink)
+endif()

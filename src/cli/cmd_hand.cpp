@@ -14,6 +14,7 @@
 #include "oakink/hand/layer.hpp"
 #include "oakink/hand/model_io.hpp"
 #include "oakink/hand/open_hand.hpp"
+#include "oakink/hand/params_json.hpp"
 #include "oakink/hand/regions.hpp"
 #include "oakink/render/raster.hpp"
 #include "oakink/render/views.hpp"
@@ -29,108 +30,14 @@ using namespace oakink::hand;
 // `open` / `open-left` are the embedded open hand; anything else is a file (MANO pickle or
 // .oakhand). assets_dir: manotorch region/anchor files for models that lack them.
 HandModel resolve_model(const std::string& spec, const std::string& assets_dir) {
-  HandModel m;
-  if (spec == "open" || spec == "open-right") m = open_hand(Side::Right);
-  else if (spec == "open-left") m = open_hand(Side::Left);
-  else if (!fs::exists(spec))
-    throw IOError("model file " + spec + " does not exist (use a MANO_RIGHT.pkl / MANO_LEFT.pkl, an .oakhand file, "
-                  "or 'open' / 'open-left' for the embedded open hand).");
-  else m = load_model(spec);
+  HandModel m = model_from_spec(spec);
   if (!assets_dir.empty()) apply_region_assets(m, load_region_assets(assets_dir, m.num_vertices()));
   return m;
 }
 
-json read_json_file(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw IOError("cannot open " + path + ".");
-  try {
-    return json::parse(in);
-  } catch (const json::parse_error& e) {
-    throw IOError(path + " is not valid JSON: " + e.what());
-  }
-}
-
-// Flattens nested numeric arrays (e.g. 16 x 3) into values; throws naming `what`.
-std::vector<double> numbers(const json& j, const std::string& what) {
-  std::vector<double> out;
-  std::function<void(const json&)> rec = [&](const json& x) {
-    if (x.is_array()) {
-      for (const auto& e : x) rec(e);
-    } else if (x.is_number()) {
-      out.push_back(x.get<double>());
-    } else {
-      throw InvalidInputError(what + " holds a non-number (" + std::string(x.type_name()) + ").");
-    }
-  };
-  rec(j);
-  return out;
-}
-
-std::vector<double> exact(const json& obj, const char* key, std::size_t n, const std::string& where) {
-  std::vector<double> v = numbers(obj.at(key), where + key);
-  if (v.size() != n)
-    throw InvalidInputError(where + key + " has " + std::to_string(v.size()) + " values, expected " + std::to_string(n) + ".");
-  return v;
-}
-
-struct ParamSet {
-  Pose48 pose;
-  Eigen::VectorXd shape;
-  Eigen::Vector3d tsl;
-};
-
-// One parameter set: {"pose": 48} (axis-angle) or {"quat": 64} (w, x, y, z per joint) or
-// {"pca": N, "root": 3}; "flat_hand_mean" (default true) applies to pose and pca;
-// "shape": #S (default zeros), "tsl": 3 (default zeros).
-ParamSet parse_params(const HandModel& m, const json& e, std::size_t index) {
-  const std::string where = "params[" + std::to_string(index) + "]: ";
-  if (!e.is_object()) throw InvalidInputError(where + "expected an object with \"pose\", \"shape\", \"tsl\".");
-  ParamSet p;
-  const bool flat = e.value("flat_hand_mean", true);
-  const int has = int(e.contains("pose")) + int(e.contains("quat")) + int(e.contains("pca"));
-  if (has != 1) throw InvalidInputError(where + "give exactly one of \"pose\" (48), \"quat\" (64) or \"pca\" (N).");
-  if (e.contains("pose")) {
-    const auto v = exact(e, "pose", 48, where);
-    p.pose = pose_from_axis_angle(m, v.data(), flat);
-  } else if (e.contains("quat")) {
-    const auto v = exact(e, "quat", 64, where);
-    p.pose = pose_from_quaternions(v.data());
-  } else {
-    const auto c = numbers(e.at("pca"), where + "pca");
-    if (int(c.size()) > m.hands_components.rows())
-      throw InvalidInputError(where + "pca has " + std::to_string(c.size()) + " values, expected at most " +
-                              std::to_string(m.hands_components.rows()) + " (the model's components).");
-    Eigen::Vector3d root = Eigen::Vector3d::Zero();
-    if (e.contains("root")) {
-      const auto r = exact(e, "root", 3, where);
-      root = Eigen::Vector3d(r[0], r[1], r[2]);
-    }
-    p.pose = pose_from_pca(m, root, Eigen::Map<const Eigen::VectorXd>(c.data(), Eigen::Index(c.size())), flat);
-  }
-  p.shape = Eigen::VectorXd::Zero(m.num_shape());
-  if (e.contains("shape")) {
-    const auto s = exact(e, "shape", std::size_t(m.num_shape()), where);
-    p.shape = Eigen::Map<const Eigen::VectorXd>(s.data(), m.num_shape());
-  }
-  p.tsl.setZero();
-  if (e.contains("tsl")) {
-    const auto t = exact(e, "tsl", 3, where);
-    p.tsl = Eigen::Vector3d(t[0], t[1], t[2]);
-  }
-  return p;
-}
-
-std::vector<ParamSet> read_params(const HandModel& m, const std::string& path) {
-  const json j = read_json_file(path);
-  std::vector<ParamSet> out;
-  if (j.is_array()) {
-    for (std::size_t i = 0; i < j.size(); ++i) out.push_back(parse_params(m, j[i], i));
-  } else {
-    out.push_back(parse_params(m, j, 0));
-  }
-  if (out.empty()) throw InvalidInputError(path + " holds no parameter sets.");
-  return out;
-}
+// Parameter sets of a JSON file (params_json.hpp: "pose" 48 | "quat" 64 | "pca" N, "shape", "tsl").
+using ParamSet = HandParams;
+std::vector<ParamSet> read_params(const HandModel& m, const std::string& path) { return read_hand_params(m, path); }
 
 json rows_json(const double* data, int rows) {
   json a = json::array();
@@ -138,8 +45,15 @@ json rows_json(const double* data, int rows) {
   return a;
 }
 
+// PLY path of parameter set b: PATH itself for one set, else PATH's stem + "_<b>.ply".
+std::string ply_path(const std::string& path, int b, int B) {
+  if (B == 1) return path;
+  const fs::path p(path);
+  return (p.parent_path() / (p.stem().string() + "_" + std::to_string(b) + ".ply")).string();
+}
+
 void hand_forward(const std::string& model_spec, const std::string& assets, const std::string& params_path,
-                  const std::string& out_path) {
+                  const std::string& out_path, const std::string& ply) {
   const HandModel m = resolve_model(model_spec, assets);
   const std::vector<ParamSet> sets = read_params(m, params_path);
   const HandLayer layer(m);
@@ -164,6 +78,13 @@ void hand_forward(const std::string& model_spec, const std::string& assets, cons
       e["anchors_m"] = rows_json(a.data(), kNumAnchors);
     }
     result.push_back(std::move(e));
+    if (!ply.empty()) {  // the posed mesh, labelled by region, for `oakink render`
+      geom::Mesh mesh;
+      mesh.V = outs[b].verts;
+      mesh.F = m.faces;
+      mesh.labels = m.vertex_regions;
+      geom::write_mesh(ply_path(ply, b, B), mesh);
+    }
   }
   std::ofstream out(out_path);
   if (!out) throw IOError("cannot write " + out_path + ".");
@@ -296,7 +217,7 @@ void add_hand_commands(CLI::App& app) {
   exp->callback([] { hand_export_open(exp_dir); });
 
   auto* fwd = hand->add_subcommand("forward", "Posed vertices, 21 keypoints and anchors (m) of parameter sets");
-  static std::string fwd_model = "open", fwd_params, fwd_out, fwd_assets;
+  static std::string fwd_model = "open", fwd_params, fwd_out, fwd_assets, fwd_ply;
   fwd->add_option("--model", fwd_model, model_help)->capture_default_str();
   fwd->add_option("--params", fwd_params,
                   "JSON list of {\"pose\": 48 | \"quat\": 64 | \"pca\": N (+ \"root\": 3), \"shape\": 10, \"tsl\": 3, "
@@ -305,7 +226,9 @@ void add_hand_commands(CLI::App& app) {
   fwd->add_option("--out", fwd_out, "Output JSON: list of {verts_m, joints21_m, anchors_m}")->required();
   fwd->add_option("--assets", fwd_assets, "manotorch anchor assets folder (face_vertex_idx.txt, anchor_weight.txt, "
                                           "merged_vertex_assignment.txt) for a MANO model");
-  fwd->callback([] { hand_forward(fwd_model, fwd_assets, fwd_params, fwd_out); });
+  fwd->add_option("--ply", fwd_ply, "Also write each posed mesh as PLY with a per-vertex region `label` (PATH for one "
+                                    "set, PATH-stem_<i>.ply for several), e.g. for `oakink render`");
+  fwd->callback([] { hand_forward(fwd_model, fwd_assets, fwd_params, fwd_out, fwd_ply); });
 
   auto* info = hand->add_subcommand("info", "What a hand model file holds (keys, shapes, side, tips) as JSON");
   static std::string info_model = "open";

@@ -434,8 +434,9 @@ def load(name):
     return np.fromfile(d + '/' + name + '.bin', dtype='<f8').reshape(meta[name])
 v_template = load('v_template'); shapedirs = load('shapedirs'); posedirs = load('posedirs')
 J_regressor = load('J_regressor'); weights = load('weights')
-poses = load('poses'); betas = load('betas'); tsls = load('tsls')
+betas = load('betas'); tsls = load('tsls')
 parents = meta['parents']
+ncomps = meta['ncomps']
 V = v_template.shape[0]
 shapedirs = shapedirs.reshape(V, 3, -1)
 posedirs = posedirs.reshape(V, 3, 135)
@@ -463,10 +464,27 @@ def batch_rodrigues(axisang):
 def with_zeros(t):
     return np.concatenate([t, np.array([[0.0, 0.0, 0.0, 1.0]])], axis=0)
 
-out_v, out_j = [], []
-for b in range(poses.shape[0]):
-    pose = poses[b]; beta = betas[b]; tsl = tsls[b]
-    rots = batch_rodrigues(pose.reshape(16, 3))
+def rotations(mode):
+    # The three pose inputs, each as its reference layer turns it into 16 rotations.
+    if mode == 'aa':
+        return [batch_rodrigues(p.reshape(16, 3)) for p in load('poses')]
+    if mode == 'quat':  # manotorch's quaternion mode: quaternion -> matrix directly
+        return [quat2mat(q.reshape(16, 4)) for q in load('quats')]
+    # manopth use_pca: full = root ++ (hands_mean if not flat) + coeffs @ components[:ncomps]
+    comps = load('hands_components'); mean = load('hands_mean').reshape(45)
+    flat = load('pca_flat'); root = load('pca_root'); coeffs = load('pca_coeffs')
+    out = []
+    for b in range(coeffs.shape[0]):
+        hand = coeffs[b] @ comps[:ncomps]
+        if flat[b] == 0:
+            hand = hand + mean
+        out.append(batch_rodrigues(np.concatenate([root[b], hand]).reshape(16, 3)))
+    return out
+
+for mode in ('aa', 'pca', 'quat'):
+  out_v, out_j = [], []
+  for b, rots in enumerate(rotations(mode)):
+    beta = betas[b]; tsl = tsls[b]
     pose_map = (rots[1:] - np.eye(3)).reshape(-1)          # th_pose_map
     v_shaped = np.matmul(shapedirs, beta) + v_template       # th_v_shaped
     j = np.matmul(J_regressor, v_shaped)                      # th_j
@@ -485,8 +503,8 @@ for b in range(poses.shape[0]):
     rest_h = np.concatenate([v_posed, np.ones((V, 1))], axis=1)
     verts = np.einsum('vab,vb->va', T, rest_h)[:, :3] + tsl
     out_v.append(verts); out_j.append(jtr)
-np.asarray(out_v, dtype='<f8').tofile(d + '/out_verts.bin')
-np.asarray(out_j, dtype='<f8').tofile(d + '/out_joints.bin')
+  np.asarray(out_v, dtype='<f8').tofile(d + '/out_verts_' + mode + '.bin')
+  np.asarray(out_j, dtype='<f8').tofile(d + '/out_joints_' + mode + '.bin')
 )PY";
 
 std::string python_with_numpy() {
@@ -502,24 +520,37 @@ void write_bin(const std::string& path, const double* data, std::size_t n) {
   f.write(reinterpret_cast<const char*>(data), std::streamsize(n * sizeof(double)));
 }
 
-// Runs the numpy reference on `m` for B random parameter sets and compares.
+// Runs the numpy reference on `m` for B random parameter sets, each given three ways
+// (axis-angle; PCA coefficients with flat_hand_mean alternating; quaternions), and compares.
 void compare_with_numpy(const HandModel& m, const std::string& dir, int B, unsigned seed) {
   namespace fs = std::filesystem;
   const std::string py = python_with_numpy();
   ASSERT_FALSE(py.empty());
+  ASSERT_EQ(m.hands_components.cols(), 45);
+  ASSERT_EQ(m.hands_mean.size(), 45);
   std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
   const int V = m.num_vertices(), S = m.num_shape();
-  std::vector<double> poses(B * 48), betas(B * S), tsls(B * 3);
+  const int C = int(std::min<Eigen::Index>(12, m.hands_components.rows()));
+  std::vector<double> poses(B * 48), betas(B * S), tsls(B * 3), quats(B * 64), pca_root(B * 3), pca_coeffs(B * C),
+      pca_flat(B);
   for (int b = 0; b < B; ++b) {
     const Pose48 p = random_pose(rng, b == 0 ? 0.0 : 1.4);
     std::copy(p.data(), p.data() + 48, poses.begin() + 48 * b);
-    for (int s = 0; s < S; ++s) betas[b * S + s] = std::uniform_real_distribution<double>(-2, 2)(rng);
-    for (int c = 0; c < 3; ++c) tsls[b * 3 + c] = std::uniform_real_distribution<double>(-0.2, 0.2)(rng);
+    for (int s = 0; s < S; ++s) betas[b * S + s] = 2.0 * U(rng);
+    for (int c = 0; c < 3; ++c) tsls[b * 3 + c] = 0.2 * U(rng);
+    for (int i = 0; i < 64; ++i) quats[b * 64 + i] = U(rng);  // unnormalised, any sign of w
+    for (int c = 0; c < 3; ++c) pca_root[b * 3 + c] = U(rng);
+    for (int i = 0; i < C; ++i) pca_coeffs[b * C + i] = 1.5 * U(rng);
+    pca_flat[b] = b % 2;
   }
   std::ostringstream meta;
   meta << "{\"v_template\": [" << V << ", 3], \"shapedirs\": [" << 3 * V << ", " << S << "], \"posedirs\": ["
        << 3 * V << ", 135], \"J_regressor\": [16, " << V << "], \"weights\": [" << V << ", 16], \"poses\": [" << B
-       << ", 48], \"betas\": [" << B << ", " << S << "], \"tsls\": [" << B << ", 3], \"parents\": [";
+       << ", 48], \"betas\": [" << B << ", " << S << "], \"tsls\": [" << B << ", 3], \"quats\": [" << B
+       << ", 64], \"pca_root\": [" << B << ", 3], \"pca_coeffs\": [" << B << ", " << C << "], \"pca_flat\": [" << B
+       << "], \"hands_components\": [" << m.hands_components.rows() << ", 45], \"hands_mean\": [45], \"ncomps\": "
+       << C << ", \"parents\": [";
   for (int j = 0; j < 16; ++j) meta << (j ? ", " : "") << m.parents[j];
   meta << "]}";
   std::ofstream(dir + "/meta.json") << meta.str();
@@ -529,24 +560,58 @@ void compare_with_numpy(const HandModel& m, const std::string& dir, int B, unsig
   write_bin(dir + "/posedirs.bin", m.posedirs.data(), m.posedirs.size());
   write_bin(dir + "/J_regressor.bin", m.J_regressor.data(), m.J_regressor.size());
   write_bin(dir + "/weights.bin", m.weights.data(), m.weights.size());
+  write_bin(dir + "/hands_components.bin", m.hands_components.data(), m.hands_components.size());
+  write_bin(dir + "/hands_mean.bin", m.hands_mean.data(), 45);
   write_bin(dir + "/poses.bin", poses.data(), poses.size());
   write_bin(dir + "/betas.bin", betas.data(), betas.size());
   write_bin(dir + "/tsls.bin", tsls.data(), tsls.size());
+  write_bin(dir + "/quats.bin", quats.data(), quats.size());
+  write_bin(dir + "/pca_root.bin", pca_root.data(), pca_root.size());
+  write_bin(dir + "/pca_coeffs.bin", pca_coeffs.data(), pca_coeffs.size());
+  write_bin(dir + "/pca_flat.bin", pca_flat.data(), pca_flat.size());
   const std::string cmd = py + " " + dir + "/manopth_numpy.py " + dir;
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
-  std::vector<double> rv(std::size_t(B) * V * 3), rj(std::size_t(B) * 48);
-  std::ifstream(dir + "/out_verts.bin", std::ios::binary).read(reinterpret_cast<char*>(rv.data()), std::streamsize(rv.size() * 8));
-  std::ifstream(dir + "/out_joints.bin", std::ios::binary).read(reinterpret_cast<char*>(rj.data()), std::streamsize(rj.size() * 8));
-  const HandLayer layer(m);
-  std::vector<HandOutput> outs;
-  layer.forward_batch(B, poses.data(), betas.data(), tsls.data(), outs);
-  double max_v = 0, max_j = 0;
+
+  // The same parameters through the C++ pose conversions.
+  std::vector<double> from_pca(B * 48), from_quat(B * 48);
   for (int b = 0; b < B; ++b) {
-    for (int i = 0; i < V * 3; ++i) max_v = std::max(max_v, std::abs(outs[b].verts.data()[i] - rv[std::size_t(b) * V * 3 + i]));
-    for (int i = 0; i < 48; ++i) max_j = std::max(max_j, std::abs(outs[b].joints.data()[i] - rj[std::size_t(b) * 48 + i]));
+    const Pose48 pp = pose_from_pca(m, Eigen::Vector3d(pca_root.data() + 3 * b),
+                                    Eigen::Map<const Eigen::VectorXd>(pca_coeffs.data() + C * b, C), pca_flat[b] != 0);
+    const Pose48 pq = pose_from_quaternions(quats.data() + 64 * b);
+    std::copy(pp.data(), pp.data() + 48, from_pca.begin() + 48 * b);
+    std::copy(pq.data(), pq.data() + 48, from_quat.begin() + 48 * b);
   }
-  EXPECT_LT(max_v, 1e-9);
-  EXPECT_LT(max_j, 1e-9);
+  const HandLayer layer(m);
+  for (const auto& [mode, input] : {std::pair<std::string, const std::vector<double>*>{"aa", &poses},
+                                    {"pca", &from_pca}, {"quat", &from_quat}}) {
+    std::vector<double> rv(std::size_t(B) * V * 3), rj(std::size_t(B) * 48);
+    std::ifstream(dir + "/out_verts_" + mode + ".bin", std::ios::binary)
+        .read(reinterpret_cast<char*>(rv.data()), std::streamsize(rv.size() * 8));
+    std::ifstream(dir + "/out_joints_" + mode + ".bin", std::ios::binary)
+        .read(reinterpret_cast<char*>(rj.data()), std::streamsize(rj.size() * 8));
+    std::vector<HandOutput> outs;
+    layer.forward_batch(B, input->data(), betas.data(), tsls.data(), outs);
+    double max_v = 0, max_j = 0, max_k = 0, scale = 0;
+    for (int b = 0; b < B; ++b) {
+      const double* ref_v = rv.data() + std::size_t(b) * V * 3;
+      const double* ref_j = rj.data() + std::size_t(b) * 48;
+      for (int i = 0; i < V * 3; ++i) {
+        max_v = std::max(max_v, std::abs(outs[b].verts.data()[i] - ref_v[i]));
+        scale = std::max(scale, std::abs(ref_v[i]));
+      }
+      for (int i = 0; i < 48; ++i) max_j = std::max(max_j, std::abs(outs[b].joints.data()[i] - ref_j[i]));
+      // 21 keypoints: the reference joints and tip vertices in FACTS.md's order.
+      for (int k = 0; k < 21; ++k) {
+        const int src = kKeypointOrder[k];
+        const double* e = src < 16 ? ref_j + 3 * src : ref_v + 3 * m.tip_vertex_ids[src - 16];
+        for (int c = 0; c < 3; ++c) max_k = std::max(max_k, std::abs(outs[b].keypoints(k, c) - e[c]));
+      }
+    }
+    EXPECT_GT(scale, 0.01) << mode;  // the reference produced real coordinates
+    EXPECT_LT(max_v, 1e-9) << mode;
+    EXPECT_LT(max_j, 1e-9) << mode;
+    EXPECT_LT(max_k, 1e-9) << mode;
+  }
   fs::remove_all(dir);
 }
 

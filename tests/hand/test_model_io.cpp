@@ -274,7 +274,7 @@ TEST(ModelIo, OakhandCorruptionIsDetected) {
 
 TEST(ModelIo, HandParamsWriteReadAndPython) {
   HandParams p;
-  p.pose = Eigen::VectorXd::LinSpaced(48, -1.3, 1.7);
+  p.pose = Pose48::LinSpaced(48, -1.3, 1.7);
   p.shape = Eigen::VectorXd::LinSpaced(10, -2.0, 2.0);
   p.tsl = Eigen::Vector3d(0.01, -0.2, 0.333);
   const std::string dir = oakink::testing::temp_dir();
@@ -313,9 +313,13 @@ TEST(ModelIo, HandParamsErrors) {
   msg = message_of([] { read_hand_params(fixture("tiny_arrays_p2.pkl")); });
   EXPECT_NE(msg.find("no key 'pose'"), std::string::npos) << msg;
   HandParams p;
-  p.pose = Eigen::VectorXd::Zero(47);
+  p.shape = Eigen::VectorXd::Zero(0);
+  msg = message_of([&] { write_hand_params(oakink::testing::temp_dir() + "/x.pkl", p); });
+  EXPECT_NE(msg.find("shape is empty"), std::string::npos) << msg;
   p.shape = Eigen::VectorXd::Zero(10);
-  EXPECT_THROW(write_hand_params(oakink::testing::temp_dir() + "/x.pkl", p), InvalidInputError);
+  p.pose[7] = NAN;
+  msg = message_of([&] { write_hand_params(oakink::testing::temp_dir() + "/x.pkl", p); });
+  EXPECT_NE(msg.find("non-finite"), std::string::npos) << msg;
 }
 
 TEST(ModelIo, DescribeFiles) {

@@ -354,13 +354,20 @@ void HandLayer::jacobians(HandOutput& out) const {
   if (S_ > 0) {
     for (int j = 0; j < 16; ++j) {
       const int p = model_.parents[j];
+      // Written as copies and in-place products so that no temporary is allocated.
       const auto dJj = J_shapedirs_.middleRows(3 * j, 3);
+      auto Dj = out.D.middleRows(3 * j, 3);
       if (p < 0) {
-        out.D.middleRows(3 * j, 3) = dJj;
+        Dj = dJj;
       } else {
-        out.D.middleRows(3 * j, 3).noalias() = out.D.middleRows(3 * p, 3) + out.A[p].leftCols<3>() * (dJj - J_shapedirs_.middleRows(3 * p, 3));
+        const Eigen::Matrix3d Gp = out.A[p].leftCols<3>();
+        Dj = out.D.middleRows(3 * p, 3);
+        Dj.noalias() += Gp * dJj;
+        Dj.noalias() -= Gp * J_shapedirs_.middleRows(3 * p, 3);
       }
-      out.E.middleRows(3 * j, 3).noalias() = out.D.middleRows(3 * j, 3) - out.A[j].leftCols<3>() * dJj;
+      auto Ej = out.E.middleRows(3 * j, 3);
+      Ej = Dj;
+      Ej.noalias() -= Eigen::Matrix3d(out.A[j].leftCols<3>()) * dJj;
     }
   }
 

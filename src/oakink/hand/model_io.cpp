@@ -793,7 +793,6 @@ HandParams hand_params_from_pickle(const pickle::Document& doc) {
 HandParams read_hand_params(const std::string& path) { return hand_params_from_pickle(pickle::parse_file(path)); }
 
 void write_hand_params(const std::string& path, const HandParams& params, bool float32) {
-  require(params.pose.size() == 48, "write_hand_params: pose must have 48 values, got " + std::to_string(params.pose.size()));
   require(params.shape.size() >= 1, "write_hand_params: shape is empty");
   require(params.pose.allFinite() && params.shape.allFinite() && params.tsl.allFinite(),
           "write_hand_params: parameters hold non-finite values");

@@ -33,6 +33,7 @@
 #include <nlohmann/json_fwd.hpp>
 
 #include "oakink/hand/model.hpp"
+#include "oakink/hand/params_json.hpp"
 #include "oakink/hand/pickle.hpp"
 
 namespace oakink::hand {
@@ -75,12 +76,8 @@ HandModel oakhand_from_bytes(const std::vector<uint8_t>& data, const std::string
                              const LoadOptions& options = {});
 std::vector<uint8_t> oakhand_bytes(const HandModel& model);
 
-// One OakInk grasp: MANO parameters in the object's canonical frame.
-struct HandParams {
-  Eigen::VectorXd pose;   // 48 axis-angle, root first (radians)
-  Eigen::VectorXd shape;  // #S betas (10 in OakInk)
-  Eigen::Vector3d tsl = Eigen::Vector3d::Zero();  // translation (m)
-};
+// One OakInk grasp (MANO parameters in the object's canonical frame) is a HandParams of
+// params_json.hpp: pose 48 axis-angle, root first (radians), shape #S (10 in OakInk), tsl (m).
 
 // Reads a released hand_param.pkl (keys pose, shape, tsl; any array shape with 48 / #S / 3
 // values; other keys ignored). Throws IOError / SecurityError / InvalidInputError.

@@ -187,8 +187,8 @@ Vec3 ring_point(const Vec3& c, const RingFrame& fr, double theta, const Vec3& la
   return c + r * dir;
 }
 
-constexpr double kCageInflate = 1.11;
-constexpr double kThumbSocket = 0.78;  // where the thumb tube leaves the palm (fraction of the metacarpal)  // Catmull-Clark shrinks an 8-sided ring to ~0.9 of its radius
+constexpr double kCageInflate = 1.11;  // Catmull-Clark shrinks an 8-sided ring to ~0.9 of its radius
+constexpr double kThumbSocket = 0.78;  // where the thumb tube leaves the palm (fraction of the metacarpal)
 
 // Builds the finger tube from a socket loop (8 cage vertex ids, theta = 45 deg * k in the
 // frame fr0) to a closed tip.

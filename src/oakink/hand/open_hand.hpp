@@ -11,7 +11,7 @@
 //
 // Mesh: a box-modelled control cage (palm block, one 8-sided tube per finger) refined by
 // Catmull-Clark subdivision and moved to the limit surface: a closed, oriented 2-manifold
-// (genus 0), ~1,550 vertices / ~3,100 triangles at one subdivision level.
+// (genus 0), 1,754 vertices / 3,504 triangles at one subdivision level.
 // Skinning: smooth partitions of unity along each finger's bone chain (blend half-width
 // about 1.5 finger radii at each joint, wide enough that a 90 degree bend does not fold the
 // palmar skin) mixed with the palm by a subdivided finger-membership field; the thenar
@@ -27,7 +27,7 @@
 namespace oakink::hand {
 
 struct OpenHandOptions {
-  int subdivisions = 1;    // Catmull-Clark levels (1: ~1.5k vertices, 2: ~6k)
+  int subdivisions = 1;    // Catmull-Clark levels (1: 1,754 vertices, 2: ~7k)
   int pca_samples = 1500;  // procedurally generated valid poses for the pose PCA
 };
 

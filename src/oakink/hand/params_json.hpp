@@ -1,0 +1,37 @@
+#pragma once
+// Hand parameter sets as JSON (the `--params P.json` files of the command line) and hand
+// model specifications (`--model`), shared by every command that poses a hand.
+//
+// A file holds one object or a list of objects:
+//   {"pose": 48} (axis-angle, root first) | {"quat": 64} (w, x, y, z per joint)
+//   | {"pca": N, "root": 3};
+//   "flat_hand_mean" (default true) applies to pose and pca; "shape": #S (default zeros),
+//   "tsl": 3 (m, default zeros). Nested arrays (16 x 3) are flattened.
+#include <string>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "oakink/hand/layer.hpp"
+#include "oakink/hand/model.hpp"
+
+namespace oakink::hand {
+
+struct HandParams {
+  Pose48 pose = Pose48::Zero();  // full axis-angle, the mean already added
+  Eigen::VectorXd shape;         // #S
+  Eigen::Vector3d tsl = Eigen::Vector3d::Zero();
+};
+
+// One parameter set; `index` names it in errors ("params[3]: pose has 47 values, expected 48.").
+// Throws InvalidInputError.
+HandParams parse_hand_params(const HandModel& model, const nlohmann::json& entry, std::size_t index = 0);
+// All sets of a JSON file (a list, or a single object). Throws IOError (unreadable, not JSON)
+// and InvalidInputError (bad entry, empty list).
+std::vector<HandParams> read_hand_params(const HandModel& model, const std::string& path);
+
+// "open" / "open-right" / "open-left": the embedded open hand; anything else is a model file
+// (MANO pickle or .oakhand) read with load_model. Throws IOError when the file is missing.
+HandModel model_from_spec(const std::string& spec);
+
+}  // namespace oakink::hand
