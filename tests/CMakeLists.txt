@@ -6,7 +6,10 @@ add_library(oakink_testing STATIC testing/testing.cpp)
 target_include_directories(oakink_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(oakink_testing PUBLIC oakink::core GTest::gtest)
 target_compile_definitions(oakink_testing PRIVATE
-  OAKINK_SOURCE_DIR="${PROJECT_SOURCE_DIR}" OAKINK_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  OAKINK_SOURCE_DIR="${PROJECT_SOURCE_DIR}" OAKINK_BINARY_DIR="${PROJECT_BINARY_DIR}"
+  OAKINK_EXE="$<TARGET_FILE:oakink>")
+# Tests of any module may run the program (testing::run_oakink), so it is built first.
+add_dependencies(oakink_testing oakink)
 
 # One test program per module folder: tests/<module>/*.cpp -> test_<module>.
 foreach(module core geom render hand oak repo ink metrics learn tink fit)
@@ -22,14 +25,9 @@ file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 if(sources)
   add_executable(test_cli ${sources})
   target_link_libraries(test_cli PRIVATE oakink_all oakink_testing GTest::gtest_main oakink_warnings)
-  target_compile_definitions(test_cli PRIVATE OAKINK_EXE="$<TARGET_FILE:oakink>")
-  add_dependencies(test_cli oakink)
   gtest_discover_tests(test_cli DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endif()
-# The hand commands are tested from the hand program (tests/hand/test_cli_hand.cpp; it reads
-# the rendered PNGs back).
-if(TARGET test_hand AND TARGET oakink)
-  target_compile_definitions(test_hand PRIVATE OAKINK_EXE="$<TARGET_FILE:oakink>")
+# The hand command tests read the rendered PNGs back.
+if(TARGET test_hand)
   target_link_libraries(test_hand PRIVATE oakink_render)
-  add_dependencies(test_hand oakink)
 endif()

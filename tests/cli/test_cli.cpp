@@ -1,11 +1,9 @@
 // The `oakink` program run as a user would: exit codes, stdout, stderr, files.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
-#include <unistd.h>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -17,33 +15,8 @@
 
 namespace {
 
-struct CliRun {
-  int code = -1;
-  std::string out, err;
-};
-
-// Runs `oakink ARGS` with stdout and stderr captured to files.
-CliRun run_oakink(const std::string& args) {
-  // Captures go to their own folder: temp_dir() would wipe the test's inputs.
-  static int counter = 0;
-  std::string dir = (std::filesystem::temp_directory_path() /
-                     ("oakink_cli_" + std::to_string(::getpid()) + "_" + std::to_string(counter++))).string();
-  std::filesystem::create_directories(dir);
-  std::string cmd = std::string(OAKINK_EXE) + " " + args + " >" + dir + "/out.txt 2>" + dir + "/err.txt";
-  CliRun r;
-  int status = std::system(cmd.c_str());
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  auto slurp = [](const std::string& p) {
-    std::ifstream in(p);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-  };
-  r.out = slurp(dir + "/out.txt");
-  r.err = slurp(dir + "/err.txt");
-  std::filesystem::remove_all(dir);
-  return r;
-}
+using oakink::testing::CliRun;
+using oakink::testing::run_oakink;
 
 // A 2 cm cube centred at the origin, written as OBJ with a quad per side.
 std::string write_cube(const std::string& dir) {

@@ -1,8 +1,6 @@
 // `oakink hand ...` run as a user would (export-open, forward, info, check, render) and
 // `oakink render` on a posed hand written by `hand forward --ply`.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -22,41 +20,15 @@
 #include "pickle_fixtures.hpp"
 #include "testing/testing.hpp"
 
-#ifdef OAKINK_EXE
 namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
 using namespace oakink::hand;
 
-struct CliRun {
-  int code = -1;
-  std::string out, err;
-};
-
-std::string slurp(const std::string& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-// Runs `oakink ARGS`, stdout and stderr captured in their own folder.
-CliRun run_oakink(const std::string& args) {
-  static int counter = 0;
-  const fs::path dir = fs::temp_directory_path() / ("oakink_cli_hand_" + std::to_string(::getpid()) + "_" +
-                                                    std::to_string(counter++));
-  fs::create_directories(dir);
-  const std::string cmd = std::string(OAKINK_EXE) + " " + args + " >" + (dir / "out.txt").string() + " 2>" +
-                          (dir / "err.txt").string();
-  CliRun r;
-  const int status = std::system(cmd.c_str());
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = slurp((dir / "out.txt").string());
-  r.err = slurp((dir / "err.txt").string());
-  fs::remove_all(dir);
-  return r;
-}
+using oakink::testing::CliRun;
+using oakink::testing::run_oakink;
+std::string slurp(const std::string& p) { return oakink::testing::read_text(p); }
 
 json read_json(const std::string& path) { return json::parse(slurp(path)); }
 
@@ -332,4 +304,3 @@ TEST(CliHand, RenderDrawsAPosedHandColouredByRegion) {
   EXPECT_GE(h.width, 4 * 96);  // four views side by side
   EXPECT_GE(h.height, 96);
 }
-#endif

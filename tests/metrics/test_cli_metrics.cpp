@@ -2,8 +2,6 @@
 // object files, with answers known from the geometry (a box around the fingertips, a far hand
 // in free fall) and the error messages of bad input.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -22,44 +20,13 @@ using nlohmann::json;
 
 namespace {
 
-// The program: OAKINK_EXE when the build defines it, else `oakink` in the build folder above
-// this test program (build/tests/test_metrics -> build/oakink).
-std::string oakink_exe() {
-#ifdef OAKINK_EXE
-  return OAKINK_EXE;
-#else
-  std::error_code ec;
-  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
-  return ec ? std::string() : (self.parent_path().parent_path() / "oakink").string();
-#endif
-}
-
-struct CliRun {
-  int code = -1;
-  std::string out, err;
-};
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-CliRun run_oakink(const std::string& args, const std::string& dir) {
-  static int counter = 0;
-  const std::string tag = dir + "/run" + std::to_string(counter++);
-  const std::string cmd = oakink_exe() + " " + args + " >" + tag + ".out 2>" + tag + ".err";
-  CliRun r;
-  const int status = std::system(cmd.c_str());
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = slurp(tag + ".out");
-  r.err = slurp(tag + ".err");
-  return r;
-}
+using oakink::testing::CliRun;
+using oakink::testing::oakink_exe;
+std::string slurp(const std::string& p) { return oakink::testing::read_text(p); }
+CliRun run_oakink(const std::string& args, const std::string& dir) { return oakink::testing::run_oakink(args, dir); }
 
 #define REQUIRE_OAKINK()                                                                   \
-  if (!fs::exists(oakink_exe())) GTEST_SKIP() << "the oakink program is not built: " << oakink_exe()
+  ASSERT_TRUE(fs::exists(oakink_exe())) << "the oakink program is not built: " << oakink_exe()
 
 // An axis-aligned box as an 8-vertex OBJ.
 void write_box(const std::string& path, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {

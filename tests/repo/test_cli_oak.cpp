@@ -1,9 +1,6 @@
 // The `oakink oak` commands, run as a subprocess: build, list, query, export, render; refused
 // additions exit non-zero and leave the store byte-for-byte as it was.
-// The program is found next to this test's build folder (<build>/oakink); the tests skip when
-// it has not been built.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -23,38 +20,12 @@ using repo_testing::snapshot;
 
 namespace {
 
-std::string exe() {
-  std::error_code ec;
-  fs::path self = fs::read_symlink("/proc/self/exe", ec);
-  if (ec) return "";
-  fs::path p = self.parent_path().parent_path() / "oakink";
-  return fs::exists(p) ? p.string() : "";
-}
-
-struct CliRun {
-  int code;
-  std::string out, err;
-};
-
-// Runs `oakink <args>` in `cwd` with an optional environment prefix.
-CliRun run_oakink(const std::string& args, const std::string& cwd, const std::string& env = "") {
-  std::string out = cwd + "/.stdout", err = cwd + "/.stderr";
-  std::string cmd = "cd '" + cwd + "' && " + env + " '" + exe() + "' " + args + " > '" + out + "' 2> '" + err + "'";
-  int status = std::system(cmd.c_str());
-  auto slurp = [](const std::string& p) {
-    std::ifstream in(p);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-  };
-  CliRun r{WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(out), slurp(err)};
-  fs::remove(out);
-  fs::remove(err);
-  return r;
-}
+using oakink::testing::CliRun;
+using oakink::testing::run_oakink;
+std::string exe() { return oakink::testing::oakink_exe(); }
 
 #define REQUIRE_OAKINK()                                                  \
-  if (exe().empty()) GTEST_SKIP() << "the oakink program is not built next to this test"
+  ASSERT_TRUE(fs::exists(exe())) << "the oakink program is not built: " << exe()
 
 }  // namespace
 

@@ -2,7 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+
 #include <cstdlib>
+#include <fstream>
+#include <sstream>
 #include <filesystem>
 #include <unistd.h>
 
@@ -36,6 +40,33 @@ std::optional<std::string> ycb_scan(const std::string& file) {
   fs::path p = fs::path(*dir) / "ycb" / file;
   if (!fs::exists(p)) return std::nullopt;
   return p.string();
+}
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::string oakink_exe() { return OAKINK_EXE; }
+
+CliRun run_oakink(const std::string& args, const std::string& cwd, const std::string& env) {
+  static int counter = 0;
+  const fs::path capture = fs::temp_directory_path() /
+                           ("oakink_run_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+  fs::create_directories(capture);
+  const std::string out = (capture / "out.txt").string(), err = (capture / "err.txt").string();
+  std::string cmd;
+  if (!cwd.empty()) cmd += "cd '" + cwd + "' && ";
+  cmd += env + (env.empty() ? "" : " ") + "'" + oakink_exe() + "' " + args + " >'" + out + "' 2>'" + err + "'";
+  const int status = std::system(cmd.c_str());
+  CliRun r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = read_text(out);
+  r.err = read_text(err);
+  fs::remove_all(capture);
+  return r;
 }
 
 }  // namespace oakink::testing

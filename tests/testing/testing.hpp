@@ -1,5 +1,5 @@
 #pragma once
-// Helpers for tests: where fixtures and the shared real data live.
+// Helpers for tests: where fixtures and the shared real data live, and running the program.
 #include <optional>
 #include <string>
 
@@ -13,6 +13,20 @@ std::string temp_dir();
 std::optional<std::string> shared_data_dir();
 // Path of a YCB scan in shared data, e.g. "011_banana.obj"; nullopt when absent.
 std::optional<std::string> ycb_scan(const std::string& file);
+// The whole content of a file ("" when it cannot be read).
+std::string read_text(const std::string& path);
+
+// What one run of the `oakink` program gave.
+struct CliRun {
+  int code = -1;  // exit status; -1 when it did not exit normally
+  std::string out, err;
+};
+// The `oakink` program built with these tests.
+std::string oakink_exe();
+// Runs `oakink ARGS` through the shell (ARGS is shell text) in `cwd` (default: the current
+// directory) with `env` ("NAME=value ...") before it. stdout and stderr are captured in a
+// folder of their own, so nothing is written into `cwd` but what the program writes.
+CliRun run_oakink(const std::string& args, const std::string& cwd = "", const std::string& env = "");
 
 }  // namespace oakink::testing
 
