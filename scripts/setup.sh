@@ -13,6 +13,7 @@ PKGS=(
   libstb-dev             # PNG writing (stb_image_write)
   libnanoflann-dev       # k-d tree nearest neighbours
   libtorch-dev           # DeepSDF shape models for Tink (learn module only; CPU)
+  libopenblas0-pthread   # the BLAS libtorch calls (4-8x faster than Debian's default ATLAS)
   libgtest-dev libgmock-dev  # tests
   libbenchmark-dev       # benchmarks
   python3 python3-numpy python3-scipy  # only to generate pickle test fixtures

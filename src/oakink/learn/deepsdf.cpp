@@ -7,6 +7,8 @@
 #include <torch/types.h>
 #include <torch/utils.h>
 
+#include <dlfcn.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -21,6 +23,16 @@
 
 namespace oakink::learn {
 namespace {
+
+// Sets the threads of libtorch and of the BLAS under it. Debian's libtorch calls the system
+// libblas.so.3; when that is OpenBLAS (scripts/setup.sh installs it), its own thread pool
+// would otherwise use every core regardless of at::set_num_threads, which slows the small
+// matrices of a CPU-sized decoder and breaks the "threads" option.
+void set_threads(int threads) {
+  at::set_num_threads(threads);
+  using SetThreads = void (*)(int);
+  if (auto* f = reinterpret_cast<SetThreads>(::dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) f(threads);
+}
 
 constexpr const char* kFormat = "oakink.learn.deepsdf/1";
 
@@ -288,7 +300,7 @@ TrainReport DeepSdf::train(const std::vector<SdfSamples>& shapes, const Normaliz
     data.bytes(sh.points.data(), sh.points.size() * sizeof(float));
     data.bytes(sh.sdf.data(), sh.sdf.size() * sizeof(float));
   }
-  at::set_num_threads(o.threads);
+  set_threads(o.threads);
   const auto t0 = std::chrono::steady_clock::now();
   Impl& m = *impl_;
   const int n = int(shapes.size());
@@ -441,7 +453,7 @@ std::vector<float> DeepSdf::fit_code(const SdfSamples& shape, const FitOptions& 
           "DeepSdf::fit_code: iterations, samples_per_iteration, lr, clamp and threads must be positive");
   for (float x : shape.points) require(std::isfinite(x), "DeepSdf::fit_code: non-finite point");
   for (float x : shape.sdf) require(std::isfinite(x), "DeepSdf::fit_code: non-finite distance");
-  at::set_num_threads(o.threads);
+  set_threads(o.threads);
   const auto t0 = std::chrono::steady_clock::now();
   const int c = impl_->opt.code_size;
   std::mt19937_64 rng(o.seed ^ 0xf17c0deULL);
@@ -486,7 +498,7 @@ std::vector<float> DeepSdf::decode(const std::vector<float>& code, const std::ve
   require(int(code.size()) == c, "DeepSdf::decode: the code has " + std::to_string(code.size()) +
                                      " values, the model expects " + std::to_string(c));
   require(points.size() % 3 == 0, "DeepSdf::decode: points must hold x y z triples");
-  if (threads > 0) at::set_num_threads(threads);
+  if (threads > 0) set_threads(threads);
   torch::NoGradGuard no_grad;
   const std::int64_t P = std::int64_t(points.size() / 3);
   std::vector<float> out(static_cast<std::size_t>(P));
