@@ -8,4 +8,5 @@ oakink_add_module(ink
     heatmap.cpp
     handover.cpp
     oakink_shape.cpp
-  DEPS oakink::hand oakink::render oakink::geom nlohmann_json::nlohmann_json)
+    synthesis.cpp
+  DEPS oakink::hand oakink::oak oakink::render oakink::geom nlohmann_json::nlohmann_json)

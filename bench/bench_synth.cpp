@@ -1,0 +1,113 @@
+// Intent-oriented grasp synthesis: time per grasp (initialisation + Levenberg-Marquardt) on
+// procedural library objects, and the object preparation (SDF grid, part BVHs).
+// `bench_synth --images=DIR` also writes one picture per (object, intent) of the synthesised
+// grasps to DIR/synth_<name>.png and prints their reports, then runs the benchmarks.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <numbers>
+#include <string>
+
+#include "oakink/hand/open_hand.hpp"
+#include "oakink/ink/posed_hand.hpp"
+#include "oakink/ink/synthesis.hpp"
+#include "oakink/oak/library.hpp"
+#include "oakink/render/camera.hpp"
+#include "oakink/render/image.hpp"
+#include "oakink/render/views.hpp"
+
+using namespace oakink;
+
+namespace {
+
+const hand::HandLayer& layer() {
+  static const hand::HandLayer l(hand::open_hand(hand::Side::Right));
+  return l;
+}
+
+oak::Object object(const std::string& category) {
+  oak::GenerateOptions g;
+  g.target_vertices = 3000;
+  return oak::generate_object(category, 7, g);
+}
+
+void BM_SynthesiseOneGrasp(benchmark::State& state, const char* category, const char* intent) {
+  const oak::Object obj = object(category);
+  ink::SynthesisOptions o;
+  o.num_grasps = 1;
+  const ink::GraspSynthesizer synth(layer(), obj, o);
+  for (auto _ : state) benchmark::DoNotOptimize(synth.synthesise(intent));
+}
+BENCHMARK_CAPTURE(BM_SynthesiseOneGrasp, can_hold, "can", "hold")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SynthesiseOneGrasp, mug_use, "mug", "use")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SynthesiseOneGrasp, knife_use, "knife", "use")->Unit(benchmark::kMillisecond);
+
+void BM_PrepareObject(benchmark::State& state) {
+  const oak::Object obj = object("mug");
+  for (auto _ : state) benchmark::DoNotOptimize(ink::GraspSynthesizer(layer(), obj));
+}
+BENCHMARK(BM_PrepareObject)->Unit(benchmark::kMillisecond);
+
+void write_pictures(const std::string& dir) {
+  const char* cases[][3] = {{"mug", "use", "mug_use"},
+                            {"can", "hold", "can_hold"},
+                            {"knife", "use", "knife_use"},
+                            {"cylinder bottle", "hand-out", "bottle_handout"},
+                            {"trigger sprayer", "use", "sprayer_use"}};
+  for (const auto& c : cases) {
+    const oak::Object obj = object(c[0]);
+    ink::SynthesisOptions o;
+    o.num_grasps = 4;
+    o.seed = 1;
+    const ink::GraspSynthesizer synth(layer(), obj, o);
+    const auto results = synth.synthesise(c[1]);
+    std::vector<geom::Mesh> hands;
+    for (const auto& r : results) hands.push_back(ink::hand_mesh(layer(), r.interaction.hand));
+    std::vector<render::Image> row;
+    std::string caption = std::string(c[0]) + " / " + c[1] + ":";
+    for (std::size_t i = 0; i < results.size(); ++i) {
+      const auto& rep = results[i].report;
+      std::printf("%s %s #%zu: %s, %d iterations, E %.3g -> %.3g, penetration %.2f mm, target distance %.1f mm, "
+                  "%zu regions in contact, joint excess %.1f deg, %.0f ms%s%s\n",
+                  c[0], c[1], i, rep.success ? "success" : "FAILED", rep.iterations, rep.before.total(),
+                  rep.after.total(), rep.penetration_depth_mm, rep.mean_target_distance_mm, rep.contact_regions.size(),
+                  rep.max_anatomy_excess_deg, rep.time_ms, rep.success ? "" : ": ", rep.failure.c_str());
+      const std::string label = std::string("#").append(std::to_string(i));
+      caption.append(" ").append(label).append(rep.success ? " ok" : " fail");
+      render::Scene scene;
+      scene.add(obj.mesh, render::Coloring::Label);
+      scene.add(hands[i], render::Coloring::Uniform).color = render::Color(0.93f, 0.74f, 0.6f);
+      const render::Sphere sphere = render::bounding_sphere(scene.meshes());
+      const render::Intrinsics K = render::intrinsics_from_fov(320, 320, 30);
+      // Two views per grasp: from the hand's side (against the approach) and from above-side.
+      const Eigen::Vector3d a = -rep.approach;
+      const double az = std::atan2(a.y(), a.x()) * 180 / std::numbers::pi;
+      render::OrbitOptions oo;
+      oo.front = Eigen::Vector3d::UnitX();
+      std::vector<render::Camera> cams{render::orbit_camera(K, sphere, az + 40, 25, oo),
+                                       render::orbit_camera(K, sphere, az + 160, 10, oo)};
+      render::RenderOptions ro;
+      ro.supersample = 2;
+      row.push_back(render::render_views(scene, cams, ro, {label, ""}, 1, 2));
+    }
+    const render::Image all = render::tile(row, int(row.size()));
+    render::write_png(dir + "/synth_" + c[2] + ".png", render::add_caption(all, caption));
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i)
+    if (std::strncmp(argv[i], "--images=", 9) == 0) write_pictures(argv[i] + 9);
+  std::vector<char*> args;
+  for (int i = 0; i < argc; ++i)
+    if (std::strncmp(argv[i], "--images=", 9) != 0) args.push_back(argv[i]);
+  int n = int(args.size());
+  benchmark::Initialize(&n, args.data());
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -1,0 +1,481 @@
+#include "oakink/ink/synthesis.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+
+#include "oakink/core/errors.hpp"
+#include "oakink/geom/bvh.hpp"
+#include "oakink/hand/anatomy.hpp"
+#include "oakink/hand/regions.hpp"
+#include "oakink/oak/knowledge.hpp"
+#include "oakink/oak/phrases.hpp"
+
+namespace oakink::ink {
+
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+// Deterministic doubles in [0, 1) from a seed (splitmix64; portable, unlike <random>'s distributions).
+struct SplitMix {
+  std::uint64_t state;
+  std::uint64_t next() {
+    std::uint64_t z = (state += 0x9e3779b97f4a7c15ULL);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return z ^ (z >> 31);
+  }
+  double uniform() { return double(next() >> 11) * 0x1.0p-53; }
+};
+
+bool has_phrase(const oak::Part& p, const char* phrase) {
+  return std::find(p.phrases.begin(), p.phrases.end(), phrase) != p.phrases.end();
+}
+
+const oak::IntentSupport& support_for(const std::vector<oak::IntentSupport>& all, oak::Intent intent) {
+  for (const auto& s : all)
+    if (s.intent == intent) return s;
+  throw InvalidInputError("intent '" + oak::to_string(intent) + "' is not known to the Oak rules");
+}
+
+int usable_part(const oak::Object& object, const std::string& name, Intent intent) {
+  const int p = oak::find_part(object, name);
+  if (p < 0 || object.parts[std::size_t(p)].vertices.empty())
+    throw InvalidInputError("object '" + object.id + "' has no vertices in part '" + name + "' needed for intent '" +
+                            intent_name(intent) + "'");
+  return p;
+}
+
+// Principal axis (largest spread) and centre of a set of points.
+void principal_axis(const geom::MatX3d& V, const std::vector<int>& ids, Eigen::Vector3d& centre, Eigen::Vector3d& axis) {
+  centre.setZero();
+  for (int i : ids) centre += V.row(i).transpose();
+  centre /= double(ids.size());
+  Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+  for (int i : ids) {
+    const Eigen::Vector3d d = V.row(i).transpose() - centre;
+    C += d * d.transpose();
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
+  axis = es.eigenvectors().col(2).normalized();
+  // A sign convention, so the axis does not depend on the solver: the largest component positive.
+  int k = 0;
+  axis.cwiseAbs().maxCoeff(&k);
+  if (axis[k] < 0) axis = -axis;
+}
+
+Eigen::Vector3d any_perpendicular(const Eigen::Vector3d& a) {
+  const Eigen::Vector3d t = std::abs(a.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+  return a.cross(t).normalized();
+}
+
+}  // namespace
+
+GraspTargets grasp_targets(const oak::Object& object, Intent intent) {
+  if (object.parts.empty())
+    throw InvalidInputError("object '" + object.id + "' has no parts, so no grasp targets for intent '" +
+                            intent_name(intent) + "'");
+  static const oak::Vocabulary vocabulary = oak::Vocabulary::builtin();
+  const auto supports = oak::intents_of(object, vocabulary);
+  const oak::Intent oi = oak::parse_intent(intent_name(intent));
+  const auto& s = support_for(supports, oi);
+  if (!s.supported)
+    throw InvalidInputError("object '" + object.id + "' does not support intent '" + intent_name(intent) +
+                            "': " + s.reason);
+  GraspTargets t;
+  t.primary_part = s.part;
+  const int primary = usable_part(object, s.part, intent);
+  t.region_part.fill(primary);
+  const oak::Part& part = object.parts[std::size_t(primary)];
+  const bool trigger = has_phrase(part, "trigger sth");
+  const bool actuated = trigger || has_phrase(part, "pressed by sth") || has_phrase(part, "squeeze by sth") ||
+                        has_phrase(part, "pulled by sth");
+  if (intent == Intent::Use && actuated) {
+    // The finger that actuates goes on the part, the rest of the hand on the held part.
+    const auto& hold = support_for(supports, oak::Intent::Hold);
+    const int held = hold.supported ? usable_part(object, hold.part, intent) : primary;
+    t.region_part.fill(held);
+    if (trigger) {
+      for (int r : {3, 4, 5}) t.region_part[std::size_t(r)] = primary;  // index finger
+    } else {
+      t.region_part[2] = primary;  // thumb tip presses
+    }
+  }
+  return t;
+}
+
+struct GraspSynthesizer::Impl {
+  geom::SdfGrid grid;
+  std::vector<std::unique_ptr<geom::Bvh>> part_bvh;  // per part (null when it has no faces)
+  std::unique_ptr<hand::Anatomy> anatomy;
+  hand::Pose48 flex = hand::Pose48::Zero();  // initial finger flex (root 0)
+};
+
+GraspSynthesizer::GraspSynthesizer(const hand::HandLayer& layer, const oak::Object& object,
+                                   const SynthesisOptions& options)
+    : layer_(layer), object_(object), options_(options), impl_(std::make_unique<Impl>()) {
+  const auto& m = layer.model();
+  if (object.mesh.empty()) throw InvalidInputError("object '" + object.id + "' has no mesh to synthesise grasps on");
+  if (int(m.anchor_vertices.size()) != hand::kNumAnchors)
+    throw InvalidInputError("hand model has " + std::to_string(m.anchor_vertices.size()) +
+                            " anchors; grasp synthesis needs 32");
+  if (options.num_grasps < 1 || options.iterations < 0 || !(options.sdf_pitch_m > 0))
+    throw InvalidInputError("synthesis options need num_grasps >= 1, iterations >= 0 and sdf_pitch_m > 0");
+  const geom::Mesh& mesh = object.mesh;
+  geom::AABB box;
+  for (int i = 0; i < mesh.num_vertices(); ++i) box.extend(mesh.vertex(i));
+  const geom::SignedDistance sd(mesh);
+  impl_->grid = geom::SdfGrid(sd, box, options.sdf_pitch_m, 0.02);
+  // Closest-point structures per part: the faces whose three corners are in the part (or,
+  // failing that, any corner).
+  std::vector<int> labels = mesh.labels.size() == std::size_t(mesh.num_vertices())
+                                ? mesh.labels
+                                : oak::labels_from_parts(object.parts, mesh.num_vertices());
+  for (std::size_t p = 0; p < object.parts.size(); ++p) {
+    std::vector<int> faces;
+    for (int pass = 0; pass < 2 && faces.empty(); ++pass)
+      for (int f = 0; f < mesh.num_faces(); ++f) {
+        int in = 0;
+        for (int c = 0; c < 3; ++c) in += labels[std::size_t(mesh.F(f, c))] == int(p);
+        if (pass == 0 ? in == 3 : in > 0) faces.push_back(f);
+      }
+    if (faces.empty()) {
+      impl_->part_bvh.push_back(nullptr);
+      continue;
+    }
+    geom::Mesh sub;
+    sub.V = mesh.V;
+    sub.F.resize(Eigen::Index(faces.size()), 3);
+    for (std::size_t i = 0; i < faces.size(); ++i) sub.F.row(Eigen::Index(i)) = mesh.F.row(faces[i]);
+    impl_->part_bvh.push_back(std::make_unique<geom::Bvh>(sub));
+  }
+  impl_->anatomy = std::make_unique<hand::Anatomy>(m);
+  Eigen::Matrix<double, 45, 1> angles = Eigen::Matrix<double, 45, 1>::Zero();
+  auto set_bend = [&](int joint, double deg) { angles[3 * (joint - 1) + 2] = deg * kDeg; };
+  for (int f = 0; f < 4; ++f) {  // index, middle, little, ring: MCP, PIP, DIP
+    set_bend(1 + 3 * f, 20);
+    set_bend(2 + 3 * f, 25);
+    set_bend(3 + 3 * f, 15);
+  }
+  set_bend(13, 10);
+  set_bend(14, 15);
+  set_bend(15, 10);
+  angles[3 * 12 + 1] = 20 * kDeg;  // thumb CMC abduction, away from the index
+  impl_->flex = impl_->anatomy->pose_from_angles(angles);
+}
+
+GraspSynthesizer::~GraspSynthesizer() = default;
+
+const geom::SdfGrid& GraspSynthesizer::sdf() const { return impl_->grid; }
+
+std::vector<SynthesisResult> GraspSynthesizer::synthesise(const std::string& intent) const {
+  return synthesise(parse_intent(intent));
+}
+
+namespace {
+
+// One evaluation of the energy (and, when H is not null, its Gauss-Newton system).
+struct Problem {
+  const hand::HandLayer& layer;
+  const geom::SdfGrid& grid;
+  const std::vector<std::unique_ptr<geom::Bvh>>& part_bvh;
+  const hand::Anatomy& anatomy;
+  const GraspTargets& targets;
+  const SynthesisOptions& o;
+  hand::Pose48 prior;
+  int P = 0, S = 0;
+
+  SynthesisEnergy evaluate(const Eigen::VectorXd& x, hand::HandOutput& out, Eigen::MatrixXd* H,
+                           Eigen::VectorXd* g, double* mean_target_m = nullptr) const {
+    const bool jac = H != nullptr;
+    layer.forward(x.data(), x.data() + 48, x.data() + 48 + S, out, hand::ForwardOptions{jac});
+    SynthesisEnergy e;
+    if (jac) {
+      H->setZero(P, P);
+      g->setZero(P);
+    }
+    auto add_row = [&](double r, const auto& row, double& term) {
+      term += r * r;
+      if (jac) {
+        H->selfadjointView<Eigen::Lower>().rankUpdate(row.transpose());
+        *g += r * row.transpose();
+      }
+    };
+    // Contact: anchors to the closest point of their target part.
+    const auto& model = layer.model();
+    double anchors[96];
+    hand::anchor_positions(model, out.verts.data(), anchors);
+    hand::RowMatXd dA;
+    if (jac) dA = hand::anchor_jacobian(model, out.d_verts);
+    double dist_sum = 0;
+    int dist_n = 0;
+    for (int a = 0; a < hand::kNumAnchors; ++a) {
+      const int region = hand::anchor_region(a);
+      const int part = targets.region_part[std::size_t(region)];
+      if (part < 0 || !part_bvh[std::size_t(part)]) continue;
+      const Eigen::Vector3d p(anchors[3 * a], anchors[3 * a + 1], anchors[3 * a + 2]);
+      const auto cp = part_bvh[std::size_t(part)]->closest_point(p);
+      const double w = o.contact_weight * (region >= 15 ? o.palm_contact_weight : 1.0);
+      dist_sum += (p - cp.point).norm();
+      ++dist_n;
+      for (int c = 0; c < 3; ++c) {
+        const double r = w * (p[c] - cp.point[c]);
+        if (jac) {
+          const Eigen::RowVectorXd row = w * dA.row(3 * a + c);
+          add_row(r, row, e.contact);
+        } else {
+          e.contact += r * r;
+        }
+      }
+    }
+    if (mean_target_m) *mean_target_m = dist_n ? dist_sum / dist_n : 0;
+    // Penetration: hand vertices inside the object.
+    for (int v = 0; v < out.verts.rows(); ++v) {
+      geom::Vec3 grad;
+      const geom::Vec3 p = out.verts.row(v).transpose();
+      const double s = grid.value_and_gradient(p, &grad);
+      if (s >= 0) continue;
+      const double r = o.penetration_weight * s;
+      if (jac) {
+        const Eigen::RowVectorXd row =
+            o.penetration_weight * (grad.transpose() * out.d_verts.middleRows(3 * v, 3));
+        add_row(r, row, e.penetration);
+      } else {
+        e.penetration += r * r;
+      }
+    }
+    // Anatomy: squared hinge on twist / spread / bend of joints 1..15.
+    const auto& lim = anatomy.limits();
+    for (int j = 1; j < hand::kNumJoints; ++j) {
+      Eigen::Matrix3d J3;
+      const Eigen::Vector3d ang = anatomy.angles(j, x.segment<3>(3 * j), jac ? &J3 : nullptr);
+      const double lo[3] = {lim[j].twist_lo, lim[j].spread_lo, lim[j].bend_lo};
+      const double hi[3] = {lim[j].twist_hi, lim[j].spread_hi, lim[j].bend_hi};
+      for (int k = 0; k < 3; ++k) {
+        double viol = 0;
+        if (ang[k] > hi[k] * kDeg) viol = ang[k] - hi[k] * kDeg;
+        else if (ang[k] < lo[k] * kDeg) viol = ang[k] - lo[k] * kDeg;
+        if (viol == 0) continue;
+        const double r = o.anatomy_weight * viol;
+        if (jac) {
+          Eigen::RowVectorXd row = Eigen::RowVectorXd::Zero(P);
+          row.segment<3>(3 * j) = o.anatomy_weight * J3.row(k);
+          add_row(r, row, e.anatomy);
+        } else {
+          e.anatomy += r * r;
+        }
+      }
+    }
+    // Regularisers: finger pose towards the initial flex, shape towards the mean.
+    for (int i = 3; i < 48 + S; ++i) {
+      const double w = i < 48 ? o.pose_prior_weight : o.shape_weight;
+      const double r = w * (x[i] - (i < 48 ? prior[i] : 0.0));
+      e.regulariser += r * r;
+      if (jac) {
+        (*H)(i, i) += w * w;
+        (*g)[i] += w * r;
+      }
+    }
+    if (jac) *H = H->selfadjointView<Eigen::Lower>();
+    return e;
+  }
+};
+
+std::string fmt(const char* f, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, v);
+  return buf;
+}
+
+}  // namespace
+
+std::vector<SynthesisResult> GraspSynthesizer::synthesise(Intent intent) const {
+  const GraspTargets targets = grasp_targets(object_, intent);
+  const auto& model = layer_.model();
+  const int S = layer_.num_shape();
+  const int P = layer_.num_params();
+  const auto& o = options_;
+  // The grip part (the one most regions target) decides where the hand goes.
+  std::array<int, 64> votes{};
+  for (int p : targets.region_part) ++votes[std::size_t(std::min(p, 63))];
+  const int grip = int(std::max_element(votes.begin(), votes.end()) - votes.begin());
+  const auto& grip_ids = object_.parts[std::size_t(grip)].vertices;
+  Eigen::Vector3d centre, axis;
+  principal_axis(object_.mesh.V, grip_ids, centre, axis);
+  // Azimuths around the grip axis; a part off the object's centre is approached from outside.
+  Eigen::Vector3d obj_centre = Eigen::Vector3d::Zero();
+  for (int i = 0; i < object_.mesh.num_vertices(); ++i) obj_centre += object_.mesh.vertex(i);
+  obj_centre /= double(object_.mesh.num_vertices());
+  Eigen::Vector3d outward = centre - obj_centre;
+  double spanv = 140 * kDeg;
+  // A finger on an actuated part (a trigger): the hand sits on the grip next to that part,
+  // its palm on the far side, so the wrapping fingers reach it.
+  int actuated = -1;
+  for (int p : targets.region_part)
+    if (p != grip) actuated = p;
+  if (actuated >= 0) {
+    const auto& act_ids = object_.parts[std::size_t(actuated)].vertices;
+    Eigen::Vector3d act_centre = Eigen::Vector3d::Zero();
+    for (int i : act_ids) act_centre += object_.mesh.vertex(i);
+    act_centre /= double(act_ids.size());
+    Eigen::Vector3d near = Eigen::Vector3d::Zero();
+    int n = 0;
+    for (int i : grip_ids)
+      if ((object_.mesh.vertex(i) - act_centre).norm() < 0.05) near += object_.mesh.vertex(i), ++n;
+    if (n > 0) centre = near / n;
+    outward = centre - act_centre;
+    spanv = 80 * kDeg;
+  }
+  outward -= outward.dot(axis) * axis;
+  const bool offset = outward.norm() > 0.01;
+  if (!offset) spanv = 2 * std::numbers::pi;
+  const Eigen::Vector3d e1 = offset ? Eigen::Vector3d(outward.normalized()) : any_perpendicular(axis);
+  const Eigen::Vector3d e2 = axis.cross(e1);
+  // Thumb axis sign: upwards for near-vertical parts (objects are z-up).
+  const bool vertical = std::abs(axis.z()) > 0.7;
+
+  Problem prob{layer_, impl_->grid, impl_->part_bvh, *impl_->anatomy, targets, o, impl_->flex, P, S};
+  SplitMix rng{o.seed ^ 0x5ee0a11ce5ULL};
+  hand::HandOutput out = layer_.make_output(true);
+  hand::HandOutput probe = layer_.make_output(false);
+  std::vector<SynthesisResult> results;
+  for (int k = 0; k < o.num_grasps; ++k) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const double slot = spanv / o.num_grasps;
+    const double theta = (offset ? -spanv / 2 + slot * (k + 0.5) : slot * k) + (rng.uniform() - 0.5) * 0.6 * slot;
+    const double tilt = (rng.uniform() * 2 - 1) * o.max_tilt_deg * kDeg;
+    const bool flip = vertical ? axis.z() < 0 : rng.uniform() < 0.5;
+    const Eigen::Vector3d radial = std::cos(theta) * e1 + std::sin(theta) * e2;
+    const Eigen::Vector3d d = -(std::cos(tilt) * radial + std::sin(tilt) * axis).normalized();
+    Eigen::Vector3d thumb = (flip ? -axis : axis);
+    thumb = (thumb - thumb.dot(d) * d).normalized();
+    // Rest hand: palm normal -y, thumb side +z. R y = -d, R z = thumb, R x = R y x R z.
+    Eigen::Matrix3d R;
+    R.col(1) = -d;
+    R.col(2) = thumb;
+    R.col(0) = R.col(1).cross(R.col(2));
+    if (model.side == hand::Side::Left) R.col(0) = -R.col(0), R.col(2) = -R.col(2);
+    Eigen::VectorXd x = Eigen::VectorXd::Zero(P);
+    x.head<48>() = impl_->flex;
+    x.head<3>() = hand::axis_angle(R);
+    // Palm centre on the grip centre, then back off along the approach until clear.
+    layer_.forward(x.data(), x.data() + 48, x.data() + 48 + S, probe);
+    double anc[96];
+    hand::anchor_positions(model, probe.verts.data(), anc);
+    Eigen::Vector3d palm = Eigen::Vector3d::Zero();
+    int np = 0;
+    for (int a = 0; a < hand::kNumAnchors; ++a)
+      if (hand::anchor_region(a) >= 15) palm += Eigen::Vector3d(anc[3 * a], anc[3 * a + 1], anc[3 * a + 2]), ++np;
+    palm /= np;
+    x.tail<3>() = centre - palm;
+    for (int step = 0; step < 200; ++step) {
+      layer_.forward(x.data(), x.data() + 48, x.data() + 48 + S, probe);
+      double mind = 1e9;
+      for (int v = 0; v < probe.verts.rows(); ++v)
+        mind = std::min(mind, impl_->grid.value(probe.verts.row(v).transpose()));
+      if (mind > 0.002) break;
+      x.tail<3>() -= 0.003 * d;
+    }
+    // Levenberg-Marquardt.
+    Eigen::MatrixXd H;
+    Eigen::VectorXd g;
+    SynthesisEnergy e = prob.evaluate(x, out, &H, &g);
+    SynthesisReport rep;
+    rep.index = k;
+    rep.approach = d;
+    rep.before = e;
+    double lambda = 1e-3;
+    int it = 0;
+    for (; it < o.iterations; ++it) {
+      bool accepted = false;
+      for (int tries = 0; tries < 8 && !accepted; ++tries) {
+        Eigen::MatrixXd A = H;
+        A.diagonal() += lambda * H.diagonal() + Eigen::VectorXd::Constant(P, 1e-9);
+        const Eigen::VectorXd delta = -A.ldlt().solve(g);
+        const Eigen::VectorXd xn = x + delta;
+        const SynthesisEnergy en = prob.evaluate(xn, probe, nullptr, nullptr);
+        if (en.total() < e.total()) {
+          const double gain = e.total() - en.total();
+          x = xn;
+          lambda = std::max(lambda / 3, 1e-7);
+          accepted = true;
+          if (gain < 1e-10 * std::max(e.total(), 1e-12)) it = o.iterations;  // converged
+        } else {
+          lambda *= 4;
+        }
+      }
+      if (!accepted) break;
+      e = prob.evaluate(x, out, &H, &g);
+    }
+    rep.iterations = std::min(it, o.iterations);
+    double mean_target = 0;
+    rep.after = prob.evaluate(x, probe, nullptr, nullptr, &mean_target);
+    rep.mean_target_distance_mm = mean_target * 1000;
+    // Checks on the final hand.
+    double mind = 1e9;
+    for (int v = 0; v < probe.verts.rows(); ++v) mind = std::min(mind, impl_->grid.value(probe.verts.row(v).transpose()));
+    rep.penetration_depth_mm = std::max(0.0, -mind) * 1000;
+    hand::anchor_positions(model, probe.verts.data(), anc);
+    std::array<bool, hand::kNumRegions> touch{};
+    for (int a = 0; a < hand::kNumAnchors; ++a)
+      if (std::abs(impl_->grid.value(Eigen::Vector3d(anc[3 * a], anc[3 * a + 1], anc[3 * a + 2]))) * 1000 <=
+          o.contact_distance_mm)
+        touch[std::size_t(hand::anchor_region(a))] = true;
+    for (int r = 0; r < hand::kNumRegions; ++r)
+      if (touch[std::size_t(r)]) rep.contact_regions.push_back(r);
+    hand::Pose48 pose = x.head<48>();
+    rep.max_anatomy_excess_deg = impl_->anatomy->check(pose, 0.0).max_excess_deg;
+    std::vector<std::string> why;
+    if (rep.penetration_depth_mm > o.max_penetration_mm)
+      why.push_back("penetrates " + fmt("%.1f", rep.penetration_depth_mm) + " mm (limit " +
+                    fmt("%.1f", o.max_penetration_mm) + ")");
+    const bool thumb_touch = touch[0] || touch[1] || touch[2];
+    if (int(rep.contact_regions.size()) < o.min_contact_regions || !thumb_touch)
+      why.push_back(std::to_string(rep.contact_regions.size()) + " regions in contact" +
+                    (thumb_touch ? "" : ", thumb not") + " (need " + std::to_string(o.min_contact_regions) +
+                    " with the thumb)");
+    if (rep.max_anatomy_excess_deg > o.max_anatomy_excess_deg)
+      why.push_back("joint limits exceeded by " + fmt("%.1f", rep.max_anatomy_excess_deg) + " deg");
+    rep.success = why.empty();
+    for (std::size_t i = 0; i < why.size(); ++i) rep.failure += (i ? "; " : "") + why[i];
+    rep.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+
+    SynthesisResult res;
+    Interaction& in = res.interaction;
+    char seed_hex[17];
+    std::snprintf(seed_hex, sizeof seed_hex, "%016llx", static_cast<unsigned long long>(o.seed));
+    in.id = object_.id + "/synth/" + intent_name(intent) + "/" + seed_hex + "/" + std::to_string(k);
+    in.category = object_.category;
+    in.object_id = object_.id;
+    in.intent = intent;
+    in.hand.side = model.side;
+    in.hand.pose = pose;
+    for (int i = 0; i < std::min(10, S); ++i) in.hand.shape[i] = x[48 + i];
+    in.hand.tsl = x.tail<3>();
+    in.provenance.kind = ProvenanceKind::Synthesised;
+    in.provenance.settings = {
+        {"generator", "oakink.synthesis/1"},
+        {"seed", o.seed},
+        {"index", k},
+        {"num_grasps", o.num_grasps},
+        {"primary_part", targets.primary_part},
+        {"approach", {d.x(), d.y(), d.z()}},
+        {"iterations", o.iterations},
+        {"sdf_pitch_m", o.sdf_pitch_m},
+        {"weights",
+         {{"contact", o.contact_weight},
+          {"palm_contact", o.palm_contact_weight},
+          {"penetration", o.penetration_weight},
+          {"anatomy", o.anatomy_weight},
+          {"pose_prior", o.pose_prior_weight},
+          {"shape", o.shape_weight}}}};
+    res.report = std::move(rep);
+    results.push_back(std::move(res));
+  }
+  return results;
+}
+
+}  // namespace oakink::ink

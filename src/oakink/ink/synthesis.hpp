@@ -1,0 +1,112 @@
+#pragma once
+// Intent-oriented grasp synthesis (issue 5): source grasps from the Oak affordances.
+//
+// Given an object (mesh with phrase-labelled parts), an intent and a seed, K grasps from K
+// different approach directions:
+//   1. target parts per hand region from the Oak rules (oak::intents_of): use acts on the
+//      part the intent needs (a mug's handle, a knife's handle; a trigger sprayer's index
+//      finger on the trigger, the rest on the held part); hold / lift-up on the held part;
+//      hand-out on a part that leaves the functional one free; receive on the free part;
+//   2. initial hand: palm normal along the approach direction, the hand's thumb axis along
+//      the part's principal axis (fingers wrap around it), fingers slightly flexed, backed
+//      off along the approach until every hand vertex is outside the object;
+//   3. Levenberg-Marquardt over pose (48), shape (10, weakly) and translation (3) of
+//      E = w_c sum |anchor - closest point of its target part|^2      (contact, ICP targets)
+//        + w_p sum_{v: d(v) < 0} d(v)^2                                (penetration, SDF grid)
+//        + w_a sum hinge(angle - limit)^2                              (anatomy limits)
+//        + w_r |finger pose - initial flexed pose|^2 + w_s |beta|^2    (regularisers)
+//      with the hand layer's analytic Jacobians.
+// Each result is an Interaction (provenance synthesised, settings with seed and weights) and
+// a report (energies before / after, iterations, time, penetration, contact, success).
+// Failures (an optimisation that ends penetrating or out of contact) are reported, not hidden.
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+#include "oakink/geom/sdf.hpp"
+#include "oakink/hand/layer.hpp"
+#include "oakink/ink/interaction.hpp"
+#include "oakink/oak/object.hpp"
+
+namespace oakink::ink {
+
+struct SynthesisOptions {
+  int num_grasps = 4;       // K approach directions
+  std::uint64_t seed = 0;   // approach jitter; same seed -> same grasps
+  int iterations = 80;      // Levenberg-Marquardt iterations per grasp (upper bound)
+  double sdf_pitch_m = 0.002;     // object SDF grid pitch
+  double contact_weight = 1.0;    // per anchor residual (m)
+  double palm_contact_weight = 0.6;  // palm anchors (regions 15, 16) relative to contact_weight
+  double penetration_weight = 4.0;   // per penetrating hand vertex (m)
+  double anatomy_weight = 0.3;       // per hinge residual (rad)
+  double pose_prior_weight = 0.004;  // finger axis-angle values towards the initial flex (rad)
+  double shape_weight = 0.01;        // betas towards 0
+  double max_tilt_deg = 20;          // random tilt of the approach off the part's normal plane
+  // Success criteria.
+  double max_penetration_mm = 3;     // deepest hand vertex inside the object
+  double contact_distance_mm = 5;    // an anchor this close to the surface is in contact
+  int min_contact_regions = 4;       // regions in contact (at least one of them the thumb)
+  double max_anatomy_excess_deg = 5;
+};
+
+// Energy terms (the weighted squared residual sums of the header comment).
+struct SynthesisEnergy {
+  double contact = 0, penetration = 0, anatomy = 0, regulariser = 0;
+  double total() const { return contact + penetration + anatomy + regulariser; }
+};
+
+struct SynthesisReport {
+  int index = 0;                        // grasp index 0..K-1
+  Eigen::Vector3d approach = Eigen::Vector3d::Zero();  // unit, from hand towards the object
+  int iterations = 0;                   // LM iterations run
+  SynthesisEnergy before, after;
+  double time_ms = 0;                   // this grasp, initialisation included
+  double penetration_depth_mm = 0;      // deepest hand vertex inside (SDF grid), >= 0
+  double mean_target_distance_mm = 0;   // anchors to their target parts, mean
+  std::vector<int> contact_regions;     // regions with an anchor within contact_distance_mm of the surface
+  double max_anatomy_excess_deg = 0;
+  bool success = false;
+  std::string failure;                  // why not, one sentence; empty on success
+};
+
+struct SynthesisResult {
+  Interaction interaction;
+  SynthesisReport report;
+};
+
+// Which object part each hand region (0..16) targets for an intent, from the Oak rules.
+// Throws InvalidInputError when the object lacks the part the intent needs (or has no parts).
+struct GraspTargets {
+  std::string primary_part;               // the part the intent acts on
+  std::array<int, 17> region_part{};      // object part index per hand region
+};
+GraspTargets grasp_targets(const oak::Object& object, Intent intent);
+
+// Holds the object's SDF grid and per-part closest-point structures; reusable for any intent.
+class GraspSynthesizer {
+ public:
+  // \pre object mesh non-empty, closed; layer a right or left hand with 32 anchors and
+  // >= 10 shape components. Throws InvalidInputError otherwise.
+  GraspSynthesizer(const hand::HandLayer& layer, const oak::Object& object, const SynthesisOptions& options = {});
+  ~GraspSynthesizer();
+  GraspSynthesizer(const GraspSynthesizer&) = delete;
+  GraspSynthesizer& operator=(const GraspSynthesizer&) = delete;
+
+  // K grasps for `intent` (options.num_grasps, seeded by options.seed).
+  std::vector<SynthesisResult> synthesise(Intent intent) const;
+  // Same, from a parsed intent name; throws InvalidInputError for an unknown one.
+  std::vector<SynthesisResult> synthesise(const std::string& intent) const;
+
+  const geom::SdfGrid& sdf() const;
+  const SynthesisOptions& options() const { return options_; }
+
+ private:
+  struct Impl;
+  const hand::HandLayer& layer_;
+  const oak::Object& object_;
+  SynthesisOptions options_;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace oakink::ink

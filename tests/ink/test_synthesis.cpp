@@ -1,0 +1,168 @@
+// Intent-oriented grasp synthesis on procedural library objects (a can, a mug).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "oakink/core/errors.hpp"
+#include "oakink/hand/anatomy.hpp"
+#include "oakink/hand/open_hand.hpp"
+#include "oakink/hand/regions.hpp"
+#include "oakink/ink/posed_hand.hpp"
+#include "oakink/ink/synthesis.hpp"
+#include "oakink/oak/library.hpp"
+
+using namespace oakink;
+using namespace oakink::ink;
+
+namespace {
+
+const hand::HandLayer& right_layer() {
+  static const hand::HandLayer layer(hand::open_hand(hand::Side::Right));
+  return layer;
+}
+
+const oak::Object& can() {
+  static const oak::Object o = [] {
+    oak::GenerateOptions g;
+    g.target_vertices = 1500;
+    return oak::generate_object("can", 7, g);
+  }();
+  return o;
+}
+
+SynthesisOptions fast_options(std::uint64_t seed, int k) {
+  SynthesisOptions o;
+  o.seed = seed;
+  o.num_grasps = k;
+  o.sdf_pitch_m = 0.003;
+  o.iterations = 40;
+  return o;
+}
+
+}  // namespace
+
+TEST(SynthesisTargets, UseOfATriggerPutsTheIndexFingerOnTheTrigger) {
+  const oak::Object sprayer = oak::generate_object("trigger sprayer", 3, {.id = "", .target_vertices = 1500});
+  const GraspTargets t = grasp_targets(sprayer, Intent::Use);
+  EXPECT_EQ(t.primary_part, "trigger");
+  const int trigger = oak::find_part(sprayer, "trigger");
+  for (int r = 0; r < hand::kNumRegions; ++r) {
+    const bool index = r >= 3 && r <= 5;
+    EXPECT_EQ(t.region_part[std::size_t(r)] == trigger, index) << hand::region_name(r);
+  }
+  // Hold grasps the whole hand on one part, not the trigger.
+  const GraspTargets h = grasp_targets(sprayer, Intent::Hold);
+  for (int p : h.region_part) EXPECT_NE(p, trigger);
+}
+
+TEST(SynthesisTargets, MugUseTargetsTheHandle) {
+  const oak::Object mug = oak::generate_object("mug", 1, {.id = "", .target_vertices = 1500});
+  const GraspTargets t = grasp_targets(mug, Intent::Use);
+  EXPECT_EQ(t.primary_part, "handle");
+  for (int p : t.region_part) EXPECT_EQ(p, oak::find_part(mug, "handle"));
+}
+
+TEST(SynthesisTargets, BadInputGivesClearErrors) {
+  EXPECT_THROW(parse_intent("juggle"), InvalidInputError);
+  oak::Object noparts = can();
+  noparts.parts.clear();
+  try {
+    grasp_targets(noparts, Intent::Hold);
+    FAIL() << "expected an error";
+  } catch (const InvalidInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("no parts"), std::string::npos) << e.what();
+  }
+  // Every part "no function": nothing to use.
+  oak::Object inert = can();
+  for (auto& p : inert.parts) p.phrases = {"no function"};
+  try {
+    grasp_targets(inert, Intent::Use);
+    FAIL() << "expected an error";
+  } catch (const InvalidInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("does not support intent 'use'"), std::string::npos) << e.what();
+  }
+  const GraspSynthesizer synth(right_layer(), can(), fast_options(1, 1));
+  EXPECT_THROW(synth.synthesise("juggle"), InvalidInputError);
+  oak::Object empty = can();
+  empty.mesh = geom::Mesh{};
+  EXPECT_THROW(GraspSynthesizer(right_layer(), empty), InvalidInputError);
+}
+
+TEST(Synthesis, CanHoldGraspsTouchWithoutPenetrating) {
+  const oak::Object& obj = can();
+  const GraspSynthesizer synth(right_layer(), obj, fast_options(11, 3));
+  const auto results = synth.synthesise(Intent::Hold);
+  ASSERT_EQ(results.size(), 3u);
+  const hand::Anatomy anatomy(right_layer().model());
+  const geom::SignedDistance exact(obj.mesh);
+  int successes = 0;
+  for (const auto& r : results) {
+    const auto& rep = r.report;
+    SCOPED_TRACE(r.interaction.id + ": " + rep.failure);
+    EXPECT_EQ(r.interaction.provenance.kind, ProvenanceKind::Synthesised);
+    EXPECT_EQ(r.interaction.provenance.settings.at("seed").get<std::uint64_t>(), 11u);
+    EXPECT_EQ(r.interaction.intent, Intent::Hold);
+    EXPECT_NO_THROW(validate(r.interaction));
+    EXPECT_LT(rep.after.total(), rep.before.total());
+    // Independent check with the exact signed distance (not the grid the optimiser used).
+    const hand::HandOutput out = pose_hand(right_layer(), r.interaction.hand);
+    const Eigen::VectorXd d = exact(geom::MatX3d(out.verts));
+    EXPECT_GT(d.minCoeff(), -0.004) << "penetration (m)";
+    const hand::RowMatXd anchors = hand::anchor_positions(right_layer().model(), out.verts);
+    const Eigen::VectorXd da = exact(geom::MatX3d(anchors)).cwiseAbs();
+    int palm_side_close = 0;  // anchors (all on the palmar side) within 5 mm of the surface
+    for (int a = 0; a < hand::kNumAnchors; ++a) palm_side_close += da[a] < 0.005;
+    EXPECT_GE(palm_side_close, 8);
+    // Both palm regions and the thumb touch.
+    EXPECT_LT(std::min({da[5], da[12], da[18], da[25]}), 0.005) << "palm distal";
+    EXPECT_LT(std::min({da[0], da[1], da[2], da[3], da[4]}), 0.006) << "thumb";
+    EXPECT_LT(anatomy.check(r.interaction.hand.pose, 0.0).max_excess_deg, 5.0);
+    EXPECT_GT(rep.iterations, 0);
+    EXPECT_GT(rep.time_ms, 0);
+    successes += rep.success;
+  }
+  EXPECT_GE(successes, 2);
+}
+
+TEST(Synthesis, DeterministicForASeedAndDistinctApproaches) {
+  SynthesisOptions o = fast_options(5, 3);
+  o.iterations = 10;
+  const GraspSynthesizer synth(right_layer(), can(), o);
+  const auto a = synth.synthesise(Intent::LiftUp);
+  const auto b = synth.synthesise(Intent::LiftUp);
+  ASSERT_EQ(a.size(), 3u);
+  for (std::size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i].interaction, b[i].interaction);
+  // Distinct: approach directions at least 60 degrees apart, wrists at least 3 cm apart.
+  for (std::size_t i = 0; i < a.size(); ++i)
+    for (std::size_t j = i + 1; j < a.size(); ++j) {
+      EXPECT_LT(a[i].report.approach.dot(a[j].report.approach), std::cos(60 * std::numbers::pi / 180));
+      const auto hi = pose_hand(right_layer(), a[i].interaction.hand);
+      const auto hj = pose_hand(right_layer(), a[j].interaction.hand);
+      EXPECT_GT((hi.joints.row(0) - hj.joints.row(0)).norm(), 0.03);
+    }
+  // Another seed gives other grasps.
+  SynthesisOptions o2 = o;
+  o2.seed = 6;
+  const auto c = GraspSynthesizer(right_layer(), can(), o2).synthesise(Intent::LiftUp);
+  EXPECT_NE(c[0].interaction.hand, a[0].interaction.hand);
+}
+
+TEST(Synthesis, FailuresAreReportedWithTheReason) {
+  // No optimisation: the initial hand stands off the can with open fingers, out of contact.
+  SynthesisOptions o = fast_options(3, 2);
+  o.iterations = 0;
+  const auto results = GraspSynthesizer(right_layer(), can(), o).synthesise(Intent::Hold);
+  ASSERT_EQ(results.size(), 2u);
+  for (const auto& r : results) {
+    EXPECT_EQ(r.report.iterations, 0);
+    EXPECT_DOUBLE_EQ(r.report.after.total(), r.report.before.total());
+    EXPECT_LT(r.report.penetration_depth_mm, 0.5);  // started outside
+    EXPECT_FALSE(r.report.success);
+    EXPECT_NE(r.report.failure.find("regions in contact"), std::string::npos) << r.report.failure;
+  }
+  // The same grasps optimised succeed, so the failure above is the missing optimisation.
+  o.iterations = 40;
+  const auto fixed = GraspSynthesizer(right_layer(), can(), o).synthesise(Intent::Hold);
+  for (const auto& r : fixed) EXPECT_TRUE(r.report.success) << r.report.failure;
+}
