@@ -346,19 +346,19 @@ TEST(Store, MigratesOlderSchemasAndRollsBackAFailedMigration) {
   const std::string db = dir + "/oakink.sqlite";
   repo::Repository::open(dir, repo::OpenMode::Create).add_object(box_object("b0"));
   ASSERT_EQ(repo::schema_migrations().size(), std::size_t(repo::latest_schema_version()));
-  // A next version (as the Ink tables will come): a table referencing objects(id).
+  // A next version: a table referencing objects(id).
   std::vector<repo::Migration> next = repo::schema_migrations();
   const int v = int(next.size()) + 1;
-  next.push_back({v, "test: interactions", R"SQL(
-CREATE TABLE interactions (
+  next.push_back({v, "test: notes", R"SQL(
+CREATE TABLE test_notes (
   id        TEXT PRIMARY KEY,
   object_id TEXT NOT NULL REFERENCES objects (id),
   intent    TEXT NOT NULL
 );
-INSERT INTO interactions (id, object_id, intent) SELECT 'g-' || id, id, 'use' FROM objects;
+INSERT INTO test_notes (id, object_id, intent) SELECT 'g-' || id, id, 'use' FROM objects;
 )SQL"});
   std::vector<repo::Migration> broken = next;
-  broken.back().sql = "CREATE TABLE interactions (id TEXT PRIMARY KEY); INSERT INTO no_such_table VALUES (1);";
+  broken.back().sql = "CREATE TABLE test_notes (id TEXT PRIMARY KEY); INSERT INTO no_such_table VALUES (1);";
   const auto before = snapshot(dir);
   // Read-only never migrates.
   EXPECT_EQ(repo::Repository::open(dir, repo::OpenMode::ReadOnly, next).schema_version(), v - 1);
@@ -368,7 +368,7 @@ INSERT INTO interactions (id, object_id, intent) SELECT 'g-' || id, id, 'use' FR
     repo::Repository::open(dir, repo::OpenMode::ReadWrite, broken);
     ADD_FAILURE() << "the broken migration was accepted";
   } catch (const oakink::IOError& e) {
-    EXPECT_NE(std::string(e.what()).find("migration " + std::to_string(v) + " (test: interactions)"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("migration " + std::to_string(v) + " (test: notes)"), std::string::npos) << e.what();
   }
   EXPECT_EQ(repo_testing::differences(before, snapshot(dir)), "");
   // Lists that skip or reorder versions are refused before anything is opened.
@@ -388,8 +388,8 @@ INSERT INTO interactions (id, object_id, intent) SELECT 'g-' || id, id, 'use' FR
   EXPECT_EQ(repo_testing::differences(migrated, snapshot(dir)), "");
   // (Read-only SQL connections leave -wal/-shm files behind, so these checks come last.)
   EXPECT_EQ(std::stoi(sql_text(db, "PRAGMA user_version")), v);
-  EXPECT_EQ(sql_text(db, "SELECT object_id FROM interactions WHERE id = 'g-b0'"), "b0");
-  EXPECT_EQ(sql_text(db, "SELECT count(*) FROM interactions"), "1");
+  EXPECT_EQ(sql_text(db, "SELECT object_id FROM test_notes WHERE id = 'g-b0'"), "b0");
+  EXPECT_EQ(sql_text(db, "SELECT count(*) FROM test_notes"), "1");
   EXPECT_NE(sql_text(db, "SELECT value FROM repository_info WHERE key = 'migration.1'"), "");
-  EXPECT_EQ(sql_text(db, "SELECT value FROM repository_info WHERE key = 'migration." + std::to_string(v) + "'").rfind("test: interactions", 0), 0u);
+  EXPECT_EQ(sql_text(db, "SELECT value FROM repository_info WHERE key = 'migration." + std::to_string(v) + "'").rfind("test: notes", 0), 0u);
 }

@@ -1,2 +1,4 @@
 find_package(SQLite3 REQUIRED)
-oakink_add_module(repo SOURCES store.cpp importers.cpp DEPS oakink::oak PRIVATE_DEPS SQLite::SQLite3)
+# The store holds Oak objects and (schema migration 2) Ink interactions, so repo depends on
+# oak and ink; neither of them depends on repo.
+oakink_add_module(repo SOURCES store.cpp importers.cpp DEPS oakink::oak oakink::ink PRIVATE_DEPS SQLite::SQLite3)

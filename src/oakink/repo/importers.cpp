@@ -15,6 +15,7 @@
 #include "oakink/core/errors.hpp"
 #include "oakink/core/progress.hpp"
 #include "oakink/geom/io.hpp"
+#include "oakink/ink/oakink_shape.hpp"
 #include "oakink/oak/library.hpp"
 
 namespace fs = std::filesystem;
@@ -707,6 +708,55 @@ ImportReport import_oakbase(Repository& repo, const std::string& oakbase_dir, co
   progress.finish();
   report.added = report.ids.size();
   report.seconds = elapsed(t0);
+  return report;
+}
+
+// ---------------------------------------------------------------- OakInk-Shape interactions
+
+std::string InkImportReport::summary() const {
+  std::string s = "read " + std::to_string(read) + " grasps, added " + std::to_string(added) + " interactions and " +
+                  std::to_string(handover_pairs) + " handover pairs";
+  if (already_stored) s += "; " + std::to_string(already_stored) + " already stored";
+  if (!skipped_objects.empty()) {
+    std::size_t n = 0;
+    std::string ids_text;
+    for (const auto& [id, k] : skipped_objects) {
+      n += k;
+      ids_text += (ids_text.empty() ? "" : ", ") + id + " (" + std::to_string(k) + ")";
+    }
+    s += "; skipped " + std::to_string(n) + " grasps on objects not in the repository: " + ids_text;
+  }
+  if (!skipped_folders.empty()) s += "; " + std::to_string(skipped_folders.size()) + " folders without hand_param.pkl";
+  return s;
+}
+
+InkImportReport import_oakink_shape(Repository& repo, const std::string& path, const InkShapeImport& options) {
+  ink::ImportReport read_report;
+  std::vector<ink::Interaction> all = ink::import_oakink_shape(path, &read_report);
+  InkImportReport report;
+  report.read = all.size();
+  report.skipped_folders = read_report.skipped;
+  Transaction t(repo, options.user);
+  std::vector<ink::Interaction> added;
+  for (const ink::Interaction& x : all) {
+    if (!repo.contains(x.object_id)) {
+      ++report.skipped_objects[x.object_id];
+      continue;
+    }
+    if (repo.contains_interaction(x.id)) {
+      ++report.already_stored;
+      continue;
+    }
+    t.add_interaction(x);
+    report.ids.push_back(x.id);
+    added.push_back(x);
+  }
+  for (const ink::HandoverPair& p : ink::find_handover_pairs(added)) {
+    t.add_handover_pair(p);
+    ++report.handover_pairs;
+  }
+  t.commit();
+  report.added = report.ids.size();
   return report;
 }
 

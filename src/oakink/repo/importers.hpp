@@ -70,6 +70,27 @@ struct OakBaseImport : ImportOptions {
 };
 ImportReport import_oakbase(Repository& repo, const std::string& oakbase_dir, const OakBaseImport& options);
 
+// (4) Interactions in the released OakInk-Shape layout (ink::import_oakink_shape), onto
+// objects already in the store (matched by object id). Grasps on objects the store lacks are
+// skipped and reported per object id; grasps whose id is already stored are left alone (so a
+// second import adds nothing). Handover pairs among the added grasps are stored too. All in
+// one transaction: a refused grasp (category differs from the stored object's, invalid
+// parameters) rolls everything back.
+struct InkShapeImport {
+  std::string user;  // provenance; default default_user()
+};
+struct InkImportReport {
+  std::size_t read = 0;            // grasps found in the folder
+  std::size_t added = 0;
+  std::size_t already_stored = 0;
+  std::size_t handover_pairs = 0;  // pairs added
+  std::map<std::string, std::size_t> skipped_objects;  // object id not in the store -> grasps skipped
+  std::vector<std::string> skipped_folders;            // folders without hand_param.pkl
+  std::vector<std::string> ids;                        // added, in id order
+  std::string summary() const;  // one paragraph naming the skipped objects
+};
+InkImportReport import_oakink_shape(Repository& repo, const std::string& path, const InkShapeImport& options = {});
+
 // Reads one user mesh and its sidecar into an object (what import_meshes adds per file).
 oak::Object read_user_object(const std::string& mesh_path, const std::string& sidecar_path, const oak::Vocabulary& vocabulary);
 

@@ -4,10 +4,12 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <bit>
 #include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <map>
@@ -16,6 +18,7 @@
 
 #include "oakink/core/errors.hpp"
 #include "oakink/geom/io.hpp"
+#include "oakink/hand/regions.hpp"
 
 namespace fs = std::filesystem;
 
@@ -25,8 +28,8 @@ namespace {
 
 // ---------------------------------------------------------------- schema
 
-// Append-only: a released migration never changes. The Ink tables (interactions, contacts,
-// handover pairs) come as migration 2, referencing objects(id).
+// Append-only: a released migration never changes. Migration 2 holds the Ink tables
+// (interactions, contacts, handover pairs), referencing objects(id).
 const std::vector<Migration>& builtin_migrations() {
   static const std::vector<Migration> m = {
       {1, "oak: objects, parts, phrases, user extensions of the taxonomy and vocabulary", R"SQL(
@@ -90,6 +93,53 @@ CREATE TABLE part_phrases (
 );
 CREATE INDEX part_phrases_by_phrase ON part_phrases (phrase, object_id);
 )SQL"},
+      {2, "ink: interactions, contacts, handover pairs", R"SQL(
+-- One hand on one object (ink::Interaction). hand_params: 61 little-endian float64
+-- (pose 48 axis-angle rad, shape 10, tsl 3 m) in the object's canonical frame;
+-- object_pose: 16 little-endian float64, row-major 4 x 4 (canonical -> world).
+CREATE TABLE interactions (
+  id                 TEXT PRIMARY KEY,
+  object_id          TEXT NOT NULL REFERENCES objects (id),
+  hand_side          TEXT NOT NULL CHECK (hand_side IN ('right', 'left')),
+  hand_params        BLOB NOT NULL CHECK (length(hand_params) = 488),
+  object_pose        BLOB NOT NULL CHECK (length(object_pose) = 128),
+  intent             TEXT NOT NULL CHECK (intent IN ('use', 'hold', 'lift-up', 'hand-out', 'receive')),
+  subject_id         TEXT NOT NULL DEFAULT '',
+  grasp_id           TEXT NOT NULL DEFAULT '',
+  provenance         TEXT NOT NULL CHECK (provenance IN ('recorded', 'synthesised', 'transferred', 'imported')),
+  source_interaction TEXT NOT NULL DEFAULT '',
+  provenance_path    TEXT NOT NULL DEFAULT '',
+  source_sequence    TEXT NOT NULL DEFAULT '',
+  settings           TEXT NOT NULL DEFAULT '{}',
+  metrics            TEXT,
+  review_status      TEXT NOT NULL DEFAULT 'pending' CHECK (review_status IN ('pending', 'accepted', 'rejected')),
+  reviewer           TEXT NOT NULL DEFAULT '',
+  reviewed_at        TEXT NOT NULL DEFAULT '',
+  review_comment     TEXT NOT NULL DEFAULT '',
+  user               TEXT NOT NULL DEFAULT '',
+  created_at         TEXT NOT NULL
+);
+CREATE INDEX interactions_by_object ON interactions (object_id);
+CREATE INDEX interactions_by_intent ON interactions (intent);
+CREATE INDEX interactions_by_provenance ON interactions (provenance);
+-- Contact on the object's vertices: region int8 (-1 none, 0..16) and contactness
+-- little-endian float64 per vertex.
+CREATE TABLE contacts (
+  interaction_id TEXT PRIMARY KEY REFERENCES interactions (id) ON DELETE CASCADE,
+  method         TEXT NOT NULL CHECK (method IN ('paper', 'tink')),
+  num_points     INTEGER NOT NULL,
+  region         BLOB NOT NULL CHECK (length(region) = num_points),
+  contactness    BLOB NOT NULL CHECK (length(contactness) = 8 * num_points),
+  computed_at    TEXT NOT NULL
+);
+CREATE TABLE handover_pairs (
+  give_id    TEXT PRIMARY KEY REFERENCES interactions (id) ON DELETE CASCADE,
+  receive_id TEXT NOT NULL UNIQUE REFERENCES interactions (id) ON DELETE CASCADE,
+  object_id  TEXT NOT NULL REFERENCES objects (id),
+  created_at TEXT NOT NULL
+);
+CREATE INDEX handover_pairs_by_object ON handover_pairs (object_id);
+)SQL"},
   };
   return m;
 }
@@ -116,6 +166,10 @@ class Stmt {
   Stmt& bind(int i, int v) { return bind(i, std::int64_t(v)); }
   Stmt& bind(int i, double v) {
     check(sqlite3_bind_double(s_, i, v));
+    return *this;
+  }
+  Stmt& bind_blob(int i, const void* data, std::size_t bytes) {
+    check(sqlite3_bind_blob(s_, i, data, int(bytes), SQLITE_TRANSIENT));
     return *this;
   }
   Stmt& bind_null(int i) {
@@ -148,6 +202,10 @@ class Stmt {
   std::int64_t int64(int c) const { return sqlite3_column_int64(s_, c); }
   double real(int c) const { return sqlite3_column_double(s_, c); }
   bool is_null(int c) const { return sqlite3_column_type(s_, c) == SQLITE_NULL; }
+  std::string blob(int c) const {
+    const void* b = sqlite3_column_blob(s_, c);
+    return b ? std::string(static_cast<const char*>(b), std::size_t(sqlite3_column_bytes(s_, c))) : std::string();
+  }
 
  private:
   void check(int rc) {
@@ -763,6 +821,311 @@ void Transaction::commit() {
   fs::remove_all(in, ec);
   impl.taxonomy = kb_->taxonomy();
   impl.vocabulary = kb_->vocabulary();
+}
+
+// ---------------------------------------------------------------- interactions
+
+namespace {
+
+static_assert(std::endian::native == std::endian::little, "the stored blobs are little-endian");
+
+constexpr std::size_t kHandParamCount = 48 + 10 + 3;
+
+std::string doubles_blob(const double* v, std::size_t n) {
+  std::string b(n * sizeof(double), '\0');
+  std::memcpy(b.data(), v, b.size());
+  return b;
+}
+
+std::string hand_blob(const ink::HandParams& h) {
+  double v[kHandParamCount];
+  for (int i = 0; i < 48; ++i) v[i] = h.pose[i];
+  for (int i = 0; i < 10; ++i) v[48 + i] = h.shape[i];
+  for (int i = 0; i < 3; ++i) v[58 + i] = h.tsl[i];
+  return doubles_blob(v, kHandParamCount);
+}
+
+std::string pose_blob(const Eigen::Matrix4d& m) {
+  double v[16];
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) v[4 * r + c] = m(r, c);
+  return doubles_blob(v, 16);
+}
+
+std::vector<double> blob_doubles(const std::string& b, std::size_t expected, const std::string& what) {
+  if (b.size() != expected * sizeof(double))
+    throw ConsistencyError(what + " holds " + std::to_string(b.size()) + " bytes, expected " +
+                           std::to_string(expected * sizeof(double)));
+  std::vector<double> v(expected);
+  std::memcpy(v.data(), b.data(), b.size());
+  return v;
+}
+
+constexpr const char* kInteractionColumns =
+    "i.id, i.object_id, o.category, i.hand_side, i.hand_params, i.object_pose, i.intent, i.subject_id, i.grasp_id, "
+    "i.provenance, i.source_interaction, i.provenance_path, i.source_sequence, i.settings, i.metrics, "
+    "i.review_status, i.reviewer, i.reviewed_at, i.review_comment";
+
+ink::Interaction read_interaction(const Stmt& s) {
+  ink::Interaction x;
+  x.id = s.text(0);
+  x.object_id = s.text(1);
+  x.category = s.text(2);
+  const std::string where = "interaction '" + x.id + "'";
+  x.hand.side = s.text(3) == "left" ? ink::Side::Left : ink::Side::Right;
+  const auto h = blob_doubles(s.blob(4), kHandParamCount, where + " hand_params");
+  for (int i = 0; i < 48; ++i) x.hand.pose[i] = h[std::size_t(i)];
+  for (int i = 0; i < 10; ++i) x.hand.shape[i] = h[std::size_t(48 + i)];
+  for (int i = 0; i < 3; ++i) x.hand.tsl[i] = h[std::size_t(58 + i)];
+  const auto p = blob_doubles(s.blob(5), 16, where + " object_pose");
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) x.object_pose(r, c) = p[std::size_t(4 * r + c)];
+  x.intent = ink::parse_intent(s.text(6));
+  x.subject_id = s.text(7);
+  x.grasp_id = s.text(8);
+  x.provenance.kind = ink::parse_provenance(s.text(9));
+  x.provenance.source_interaction = s.text(10);
+  x.provenance.path = s.text(11);
+  x.provenance.source_sequence = s.text(12);
+  x.provenance.settings = nlohmann::json::parse(s.text(13));
+  if (!s.is_null(14)) x.quality = nlohmann::json::parse(s.text(14)).get<ink::QualityMetrics>();
+  x.review.status = ink::parse_review_status(s.text(15));
+  x.review.reviewer = s.text(16);
+  x.review.time = s.text(17);
+  x.review.comment = s.text(18);
+  return x;
+}
+
+std::string side_name(ink::Side side) { return side == ink::Side::Left ? "left" : "right"; }
+
+}  // namespace
+
+std::size_t Repository::count_interactions() const {
+  Stmt s(impl_->db, "SELECT COUNT(*) FROM interactions", impl_->where);
+  return s.step() ? std::size_t(s.int64(0)) : 0;
+}
+
+bool Repository::contains_interaction(const std::string& id) const {
+  Stmt s(impl_->db, "SELECT 1 FROM interactions WHERE id = ?", impl_->where);
+  s.bind(1, id);
+  return s.step();
+}
+
+std::vector<ink::Interaction> Repository::find_interactions(const InteractionQuery& q) const {
+  std::string sql = std::string("SELECT ") + kInteractionColumns + " FROM interactions i JOIN objects o ON o.id = i.object_id WHERE 1";
+  std::vector<std::string> args;
+  if (!q.object_id.empty()) {
+    sql += " AND i.object_id = ?";
+    args.push_back(q.object_id);
+  }
+  if (!q.category.empty()) {
+    sql += " AND o.category = ?";
+    args.push_back(impl_->taxonomy.at(q.category).name);
+  }
+  if (!q.intent.empty()) {
+    sql += " AND i.intent = ?";
+    args.push_back(ink::intent_name(ink::parse_intent(q.intent)));
+  }
+  if (!q.provenance.empty()) {
+    sql += " AND i.provenance = ?";
+    args.push_back(ink::provenance_name(ink::parse_provenance(q.provenance)));
+  }
+  sql += " ORDER BY i.rowid";
+  if (q.limit > 0) sql += " LIMIT " + std::to_string(q.limit);
+  Stmt s(impl_->db, sql, impl_->where);
+  for (std::size_t i = 0; i < args.size(); ++i) s.bind(int(i + 1), args[i]);
+  std::vector<ink::Interaction> out;
+  while (s.step()) out.push_back(read_interaction(s));
+  return out;
+}
+
+std::optional<ink::Interaction> Repository::find_interaction(const std::string& id) const {
+  Stmt s(impl_->db,
+         std::string("SELECT ") + kInteractionColumns + " FROM interactions i JOIN objects o ON o.id = i.object_id WHERE i.id = ?",
+         impl_->where);
+  s.bind(1, id);
+  if (!s.step()) return std::nullopt;
+  return read_interaction(s);
+}
+
+ink::Interaction Repository::load_interaction(const std::string& id) const {
+  auto x = find_interaction(id);
+  if (!x) throw ConsistencyError("unknown interaction id '" + id + "' in " + impl_->where);
+  return std::move(*x);
+}
+
+std::optional<StoredContact> Repository::find_contact(const std::string& interaction_id) const {
+  Stmt s(impl_->db, "SELECT method, num_points, region, contactness, computed_at FROM contacts WHERE interaction_id = ?",
+         impl_->where);
+  s.bind(1, interaction_id);
+  if (!s.step()) return std::nullopt;
+  StoredContact c;
+  c.interaction_id = interaction_id;
+  c.method = s.text(0);
+  c.computed_at = s.text(4);
+  const std::size_t n = std::size_t(s.int64(1));
+  const std::string region = s.blob(2);
+  if (region.size() != n)
+    throw ConsistencyError("contact of '" + interaction_id + "' has " + std::to_string(region.size()) + " regions for " +
+                           std::to_string(n) + " points");
+  c.map.region.resize(n);
+  for (std::size_t i = 0; i < n; ++i) c.map.region[i] = int(static_cast<signed char>(region[i]));
+  c.map.contactness = blob_doubles(s.blob(3), n, "contact of '" + interaction_id + "' contactness");
+  return c;
+}
+
+std::vector<ink::HandoverPair> Repository::handover_pairs(const std::string& object_id) const {
+  std::string sql = "SELECT give_id, receive_id FROM handover_pairs";
+  if (!object_id.empty()) sql += " WHERE object_id = ?";
+  sql += " ORDER BY rowid";
+  Stmt s(impl_->db, sql, impl_->where);
+  if (!object_id.empty()) s.bind(1, object_id);
+  std::vector<ink::HandoverPair> out;
+  while (s.step()) out.push_back({s.text(0), s.text(1)});
+  return out;
+}
+
+std::string Repository::add_interaction(const ink::Interaction& interaction) {
+  Transaction t(*this);
+  std::string id = t.add_interaction(interaction);
+  t.commit();
+  return id;
+}
+
+void Repository::store_contact(const std::string& interaction_id, const ink::ContactMap& map, const std::string& method) {
+  Transaction t(*this);
+  t.store_contact(interaction_id, map, method);
+  t.commit();
+}
+
+void Repository::add_handover_pair(const ink::HandoverPair& pair) {
+  Transaction t(*this);
+  t.add_handover_pair(pair);
+  t.commit();
+}
+
+std::string Transaction::add_interaction(const ink::Interaction& x) {
+  require(active_, "the transaction is no longer active");
+  auto& impl = *repo_.impl_;
+  ink::validate(x);
+  const std::string what = "interaction '" + x.id + "'";
+  {
+    const int k = int(x.intent);
+    if (k < int(ink::Intent::Use) || k > int(ink::Intent::Receive))
+      throw InvalidInputError(what + " has an invalid intent (" + std::to_string(k) + ")");
+  }
+  if (x.hand.side != ink::Side::Left && x.hand.side != ink::Side::Right)
+    throw InvalidInputError(what + " has an invalid hand side");
+  std::string category;
+  {
+    Stmt s(impl.db, "SELECT category FROM objects WHERE id = ?", impl.where);
+    s.bind(1, x.object_id);
+    if (!s.step())
+      throw ConsistencyError(what + " is on object '" + x.object_id + "', which is not in " + impl.where +
+                             "; add the object first");
+    category = s.text(0);
+  }
+  if (!x.category.empty()) {
+    const oak::Category* c = kb_->taxonomy().find(x.category);
+    if (!c || c->name != category)
+      throw ConsistencyError(what + " names category '" + x.category + "' but object '" + x.object_id + "' is a '" +
+                             category + "'");
+  }
+  {
+    Stmt s(impl.db, "SELECT 1 FROM interactions WHERE id = ?", impl.where);
+    s.bind(1, x.id);
+    if (s.step()) throw ConsistencyError(what + " already exists in " + impl.where);
+  }
+  if (x.provenance.kind == ink::ProvenanceKind::Transferred && x.provenance.source_interaction == x.id)
+    throw InvalidInputError(what + " names itself as its transfer source");
+  Stmt s(impl.db,
+         "INSERT INTO interactions (id, object_id, hand_side, hand_params, object_pose, intent, subject_id, grasp_id, "
+         "provenance, source_interaction, provenance_path, source_sequence, settings, metrics, review_status, reviewer, "
+         "reviewed_at, review_comment, user, created_at) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+         impl.where);
+  const std::string hb = hand_blob(x.hand), pb = pose_blob(x.object_pose);
+  s.bind(1, x.id).bind(2, x.object_id).bind(3, side_name(x.hand.side)).bind_blob(4, hb.data(), hb.size());
+  s.bind_blob(5, pb.data(), pb.size()).bind(6, ink::intent_name(x.intent)).bind(7, x.subject_id).bind(8, x.grasp_id);
+  s.bind(9, ink::provenance_name(x.provenance.kind)).bind(10, x.provenance.source_interaction).bind(11, x.provenance.path);
+  s.bind(12, x.provenance.source_sequence);
+  s.bind(13, (x.provenance.settings.is_null() ? nlohmann::json::object() : x.provenance.settings).dump());
+  if (x.quality)
+    s.bind(14, nlohmann::json(*x.quality).dump());
+  else
+    s.bind_null(14);
+  s.bind(15, ink::review_status_name(x.review.status)).bind(16, x.review.reviewer).bind(17, x.review.time);
+  s.bind(18, x.review.comment).bind(19, user_).bind(20, utc_now());
+  s.run();
+  ++interactions_added_;
+  return x.id;
+}
+
+void Transaction::store_contact(const std::string& interaction_id, const ink::ContactMap& map, const std::string& method) {
+  require(active_, "the transaction is no longer active");
+  auto& impl = *repo_.impl_;
+  const std::string what = "contact of interaction '" + interaction_id + "'";
+  if (method != "paper" && method != "tink")
+    throw InvalidInputError(what + ": unknown method '" + method + "' (paper or tink)");
+  std::int64_t num_vertices = 0;
+  {
+    Stmt s(impl.db, "SELECT o.num_vertices FROM interactions i JOIN objects o ON o.id = i.object_id WHERE i.id = ?", impl.where);
+    s.bind(1, interaction_id);
+    if (!s.step()) throw ConsistencyError(what + ": no such interaction in " + impl.where);
+    num_vertices = s.int64(0);
+  }
+  const std::size_t n = map.region.size();
+  if (map.contactness.size() != n)
+    throw InvalidInputError(what + ": " + std::to_string(n) + " regions but " + std::to_string(map.contactness.size()) +
+                            " contactness values");
+  if (std::int64_t(n) != num_vertices)
+    throw InvalidInputError(what + ": " + std::to_string(n) + " points, but the object has " + std::to_string(num_vertices) +
+                            " vertices");
+  std::string region(n, '\0');
+  for (std::size_t i = 0; i < n; ++i) {
+    const int r = map.region[i];
+    const double c = map.contactness[i];
+    if (r < -1 || r >= hand::kNumRegions)
+      throw InvalidInputError(what + ": point " + std::to_string(i) + " has region " + std::to_string(r) + " (valid: -1..16)");
+    if (!(c >= 0 && c <= 1) || (r == -1 && c != 0))
+      throw InvalidInputError(what + ": point " + std::to_string(i) + " has contactness " + std::to_string(c) +
+                              " (valid: [0, 1], 0 where no region)");
+    region[i] = char(static_cast<signed char>(r));
+  }
+  const std::string cb = doubles_blob(map.contactness.data(), n);
+  Stmt s(impl.db,
+         "INSERT OR REPLACE INTO contacts (interaction_id, method, num_points, region, contactness, computed_at) "
+         "VALUES (?, ?, ?, ?, ?, ?)",
+         impl.where);
+  s.bind(1, interaction_id).bind(2, method).bind(3, std::int64_t(n)).bind_blob(4, region.data(), region.size());
+  s.bind_blob(5, cb.data(), cb.size()).bind(6, utc_now()).run();
+}
+
+void Transaction::add_handover_pair(const ink::HandoverPair& pair) {
+  require(active_, "the transaction is no longer active");
+  auto& impl = *repo_.impl_;
+  const std::string what = "handover pair ('" + pair.giver + "', '" + pair.receiver + "')";
+  auto lookup = [&](const std::string& id, const char* role) {
+    Stmt s(impl.db, "SELECT intent, object_id FROM interactions WHERE id = ?", impl.where);
+    s.bind(1, id);
+    if (!s.step()) throw ConsistencyError(what + ": the " + role + " '" + id + "' is not in " + impl.where);
+    return std::pair<std::string, std::string>(s.text(0), s.text(1));
+  };
+  const auto [give_intent, give_object] = lookup(pair.giver, "giver");
+  const auto [recv_intent, recv_object] = lookup(pair.receiver, "receiver");
+  if (give_intent != ink::intent_name(ink::Intent::HandOut))
+    throw InvalidInputError(what + ": the giver's intent is '" + give_intent + "', not 'hand-out'");
+  if (recv_intent != ink::intent_name(ink::Intent::Receive))
+    throw InvalidInputError(what + ": the receiver's intent is '" + recv_intent + "', not 'receive'");
+  if (give_object != recv_object)
+    throw InvalidInputError(what + ": the giver is on object '" + give_object + "' but the receiver on '" + recv_object + "'");
+  {
+    Stmt s(impl.db, "SELECT give_id, receive_id FROM handover_pairs WHERE give_id IN (?, ?) OR receive_id IN (?, ?)", impl.where);
+    s.bind(1, pair.giver).bind(2, pair.receiver).bind(3, pair.giver).bind(4, pair.receiver);
+    if (s.step())
+      throw ConsistencyError(what + ": already paired (stored pair '" + s.text(0) + "' -> '" + s.text(1) + "')");
+  }
+  Stmt s(impl.db, "INSERT INTO handover_pairs (give_id, receive_id, object_id, created_at) VALUES (?, ?, ?, ?)", impl.where);
+  s.bind(1, pair.giver).bind(2, pair.receiver).bind(3, give_object).bind(4, utc_now()).run();
 }
 
 // ---------------------------------------------------------------- export

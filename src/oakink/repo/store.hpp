@@ -12,6 +12,8 @@
 #include <utility>
 #include <vector>
 
+#include "oakink/ink/contact.hpp"
+#include "oakink/ink/interaction.hpp"
 #include "oakink/oak/knowledge.hpp"
 
 namespace oakink::repo {
@@ -23,8 +25,8 @@ inline constexpr int kApplicationId = 0x4F414B4E;
 // One step of the schema. Migrations are append-only: version k+1 follows version k, and a
 // released migration never changes. Each runs in its own transaction together with the
 // PRAGMA user_version bump, so a failing migration leaves the store at the version before.
-// The Ink tables (interactions, contacts, handover pairs) arrive as the next entries of
-// schema_migrations(), referencing objects(id).
+// Version 2 adds the Ink tables (interactions, contacts, handover_pairs), referencing
+// objects(id); docs/ink.md describes them.
 struct Migration {
   int version = 0;
   std::string name;  // one line, recorded in repository_info as "migration.<version>"
@@ -48,6 +50,24 @@ struct ObjectQuery {
   std::string phrase;     // any accepted spelling: objects with a part carrying it
   std::string source;     // "procedural", "user", ...
   std::size_t limit = 0;  // 0: all
+};
+
+// Filters of find_interactions(); empty fields do not filter.
+struct InteractionQuery {
+  std::string object_id;
+  std::string category;    // name or alias: interactions on objects of that category
+  std::string intent;      // any spelling ink::parse_intent accepts
+  std::string provenance;  // "recorded", "synthesised", "transferred", "imported"
+  std::size_t limit = 0;   // 0: all
+};
+
+// A contact map as stored: per object vertex the hand region (-1 none) and contactness. The
+// map's anchor / anchor_distance_m arrays are not stored (they come back empty).
+struct StoredContact {
+  std::string interaction_id;
+  std::string method;       // "paper" / "tink"
+  std::string computed_at;  // ISO 8601 UTC
+  ink::ContactMap map;
 };
 
 class Transaction;
@@ -93,7 +113,23 @@ class Repository {
   // oak::KnowledgeBase::similar but reading only the phrase table.
   std::vector<oak::SimilarObject> similar(const std::string& id, std::size_t k) const;
 
+  // Interactions (the Ink tables). Records come back with category = the object's category.
+  std::size_t count_interactions() const;
+  bool contains_interaction(const std::string& id) const;
+  // In insertion order.
+  std::vector<ink::Interaction> find_interactions(const InteractionQuery& query = {}) const;
+  std::optional<ink::Interaction> find_interaction(const std::string& id) const;
+  // As find_interaction; throws ConsistencyError for an unknown id.
+  ink::Interaction load_interaction(const std::string& id) const;
+  // The stored contact of an interaction, if any.
+  std::optional<StoredContact> find_contact(const std::string& interaction_id) const;
+  // Handover pairs (giver, receiver), all or those on one object, in insertion order.
+  std::vector<ink::HandoverPair> handover_pairs(const std::string& object_id = {}) const;
+
   // One-shot writes (each its own transaction).
+  std::string add_interaction(const ink::Interaction& interaction);
+  void store_contact(const std::string& interaction_id, const ink::ContactMap& map, const std::string& method = "paper");
+  void add_handover_pair(const ink::HandoverPair& pair);
   void add_category(const oak::Category& category, const std::string& user = {});
   void add_phrase(const oak::Phrase& phrase, const std::string& user = {});
   std::string add_object(const oak::Object& object);
@@ -125,6 +161,18 @@ class Transaction {
   // meshes/<id>.ply, inserts the rows. Returns the id. Throws ConsistencyError /
   // InvalidInputError before writing anything for this object.
   std::string add_object(const oak::Object& object);
+  // Validates (ink::validate; valid intent and side; the object exists in the store; a given
+  // category is the object's; a transferred one does not name itself as its source, which
+  // need not be stored; the id is new), then
+  // inserts. Throws InvalidInputError / ConsistencyError naming the id before writing anything.
+  std::string add_interaction(const ink::Interaction& interaction);
+  // Stores (or replaces) the contact of a stored interaction: one region in -1..16 and one
+  // contactness in [0, 1] (0 where region -1) per object vertex.
+  void store_contact(const std::string& interaction_id, const ink::ContactMap& map, const std::string& method = "paper");
+  // Pairs a stored hand-out (giver) with a stored receive (receiver) on the same object; each
+  // interaction is in at most one pair.
+  void add_handover_pair(const ink::HandoverPair& pair);
+  std::size_t interactions_added() const { return interactions_added_; }
   void commit();
   void rollback();
   std::size_t objects_added() const { return written_.size(); }
@@ -138,6 +186,7 @@ class Transaction {
   Repository& repo_;
   std::string user_;
   std::vector<std::string> written_;  // mesh files this transaction created
+  std::size_t interactions_added_ = 0;
   bool active_ = false, committed_ = false;
   std::unique_ptr<oak::KnowledgeBase> kb_;  // the repository's vocabulary + this transaction's
 };
