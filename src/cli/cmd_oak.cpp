@@ -25,11 +25,7 @@ using nlohmann::json;
 namespace oakink::cli {
 namespace {
 
-// --repo default: $OAKINK_REPO, else ./oakink-repo.
-std::string default_repo() {
-  if (const char* env = std::getenv("OAKINK_REPO"); env && *env) return env;
-  return "oakink-repo";
-}
+std::string default_repo() { return repo::default_repository_dir(); }
 
 struct OakArgs {
   std::string repo = default_repo();

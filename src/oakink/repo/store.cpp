@@ -24,6 +24,11 @@ namespace fs = std::filesystem;
 
 namespace oakink::repo {
 
+std::string default_repository_dir() {
+  if (const char* env = std::getenv("OAKINK_REPO"); env && *env) return env;
+  return "oakink-repo";
+}
+
 namespace {
 
 // ---------------------------------------------------------------- schema

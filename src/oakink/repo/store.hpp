@@ -20,6 +20,9 @@ namespace oakink::repo {
 
 inline constexpr const char* kDatabaseFile = "oakink.sqlite";
 inline constexpr const char* kMeshDir = "meshes";
+// Where commands look for the repository when no --repo is given: $OAKINK_REPO when set and
+// non-empty, else ./oakink-repo.
+std::string default_repository_dir();
 // PRAGMA application_id of an oakink database ("OAKN").
 inline constexpr int kApplicationId = 0x4F414B4E;
 // One step of the schema. Migrations are append-only: version k+1 follows version k, and a
