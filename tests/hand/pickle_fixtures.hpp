@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <memory>
 #include <optional>
 #include <string>
 #include <unistd.h>
@@ -89,31 +90,48 @@ inline int run_generator(const std::string& python, const std::string& args, con
   return std::system(cmd.c_str());
 }
 
-// The full-size MANO-structured fixtures (MANO_RIGHT.pkl, MANO_LEFT.pkl, ...), generated
-// once per test process into a temporary folder; nullopt when python3/numpy is missing.
-inline std::optional<std::string> mano_fixture_dir() {
-  static const std::optional<std::string> dir = []() -> std::optional<std::string> {
-    auto py = python_with_numpy();
-    if (!py) return std::nullopt;
-    namespace fs = std::filesystem;
-    fs::path d = fs::temp_directory_path() / ("oakink_mano_fixtures_" + std::to_string(::getpid()));
-    fs::remove_all(d);
-    fs::create_directories(d);
-    int rc = run_generator(*py, "mano --out '" + d.string() + "'", (d / "log.txt").string());
-    if (rc != 0) {
-      ADD_FAILURE() << "make_fixtures.py mano failed; see " << (d / "log.txt").string();
-      return std::nullopt;
+// Runs `make_fixtures.py MODE --out DIR` once per test process into a temporary folder that
+// is removed at exit; nullopt when python3/numpy is missing.
+inline std::optional<std::string> generate_fixtures(const std::string& mode) {
+  auto py = python_with_numpy();
+  if (!py) return std::nullopt;
+  namespace fs = std::filesystem;
+  fs::path d = fs::temp_directory_path() / ("oakink_" + mode + "_fixtures_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  if (run_generator(*py, mode + " --out '" + d.string() + "'", (d / "log.txt").string()) != 0) {
+    ADD_FAILURE() << "make_fixtures.py " << mode << " failed; see " << (d / "log.txt").string();
+    return std::nullopt;
+  }
+  struct Cleanup {
+    fs::path p;
+    ~Cleanup() {
+      std::error_code ec;
+      fs::remove_all(p, ec);
     }
-    static struct Cleanup {
-      fs::path p;
-      ~Cleanup() {
-        std::error_code ec;
-        fs::remove_all(p, ec);
-      }
-    } cleanup{d};
-    return d.string();
-  }();
+  };
+  static std::vector<std::unique_ptr<Cleanup>> cleanups;
+  cleanups.push_back(std::make_unique<Cleanup>());  // a temporary Cleanup{d} would remove d at once
+  cleanups.back()->p = d;
+  return d.string();
+}
+
+// The full-size MANO-structured fixtures (MANO_RIGHT.pkl, MANO_LEFT.pkl, ...).
+inline std::optional<std::string> mano_fixture_dir() {
+  static const std::optional<std::string> dir = generate_fixtures("mano");
   return dir;
+}
+
+// The 8-vertex MANO-structured models (mini_mano_right.pkl, ...) and their expected.json.
+inline std::optional<std::string> mini_fixture_dir() {
+  static const std::optional<std::string> dir = generate_fixtures("mini");
+  return dir;
+}
+// Path of a mini model; only call after OAKINK_REQUIRE_MINI_FIXTURES.
+inline std::string mini_fixture(const std::string& name) { return *mini_fixture_dir() + "/" + name; }
+inline const nlohmann::json& mini_expected() {
+  static const nlohmann::json j = read_json(*mini_fixture_dir() + "/expected.json");
+  return j;
 }
 
 }  // namespace oakink::hand::test
@@ -123,3 +141,8 @@ inline std::optional<std::string> mano_fixture_dir() {
   if (!var##_opt) GTEST_SKIP() << "python3 with numpy not found: the MANO-sized fixtures are made at " \
                                   "test time by tests/hand/fixtures/make_fixtures.py";                \
   const std::string var = *var##_opt
+
+#define OAKINK_REQUIRE_MINI_FIXTURES()                                                                  \
+  if (!::oakink::hand::test::mini_fixture_dir())                                                        \
+  GTEST_SKIP() << "python3 with numpy not found: the mini MANO-structured fixtures are made at test " \
+                  "time by tests/hand/fixtures/make_fixtures.py"

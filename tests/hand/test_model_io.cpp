@@ -79,41 +79,44 @@ std::string message_of(const std::function<void()>& f) {
 }
 
 TEST(ModelIo, MiniManoRightAndLeft) {
+  OAKINK_REQUIRE_MINI_FIXTURES();
   for (const char* name : {"mini_mano_right.pkl", "mini_mano_left.pkl"}) {
     SCOPED_TRACE(name);
-    HandModel m = load_mano_pickle(fixture(name), kMiniTips);
-    expect_model(m, test::small_expected().at(name));
+    HandModel m = load_mano_pickle(test::mini_fixture(name), kMiniTips);
+    expect_model(m, test::mini_expected().at(name));
     EXPECT_EQ(m.name, std::string(name).substr(0, std::string(name).size() - 4));
     EXPECT_EQ(m.num_shape(), 10);
   }
 }
 
 TEST(ModelIo, LeftShapedirsFixCanBeTurnedOff) {
+  OAKINK_REQUIRE_MINI_FIXTURES();
   LoadOptions o = kMiniTips;
-  HandModel fixed = load_mano_pickle(fixture("mini_mano_left.pkl"), o);
+  HandModel fixed = load_mano_pickle(test::mini_fixture("mini_mano_left.pkl"), o);
   o.fix_left_shapedirs = false;
-  HandModel raw = load_mano_pickle(fixture("mini_mano_left.pkl"), o);
+  HandModel raw = load_mano_pickle(test::mini_fixture("mini_mano_left.pkl"), o);
   for (Eigen::Index r = 0; r < fixed.shapedirs.rows(); ++r)
     EXPECT_EQ(fixed.shapedirs.row(r), (r % 3 == 0 ? -1.0 : 1.0) * raw.shapedirs.row(r)) << r;
   // The side option overrides the file name (and so the fix and the tips).
   o = kMiniTips;
   o.side = Side::Right;
-  HandModel as_right = load_mano_pickle(fixture("mini_mano_left.pkl"), o);
+  HandModel as_right = load_mano_pickle(test::mini_fixture("mini_mano_left.pkl"), o);
   EXPECT_EQ(as_right.side, Side::Right);
   EXPECT_EQ(as_right.shapedirs, raw.shapedirs);
 }
 
 TEST(ModelIo, BadManoFilesNameTheKey) {
-  std::string msg = message_of([] { load_mano_pickle(fixture("mini_mano_bad_posedirs.pkl"), kMiniTips); });
+  OAKINK_REQUIRE_MINI_FIXTURES();
+  std::string msg = message_of([] { load_mano_pickle(test::mini_fixture("mini_mano_bad_posedirs.pkl"), kMiniTips); });
   EXPECT_NE(msg.find("'posedirs' has shape 8x3x134, expected 8x3x135"), std::string::npos) << msg;
-  EXPECT_THROW(load_mano_pickle(fixture("mini_mano_bad_posedirs.pkl"), kMiniTips), InvalidInputError);
-  msg = message_of([] { load_mano_pickle(fixture("mini_mano_no_weights.pkl"), kMiniTips); });
+  EXPECT_THROW(load_mano_pickle(test::mini_fixture("mini_mano_bad_posedirs.pkl"), kMiniTips), InvalidInputError);
+  msg = message_of([] { load_mano_pickle(test::mini_fixture("mini_mano_no_weights.pkl"), kMiniTips); });
   EXPECT_NE(msg.find("no key 'weights'"), std::string::npos) << msg;
-  msg = message_of([] { load_mano_pickle(fixture("mini_mano_bad_bs_type.pkl"), kMiniTips); });
+  msg = message_of([] { load_mano_pickle(test::mini_fixture("mini_mano_bad_bs_type.pkl"), kMiniTips); });
   EXPECT_NE(msg.find("'lrotmax'"), std::string::npos) << msg;
-  EXPECT_THROW(load_mano_pickle(fixture("mini_mano_bad_bs_type.pkl"), kMiniTips), InvalidInputError);
+  EXPECT_THROW(load_mano_pickle(test::mini_fixture("mini_mano_bad_bs_type.pkl"), kMiniTips), InvalidInputError);
   // MANO's tip ids do not fit an 8-vertex model: validate() says so, naming the file.
-  msg = message_of([] { load_mano_pickle(fixture("mini_mano_right.pkl")); });
+  msg = message_of([] { load_mano_pickle(test::mini_fixture("mini_mano_right.pkl")); });
   EXPECT_NE(msg.find("tip vertex id 745"), std::string::npos) << msg;
   EXPECT_NE(msg.find("mini_mano_right.pkl"), std::string::npos) << msg;
   // Hand parameters are not a model.
@@ -140,9 +143,10 @@ TEST(ModelIo, FullSizeManoFiles) {
 }
 
 TEST(ModelIo, SaveManoPickleRoundTrip) {
+  OAKINK_REQUIRE_MINI_FIXTURES();
   for (const char* name : {"mini_mano_right.pkl", "mini_mano_left.pkl"}) {
     SCOPED_TRACE(name);
-    HandModel m = load_mano_pickle(fixture(name), kMiniTips);
+    HandModel m = load_mano_pickle(test::mini_fixture(name), kMiniTips);
     const std::string path = oakink::testing::temp_dir() + "/" + name;  // keeps "left" in the name
     save_mano_pickle(m, path);
     HandModel back = load_mano_pickle(path, kMiniTips);
@@ -150,7 +154,7 @@ TEST(ModelIo, SaveManoPickleRoundTrip) {
     // The left fix is undone on save: the file holds what the original file held.
     LoadOptions raw = kMiniTips;
     raw.fix_left_shapedirs = false;
-    EXPECT_EQ(load_mano_pickle(path, raw).shapedirs, load_mano_pickle(fixture(name), raw).shapedirs);
+    EXPECT_EQ(load_mano_pickle(path, raw).shapedirs, load_mano_pickle(test::mini_fixture(name), raw).shapedirs);
     pickle::Document doc = pickle::parse_file(path);
     EXPECT_EQ(doc.protocol(), 2);
     EXPECT_EQ(doc.root().get("shapedirs")->global, pickle::GlobalId::SelectClass);
@@ -194,6 +198,7 @@ void write_mano_manifest(const HandModel& m, const std::string& dir) {
 }
 
 TEST(ModelIo, SavedManoPickleLoadsInPython) {
+  OAKINK_REQUIRE_MINI_FIXTURES();
   OAKINK_REQUIRE_MANO_FIXTURES(fixtures);
   auto py = test::python_with_numpy();
   for (const char* name : {"MANO_RIGHT.pkl", "MANO_LEFT.pkl"}) {
@@ -214,7 +219,7 @@ TEST(ModelIo, SavedManoPickleLoadsInPython) {
 }
 
 HandModel mini_with_extras() {
-  HandModel m = load_mano_pickle(fixture("mini_mano_left.pkl"), kMiniTips);
+  HandModel m = load_mano_pickle(test::mini_fixture("mini_mano_left.pkl"), kMiniTips);
   m.vertex_regions = {0, 3, 5, 16, 8, 2, 15, 1};
   for (int a = 0; a < 32; ++a) {
     m.anchor_vertices.push_back({a % 8, (a + 1) % 8, (a + 3) % 8});
@@ -225,6 +230,7 @@ HandModel mini_with_extras() {
 }
 
 TEST(ModelIo, OakhandRoundTripIsBitExact) {
+  OAKINK_REQUIRE_MINI_FIXTURES();
   HandModel m = mini_with_extras();
   const std::string path = oakink::testing::temp_dir() + "/mini.oakhand";
   save_model(m, path);
@@ -235,7 +241,7 @@ TEST(ModelIo, OakhandRoundTripIsBitExact) {
   EXPECT_EQ(back.anchor_vertices, m.anchor_vertices);
   EXPECT_EQ(back.anchor_weights, m.anchor_weights);
   // A model without the optional parts round-trips too.
-  HandModel plain = load_mano_pickle(fixture("mini_mano_right.pkl"), kMiniTips);
+  HandModel plain = load_mano_pickle(test::mini_fixture("mini_mano_right.pkl"), kMiniTips);
   plain.hands_components.resize(0, 45);
   plain.hands_mean.resize(0);
   std::vector<uint8_t> bytes = oakhand_bytes(plain);
@@ -308,7 +314,8 @@ TEST(ModelIo, HandParamsWriteReadAndPython) {
 }
 
 TEST(ModelIo, HandParamsErrors) {
-  std::string msg = message_of([] { read_hand_params(fixture("mini_mano_right.pkl")); });
+  OAKINK_REQUIRE_MINI_FIXTURES();
+  std::string msg = message_of([] { read_hand_params(test::mini_fixture("mini_mano_right.pkl")); });
   EXPECT_NE(msg.find("no key 'pose'"), std::string::npos) << msg;
   msg = message_of([] { read_hand_params(fixture("tiny_arrays_p2.pkl")); });
   EXPECT_NE(msg.find("no key 'pose'"), std::string::npos) << msg;
@@ -323,7 +330,8 @@ TEST(ModelIo, HandParamsErrors) {
 }
 
 TEST(ModelIo, DescribeFiles) {
-  HandFileInfo mano = describe_hand_file(fixture("mini_mano_left.pkl"));
+  OAKINK_REQUIRE_MINI_FIXTURES();
+  HandFileInfo mano = describe_hand_file(test::mini_fixture("mini_mano_left.pkl"));
   EXPECT_EQ(mano.format, "mano-pickle");
   EXPECT_EQ(mano.pickle_protocol, 2);
   EXPECT_FALSE(mano.loads);  // MANO tip ids do not fit 8 vertices

@@ -321,8 +321,10 @@ TEST(Pickle, WriterRoundTrip) {
 
 // Random truncations and byte flips of valid files: each must parse or throw oakink::Error.
 TEST(Pickle, FuzzTruncationsAndFlipsNeverCrash) {
-  const std::vector<std::string> files = {"mini_mano_right.pkl", "hand_param_p2_f8.pkl", "hand_param_p4_f4.pkl",
-                                          "hand_param_p0_f4.pkl", "tiny_arrays_p2.pkl"};
+  OAKINK_REQUIRE_MINI_FIXTURES();
+  const std::vector<std::string> files = {test::mini_fixture("mini_mano_right.pkl"), fixture("hand_param_p2_f8.pkl"),
+                                          fixture("hand_param_p4_f4.pkl"), fixture("hand_param_p0_f4.pkl"),
+                                          fixture("tiny_arrays_p2.pkl")};
   const char* seed = std::getenv("OAKINK_FUZZ_SEED");
   std::mt19937 rng(seed ? unsigned(std::atol(seed)) : 12345u);
   LoadOptions opts;
@@ -334,7 +336,7 @@ TEST(Pickle, FuzzTruncationsAndFlipsNeverCrash) {
   int parsed = 0, rejected = 0, iterations = 0;
   const auto t0 = std::chrono::steady_clock::now();
   for (const std::string& f : files) {
-    const std::vector<uint8_t> orig = pickle::read_bytes(fixture(f));
+    const std::vector<uint8_t> orig = pickle::read_bytes(f);
     for (int it = 0; it < per_file; ++it, ++iterations) {
       std::vector<uint8_t> d = orig;
       const int mode = int(rng() % 3);
