@@ -10,6 +10,7 @@
 #include <string>
 
 #include "oakink/geom/mesh.hpp"
+#include "oakink/oak/object.hpp"
 
 namespace repo_testing {
 
@@ -56,6 +57,18 @@ inline oakink::geom::Mesh labelled_box(double s = 0.05) {
   for (int i = 0; i < 12; ++i) m.F.row(i) << f[i][0], f[i][1], f[i][2];
   m.labels = {0, 0, 0, 0, 1, 1, 1, 1};
   return m;
+}
+
+// A user object on labelled_box(): part "body" (contain sth, held by hand), part "lid" (cover sth).
+inline oakink::oak::Object box_object(const std::string& id, const std::string& category = "box") {
+  oakink::oak::Object o;
+  o.id = id;
+  o.name = "test " + id;
+  o.category = category;
+  o.source = oakink::oak::Source::User;
+  o.mesh = labelled_box();
+  o.parts = {{"body", {}, {"contain sth", "held_by_hand"}, 0}, {"lid", {}, {"cover_sth"}, 0}};
+  return o;
 }
 
 inline void write_text(const fs::path& p, const std::string& text) {

@@ -21,14 +21,7 @@ using repo_testing::snapshot;
 namespace {
 
 oak::Object box(const std::string& id, const std::string& category = "box") {
-  oak::Object o;
-  o.id = id;
-  o.name = "test " + id;
-  o.category = category;
-  o.source = oak::Source::User;
-  o.mesh = repo_testing::labelled_box();
-  o.parts = {{"body", {}, {"contain sth"}, 0}, {"lid", {}, {"cover_sth"}, 0}};
-  return o;
+  return repo_testing::box_object(id, category);
 }
 
 ink::Interaction grasp(const std::string& id, const std::string& object_id, ink::Intent intent = ink::Intent::Hold) {

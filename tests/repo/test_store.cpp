@@ -23,16 +23,7 @@ using repo_testing::snapshot;
 
 namespace {
 
-oak::Object box_object(const std::string& id, const std::string& category = "box") {
-  oak::Object o;
-  o.id = id;
-  o.name = "test " + id;
-  o.category = category;
-  o.source = oak::Source::User;
-  o.mesh = repo_testing::labelled_box();
-  o.parts = {{"body", {}, {"contain sth", "held_by_hand"}, 0}, {"lid", {}, {"cover_sth"}, 0}};
-  return o;
-}
+using repo_testing::box_object;
 
 void sql(const std::string& db_path, const std::string& statement) {
   sqlite3* db = nullptr;
