@@ -61,8 +61,9 @@ TEST(InkStore, MigratesAnOakOnlyStoreKeepingItsObjects) {
     EXPECT_THROW(r.count_interactions(), oakink::IOError);
   }
   auto r = repo::Repository::open(dir, repo::OpenMode::ReadWrite);
-  EXPECT_EQ(r.schema_version(), 2);
-  EXPECT_EQ(repo::latest_schema_version(), 2);
+  EXPECT_EQ(r.schema_version(), repo::latest_schema_version());
+  EXPECT_EQ(repo::latest_schema_version(), int(repo::schema_migrations().size()));
+  EXPECT_GE(repo::latest_schema_version(), 3);
   EXPECT_EQ(r.count_objects(), 1u);
   const oak::Object o = r.load_object("b0");
   EXPECT_EQ(o.num_vertices, 8);
@@ -296,4 +297,80 @@ TEST(InkStore, ImportRefusingOneGraspWritesNothing) {
     EXPECT_THROW(repo::import_oakink_shape(r, dir + "/no-such-folder"), oakink::IOError);
   }
   EXPECT_EQ(repo_testing::differences(before, snapshot(dir)), "");
+}
+
+TEST(InkStore, UpdatesQualityAndReviewOfStoredInteractions) {
+  auto r = make_repo(oakink::testing::temp_dir() + "/repo");
+  r.add_interaction(grasp("g0", "b0"));
+  ink::QualityMetrics q;
+  q.set("penetration_depth", 0.25, "cm");
+  q.set("sim_displacement", 1.5, "cm");
+  q.computed_at = "2026-12-15T12:00:00Z";
+  q.method = "test";
+  r.set_quality("g0", q);
+  EXPECT_EQ(r.load_interaction("g0").quality, q);
+  q.set("penetration_depth", 0.5, "cm");
+  r.set_quality("g0", q);  // replaces
+  EXPECT_DOUBLE_EQ(r.load_interaction("g0").quality->find("penetration_depth")->value, 0.5);
+  ink::QualityMetrics bad;
+  bad.set("sim_displacement", std::nan(""), "cm");
+  EXPECT_THROW(r.set_quality("g0", bad), oakink::InvalidInputError);
+  EXPECT_THROW(r.set_quality("nope", q), oakink::ConsistencyError);
+
+  ink::Review review{ink::ReviewStatus::Rejected, "oakink-filter", "", "penetrates 7 mm"};
+  r.set_review("g0", review);
+  const ink::Interaction x = r.load_interaction("g0");
+  EXPECT_EQ(x.review.status, ink::ReviewStatus::Rejected);
+  EXPECT_EQ(x.review.reviewer, "oakink-filter");
+  EXPECT_EQ(x.review.comment, "penetrates 7 mm");
+  EXPECT_FALSE(x.review.time.empty());  // stamped by the store
+  EXPECT_THROW(r.set_review("nope", review), oakink::ConsistencyError);
+}
+
+TEST(InkStore, StoresMappedContactsVotesAndInfo) {
+  auto r = make_repo(oakink::testing::temp_dir() + "/repo");
+  r.add_interaction(grasp("g0", "b0"));
+  repo::MappedContact c;
+  c.method = "icp+nn";
+  c.points.resize(2, 3);
+  c.points << 0.01, 0.02, 0.03, -0.01, 1.0 / 3.0, 0.0;
+  c.region = {3, 16};
+  c.contactness = {0.5, 1.0};
+  r.store_mapped_contact("g0", c);
+  const auto back = r.find_mapped_contact("g0");
+  ASSERT_TRUE(back.has_value());
+  EXPECT_EQ(back->method, "icp+nn");
+  EXPECT_EQ(back->points, c.points);
+  EXPECT_EQ(back->region, c.region);
+  EXPECT_EQ(back->contactness, c.contactness);
+  EXPECT_FALSE(r.find_mapped_contact("missing").has_value());
+  repo::MappedContact bad = c;
+  bad.region[1] = 17;
+  EXPECT_THROW(r.store_mapped_contact("g0", bad), oakink::InvalidInputError);
+  bad = c;
+  bad.contactness.pop_back();
+  EXPECT_THROW(r.store_mapped_contact("g0", bad), oakink::InvalidInputError);
+
+  r.add_review_vote({"g0", "ann", true, "", "2026-12-15T10:00:00Z"});
+  r.add_review_vote({"g0", "bob", false, "thumb inside", "2026-12-15T10:01:00Z"});
+  r.add_review_vote({"g0", "ann", false, "changed my mind", "2026-12-15T10:02:00Z"});  // replaces ann's
+  const auto votes = r.review_votes("g0");
+  ASSERT_EQ(votes.size(), 2u);
+  EXPECT_EQ(votes[0].reviewer, "bob");
+  EXPECT_EQ(votes[1].reviewer, "ann");
+  EXPECT_FALSE(votes[1].accept);
+  EXPECT_EQ(votes[1].comment, "changed my mind");
+  EXPECT_THROW(r.add_review_vote({"g0", "", true, "", ""}), oakink::InvalidInputError);
+  EXPECT_THROW(r.add_review_vote({"nope", "ann", true, "", ""}), oakink::ConsistencyError);
+
+  r.set_info("build.stage.oak", "{\"objects\": 4}");
+  r.set_info("build.stage.ink", "{}");
+  r.set_info("tink.model.mug", "{}");
+  EXPECT_EQ(r.info("build.stage.oak").value(), "{\"objects\": 4}");
+  EXPECT_FALSE(r.info("build.stage.none").has_value());
+  const auto stages = r.info_with_prefix("build.stage.");
+  ASSERT_EQ(stages.size(), 2u);
+  EXPECT_EQ(stages[0].first, "build.stage.ink");
+  EXPECT_THROW(r.set_info("migration.9", "x"), oakink::InvalidInputError);
+  EXPECT_TRUE(r.info("migration.3").has_value());
 }

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <bit>
 #include <cctype>
 #include <chrono>
@@ -144,6 +145,28 @@ CREATE TABLE handover_pairs (
   created_at TEXT NOT NULL
 );
 CREATE INDEX handover_pairs_by_object ON handover_pairs (object_id);
+)SQL"},
+      {3, "tink: mapped contacts of transferred interactions, review votes", R"SQL(
+-- Tink's contact mapped onto the target: num_points points (3 little-endian float64 each,
+-- m, canonical frame), region int8 (0..16) and contactness little-endian float64 per point.
+CREATE TABLE mapped_contacts (
+  interaction_id TEXT PRIMARY KEY REFERENCES interactions (id) ON DELETE CASCADE,
+  method         TEXT NOT NULL,
+  num_points     INTEGER NOT NULL,
+  points         BLOB NOT NULL CHECK (length(points) = 24 * num_points),
+  region         BLOB NOT NULL CHECK (length(region) = num_points),
+  contactness    BLOB NOT NULL CHECK (length(contactness) = 8 * num_points),
+  computed_at    TEXT NOT NULL
+);
+-- One vote per reviewer and interaction (a later vote replaces the earlier one).
+CREATE TABLE review_votes (
+  interaction_id TEXT NOT NULL REFERENCES interactions (id) ON DELETE CASCADE,
+  reviewer       TEXT NOT NULL CHECK (reviewer <> ''),
+  accept         INTEGER NOT NULL CHECK (accept IN (0, 1)),
+  comment        TEXT NOT NULL DEFAULT '',
+  voted_at       TEXT NOT NULL,
+  PRIMARY KEY (interaction_id, reviewer)
+);
 )SQL"},
   };
   return m;
@@ -1009,6 +1032,84 @@ void Repository::add_handover_pair(const ink::HandoverPair& pair) {
   t.commit();
 }
 
+void Repository::set_quality(const std::string& interaction_id, const ink::QualityMetrics& quality) {
+  Transaction t(*this);
+  t.set_quality(interaction_id, quality);
+  t.commit();
+}
+
+void Repository::set_review(const std::string& interaction_id, const ink::Review& review) {
+  Transaction t(*this);
+  t.set_review(interaction_id, review);
+  t.commit();
+}
+
+void Repository::store_mapped_contact(const std::string& interaction_id, const MappedContact& contact) {
+  Transaction t(*this);
+  t.store_mapped_contact(interaction_id, contact);
+  t.commit();
+}
+
+void Repository::add_review_vote(const ReviewVote& vote) {
+  Transaction t(*this);
+  t.add_review_vote(vote);
+  t.commit();
+}
+
+void Repository::set_info(const std::string& key, const std::string& value) {
+  Transaction t(*this);
+  t.set_info(key, value);
+  t.commit();
+}
+
+std::optional<MappedContact> Repository::find_mapped_contact(const std::string& interaction_id) const {
+  Stmt s(impl_->db, "SELECT method, num_points, points, region, contactness FROM mapped_contacts WHERE interaction_id = ?",
+         impl_->where);
+  s.bind(1, interaction_id);
+  if (!s.step()) return std::nullopt;
+  MappedContact c;
+  c.interaction_id = interaction_id;
+  c.method = s.text(0);
+  const std::size_t n = std::size_t(s.int64(1));
+  const std::string what = "mapped contact of '" + interaction_id + "'";
+  const auto pts = blob_doubles(s.blob(2), 3 * n, what + " points");
+  c.points.resize(Eigen::Index(n), 3);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int k = 0; k < 3; ++k) c.points(Eigen::Index(i), k) = pts[3 * i + std::size_t(k)];
+  const std::string region = s.blob(3);
+  if (region.size() != n) throw ConsistencyError(what + " has " + std::to_string(region.size()) + " regions for " +
+                                                 std::to_string(n) + " points");
+  c.region.resize(n);
+  for (std::size_t i = 0; i < n; ++i) c.region[i] = int(static_cast<signed char>(region[i]));
+  c.contactness = blob_doubles(s.blob(4), n, what + " contactness");
+  return c;
+}
+
+std::vector<ReviewVote> Repository::review_votes(const std::string& interaction_id) const {
+  Stmt s(impl_->db,
+         "SELECT reviewer, accept, comment, voted_at FROM review_votes WHERE interaction_id = ? ORDER BY voted_at, rowid",
+         impl_->where);
+  s.bind(1, interaction_id);
+  std::vector<ReviewVote> out;
+  while (s.step()) out.push_back({interaction_id, s.text(0), s.int64(1) != 0, s.text(2), s.text(3)});
+  return out;
+}
+
+std::optional<std::string> Repository::info(const std::string& key) const {
+  Stmt s(impl_->db, "SELECT value FROM repository_info WHERE key = ?", impl_->where);
+  s.bind(1, key);
+  if (!s.step()) return std::nullopt;
+  return s.text(0);
+}
+
+std::vector<std::pair<std::string, std::string>> Repository::info_with_prefix(const std::string& prefix) const {
+  Stmt s(impl_->db, "SELECT key, value FROM repository_info WHERE substr(key, 1, ?) = ? ORDER BY key", impl_->where);
+  s.bind(1, std::int64_t(prefix.size())).bind(2, prefix);
+  std::vector<std::pair<std::string, std::string>> out;
+  while (s.step()) out.emplace_back(s.text(0), s.text(1));
+  return out;
+}
+
 std::string Transaction::add_interaction(const ink::Interaction& x) {
   require(active_, "the transaction is no longer active");
   auto& impl = *repo_.impl_;
@@ -1104,6 +1205,110 @@ void Transaction::store_contact(const std::string& interaction_id, const ink::Co
   s.bind(1, interaction_id).bind(2, method).bind(3, std::int64_t(n)).bind_blob(4, region.data(), region.size());
   s.bind_blob(5, cb.data(), cb.size()).bind(6, utc_now()).run();
 }
+
+namespace {
+
+// Throws ConsistencyError unless the interaction is stored.
+void require_interaction(Repository::Impl& impl, const std::string& id, const std::string& what);
+
+}  // namespace
+
+void Transaction::set_quality(const std::string& interaction_id, const ink::QualityMetrics& quality) {
+  require(active_, "the transaction is no longer active");
+  auto& impl = *repo_.impl_;
+  const std::string what = "metrics of interaction '" + interaction_id + "'";
+  for (const ink::Metric& m : quality.values) {
+    if (m.name.empty()) throw InvalidInputError(what + ": a metric without a name");
+    if (!std::isfinite(m.value))
+      throw InvalidInputError(what + ": '" + m.name + "' is not a finite number (leave it out instead)");
+  }
+  require_interaction(impl, interaction_id, what);
+  Stmt s(impl.db, "UPDATE interactions SET metrics = ? WHERE id = ?", impl.where);
+  s.bind(1, nlohmann::json(quality).dump()).bind(2, interaction_id).run();
+}
+
+void Transaction::set_review(const std::string& interaction_id, const ink::Review& review) {
+  require(active_, "the transaction is no longer active");
+  auto& impl = *repo_.impl_;
+  const std::string what = "review of interaction '" + interaction_id + "'";
+  require_interaction(impl, interaction_id, what);
+  Stmt s(impl.db,
+         "UPDATE interactions SET review_status = ?, reviewer = ?, reviewed_at = ?, review_comment = ? WHERE id = ?",
+         impl.where);
+  const std::string time = review.time.empty() && review.status != ink::ReviewStatus::Pending ? utc_now() : review.time;
+  s.bind(1, ink::review_status_name(review.status)).bind(2, review.reviewer).bind(3, time).bind(4, review.comment);
+  s.bind(5, interaction_id).run();
+}
+
+void Transaction::store_mapped_contact(const std::string& interaction_id, const MappedContact& contact) {
+  require(active_, "the transaction is no longer active");
+  auto& impl = *repo_.impl_;
+  const std::string what = "mapped contact of interaction '" + interaction_id + "'";
+  const std::size_t n = contact.region.size();
+  if (contact.contactness.size() != n || std::size_t(contact.points.rows()) != n)
+    throw InvalidInputError(what + ": " + std::to_string(contact.points.rows()) + " points, " + std::to_string(n) +
+                            " regions and " + std::to_string(contact.contactness.size()) + " contactness values");
+  if (contact.method.empty()) throw InvalidInputError(what + ": no mapping method named");
+  std::string region(n, '\0');
+  std::vector<double> pts(3 * n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const int r = contact.region[i];
+    const double c = contact.contactness[i];
+    if (r < 0 || r >= hand::kNumRegions)
+      throw InvalidInputError(what + ": point " + std::to_string(i) + " has region " + std::to_string(r) + " (valid: 0..16)");
+    if (!(c >= 0 && c <= 1))
+      throw InvalidInputError(what + ": point " + std::to_string(i) + " has contactness " + std::to_string(c) +
+                              " (valid: [0, 1])");
+    for (int k = 0; k < 3; ++k) {
+      pts[3 * i + std::size_t(k)] = contact.points(Eigen::Index(i), k);
+      if (!std::isfinite(pts[3 * i + std::size_t(k)]))
+        throw InvalidInputError(what + ": point " + std::to_string(i) + " is not finite");
+    }
+    region[i] = char(static_cast<signed char>(r));
+  }
+  require_interaction(impl, interaction_id, what);
+  const std::string pb = doubles_blob(pts.data(), pts.size());
+  const std::string cb = doubles_blob(contact.contactness.data(), n);
+  Stmt s(impl.db,
+         "INSERT OR REPLACE INTO mapped_contacts (interaction_id, method, num_points, points, region, contactness, "
+         "computed_at) VALUES (?, ?, ?, ?, ?, ?, ?)",
+         impl.where);
+  s.bind(1, interaction_id).bind(2, contact.method).bind(3, std::int64_t(n)).bind_blob(4, pb.data(), pb.size());
+  s.bind_blob(5, region.data(), region.size()).bind_blob(6, cb.data(), cb.size()).bind(7, utc_now()).run();
+}
+
+void Transaction::add_review_vote(const ReviewVote& vote) {
+  require(active_, "the transaction is no longer active");
+  auto& impl = *repo_.impl_;
+  const std::string what = "review vote on interaction '" + vote.interaction_id + "'";
+  if (vote.reviewer.empty()) throw InvalidInputError(what + ": no reviewer name (--reviewer or $OAKINK_USER)");
+  require_interaction(impl, vote.interaction_id, what);
+  Stmt s(impl.db,
+         "INSERT OR REPLACE INTO review_votes (interaction_id, reviewer, accept, comment, voted_at) VALUES (?, ?, ?, ?, ?)",
+         impl.where);
+  s.bind(1, vote.interaction_id).bind(2, vote.reviewer).bind(3, vote.accept ? 1 : 0).bind(4, vote.comment);
+  s.bind(5, vote.time.empty() ? utc_now() : vote.time).run();
+}
+
+void Transaction::set_info(const std::string& key, const std::string& value) {
+  require(active_, "the transaction is no longer active");
+  auto& impl = *repo_.impl_;
+  if (key.empty() || key.rfind("migration.", 0) == 0 || key == "application" || key == "format" ||
+      key == "created_at" || key == "created_by")
+    throw InvalidInputError("repository info key '" + key + "' is reserved for the store");
+  Stmt s(impl.db, "INSERT OR REPLACE INTO repository_info (key, value) VALUES (?, ?)", impl.where);
+  s.bind(1, key).bind(2, value).run();
+}
+
+namespace {
+
+void require_interaction(Repository::Impl& impl, const std::string& id, const std::string& what) {
+  Stmt s(impl.db, "SELECT 1 FROM interactions WHERE id = ?", impl.where);
+  s.bind(1, id);
+  if (!s.step()) throw ConsistencyError(what + ": no such interaction in " + impl.where);
+}
+
+}  // namespace
 
 void Transaction::add_handover_pair(const ink::HandoverPair& pair) {
   require(active_, "the transaction is no longer active");

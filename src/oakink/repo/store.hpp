@@ -29,7 +29,7 @@ inline constexpr int kApplicationId = 0x4F414B4E;
 // released migration never changes. Each runs in its own transaction together with the
 // PRAGMA user_version bump, so a failing migration leaves the store at the version before.
 // Version 2 adds the Ink tables (interactions, contacts, handover_pairs), referencing
-// objects(id); docs/ink.md describes them.
+// objects(id); version 3 Tink's (mapped_contacts, review_votes); docs/ink.md describes them.
 struct Migration {
   int version = 0;
   std::string name;  // one line, recorded in repository_info as "migration.<version>"
@@ -71,6 +71,26 @@ struct StoredContact {
   std::string method;       // "paper" / "tink"
   std::string computed_at;  // ISO 8601 UTC
   ink::ContactMap map;
+};
+
+// Tink's contact mapped from the source object to the target (stored with a transferred
+// interaction): contact points on the target surface (m, canonical frame), the hand region
+// (0..16) and contactness in (0, 1] of each.
+struct MappedContact {
+  std::string interaction_id;
+  geom::MatX3d points;
+  std::vector<int> region;
+  std::vector<double> contactness;
+  std::string method;  // e.g. "icp+nn", "nn"
+};
+
+// One reviewer's verdict on an interaction (oakink tink review).
+struct ReviewVote {
+  std::string interaction_id;
+  std::string reviewer;
+  bool accept = false;
+  std::string comment;
+  std::string time;  // ISO 8601 UTC; set by the store when empty
 };
 
 class Transaction;
@@ -128,11 +148,25 @@ class Repository {
   std::optional<StoredContact> find_contact(const std::string& interaction_id) const;
   // Handover pairs (giver, receiver), all or those on one object, in insertion order.
   std::vector<ink::HandoverPair> handover_pairs(const std::string& object_id = {}) const;
+  // Tink's mapped contact of a transferred interaction, if stored.
+  std::optional<MappedContact> find_mapped_contact(const std::string& interaction_id) const;
+  // Review votes of an interaction, in the order cast (one per reviewer; a later vote of the
+  // same reviewer replaces the earlier one).
+  std::vector<ReviewVote> review_votes(const std::string& interaction_id) const;
+  // Free key / value facts about the repository (the repository_info table), e.g. pipeline
+  // stage records. Keys "migration.*" and "application" are the store's own.
+  std::optional<std::string> info(const std::string& key) const;
+  std::vector<std::pair<std::string, std::string>> info_with_prefix(const std::string& prefix) const;
 
   // One-shot writes (each its own transaction).
   std::string add_interaction(const ink::Interaction& interaction);
   void store_contact(const std::string& interaction_id, const ink::ContactMap& map, const std::string& method = "paper");
   void add_handover_pair(const ink::HandoverPair& pair);
+  void set_quality(const std::string& interaction_id, const ink::QualityMetrics& quality);
+  void set_review(const std::string& interaction_id, const ink::Review& review);
+  void store_mapped_contact(const std::string& interaction_id, const MappedContact& contact);
+  void add_review_vote(const ReviewVote& vote);
+  void set_info(const std::string& key, const std::string& value);
   void add_category(const oak::Category& category, const std::string& user = {});
   void add_phrase(const oak::Phrase& phrase, const std::string& user = {});
   std::string add_object(const oak::Object& object);
@@ -175,6 +209,17 @@ class Transaction {
   // Pairs a stored hand-out (giver) with a stored receive (receiver) on the same object; each
   // interaction is in at most one pair.
   void add_handover_pair(const ink::HandoverPair& pair);
+  // Sets (replaces) the quality metrics of a stored interaction.
+  void set_quality(const std::string& interaction_id, const ink::QualityMetrics& quality);
+  // Sets the review status (with reviewer, time, comment) of a stored interaction.
+  void set_review(const std::string& interaction_id, const ink::Review& review);
+  // Stores (or replaces) the mapped contact of a stored interaction: equal sizes, regions
+  // 0..16, contactness in [0, 1], finite points.
+  void store_mapped_contact(const std::string& interaction_id, const MappedContact& contact);
+  // Records (or replaces) a reviewer's vote; the reviewer name must be non-empty.
+  void add_review_vote(const ReviewVote& vote);
+  // Sets a repository_info entry (not the store's own keys: "migration.*", "application").
+  void set_info(const std::string& key, const std::string& value);
   std::size_t interactions_added() const { return interactions_added_; }
   void commit();
   void rollback();
