@@ -12,7 +12,7 @@ target_compile_definitions(oakink_testing PRIVATE
 add_dependencies(oakink_testing oakink)
 
 # One test program per module folder: tests/<module>/*.cpp -> test_<module>.
-foreach(module core geom render hand oak repo ink metrics learn tink fit)
+foreach(module core geom render hand oak repo ink metrics learn tink pipeline fit)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp)
   if(sources AND TARGET oakink_${module})
     add_executable(test_${module} ${sources})

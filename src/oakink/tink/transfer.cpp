@@ -1,0 +1,148 @@
+// The Tink pipeline: interpolation path, source contact, contact mapping, pose refinement, and
+// the transferred interaction with its provenance.
+#include "oakink/tink/transfer.hpp"
+
+#include <chrono>
+
+#include "oakink/core/errors.hpp"
+
+namespace oakink::tink {
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+std::string mapping_method_name(MappingMethod m) { return m == MappingMethod::IcpNearest ? "icp+nn" : "nn"; }
+
+MappingMethod parse_mapping_method(const std::string& s) {
+  if (s == "icp+nn" || s == "icp") return MappingMethod::IcpNearest;
+  if (s == "nn") return MappingMethod::NearestOnly;
+  throw InvalidInputError("unknown contact mapping method '" + s + "' (icp+nn or nn)");
+}
+
+nlohmann::json TransferOptions::to_json() const {
+  const auto& r = refine;
+  const auto& c = contact;
+  return {{"path",
+           {{"count", path.count},
+            {"resolution", path.reconstruct.resolution},
+            {"coarse_step", path.reconstruct.coarse_step}}},
+          {"mapping",
+           {{"method", mapping_method_name(mapping.method)},
+            {"icp_iterations", mapping.icp_iterations},
+            {"surface_samples", mapping.surface_samples},
+            {"seed", mapping.seed}}},
+          {"refine",
+           {{"max_iterations", r.max_iterations},
+            {"contact_weight", r.contact_weight},
+            {"anatomy_weight", r.anatomy_weight},
+            {"penetration_weight", r.penetration_weight},
+            {"pose_prior_weight", r.pose_prior_weight},
+            {"shape_prior_weight", r.shape_prior_weight},
+            {"translation_prior_weight", r.translation_prior_weight},
+            {"non_tip_anchor_weight", r.non_tip_anchor_weight},
+            {"centroids_on_surface", r.centroids_on_surface},
+            {"sdf_pitch_m", r.sdf_pitch_m},
+            {"tolerance", r.tolerance}}},
+          {"contact",
+           c.method == ink::ContactMethod::Paper
+               ? nlohmann::json{{"method", "paper"},
+                                {"anchor_radius_m", c.anchor_radius_m},
+                                {"relative_to_closest", c.relative_to_closest}}
+               : nlohmann::json{{"method", "tink"},
+                                {"radius_m", c.tink_radius_m},
+                                {"cone_deg", c.tink_cone_deg},
+                                {"neighbours", c.tink_neighbours},
+                                {"elasticity_range_m", c.tink_elasticity_range_m},
+                                {"elasticity_floor", c.tink_elasticity_floor},
+                                {"hand_vertices", c.tink_hand_vertices.size()}}}};
+}
+
+TransferResult transfer(const ink::HandLayers& layers, const ink::Interaction& source, const geom::Mesh& source_mesh,
+                        const std::vector<geom::Mesh>& path, const geom::Mesh& target_mesh,
+                        const std::string& target_object_id, const std::string& target_interaction_id,
+                        const TransferOptions& options) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (target_object_id.empty() || target_interaction_id.empty())
+    throw InvalidInputError("transfer: the target object id and interaction id must not be empty");
+  if (source_mesh.num_faces() == 0)
+    throw InvalidInputError("transfer: the source mesh of interaction '" + source.id + "' is empty");
+  if (target_mesh.num_faces() == 0)
+    throw InvalidInputError("transfer: the target mesh of object '" + target_object_id + "' is empty");
+  const hand::HandLayer& layer = layers.get(source.hand.side);
+  // Source contact on the source object's vertices.
+  const ink::ContactMap contact = ink::interaction_contact(layers, source, source_mesh, options.contact);
+  const ContactPoints src = contact_points(source_mesh, contact);
+  if (src.size() == 0)
+    throw InvalidInputError("transfer: source interaction '" + source.id + "' has no contact on its object");
+  // Mapping along the path (empty decoded shapes skipped).
+  std::vector<geom::Mesh> shapes;
+  int skipped = 0;
+  for (const auto& m : path) {
+    if (m.num_faces() == 0) ++skipped;
+    else shapes.push_back(m);
+  }
+  TransferResult res;
+  const ContactMapper mapper(source_mesh, shapes, target_mesh, options.mapping);
+  res.mapped = mapper.map(src, &res.mapping);
+  // Refinement against the target.
+  const Refiner refiner(layer, target_mesh, options.refine);
+  const ink::HandParams hand = refiner.refine(source.hand, res.mapped, &res.refine);
+  res.total_seconds = seconds_since(t0);
+
+  ink::Interaction& in = res.interaction;
+  in.id = target_interaction_id;
+  in.category = source.category;
+  in.object_id = target_object_id;
+  in.intent = source.intent;
+  in.subject_id = source.subject_id;
+  in.hand = hand;
+  in.provenance.kind = ink::ProvenanceKind::Transferred;
+  in.provenance.source_interaction = source.id;
+  in.provenance.settings = {{"tink", kTinkVersion},
+                            {"source_object", source.object_id},
+                            {"options", options.to_json()},
+                            {"source_contact_points", src.size()},
+                            {"path_shapes", int(shapes.size())},
+                            {"path_shapes_empty", skipped},
+                            {"refine", res.refine.to_json()},
+                            {"timings",
+                             {{"mapping_s", res.mapping.seconds},
+                              {"refine_s", res.refine.seconds},
+                              {"sdf_grid_s", refiner.build_seconds()},
+                              {"total_s", res.total_seconds}}}};
+  return res;
+}
+
+TransferResult transfer(const ink::HandLayers& layers, const learn::DeepSdf& model, const ink::Interaction& source,
+                        const geom::Mesh& source_mesh, const std::vector<float>& source_code,
+                        const geom::Mesh& target_mesh, const std::vector<float>& target_code,
+                        const std::string& target_object_id, const std::string& target_interaction_id,
+                        const TransferOptions& options) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const int cs = model.options().code_size;
+  if (int(source_code.size()) != cs || int(target_code.size()) != cs)
+    throw InvalidInputError("transfer: codes of size " + std::to_string(source_code.size()) + " and " +
+                            std::to_string(target_code.size()) + " for a model with code size " + std::to_string(cs));
+  layers.get(source.hand.side);  // fail before the costly path when the side is missing
+  const learn::ShapePath path = learn::interpolation_path(model, source_code, target_code, options.path);
+  const double path_seconds = seconds_since(t0);
+  TransferResult res = transfer(layers, source, source_mesh, path.meshes, target_mesh, target_object_id,
+                                target_interaction_id, options);
+  res.path_seconds = path_seconds;
+  res.path_from_cache = path.from_cache;
+  res.total_seconds = seconds_since(t0);
+  auto& s = res.interaction.provenance.settings;
+  s["path_key"] = path.key;
+  s["path_from_cache"] = path.from_cache;
+  s["model"] = model.fingerprint();
+  s["timings"]["path_s"] = path_seconds;
+  s["timings"]["total_s"] = res.total_seconds;
+  return res;
+}
+
+}  // namespace oakink::tink

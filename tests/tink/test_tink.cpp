@@ -1,0 +1,386 @@
+// Tink: contact mapping along a path of shapes, pose refinement and the transfer pipeline, on
+// analytic shapes (spheres, boxes) whose answers are known, and once on a tiny DeepSdf.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "geom/shapes.hpp"
+#include "oakink/core/errors.hpp"
+#include "oakink/hand/anatomy.hpp"
+#include "oakink/hand/open_hand.hpp"
+#include "oakink/hand/regions.hpp"
+#include "oakink/ink/posed_hand.hpp"
+#include "oakink/learn/learn.hpp"
+#include "oakink/tink/transfer.hpp"
+#include "testing/testing.hpp"
+
+namespace oakink::tink {
+namespace {
+
+using geom::Vec3;
+
+geom::Mesh sphere(double r, const Vec3& c = Vec3::Zero()) { return geom::shapes::make_uv_sphere(c, r, 32, 64); }
+
+const hand::HandLayer& right_layer() {
+  static const hand::HandLayer layer(hand::open_hand(hand::Side::Right));
+  return layer;
+}
+
+// Some vertices of a mesh as contact points (region cycling 0..16, contactness 1).
+ContactPoints some_vertices(const geom::Mesh& m, int step) {
+  ContactPoints cp;
+  std::vector<int> ids;
+  for (int i = 1; i < m.num_vertices(); i += step) ids.push_back(i);
+  cp.points.resize(Eigen::Index(ids.size()), 3);
+  for (std::size_t k = 0; k < ids.size(); ++k) {
+    cp.points.row(Eigen::Index(k)) = m.V.row(ids[k]);
+    cp.region.push_back(int(k % 17));
+    cp.contactness.push_back(1.0);
+  }
+  return cp;
+}
+
+MappingOptions method(MappingMethod m) {
+  MappingOptions o;
+  o.method = m;
+  o.surface_samples = 2000;
+  return o;
+}
+
+// ------------------------------------------------------------------ mapping
+
+TEST(TinkMapping, IdenticalShapesMapPointsToThemselves) {
+  const geom::Mesh s = sphere(0.04);
+  const geom::Mesh box = geom::shapes::make_box(Vec3(-0.05, -0.03, -0.02), Vec3(0.05, 0.03, 0.02));
+  for (const geom::Mesh* m : {&s, &box}) {
+    const ContactPoints src = some_vertices(*m, 3);
+    for (MappingMethod mm : {MappingMethod::IcpNearest, MappingMethod::NearestOnly}) {
+      MappingReport rep;
+      const ContactPoints out = map_contact(src, *m, {*m, *m, *m}, *m, method(mm), &rep);
+      ASSERT_EQ(out.size(), src.size());
+      EXPECT_EQ(out.region, src.region);
+      EXPECT_EQ(out.contactness, src.contactness);
+      EXPECT_LT((out.points - src.points).cwiseAbs().maxCoeff(), 1e-9) << mapping_method_name(mm);
+      EXPECT_EQ(rep.steps, 4);
+      EXPECT_EQ(rep.icp_rms_mm.size(), mm == MappingMethod::IcpNearest ? 4u : 0u);
+    }
+  }
+}
+
+TEST(TinkMapping, ScaledSpherePathMapsToTheRadialProjection) {
+  const double r0 = 0.03, r1 = 0.05;
+  std::vector<geom::Mesh> path;
+  for (int i = 1; i <= 5; ++i) path.push_back(sphere(r0 + (r1 - r0) * i / 6.0));
+  const geom::Mesh src_mesh = sphere(r0), dst_mesh = sphere(r1);
+  const ContactPoints src = some_vertices(src_mesh, 37);
+  ASSERT_GT(src.size(), 20);
+  for (MappingMethod mm : {MappingMethod::NearestOnly, MappingMethod::IcpNearest}) {
+    const ContactPoints out = map_contact(src, src_mesh, path, dst_mesh, method(mm));
+    // The closest point on a faceted sphere is the foot on the nearest facet, not the radial
+    // point: each step shifts a point sideways by up to about facet size x (dr / r), ~0.25 mm
+    // per step for 32 x 64 facets, 1.5 mm over the six steps. ICP adds a little: the rotation of a sphere is unobservable, so each
+    // step turns the points by the noise of the sample correspondences.
+    const double tol = mm == MappingMethod::NearestOnly ? 0.0015 : 0.0025;
+    for (int i = 0; i < src.size(); ++i) {
+      const Vec3 p = src.points.row(i).transpose();
+      const Vec3 expected = p.normalized() * r1;
+      EXPECT_LT((Vec3(out.points.row(i).transpose()) - expected).norm(), tol) << mapping_method_name(mm) << " " << i;
+    }
+  }
+}
+
+TEST(TinkMapping, IcpFollowsATranslatedCopyWhereNearestNeighbourFails) {
+  const Vec3 lo(-0.05, -0.03, -0.02), hi(0.05, 0.03, 0.02), shift(0.02, 0.012, 0.008);
+  const geom::Mesh a = geom::shapes::make_box(lo, hi);
+  const geom::Mesh b = geom::shapes::make_box(lo + shift, hi + shift);
+  ContactPoints src;
+  src.points.resize(3, 3);
+  src.points << 0, 0, 0.02,  // centre of the top face
+      0.05, 0.01, 0.0,        // on the +x face
+      -0.02, -0.03, 0.01;     // on the -y face
+  src.region = {2, 5, 16};
+  src.contactness = {1, 0.5, 0.2};
+  MappingOptions o = method(MappingMethod::IcpNearest);
+  o.surface_samples = 4000;
+  o.icp_iterations = 60;
+  const ContactPoints icp = map_contact(src, a, {}, b, o);
+  const ContactPoints nn = map_contact(src, a, {}, b, method(MappingMethod::NearestOnly));
+  for (int i = 0; i < 3; ++i) {
+    const Vec3 expected = src.points.row(i).transpose() + shift;
+    EXPECT_LT((Vec3(icp.points.row(i).transpose()) - expected).norm(), 0.002) << i;
+  }
+  // Nearest neighbour puts the top-face centre on the top face straight above it: 23 mm off.
+  EXPECT_GT((Vec3(nn.points.row(0).transpose()) - (Vec3(0, 0, 0.02) + shift)).norm(), 0.02);
+  EXPECT_NEAR(nn.points(0, 2), 0.028, 1e-9);
+}
+
+TEST(TinkMapping, BadInputGivesClearErrors) {
+  const geom::Mesh s = sphere(0.03);
+  const ContactPoints src = some_vertices(s, 50);
+  try {
+    map_contact(src, s, {s, geom::Mesh{}}, s);
+    FAIL() << "expected an error";
+  } catch (const InvalidInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("path shape 1 is empty"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(map_contact(src, geom::Mesh{}, {}, s), InvalidInputError);
+  EXPECT_EQ(parse_mapping_method("nn"), MappingMethod::NearestOnly);
+  EXPECT_EQ(parse_mapping_method(mapping_method_name(MappingMethod::IcpNearest)), MappingMethod::IcpNearest);
+  EXPECT_THROW(parse_mapping_method("rigid"), InvalidInputError);
+}
+
+TEST(TinkMapping, ContactPointsKeepOnlyTheVerticesInContact) {
+  const geom::Mesh s = sphere(0.03);
+  ink::ContactMap map;
+  map.region.assign(std::size_t(s.num_vertices()), -1);
+  map.contactness.assign(std::size_t(s.num_vertices()), 0.0);
+  map.anchor.assign(std::size_t(s.num_vertices()), -1);
+  map.anchor_distance_m.assign(std::size_t(s.num_vertices()), 1.0);
+  map.region[5] = 2, map.contactness[5] = 0.7, map.anchor[5] = 3;
+  map.region[9] = 16, map.contactness[9] = 0.1, map.anchor[9] = 6;
+  const ContactPoints cp = contact_points(s, map);
+  ASSERT_EQ(cp.size(), 2);
+  EXPECT_EQ(cp.region, (std::vector<int>{2, 16}));
+  EXPECT_EQ(cp.anchor, (std::vector<int>{3, 6}));
+  EXPECT_EQ(cp.contactness, (std::vector<double>{0.7, 0.1}));
+  EXPECT_EQ(Vec3(cp.points.row(1).transpose()), s.vertex(9));
+  map.region.pop_back();
+  EXPECT_THROW(contact_points(s, map), InvalidInputError);
+}
+
+// ------------------------------------------------------------------ refinement
+
+// A gently curled hand within the joint limits (so the anatomy term is zero at it).
+ink::HandParams curled_hand() {
+  const hand::Anatomy anatomy(right_layer().model());
+  Eigen::Matrix<double, 45, 1> angles = Eigen::Matrix<double, 45, 1>::Zero();
+  for (int j = 1; j < 16; ++j) angles[3 * (j - 1) + 2] = 0.3;  // 17 degrees of bend everywhere
+  ink::HandParams p;
+  p.pose = anatomy.pose_from_angles(angles, Vec3(0.1, -0.2, 0.05));
+  p.tsl = Vec3(0.01, 0.02, -0.01);
+  return p;
+}
+
+// One contact point exactly at every anchor of the hand.
+ContactPoints anchors_as_contact(const ink::HandParams& p) {
+  const hand::HandOutput out = ink::pose_hand(right_layer(), p);
+  const hand::RowMatXd A = hand::anchor_positions(right_layer().model(), out.verts);
+  ContactPoints cp;
+  cp.points = A;
+  for (int a = 0; a < hand::kNumAnchors; ++a) {
+    cp.region.push_back(hand::anchor_region(a));
+    cp.contactness.push_back(1.0);
+    cp.anchor.push_back(a);
+  }
+  return cp;
+}
+
+// A box far from the hand: the SDF grid exists, nothing penetrates.
+geom::Mesh far_box() { return geom::shapes::make_box(Vec3(0.6, 0.6, 0.6), Vec3(0.65, 0.64, 0.63)); }
+
+// These cases place the contact at the anchors themselves, not on the target's surface, so
+// they test eq. 4 as written (targets = the contactness-weighted centroids, not moved onto the
+// target surface).
+RefineOptions fast_refine() {
+  RefineOptions o;
+  o.sdf_pitch_m = 0.003;
+  o.centroids_on_surface = false;
+  return o;
+}
+
+TEST(TinkRefine, DisplacedHandReturnsToItsContact) {
+  const ink::HandParams truth = curled_hand();
+  const ContactPoints contact = anchors_as_contact(truth);
+  ink::HandParams init = truth;
+  init.tsl += Vec3(0.012, -0.009, 0.007);  // neither root nor translation is regularised
+  init.pose.head<3>() += Vec3(0.08, 0.05, -0.06);
+  const Refiner refiner(right_layer(), far_box(), fast_refine());
+  RefineReport rep;
+  const ink::HandParams out = refiner.refine(init, contact, &rep);
+  EXPECT_GT(rep.contact_error_mm_before, 10.0);
+  EXPECT_LT(rep.contact_error_mm_after, 0.05);
+  EXPECT_LT((out.tsl - truth.tsl).norm(), 1e-4);
+  EXPECT_LT((out.pose - truth.pose).cwiseAbs().maxCoeff(), 2e-3);
+  EXPECT_LT(rep.after.total(), rep.before.total());
+  EXPECT_LT(rep.after.contact, 1e-3 * rep.before.contact);
+  EXPECT_EQ(rep.penetration_mm_after, 0.0);
+  EXPECT_GT(rep.iterations, 0);
+  EXPECT_EQ(rep.solver, "lm");
+  EXPECT_FALSE(rep.termination.empty());
+  // Deterministic.
+  RefineReport again;
+  EXPECT_EQ(refiner.refine(init, contact, &again), out);
+  EXPECT_EQ(again.iterations, rep.iterations);
+  // The Adam baseline on the same objective also gets closer (more slowly).
+  RefineReport adam;
+  refiner.refine_adam(init, contact, &adam);
+  EXPECT_EQ(adam.iterations, 1500);
+  EXPECT_EQ(adam.solver, "adam");
+  EXPECT_NEAR(adam.before.total(), rep.before.total(), 1e-12);
+  EXPECT_LT(adam.after.total(), 0.5 * adam.before.total());
+  EXPECT_LT(adam.contact_error_mm_after, rep.contact_error_mm_before);
+  // energy() agrees with the report.
+  double err = 0;
+  const RefineEnergy e = refiner.energy(out, init, contact, &err);
+  EXPECT_NEAR(e.total(), rep.after.total(), 1e-12);
+  EXPECT_NEAR(err, rep.contact_error_mm_after, 1e-9);
+}
+
+TEST(TinkRefine, HandPushedIntoABoxComesOut) {
+  // A flat hand (palm towards -y) resting 0.5 mm above a box; the contact is its own anchors.
+  const ink::HandParams truth;
+  const hand::HandOutput out0 = ink::pose_hand(right_layer(), truth);
+  const Vec3 lo = out0.verts.colwise().minCoeff().transpose(), hi = out0.verts.colwise().maxCoeff().transpose();
+  const double top = lo.y() - 0.0005;
+  const geom::Mesh box = geom::shapes::make_box(Vec3(lo.x() - 0.02, top - 0.05, lo.z() - 0.02),
+                                                Vec3(hi.x() + 0.02, top, hi.z() + 0.02));
+  const ContactPoints contact = anchors_as_contact(truth);
+  // Pushed 8 mm down into the box.
+  ink::HandParams init = truth;
+  init.tsl.y() -= 0.008;
+  const Refiner refiner(right_layer(), box, fast_refine());
+  RefineReport rep;
+  const ink::HandParams res = refiner.refine(init, contact, &rep);
+  EXPECT_GT(rep.penetration_mm_before, 7.0);
+  EXPECT_LT(rep.penetration_mm_after, 0.5);
+  EXPECT_LT(rep.after.penetration, 1e-3 * rep.before.penetration);
+  EXPECT_LT(rep.after.total(), 0.01 * rep.before.total());
+  EXPECT_NEAR(res.tsl.y(), truth.tsl.y(), 0.0005);  // back up where it was
+  EXPECT_LT(rep.contact_error_mm_after, 0.5);
+}
+
+TEST(TinkRefine, BadInputGivesClearErrors) {
+  const Refiner refiner(right_layer(), far_box(), fast_refine());
+  const ink::HandParams p = curled_hand();
+  EXPECT_THROW(refiner.refine(p, ContactPoints{}), InvalidInputError);
+  ContactPoints c = anchors_as_contact(p);
+  c.region[3] = 17;
+  try {
+    refiner.refine(p, c);
+    FAIL() << "expected an error";
+  } catch (const InvalidInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("region 17"), std::string::npos) << e.what();
+  }
+  ink::HandParams left = p;
+  left.side = hand::Side::Left;
+  EXPECT_THROW(refiner.refine(left, anchors_as_contact(p)), InvalidInputError);
+  RefineOptions bad;
+  bad.sdf_pitch_m = 0;
+  EXPECT_THROW(Refiner(right_layer(), far_box(), bad), InvalidInputError);
+  EXPECT_THROW(Refiner(right_layer(), geom::Mesh{}, {}), InvalidInputError);
+}
+
+// ------------------------------------------------------------------ transfer
+
+// A flat hand whose palm rests 2 mm above a sphere of radius r at the origin.
+ink::Interaction palm_on_sphere(double r) {
+  ink::Interaction in;
+  in.id = "src/0";
+  in.category = "ball";
+  in.object_id = "ball-small";
+  in.intent = ink::Intent::Hold;
+  const hand::HandOutput out = ink::pose_hand(right_layer(), in.hand);
+  const hand::RowMatXd A = hand::anchor_positions(right_layer().model(), out.verts);
+  Vec3 palm = Vec3::Zero();
+  int n = 0;
+  for (int a = 0; a < hand::kNumAnchors; ++a)
+    if (hand::anchor_region(a) >= 15) palm += A.row(a).transpose(), ++n;
+  palm /= n;
+  in.hand.tsl = Vec3(0, r + 0.002, 0) - palm;
+  return in;
+}
+
+void expect_transferred(const TransferResult& res, const ink::Interaction& src) {
+  const ink::Interaction& in = res.interaction;
+  EXPECT_NO_THROW(ink::validate(in));
+  EXPECT_EQ(in.id, "dst/0");
+  EXPECT_EQ(in.object_id, "ball-large");
+  EXPECT_EQ(in.intent, src.intent);
+  EXPECT_EQ(in.hand.side, src.hand.side);
+  EXPECT_EQ(in.provenance.kind, ink::ProvenanceKind::Transferred);
+  EXPECT_EQ(in.provenance.source_interaction, src.id);
+  EXPECT_EQ(in.provenance.settings.at("tink"), kTinkVersion);
+  EXPECT_EQ(in.provenance.settings.at("options").at("mapping").at("method"), "icp+nn");
+  EXPECT_TRUE(in.provenance.settings.at("timings").contains("refine_s"));
+  EXPECT_GT(res.mapped.size(), 10);
+}
+
+TEST(TinkTransfer, AnalyticPathMovesTheHandOntoALargerSphere) {
+  const double r0 = 0.03, r1 = 0.045;
+  const ink::Interaction src = palm_on_sphere(r0);
+  const geom::Mesh a = sphere(r0), b = sphere(r1);
+  std::vector<geom::Mesh> path;
+  for (int i = 1; i <= 4; ++i) path.push_back(sphere(r0 + (r1 - r0) * i / 5.0));
+  path.push_back(geom::Mesh{});  // a code that decoded to nothing is skipped
+  const ink::HandLayers layers{&right_layer(), nullptr};
+  TransferOptions o;
+  o.refine.sdf_pitch_m = 0.003;
+  const TransferResult res = transfer(layers, src, a, path, b, "ball-large", "dst/0", o);
+  expect_transferred(res, src);
+  EXPECT_EQ(res.interaction.provenance.settings.at("path_shapes_empty"), 1);
+  // The mapped contact is on the target sphere.
+  for (int i = 0; i < res.mapped.size(); ++i) EXPECT_NEAR(res.mapped.points.row(i).norm(), r1, 0.0005);
+  // Direct copy would sink 13 mm into the larger sphere; the transfer lifts the hand out.
+  EXPECT_GT(res.refine.penetration_mm_before, 10.0);
+  EXPECT_LT(res.refine.penetration_mm_after, 3.0);
+  // The contact error compares anchors with the contactness-weighted centroids of their mapped
+  // patches, which lie under a curved surface: the source grasp on its own sphere has such an
+  // error too; on the 1.5 x larger sphere the patches (and their sagitta) scale by 1.5.
+  double self_error = 0;
+  const Refiner on_source(right_layer(), a, o.refine);
+  on_source.energy(src.hand, src.hand, contact_points(a, ink::interaction_contact(layers, src, a)), &self_error);
+  EXPECT_GT(self_error, 5.0);
+  EXPECT_LT(res.refine.contact_error_mm_after, 1.5 * self_error);
+  EXPECT_LT(res.refine.after.total(), res.refine.before.total());
+  EXPECT_GT(res.interaction.hand.tsl.y() - src.hand.tsl.y(), 0.008);
+  // No contact on the source: a clear error.
+  ink::Interaction away = src;
+  away.hand.tsl.y() += 0.5;
+  EXPECT_THROW(transfer(layers, away, a, path, b, "ball-large", "dst/0", o), InvalidInputError);
+  EXPECT_THROW(transfer(layers, src, a, path, b, "", "dst/0", o), InvalidInputError);
+}
+
+TEST(TinkTransfer, LearnedPathFromATinyDeepSdfIsCached) {
+  const geom::Mesh a = sphere(0.03), b = sphere(0.045);
+  const learn::Normalization norm = learn::category_normalization({&a, &b});
+  learn::SampleOptions so;
+  so.count = 6000;
+  const std::vector<learn::SdfSamples> samples = {learn::sample_sdf(a, norm, so, "ball-small"),
+                                                  learn::sample_sdf(b, norm, so, "ball-large")};
+  learn::DecoderOptions d;
+  d.depth = 4;
+  d.width = 48;
+  d.code_size = 8;
+  learn::DeepSdf model(d, 3);
+  learn::TrainOptions t;
+  t.steps = 300;
+  t.samples_per_shape = 512;
+  t.lr_decay_every = 0;
+  t.decoder_lr = 3e-3;
+  t.code_lr = 1e-2;
+  t.progress = false;
+  t.seed = 7;
+  model.train(samples, norm, t);
+
+  const ink::Interaction src = palm_on_sphere(0.03);
+  const ink::HandLayers layers{&right_layer(), nullptr};
+  TransferOptions o;
+  o.refine.sdf_pitch_m = 0.003;
+  o.path.count = 3;
+  o.path.reconstruct.resolution = 24;
+  o.path.cache_dir = testing::temp_dir();
+  const TransferResult res = transfer(layers, model, src, a, model.code(0), b, model.code(1), "ball-large", "dst/0", o);
+  expect_transferred(res, src);
+  EXPECT_FALSE(res.path_from_cache);
+  EXPECT_GT(res.path_seconds, 0.0);
+  EXPECT_EQ(res.interaction.provenance.settings.at("path_shapes"), 3);
+  EXPECT_LT(res.refine.penetration_mm_after, res.refine.penetration_mm_before);
+  EXPECT_LT(res.refine.penetration_mm_after, 3.0);
+  const TransferResult again = transfer(layers, model, src, a, model.code(0), b, model.code(1), "ball-large", "dst/0", o);
+  EXPECT_TRUE(again.path_from_cache);
+  EXPECT_EQ(again.interaction.hand, res.interaction.hand);
+  EXPECT_THROW(transfer(layers, model, src, a, {1.f}, b, model.code(1), "ball-large", "dst/0", o), InvalidInputError);
+}
+
+}  // namespace
+}  // namespace oakink::tink
