@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include "oakink/core/errors.hpp"
+#include "oakink/geom/bvh.hpp"
 #include "oakink/hand/anatomy.hpp"
 #include "oakink/hand/open_hand.hpp"
 #include "oakink/hand/regions.hpp"
@@ -165,4 +166,39 @@ TEST(Synthesis, FailuresAreReportedWithTheReason) {
   o.iterations = 40;
   const auto fixed = GraspSynthesizer(right_layer(), can(), o).synthesise(Intent::Hold);
   for (const auto& r : fixed) EXPECT_TRUE(r.report.success) << r.report.failure;
+}
+
+TEST(Synthesis, OneGraspAloneEqualsItsPlaceInTheBatch) {
+  const GraspSynthesizer synth(right_layer(), can(), fast_options(11, 3));
+  const auto all = synth.synthesise(Intent::Hold);
+  const SynthesisResult one = synth.synthesise_one(Intent::Hold, 2);
+  EXPECT_EQ(one.interaction, all[2].interaction);
+  EXPECT_THROW(synth.synthesise_one(Intent::Hold, 3), InvalidInputError);
+}
+
+TEST(Synthesis, AnObstacleHandIsKeptAtItsClearance) {
+  // The obstacle is the very hand the unobstructed optimisation finds: with the obstacle term
+  // the result must move off it, to the clearance.
+  const GraspSynthesizer synth(right_layer(), can(), fast_options(4, 2));
+  const SynthesisResult free = synth.synthesise_one(Intent::Receive, 0);
+  EXPECT_EQ(free.report.obstacle_distance_mm, -1);
+  SynthesisObstacle obstacle;
+  obstacle.mesh = hand_mesh(right_layer(), free.interaction.hand);
+  obstacle.clearance_m = 0.01;
+  const SynthesisResult kept = synth.synthesise_one(Intent::Receive, 0, &obstacle);
+  const geom::Mesh kept_mesh = hand_mesh(right_layer(), kept.interaction.hand);
+  const geom::Bvh bvh(obstacle.mesh);
+  double closest = 1e9;
+  for (int v = 0; v < kept_mesh.num_vertices(); ++v)
+    closest = std::min(closest, bvh.closest_point(kept_mesh.vertex(v)).distance);
+  EXPECT_NEAR(kept.report.obstacle_distance_mm, closest * 1000, 1e-6);
+  EXPECT_GE(closest, 0.005) << kept.report.failure;
+  EXPECT_EQ(kept.interaction.provenance.settings.at("obstacle").at("clearance_m"), 0.01);
+  // Whether it passes is decided by the obstacle distance too.
+  if (kept.report.success) {
+    EXPECT_GE(kept.report.obstacle_distance_mm, synth.options().min_obstacle_distance_mm);
+  }
+  SynthesisObstacle bad = obstacle;
+  bad.clearance_m = 0;
+  EXPECT_THROW(synth.synthesise_one(Intent::Receive, 0, &bad), InvalidInputError);
 }

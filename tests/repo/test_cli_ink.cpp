@@ -148,3 +148,64 @@ TEST(InkCli, ContactStoresAndCountsRegionsAndRenders) {
   for (std::uint8_t v : img.data) non_white += v < 250;
   EXPECT_GT(non_white, 100);
 }
+
+TEST(InkCli, SynthMetricsAndHeatmapOnATinyLibrary) {
+  const std::string dir = oakink::testing::temp_dir();
+  CliRun build = run_oakink("oak build --repo repo --per-category 1 --categories can,mug --no-progress", dir);
+  ASSERT_EQ(build.code, 0) << build.err;
+
+  CliRun syn = run_oakink(
+      "ink synth --repo repo --category can --intent hold --intent hand-out --per-object 1 --seed 2 --json "
+      "--no-progress --sdf-pitch-mm 4 --no-metrics",
+      dir);
+  ASSERT_EQ(syn.code, 0) << syn.err;
+  const json rep = json::parse(syn.out);
+  EXPECT_EQ(rep["objects"], 1);
+  EXPECT_EQ(rep["requested"], 3);  // one hold grasp and one handover pair
+  EXPECT_EQ(rep["stored"], 3);
+  EXPECT_EQ(rep["handover_pairs"], 1);
+  EXPECT_EQ(rep["metrics"]["computed"], 0);
+  EXPECT_GT(rep["synthesis_ms_per_grasp"].get<double>(), 0.0);
+  const std::string object_id = "proc-can-s0-0000";
+  EXPECT_EQ(rep["ids"], json::parse(R"(["synth/)" + object_id + R"(/hold/2-0", "synth/)" + object_id +
+                                    R"(/hand-out/2-0", "synth/)" + object_id + R"(/receive/2-0"])"));
+  {
+    auto r = repo::Repository::open(dir + "/repo");
+    EXPECT_FALSE(r.load_interaction("synth/" + object_id + "/hold/2-0").quality.has_value());
+    EXPECT_EQ(r.handover_pairs().size(), 1u);
+  }
+  // Metrics measures what has none (the skip and recompute paths: tests/pipeline).
+  CliRun met = run_oakink("ink metrics --repo repo --json --no-progress --no-simulation", dir);
+  ASSERT_EQ(met.code, 0) << met.err;
+  EXPECT_EQ(json::parse(met.out)["computed"], 3);
+  EXPECT_NE(json::parse(met.out)["method"].get<std::string>().find("simulate=off"), std::string::npos);
+  {
+    auto r = repo::Repository::open(dir + "/repo");
+    const auto x = r.load_interaction("synth/" + object_id + "/hold/2-0");
+    ASSERT_TRUE(x.quality.has_value());
+    EXPECT_NE(x.quality->find("penetration_depth"), nullptr);
+    EXPECT_EQ(x.quality->find("sim_displacement"), nullptr);  // not simulated
+    EXPECT_TRUE(r.find_contact(x.id).has_value());
+  }
+
+  CliRun heat = run_oakink("ink heatmap --repo repo --category can -o out/can.png --size 96 --views 2", dir);
+  ASSERT_EQ(heat.code, 0) << heat.err;
+  const oakink::render::Image img = oakink::render::read_png(dir + "/out/can.png");
+  EXPECT_GE(img.width, 2 * 96);
+  EXPECT_GT(img.height, 96);
+  CliRun folder = run_oakink("ink heatmap --repo repo --category can -o out/heat --size 64 --views 1", dir);
+  ASSERT_EQ(folder.code, 0) << folder.err;
+  EXPECT_TRUE(fs::exists(dir + "/out/heat/" + object_id + ".png"));
+  EXPECT_TRUE(fs::exists(dir + "/out/heat/can.png"));
+
+  // Errors: one line, non-zero exit.
+  CliRun no_grasps = run_oakink("ink heatmap --repo repo --category mug -o out/mug.png", dir);
+  EXPECT_EQ(no_grasps.code, 1);
+  EXPECT_NE(no_grasps.err.find("no interactions"), std::string::npos) << no_grasps.err;
+  CliRun bad_cat = run_oakink("ink synth --repo repo --category spaceship", dir);
+  EXPECT_EQ(bad_cat.code, 1);
+  EXPECT_NE(bad_cat.err.find("spaceship"), std::string::npos) << bad_cat.err;
+  CliRun bad_id = run_oakink("ink metrics --repo repo --ids nope --no-progress", dir);
+  EXPECT_NE(bad_id.code, 0);
+  EXPECT_NE(bad_id.err.find("nope"), std::string::npos) << bad_id.err;
+}

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <numbers>
 
 #include "oakink/core/errors.hpp"
@@ -93,7 +94,8 @@ GraspTargets grasp_targets(const oak::Object& object, Intent intent) {
   const bool trigger = has_phrase(part, "trigger sth");
   const bool actuated = trigger || has_phrase(part, "pressed by sth") || has_phrase(part, "squeeze by sth") ||
                         has_phrase(part, "pulled by sth");
-  if (intent == Intent::Use && actuated) {
+  // Use, and receive (taking the object to use it): the actuating finger on the part.
+  if ((intent == Intent::Use || intent == Intent::Receive) && actuated) {
     // The finger that actuates goes on the part, the rest of the hand on the held part.
     const auto& hold = support_for(supports, oak::Intent::Hold);
     const int held = hold.supported ? usable_part(object, hold.part, intent) : primary;
@@ -187,6 +189,9 @@ struct Problem {
   const SynthesisOptions& o;
   hand::Pose48 prior;
   int P = 0, S = 0;
+  int actuated_part = -1;  // the part a finger actuates (a trigger), weighted up
+  const geom::Bvh* obstacle = nullptr;
+  double obstacle_clearance = 0, obstacle_weight = 0;
 
   SynthesisEnergy evaluate(const Eigen::VectorXd& x, hand::HandOutput& out, Eigen::MatrixXd* H,
                            Eigen::VectorXd* g, double* mean_target_m = nullptr) const {
@@ -218,7 +223,8 @@ struct Problem {
       if (part < 0 || !part_bvh[std::size_t(part)]) continue;
       const Eigen::Vector3d p(anchors[3 * a], anchors[3 * a + 1], anchors[3 * a + 2]);
       const auto cp = part_bvh[std::size_t(part)]->closest_point(p);
-      const double w = o.contact_weight * (region >= 15 ? o.palm_contact_weight : 1.0);
+      const double w = o.contact_weight * (region >= 15 ? o.palm_contact_weight : 1.0) *
+                       (part == actuated_part ? o.actuator_contact_weight : 1.0);
       dist_sum += (p - cp.point).norm();
       ++dist_n;
       for (int c = 0; c < 3; ++c) {
@@ -245,6 +251,22 @@ struct Problem {
         add_row(r, row, e.penetration);
       } else {
         e.penetration += r * r;
+      }
+    }
+    // Obstacle: hand vertices closer than the clearance to the other hand are pushed away.
+    if (obstacle) {
+      for (int v = 0; v < out.verts.rows(); ++v) {
+        const geom::Vec3 p = out.verts.row(v).transpose();
+        const auto cp = obstacle->closest_point(p, obstacle_clearance);
+        if (cp.face < 0 || cp.distance >= obstacle_clearance) continue;
+        const double r = obstacle_weight * (obstacle_clearance - cp.distance);
+        if (jac) {
+          const geom::Vec3 n = cp.distance > 1e-9 ? geom::Vec3((p - cp.point) / cp.distance) : geom::Vec3::UnitZ();
+          const Eigen::RowVectorXd row = -obstacle_weight * (n.transpose() * out.d_verts.middleRows(3 * v, 3));
+          add_row(r, row, e.penetration);
+        } else {
+          e.penetration += r * r;
+        }
       }
     }
     // Anatomy: squared hinge on twist / spread / bend of joints 1..15.
@@ -292,7 +314,9 @@ std::string fmt(const char* f, double v) {
 
 }  // namespace
 
-std::vector<SynthesisResult> GraspSynthesizer::synthesise(Intent intent) const {
+std::vector<SynthesisResult> GraspSynthesizer::synthesise(Intent intent) const { return synthesise(intent, nullptr); }
+
+SynthesisResult GraspSynthesizer::synthesise_one(Intent intent, int k, const SynthesisObstacle* obstacle) const {
   const GraspTargets targets = grasp_targets(object_, intent);
   const auto& model = layer_.model();
   const int S = layer_.num_shape();
@@ -329,6 +353,18 @@ std::vector<SynthesisResult> GraspSynthesizer::synthesise(Intent intent) const {
     outward = centre - act_centre;
     spanv = 80 * kDeg;
   }
+  std::unique_ptr<geom::Bvh> obstacle_bvh;
+  if (obstacle) {
+    require(!obstacle->mesh.empty() && obstacle->clearance_m > 0 && obstacle->weight > 0,
+            "synthesis obstacle: needs a non-empty mesh, clearance_m > 0 and weight > 0");
+    obstacle_bvh = std::make_unique<geom::Bvh>(obstacle->mesh);
+    // Approach from the side away from the other hand.
+    if (actuated < 0) {
+      const Eigen::Vector3d oc = obstacle->mesh.V.colwise().mean().transpose();
+      outward = centre - oc;
+      spanv = 120 * kDeg;
+    }
+  }
   outward -= outward.dot(axis) * axis;
   const bool offset = outward.norm() > 0.01;
   if (!offset) spanv = 2 * std::numbers::pi;
@@ -338,19 +374,62 @@ std::vector<SynthesisResult> GraspSynthesizer::synthesise(Intent intent) const {
   const bool vertical = std::abs(axis.z()) > 0.7;
 
   Problem prob{layer_, impl_->grid, impl_->part_bvh, *impl_->anatomy, targets, o, impl_->flex, P, S};
-  SplitMix rng{o.seed ^ 0x5ee0a11ce5ULL};
+  prob.actuated_part = actuated;
+  // A knife (a part that cuts beside the grip): the hand's roll is fixed by the blade. The
+  // thumb side points along the handle towards the blade, the palm faces the blade's flat
+  // side and the fingers leave the palm towards the edge (they wrap under the handle on the
+  // edge side, the thumb closes over the spine side).
+  Eigen::Vector3d blade_thumb = Eigen::Vector3d::Zero(), blade_edge = Eigen::Vector3d::Zero();
+  if (intent != Intent::HandOut && actuated < 0) {
+    for (std::size_t p = 0; p < object_.parts.size(); ++p) {
+      if (int(p) == grip || !has_phrase(object_.parts[p], "cut sth") || object_.parts[p].vertices.empty()) continue;
+      Eigen::Vector3d bc = Eigen::Vector3d::Zero();
+      for (int i : object_.parts[p].vertices) bc += object_.mesh.vertex(i);
+      bc /= double(object_.parts[p].vertices.size());
+      const Eigen::Vector3d rel = bc - centre;
+      const Eigen::Vector3d t = rel.dot(axis) >= 0 ? axis : Eigen::Vector3d(-axis);
+      const Eigen::Vector3d e = rel - rel.dot(t) * t;
+      if (e.norm() < 0.002) continue;  // the blade is in line with the handle: no edge side
+      blade_thumb = t;
+      blade_edge = e.normalized();
+      break;
+    }
+  }
+  if (obstacle_bvh) {
+    prob.obstacle = obstacle_bvh.get();
+    prob.obstacle_clearance = obstacle->clearance_m;
+    prob.obstacle_weight = obstacle->weight;
+  }
+  // Smallest distance of the posed hand's vertices to the obstacle (m; +inf without one).
+  auto obstacle_distance = [&](const hand::HandOutput& h) {
+    double best = std::numeric_limits<double>::infinity();
+    if (!obstacle_bvh) return best;
+    for (int v = 0; v < h.verts.rows(); ++v)
+      best = std::min(best, obstacle_bvh->closest_point(h.verts.row(v).transpose(), best).distance);
+    return best;
+  };
+  // One generator per grasp, so grasp k does not depend on the others.
+  SplitMix rng{SplitMix{o.seed ^ 0x5ee0a11ce5ULL ^ (std::uint64_t(k) << 40)}.next()};
   hand::HandOutput out = layer_.make_output(true);
   hand::HandOutput probe = layer_.make_output(false);
-  std::vector<SynthesisResult> results;
-  for (int k = 0; k < o.num_grasps; ++k) {
+  require(k >= 0 && k < o.num_grasps, "synthesise_one: grasp index out of range");
+  {
     const auto t0 = std::chrono::steady_clock::now();
     const double slot = spanv / o.num_grasps;
     const double theta = (offset ? -spanv / 2 + slot * (k + 0.5) : slot * k) + (rng.uniform() - 0.5) * 0.6 * slot;
     const double tilt = (rng.uniform() * 2 - 1) * o.max_tilt_deg * kDeg;
     const bool flip = vertical ? axis.z() < 0 : rng.uniform() < 0.5;
     const Eigen::Vector3d radial = std::cos(theta) * e1 + std::sin(theta) * e2;
-    const Eigen::Vector3d d = -(std::cos(tilt) * radial + std::sin(tilt) * axis).normalized();
+    Eigen::Vector3d d = -(std::cos(tilt) * radial + std::sin(tilt) * axis).normalized();
     Eigen::Vector3d thumb = (flip ? -axis : axis);
+    if (blade_thumb.squaredNorm() > 0) {
+      // Fingers (R x = -d x thumb) along the edge direction: d = edge x thumb, rolled by up
+      // to +-25 deg about the handle over the K grasps.
+      const Eigen::Vector3d d0 = blade_edge.cross(blade_thumb);
+      const double roll = (o.num_grasps > 1 ? -25 + 50.0 * k / (o.num_grasps - 1) : 0) * kDeg + 0.3 * tilt;
+      d = std::cos(roll) * d0 + std::sin(roll) * blade_thumb.cross(d0);
+      thumb = blade_thumb;
+    }
     thumb = (thumb - thumb.dot(d) * d).normalized();
     // Rest hand: palm normal -y, thumb side +z. R y = -d, R z = thumb, R x = R y x R z.
     Eigen::Matrix3d R;
@@ -376,7 +455,7 @@ std::vector<SynthesisResult> GraspSynthesizer::synthesise(Intent intent) const {
       double mind = 1e9;
       for (int v = 0; v < probe.verts.rows(); ++v)
         mind = std::min(mind, impl_->grid.value(probe.verts.row(v).transpose()));
-      if (mind > 0.002) break;
+      if (mind > 0.002 && (!obstacle_bvh || obstacle_distance(probe) > obstacle->clearance_m)) break;
       x.tail<3>() -= 0.003 * d;
     }
     // Levenberg-Marquardt.
@@ -429,6 +508,12 @@ std::vector<SynthesisResult> GraspSynthesizer::synthesise(Intent intent) const {
     hand::Pose48 pose = x.head<48>();
     rep.max_anatomy_excess_deg = impl_->anatomy->check(pose, 0.0).max_excess_deg;
     std::vector<std::string> why;
+    if (obstacle_bvh) {
+      rep.obstacle_distance_mm = obstacle_distance(probe) * 1000;
+      if (rep.obstacle_distance_mm < o.min_obstacle_distance_mm)
+        why.push_back("comes within " + fmt("%.1f", rep.obstacle_distance_mm) + " mm of the other hand (need " +
+                      fmt("%.1f", o.min_obstacle_distance_mm) + ")");
+    }
     if (rep.penetration_depth_mm > o.max_penetration_mm)
       why.push_back("penetrates " + fmt("%.1f", rep.penetration_depth_mm) + " mm (limit " +
                     fmt("%.1f", o.max_penetration_mm) + ")");
@@ -457,7 +542,7 @@ std::vector<SynthesisResult> GraspSynthesizer::synthesise(Intent intent) const {
     in.hand.tsl = x.tail<3>();
     in.provenance.kind = ProvenanceKind::Synthesised;
     in.provenance.settings = {
-        {"generator", "oakink.synthesis/1"},
+        {"generator", "oakink.synthesis/2"},
         {"seed", o.seed},
         {"index", k},
         {"num_grasps", o.num_grasps},
@@ -468,13 +553,22 @@ std::vector<SynthesisResult> GraspSynthesizer::synthesise(Intent intent) const {
         {"weights",
          {{"contact", o.contact_weight},
           {"palm_contact", o.palm_contact_weight},
+          {"actuator_contact", o.actuator_contact_weight},
           {"penetration", o.penetration_weight},
           {"anatomy", o.anatomy_weight},
           {"pose_prior", o.pose_prior_weight},
           {"shape", o.shape_weight}}}};
+    if (obstacle) {
+      in.provenance.settings["obstacle"] = {{"clearance_m", obstacle->clearance_m}, {"weight", obstacle->weight}};
+    }
     res.report = std::move(rep);
-    results.push_back(std::move(res));
+    return res;
   }
+}
+
+std::vector<SynthesisResult> GraspSynthesizer::synthesise(Intent intent, const SynthesisObstacle* obstacle) const {
+  std::vector<SynthesisResult> results;
+  for (int k = 0; k < options_.num_grasps; ++k) results.push_back(synthesise_one(intent, k, obstacle));
   return results;
 }
 

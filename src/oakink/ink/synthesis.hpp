@@ -5,11 +5,14 @@
 // different approach directions:
 //   1. target parts per hand region from the Oak rules (oak::intents_of): use acts on the
 //      part the intent needs (a mug's handle, a knife's handle; a trigger sprayer's index
-//      finger on the trigger, the rest on the held part); hold / lift-up on the held part;
-//      hand-out on a part that leaves the functional one free; receive on the free part;
+//      finger on the trigger, weighted up, the rest on the held part); hold / lift-up on the
+//      held part; hand-out on a part that leaves the functional one free; receive on the free
+//      part (an actuated one as for use: the index finger on the trigger);
 //   2. initial hand: palm normal along the approach direction, the hand's thumb axis along
 //      the part's principal axis (fingers wrap around it), fingers slightly flexed, backed
-//      off along the approach until every hand vertex is outside the object;
+//      off along the approach until every hand vertex is outside the object; next to a
+//      cutting part (a knife's handle) the roll is fixed: thumb towards the blade, fingers
+//      towards the edge side;
 //   3. Levenberg-Marquardt over pose (48), shape (10, weakly) and translation (3) of
 //      E = w_c sum |anchor - closest point of its target part|^2      (contact, ICP targets)
 //        + w_p sum_{v: d(v) < 0} d(v)^2                                (penetration, SDF grid)
@@ -38,6 +41,7 @@ struct SynthesisOptions {
   double sdf_pitch_m = 0.002;     // object SDF grid pitch
   double contact_weight = 1.0;    // per anchor residual (m)
   double palm_contact_weight = 0.6;  // palm anchors (regions 15, 16) relative to contact_weight
+  double actuator_contact_weight = 3.0;  // anchors on an actuated part (a trigger) relative to contact_weight
   double penetration_weight = 4.0;   // per penetrating hand vertex (m)
   double anatomy_weight = 0.3;       // per hinge residual (rad)
   double pose_prior_weight = 0.004;  // finger axis-angle values towards the initial flex (rad)
@@ -48,6 +52,17 @@ struct SynthesisOptions {
   double contact_distance_mm = 5;    // an anchor this close to the surface is in contact
   int min_contact_regions = 4;       // regions in contact (at least one of them the thumb)
   double max_anatomy_excess_deg = 5;
+  double min_obstacle_distance_mm = 5;  // with an obstacle (a handover's giver hand)
+};
+
+// Another posed hand the synthesised one must keep clear of (the giver's hand when the
+// receiver of a handover is synthesised): a hinge w (clearance - d(v)) on every hand vertex
+// closer than the clearance to the obstacle's surface (BVH closest point), and the approach
+// directions are turned away from the obstacle's centre.
+struct SynthesisObstacle {
+  geom::Mesh mesh;              // \pre non-empty, valid
+  double clearance_m = 0.01;    // vertices nearer than this are pushed away
+  double weight = 4.0;          // per vertex residual (m)
 };
 
 // Energy terms (the weighted squared residual sums of the header comment).
@@ -66,6 +81,7 @@ struct SynthesisReport {
   double mean_target_distance_mm = 0;   // anchors to their target parts, mean
   std::vector<int> contact_regions;     // regions with an anchor within contact_distance_mm of the surface
   double max_anatomy_excess_deg = 0;
+  double obstacle_distance_mm = -1;     // closest hand vertex to the obstacle; -1 without one
   bool success = false;
   std::string failure;                  // why not, one sentence; empty on success
 };
@@ -95,6 +111,10 @@ class GraspSynthesizer {
 
   // K grasps for `intent` (options.num_grasps, seeded by options.seed).
   std::vector<SynthesisResult> synthesise(Intent intent) const;
+  // Same, keeping clear of `obstacle` (null: none).
+  std::vector<SynthesisResult> synthesise(Intent intent, const SynthesisObstacle* obstacle) const;
+  // Grasp k (0..num_grasps-1) alone: the same result as synthesise(intent, obstacle)[k].
+  SynthesisResult synthesise_one(Intent intent, int k, const SynthesisObstacle* obstacle = nullptr) const;
   // Same, from a parsed intent name; throws InvalidInputError for an unknown one.
   std::vector<SynthesisResult> synthesise(const std::string& intent) const;
 
