@@ -1,0 +1,629 @@
+#include "oakink/pipeline/tink_batch.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <thread>
+
+#include "oakink/core/errors.hpp"
+#include "oakink/core/progress.hpp"
+#include "oakink/geom/sampling.hpp"
+#include "oakink/hand/params_json.hpp"
+#include "oakink/ink/contact.hpp"
+#include "oakink/learn/interpolation.hpp"
+#include "oakink/learn/samples.hpp"
+#include "oakink/oak/taxonomy.hpp"
+#include "oakink/pipeline/metrics_batch.hpp"
+#include "oakink/render/render.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace oakink::pipeline {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// The canonical name of a category (name or alias) of the repository's taxonomy.
+std::string canonical_category(const repo::Repository& repo, const std::string& category) {
+  require(!category.empty(), "a category is required");
+  return repo.taxonomy().at(category).name;
+}
+
+repo::ObjectQuery objects_of(const std::string& category) {
+  repo::ObjectQuery q;
+  q.category = category;
+  return q;
+}
+repo::InteractionQuery interactions_of(const std::string& category) {
+  repo::InteractionQuery q;
+  q.category = category;
+  return q;
+}
+
+std::string code_info_key(const std::string& object_id) { return "tink.code." + object_id; }
+
+// Hand-to-object contactness per vertex of `mesh` from contact points: the largest
+// contactness of the points within radius_m of the vertex (0 when none).
+std::vector<double> vertex_contactness(const geom::Mesh& mesh, const tink::ContactPoints& points,
+                                       double radius_m = 0.006) {
+  std::vector<double> out(std::size_t(mesh.num_vertices()), 0.0);
+  if (points.size() == 0) return out;
+  const geom::KdTree tree(points.points);
+  std::vector<int> near;
+  for (int v = 0; v < mesh.num_vertices(); ++v) {
+    tree.radius(mesh.vertex(v), radius_m, near);
+    for (int k : near) out[std::size_t(v)] = std::max(out[std::size_t(v)], points.contactness[std::size_t(k)]);
+  }
+  return out;
+}
+
+render::Image mesh_picture(const geom::Mesh& object, const std::vector<double>& contactness, const geom::Mesh* hand,
+                           int size_px, const std::string& title, const render::Sphere* frame = nullptr) {
+  render::Scene scene;
+  render::SceneObject& obj = scene.add(object, render::Coloring::Scalar);
+  obj.scalar = contactness;
+  obj.colormap = render::Colormap::Contact;
+  obj.scalar_min = 0.0;
+  obj.scalar_max = 1.0;
+  if (hand) scene.add(*hand, render::Coloring::Uniform).color = render::Color(0.93f, 0.76f, 0.64f);
+  const render::Intrinsics K = render::intrinsics_from_fov(size_px, size_px, 40.0);
+  const auto cameras = render::orbit_cameras(K, frame ? *frame : render::bounding_sphere(scene.meshes()), 1, 25.0);
+  return render::render_views(scene, cameras, {}, {title});
+}
+
+// The stored contact of x on its object (vertex contactness), else computed.
+std::vector<double> stored_or_computed_contact(const repo::Repository& repo, const ink::HandLayers& layers,
+                                               const ink::Interaction& x, const geom::Mesh& mesh) {
+  if (auto stored = repo.find_contact(x.id); stored && stored->map.size() == mesh.num_vertices())
+    return stored->map.contactness;
+  return ink::interaction_contact(layers, x, mesh).contactness;
+}
+
+}  // namespace
+
+// ------------------------------------------------------------------ models
+
+std::string category_model_path(const repo::Repository& repo, const std::string& category) {
+  return (fs::path(repo.root()) / "models" / (oak::slug(canonical_category(repo, category)) + ".deepsdf")).string();
+}
+
+std::string TrainCategoryReport::summary() const {
+  char buf[320];
+  if (already_trained) {
+    std::snprintf(buf, sizeof buf, "model %s already trained (%d shapes); nothing done", model_path.c_str(), shapes);
+    return buf;
+  }
+  std::snprintf(buf, sizeof buf, "trained %s on %d shapes: %s; %.1f s in all", model_path.c_str(), shapes,
+                train.summary().c_str(), seconds);
+  return buf;
+}
+
+TrainCategoryReport train_category(repo::Repository& repo, const TrainCategoryOptions& options) {
+  const auto t0 = Clock::now();
+  require(repo.writable(), "train_category: the repository must be opened writable");
+  require(options.samples_per_shape >= 1, "train_category: samples_per_shape must be at least 1");
+  const std::string category = canonical_category(repo, options.category);
+  TrainCategoryReport report;
+  report.model_path = category_model_path(repo, category);
+  if (fs::exists(report.model_path)) {
+    const learn::DeepSdf existing = learn::DeepSdf::load(report.model_path);
+    report.already_trained = true;
+    report.shapes = existing.num_codes();
+    report.seconds = seconds_since(t0);
+    return report;
+  }
+  const std::vector<oak::Object> records = repo.find_objects(objects_of(category));
+  if (records.empty()) throw ConsistencyError("train_category: the repository has no object of category '" + category + "'");
+  std::vector<oak::Object> objects;
+  objects.reserve(records.size());
+  for (const oak::Object& r : records) objects.push_back(repo.load_object(r.id));
+  std::vector<const geom::Mesh*> meshes;
+  for (const oak::Object& o : objects) meshes.push_back(&o.mesh);
+  const learn::Normalization norm = learn::category_normalization(meshes);
+  std::vector<learn::SdfSamples> samples;
+  for (std::size_t i = 0; i < objects.size(); ++i) {
+    learn::SampleOptions so;
+    so.count = options.samples_per_shape;
+    so.seed = options.train.seed * 1000003ULL + i + 1;
+    try {
+      samples.push_back(learn::sample_sdf(objects[i].mesh, norm, so, objects[i].id));
+    } catch (const InvalidInputError& e) {
+      throw InvalidInputError("object " + objects[i].id + ": " + e.what());
+    }
+  }
+  report.shapes = int(objects.size());
+
+  fs::create_directories(fs::path(report.model_path).parent_path());
+  learn::TrainOptions train = options.train;
+  train.checkpoint_path = report.model_path + ".ckpt";
+  train.progress = options.progress && options.train.progress;
+  learn::DeepSdf model(options.decoder, options.train.seed);
+  report.train = model.train(samples, norm, train);
+  report.seconds = seconds_since(t0);
+  if (report.train.steps_done < train.steps) return report;  // stopped early: resume from the checkpoint
+
+  // Saved beside the final name, then renamed: a killed run never leaves half a model.
+  const std::string tmp = report.model_path + ".tmp";
+  model.save(tmp);
+  std::error_code ec;
+  fs::rename(tmp, report.model_path, ec);
+  if (ec) throw IOError(report.model_path + ": cannot write the model (" + ec.message() + ")");
+  fs::remove(train.checkpoint_path, ec);
+  json objects_json = json::array();
+  for (const oak::Object& o : objects) objects_json.push_back(o.id);
+  const json info = {{"model", fs::relative(report.model_path, repo.root()).string()},
+                     {"fingerprint", model.fingerprint()},
+                     {"objects", objects_json},
+                     {"depth", options.decoder.depth},
+                     {"width", options.decoder.width},
+                     {"code_size", options.decoder.code_size},
+                     {"steps", report.train.steps_done},
+                     {"resumed_from_step", report.train.resumed_from_step},
+                     {"loss", report.train.final_loss},
+                     {"l1", report.train.final_l1},
+                     {"samples_per_shape", options.samples_per_shape},
+                     {"seed", options.train.seed},
+                     {"time_s", report.seconds},
+                     {"trained_at", repo::utc_now()}};
+  repo.set_info("tink.model." + category, info.dump());
+  return report;
+}
+
+learn::DeepSdf load_category_model(const repo::Repository& repo, const std::string& category) {
+  const std::string path = category_model_path(repo, category);
+  if (!fs::exists(path))
+    throw ConsistencyError("category '" + canonical_category(repo, category) + "' has no shape model (" + path +
+                           "); run `oakink tink train --category " + category + "` first");
+  return learn::DeepSdf::load(path);
+}
+
+std::vector<float> latent_code(repo::Repository& repo, const learn::DeepSdf& model, const std::string& object_id,
+                               const learn::FitOptions& fit, bool* fitted) {
+  if (fitted) *fitted = false;
+  if (const int i = model.find_code(object_id); i >= 0) return model.code(i);
+  const std::string key = code_info_key(object_id);
+  if (auto stored = repo.info(key)) {
+    try {
+      const json j = json::parse(*stored);
+      if (j.at("model").get<std::string>() == model.fingerprint()) {
+        std::vector<float> code = j.at("code").get<std::vector<float>>();
+        if (int(code.size()) == model.options().code_size) return code;
+      }
+    } catch (const json::exception&) {
+      // a damaged entry is refitted and replaced below
+    }
+  }
+  const oak::Object o = repo.load_object(object_id);
+  learn::SampleOptions so;
+  so.count = std::max(fit.samples_per_iteration * 4, 20000);
+  so.seed = fit.seed + 1;
+  const learn::SdfSamples samples = learn::sample_sdf(o.mesh, model.normalization(), so, object_id);
+  learn::FitReport fr;
+  std::vector<float> code = model.fit_code(samples, fit, &fr);
+  if (fitted) *fitted = true;
+  if (repo.writable())
+    repo.set_info(key, json{{"model", model.fingerprint()}, {"code", code}, {"loss", fr.final_loss},
+                            {"iterations", fr.iterations}}
+                           .dump());
+  return code;
+}
+
+// ------------------------------------------------------------------ filter
+
+std::string filter_failure(const ink::QualityMetrics& quality, const FilterOptions& options) {
+  char buf[200];
+  const ink::Metric* pen = quality.find("penetration_depth");
+  const ink::Metric* sim = quality.find("sim_displacement");
+  const ink::Metric* contact = quality.find("in_contact");
+  if (!pen || !sim || !contact) return "metrics missing (penetration_depth, sim_displacement, in_contact)";
+  if (options.require_contact && contact->value < 0.5) return "the hand lost contact with the object";
+  if (pen->value > options.max_penetration_cm) {
+    std::snprintf(buf, sizeof buf, "the hand penetrates %.2f cm deep (limit %.2f cm)", pen->value,
+                  options.max_penetration_cm);
+    return buf;
+  }
+  if (std::isfinite(sim->value) && sim->value > options.max_sim_displacement_cm) {  // NaN: not simulated
+    std::snprintf(buf, sizeof buf, "the object moves %.2f cm in the simulation (limit %.2f cm)", sim->value,
+                  options.max_sim_displacement_cm);
+    return buf;
+  }
+  return {};
+}
+
+std::string apply_filter(repo::Repository& repo, const std::string& interaction_id, const FilterOptions& options) {
+  const ink::Interaction x = repo.load_interaction(interaction_id);
+  if (!x.quality) throw ConsistencyError("interaction " + interaction_id + " has no metrics to filter on");
+  const std::string reason = filter_failure(*x.quality, options);
+  if (reason.empty() || x.review.status != ink::ReviewStatus::Pending) return reason;
+  const std::string now = repo::utc_now();
+  repo::Transaction tx(repo);
+  tx.add_review_vote({interaction_id, kFilterReviewer, false, reason, now});
+  tx.set_review(interaction_id, {ink::ReviewStatus::Rejected, kFilterReviewer, now, reason});
+  tx.commit();
+  return reason;
+}
+
+// ------------------------------------------------------------------ batch
+
+std::string tink_interaction_id(const std::string& source_interaction, const std::string& target_object) {
+  return "tink/" + source_interaction + "/" + target_object;
+}
+
+std::string TinkRunReport::summary() const {
+  char buf[400];
+  std::snprintf(buf, sizeof buf,
+                "%d pairs: %d transferred now, %d already stored, %d failed; filter: %d passed (pending review), "
+                "%d rejected; %.1f s (%.2f s per pair)%s",
+                pairs_total, pairs_done, pairs_skipped, pairs_failed, passed_filter, failed_filter, seconds,
+                mean_pair_seconds, stopped ? "; stopped early" : "");
+  return buf;
+}
+
+OwnedHandLayers make_hand_layers(const std::string& model_spec) {
+  hand::HandModel m = hand::model_from_spec(model_spec);
+  if (m.side == hand::Side::Left) m = hand::mirror_model(m);
+  OwnedHandLayers l;
+  l.left = std::make_shared<hand::HandLayer>(hand::mirror_model(m));
+  l.right = std::make_shared<hand::HandLayer>(std::move(m));
+  return l;
+}
+
+namespace {
+
+struct Job {
+  std::string id;
+  const ink::Interaction* source = nullptr;
+  std::string target;
+};
+
+struct Group {  // jobs sharing (source object, target object): one interpolation path
+  std::string source_object, target_object;
+  std::vector<Job> jobs;
+};
+
+}  // namespace
+
+TinkRunReport run_tink(repo::Repository& repo, const TinkRunOptions& options) {
+  const auto t0 = Clock::now();
+  require(repo.writable(), "run_tink: the repository must be opened writable");
+  require(options.threads >= 1, "run_tink: threads must be at least 1");
+  const std::string category = canonical_category(repo, options.category);
+  const learn::DeepSdf model = load_category_model(repo, category);
+  TinkRunReport report;
+
+  // Sources: every non-transferred, non-rejected interaction of the category (or the given ones).
+  std::vector<ink::Interaction> sources;
+  if (options.sources.empty()) {
+    for (ink::Interaction& x : repo.find_interactions(interactions_of(category)))
+      if (x.provenance.kind != ink::ProvenanceKind::Transferred && x.review.status != ink::ReviewStatus::Rejected)
+        sources.push_back(std::move(x));
+  } else {
+    for (const std::string& id : options.sources) {
+      ink::Interaction x = repo.load_interaction(id);
+      if (x.category != category)
+        throw InvalidInputError("source interaction " + id + " is on a " + x.category + ", not a " + category);
+      sources.push_back(std::move(x));
+    }
+  }
+  std::vector<std::string> targets = options.targets;
+  if (targets.empty()) {
+    for (const oak::Object& o : repo.find_objects(objects_of(category))) targets.push_back(o.id);
+  } else {
+    for (const std::string& t : targets) {
+      const auto o = repo.find_object(t);
+      if (!o) throw ConsistencyError("unknown target object '" + t + "'");
+      if (o->category != category) throw InvalidInputError("target object " + t + " is a " + o->category + ", not a " + category);
+    }
+  }
+
+  // Jobs, grouped by (source object, target object) in sorted order: deterministic.
+  std::map<std::pair<std::string, std::string>, Group> by_pair;
+  std::vector<std::string> all_ids;
+  for (const ink::Interaction& s : sources)
+    for (const std::string& t : targets) {
+      if (t == s.object_id) continue;
+      Group& g = by_pair[{s.object_id, t}];
+      g.source_object = s.object_id;
+      g.target_object = t;
+      g.jobs.push_back({tink_interaction_id(s.id, t), &s, t});
+    }
+  std::vector<Group> groups;
+  std::size_t todo = 0;
+  for (auto& [key, g] : by_pair) {
+    Group pending{g.source_object, g.target_object, {}};
+    for (Job& j : g.jobs) {
+      ++report.pairs_total;
+      all_ids.push_back(j.id);
+      if (repo.contains_interaction(j.id)) {
+        ++report.pairs_skipped;
+      } else if (options.max_pairs == 0 || todo < options.max_pairs) {
+        pending.jobs.push_back(j);
+        ++todo;
+      }
+    }
+    if (!pending.jobs.empty()) groups.push_back(std::move(pending));
+  }
+
+  // Inputs of the pairs to do, prepared on this thread: meshes, codes (fitted ones stored).
+  std::map<std::string, oak::Object> objects;
+  std::map<std::string, std::vector<float>> codes;
+  for (const Group& g : groups)
+    for (const std::string& id : {g.source_object, g.target_object}) {
+      if (objects.count(id)) continue;
+      objects.emplace(id, repo.load_object(id));
+      bool fitted = false;
+      codes.emplace(id, latent_code(repo, model, id, options.fit, &fitted));
+      if (fitted) ++report.codes_fitted;
+    }
+  const OwnedHandLayers layers = make_hand_layers(options.model);
+  tink::TransferOptions topt = options.transfer;
+  if (topt.path.cache_dir.empty()) topt.path.cache_dir = (fs::path(repo.root()) / "cache").string();
+  topt.path.reconstruct.threads = 1;  // one torch thread per worker (docs/learn.md)
+
+  std::mutex store_mutex;  // the repository, the report and the progress bar
+  std::atomic<std::size_t> next_group{0};
+  std::atomic<bool> stop{false};
+  double pair_seconds = 0;
+  Progress progress("tink " + category, todo, options.progress);
+  auto worker = [&] {
+    while (!stop) {
+      const std::size_t gi = next_group++;
+      if (gi >= groups.size()) return;
+      const Group& g = groups[gi];
+      const geom::Mesh& src_mesh = objects.at(g.source_object).mesh;
+      const geom::Mesh& tgt_mesh = objects.at(g.target_object).mesh;
+      const std::vector<float>& src_code = codes.at(g.source_object);
+      const std::vector<float>& tgt_code = codes.at(g.target_object);
+      std::string path_error;
+      try {
+        // Decoded once per group and cached; every transfer then reads the cached path, so a
+        // result does not depend on whether its path was decoded in this run or an earlier one.
+        learn::interpolation_path(model, src_code, tgt_code, topt.path);
+      } catch (const Error& e) {
+        path_error = e.what();
+      }
+      for (const Job& job : g.jobs) {
+        if (stop) return;
+        std::string failure = path_error;
+        if (failure.empty()) {
+          try {
+            tink::TransferResult r = tink::transfer(layers.get(), model, *job.source, src_mesh, src_code, tgt_mesh,
+                                                    tgt_code, job.target, job.id, topt);
+            repo::MappedContact mc{job.id, r.mapped.points, r.mapped.region, r.mapped.contactness,
+                                   tink::mapping_method_name(topt.mapping.method)};
+            std::lock_guard<std::mutex> lock(store_mutex);
+            if (stop) return;
+            repo::Transaction tx(repo);
+            tx.add_interaction(r.interaction);
+            tx.store_mapped_contact(job.id, mc);
+            tx.commit();
+            ++report.pairs_done;
+            report.ids.push_back(job.id);
+            pair_seconds += r.total_seconds;
+            progress.advance(1, job.id);
+            if (options.on_pair_done && !options.on_pair_done(job.id)) stop = true;
+            continue;
+          } catch (const Error& e) {
+            failure = e.what();
+          }
+        }
+        std::lock_guard<std::mutex> lock(store_mutex);
+        ++report.pairs_failed;
+        report.failures.push_back(job.source->id + " -> " + job.target + ": " + failure);
+        progress.advance(1, job.id + " failed");
+      }
+    }
+  };
+  const int nthreads = std::max(1, std::min<int>(options.threads, int(groups.size())));
+  std::vector<std::thread> pool;
+  for (int i = 1; i < nthreads; ++i) pool.emplace_back(worker);
+  worker();
+  for (std::thread& t : pool) t.join();
+  progress.finish();
+  std::sort(report.ids.begin(), report.ids.end());
+  std::sort(report.failures.begin(), report.failures.end());
+  report.mean_pair_seconds = report.pairs_done > 0 ? pair_seconds / report.pairs_done : 0.0;
+  report.stopped = stop;
+  if (report.stopped) {
+    report.seconds = seconds_since(t0);
+    return report;
+  }
+
+  // Metrics of every stored result of these pairs that has none yet (also those a killed
+  // earlier run left), then the filter on the pending ones.
+  std::vector<std::string> stored, unmeasured;
+  for (const std::string& id : all_ids)
+    if (auto x = repo.find_interaction(id)) {
+      stored.push_back(id);
+      if (!x->quality) unmeasured.push_back(id);
+    }
+  if (!unmeasured.empty()) {
+    MetricsBatchOptions mo;
+    mo.ids = unmeasured;
+    mo.threads = options.threads;
+    mo.progress = options.progress;
+    mo.model = options.model;
+    mo.metrics = options.metrics;
+    report.metrics_computed = compute_metrics(repo, mo).computed;
+  }
+  for (const std::string& id : stored) {
+    if (!repo.load_interaction(id).quality) continue;
+    ++(apply_filter(repo, id, options.filter).empty() ? report.passed_filter : report.failed_filter);
+  }
+  report.seconds = seconds_since(t0);
+  return report;
+}
+
+// ------------------------------------------------------------------ review
+
+int required_reviewers(const repo::Repository& repo) {
+  if (auto v = repo.info("review.required")) {
+    try {
+      std::size_t used = 0;
+      const int n = std::stoi(*v, &used);
+      if (used == v->size() && n >= 1) return n;
+    } catch (const std::exception&) {
+    }
+    throw ConsistencyError("repository info review.required is '" + *v + "', not a positive integer");
+  }
+  return kDefaultRequiredReviewers;
+}
+
+ink::Review review_decision(const std::vector<repo::ReviewVote>& votes, int required) {
+  require(required >= 1, "the number of required reviewers must be at least 1");
+  ink::Review r;
+  std::vector<const repo::ReviewVote*> accepts;
+  for (const repo::ReviewVote& v : votes) {
+    if (!v.accept) {  // any rejection decides (full consensus needed to accept)
+      r.status = ink::ReviewStatus::Rejected;
+      r.reviewer = v.reviewer;
+      r.time = v.time;
+      r.comment = v.comment;
+      return r;
+    }
+    accepts.push_back(&v);
+  }
+  if (int(accepts.size()) < required) return r;
+  r.status = ink::ReviewStatus::Accepted;
+  std::string comments;
+  for (const repo::ReviewVote* v : accepts) {
+    r.reviewer += (r.reviewer.empty() ? "" : ", ") + v->reviewer;
+    r.time = std::max(r.time, v->time);
+    if (!v->comment.empty()) comments += (comments.empty() ? "" : "; ") + v->reviewer + ": " + v->comment;
+  }
+  r.comment = comments;
+  return r;
+}
+
+VoteResult cast_vote(repo::Repository& repo, const std::string& interaction_id, const std::string& reviewer, bool accept,
+                     const std::string& comment, int required) {
+  require(!reviewer.empty(), "a reviewer name is required");
+  if (!repo.contains_interaction(interaction_id))
+    throw ConsistencyError("unknown interaction '" + interaction_id + "'");
+  VoteResult out;
+  out.id = interaction_id;
+  out.required = required > 0 ? required : required_reviewers(repo);
+  repo::Transaction tx(repo);
+  tx.add_review_vote({interaction_id, reviewer, accept, comment, repo::utc_now()});
+  tx.commit();
+  const std::vector<repo::ReviewVote> votes = repo.review_votes(interaction_id);
+  for (const repo::ReviewVote& v : votes) ++(v.accept ? out.accepts : out.rejects);
+  const ink::Review decision = review_decision(votes, out.required);
+  out.status = decision.status;
+  if (repo.load_interaction(interaction_id).review != decision) repo.set_review(interaction_id, decision);
+  return out;
+}
+
+std::vector<ink::Interaction> pending_transfers(const repo::Repository& repo, const std::string& category) {
+  repo::InteractionQuery q;
+  q.category = category;
+  q.provenance = "transferred";
+  std::vector<ink::Interaction> out;
+  for (ink::Interaction& x : repo.find_interactions(q))
+    if (x.review.status == ink::ReviewStatus::Pending) out.push_back(std::move(x));
+  std::sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.id < b.id; });
+  return out;
+}
+
+// ------------------------------------------------------------------ pictures
+
+render::Image grasp_picture(const repo::Repository& repo, const ink::HandLayers& layers, const ink::Interaction& x,
+                            int size_px, const std::string& title, const render::Sphere* frame) {
+  require(size_px >= 16, "picture size must be at least 16 px");
+  const oak::Object o = repo.load_object(x.object_id);
+  const geom::Mesh hand_mesh = ink::hand_mesh(layers.get(x.hand.side), x.hand);
+  return mesh_picture(o.mesh, stored_or_computed_contact(repo, layers, x, o.mesh), &hand_mesh, size_px, title, frame);
+}
+
+namespace {
+
+const ink::Interaction& require_transferred(const ink::Interaction& x) {
+  if (x.provenance.kind != ink::ProvenanceKind::Transferred || x.provenance.source_interaction.empty())
+    throw InvalidInputError("interaction " + x.id + " is not a transferred one (provenance " +
+                            ink::provenance_name(x.provenance.kind) + ")");
+  return x;
+}
+
+std::string intent_caption(const ink::Interaction& src, const ink::Interaction& x) {
+  return src.id + " -> " + x.object_id + " (" + ink::intent_name(x.intent) + ", " +
+         ink::review_status_name(x.review.status) + ")";
+}
+
+}  // namespace
+
+render::Image review_picture(const repo::Repository& repo, const ink::HandLayers& layers, const ink::Interaction& x,
+                             int size_px) {
+  require_transferred(x);
+  const ink::Interaction src = repo.load_interaction(x.provenance.source_interaction);
+  const oak::Object so = repo.load_object(src.object_id), to = repo.load_object(x.object_id);
+  const geom::Mesh sh = ink::hand_mesh(layers.get(src.hand.side), src.hand);
+  const geom::Mesh th = ink::hand_mesh(layers.get(x.hand.side), x.hand);
+  const render::Sphere frame = render::bounding_sphere({&so.mesh, &to.mesh, &sh, &th});  // sizes compare
+  std::vector<render::Image> panels = {grasp_picture(repo, layers, src, size_px, "source " + src.object_id, &frame),
+                                       grasp_picture(repo, layers, x, size_px, "target " + x.object_id, &frame)};
+  return render::add_caption(render::tile(panels, 2), intent_caption(src, x));
+}
+
+render::Image transfer_picture(repo::Repository& repo, const ink::HandLayers& layers, const ink::Interaction& x,
+                               int size_px, int shapes) {
+  require_transferred(x);
+  require(shapes >= 1, "at least one path shape is needed");
+  const ink::Interaction src = repo.load_interaction(x.provenance.source_interaction);
+  const oak::Object src_obj = repo.load_object(src.object_id);
+  const oak::Object tgt_obj = repo.load_object(x.object_id);
+  const learn::DeepSdf model = load_category_model(repo, tgt_obj.category);
+  // The path and mapping as the transfer used them (its recorded options).
+  learn::PathOptions po;
+  tink::MappingOptions mo;
+  const json& s = x.provenance.settings;
+  if (s.contains("options") && s["options"].is_object()) {
+    const json& o = s["options"];
+    if (o.contains("path") && o["path"].is_object()) {
+      po.count = o["path"].value("count", po.count);
+      po.reconstruct.resolution = o["path"].value("resolution", po.reconstruct.resolution);
+      po.reconstruct.coarse_step = o["path"].value("coarse_step", po.reconstruct.coarse_step);
+    }
+    if (o.contains("mapping") && o["mapping"].is_object()) {
+      mo.icp_iterations = o["mapping"].value("icp_iterations", mo.icp_iterations);
+      mo.surface_samples = o["mapping"].value("surface_samples", mo.surface_samples);
+      mo.seed = o["mapping"].value("seed", mo.seed);
+    }
+  }
+  if (auto mc = repo.find_mapped_contact(x.id)) mo.method = tink::parse_mapping_method(mc->method);
+  po.cache_dir = (fs::path(repo.root()) / "cache").string();
+  po.reconstruct.threads = 1;
+  const learn::ShapePath path = learn::interpolation_path(model, latent_code(repo, model, src.object_id),
+                                                          latent_code(repo, model, x.object_id), po);
+
+  const ink::ContactMap src_map = ink::interaction_contact(layers, src, src_obj.mesh);
+  const tink::ContactPoints src_points = tink::contact_points(src_obj.mesh, src_map);
+  // One frame for every panel (both grasps and the path), so sizes compare.
+  const geom::Mesh src_hand = ink::hand_mesh(layers.get(src.hand.side), src.hand);
+  const geom::Mesh tgt_hand = ink::hand_mesh(layers.get(x.hand.side), x.hand);
+  const render::Sphere frame = render::bounding_sphere({&src_obj.mesh, &tgt_obj.mesh, &src_hand, &tgt_hand});
+  std::vector<render::Image> panels = {grasp_picture(repo, layers, src, size_px, "source " + src.object_id, &frame)};
+  const int n = int(path.meshes.size());
+  for (int k = 0; k < shapes; ++k) {
+    const int idx = shapes == 1 ? n / 2 : int(std::lround(double(k) * (n - 1) / (shapes - 1)));
+    // The source contact carried along the path up to shape idx.
+    const std::vector<geom::Mesh> prefix(path.meshes.begin(), path.meshes.begin() + idx);
+    const tink::ContactPoints mapped = tink::map_contact(src_points, src_obj.mesh, prefix, path.meshes[std::size_t(idx)], mo);
+    char title[64];
+    std::snprintf(title, sizeof title, "path w=%.2f", path.weights[std::size_t(idx)]);
+    panels.push_back(mesh_picture(path.meshes[std::size_t(idx)], vertex_contactness(path.meshes[std::size_t(idx)], mapped),
+                                  nullptr, size_px, title, &frame));
+  }
+  panels.push_back(grasp_picture(repo, layers, x, size_px, "target " + x.object_id, &frame));
+  return render::add_caption(render::tile(panels, int(panels.size())), intent_caption(src, x));
+}
+
+}  // namespace oakink::pipeline
