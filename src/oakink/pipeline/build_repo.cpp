@@ -1,0 +1,433 @@
+#include "oakink/pipeline/build_repo.hpp"
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <filesystem>
+#include <mutex>
+#include <set>
+#include <sstream>
+
+#include "oakink/core/errors.hpp"
+#include "oakink/ink/interaction.hpp"
+#include "oakink/oak/library.hpp"
+#include "oakink/oak/taxonomy.hpp"
+#include "oakink/pipeline/metrics_batch.hpp"
+#include "oakink/pipeline/report.hpp"
+#include "oakink/pipeline/synth_batch.hpp"
+#include "oakink/pipeline/tink_batch.hpp"
+#include "oakink/repo/importers.hpp"
+#include "oakink/repo/store.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace oakink::pipeline {
+
+std::string build_size_name(BuildSize size) {
+  switch (size) {
+    case BuildSize::Quick:
+      return "quick";
+    case BuildSize::Full:
+      return "full";
+    default:
+      return "default";
+  }
+}
+
+const std::vector<std::string>& build_stages() {
+  static const std::vector<std::string> s{"oak", "ink", "tink", "quality", "report"};
+  return s;
+}
+
+BuildOptions resolve_build_options(const BuildOptions& options) {
+  BuildOptions o = options;
+  struct Preset {
+    std::vector<std::string> categories;
+    int objects, grasps, steps, width, depth, code, samples, path_count, path_res;
+  };
+  // Sized on a 2-core machine (docs/build-repo.md): the Tink transfers dominate (about 1 s a pair).
+  const Preset quick{{"mug", "knife"}, 3, 1, 300, 64, 4, 16, 20000, 4, 32};
+  const Preset standard{
+      {"mug", "knife", "cylinder bottle", "trigger sprayer", "hammer", "teapot"}, 4, 3, 800, 128, 4, 32, 50000, 6, 40};
+  const Preset full{oak::procedural_categories(), 6, 3, 2000, 128, 6, 32, 100000, 10, 64};
+  const Preset& p = o.size == BuildSize::Quick ? quick : o.size == BuildSize::Full ? full : standard;
+  if (o.categories.empty()) o.categories = p.categories;
+  auto fill = [](int& v, int d) {
+    if (v == 0) v = d;
+  };
+  fill(o.objects_per_category, p.objects);
+  fill(o.grasps_per_intent, p.grasps);
+  fill(o.deepsdf_steps, p.steps);
+  fill(o.deepsdf_width, p.width);
+  fill(o.deepsdf_depth, p.depth);
+  fill(o.deepsdf_code, p.code);
+  fill(o.sdf_samples, p.samples);
+  fill(o.path_count, p.path_count);
+  fill(o.path_resolution, p.path_res);
+  require(!o.repo_dir.empty(), "build-repo needs a repository folder");
+  require(o.objects_per_category >= 2, "build-repo needs at least 2 objects per category (a source and a target)");
+  require(o.grasps_per_intent >= 1, "build-repo needs at least 1 grasp per intent");
+  require(o.deepsdf_steps >= 1 && o.deepsdf_width >= 8 && o.deepsdf_depth >= 2 && o.deepsdf_code >= 1,
+          "build-repo: DeepSDF steps >= 1, width >= 8, depth >= 2 and code size >= 1 required");
+  require(o.sdf_samples >= 1000, "build-repo: at least 1000 SDF samples per object required");
+  require(o.path_count >= 1 && o.path_resolution >= 8, "build-repo: path count >= 1 and path resolution >= 8 required");
+  require(o.threads >= 1, "build-repo: threads must be at least 1");
+  for (const auto& c : o.categories)
+    if (!oak::has_generator(c)) {
+      std::string known;
+      for (const auto& k : oak::procedural_categories()) known += (known.empty() ? "" : ", ") + k;
+      throw InvalidInputError("no procedural generator for category '" + c + "'; generators exist for: " + known);
+    }
+  for (const auto& i : o.intents) ink::parse_intent(i);  // throws naming the valid ones
+  require(o.synthesis_pitch_mm >= 0, "build-repo: the synthesis pitch must not be negative");
+  for (const auto& s : o.force_stages)
+    require(std::find(build_stages().begin(), build_stages().end(), s) != build_stages().end(),
+            "unknown build stage '" + s + "' (oak, ink, tink, quality or report)");
+  return o;
+}
+
+std::string BuildReport::summary() const {
+  std::ostringstream o;
+  for (const auto& s : stages) {
+    char b[64];
+    std::snprintf(b, sizeof b, "%.1f s", s.seconds);
+    o << s.name << (s.skipped ? " skipped (done earlier, " : " ") << b << (s.skipped ? ")" : "") << "; ";
+  }
+  o << "report: " << report_html;
+  return o.str();
+}
+
+// ------------------------------------------------------------------ lock
+
+BuildLock::BuildLock(const std::string& dir) {
+  const std::string path = (fs::path(dir) / "build.lock").string();
+  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd_ < 0) throw IOError("cannot open the build lock '" + path + "': " + std::strerror(errno));
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    const int err = errno;
+    char buf[32] = {0};
+    const ssize_t n = ::pread(fd_, buf, sizeof buf - 1, 0);
+    ::close(fd_);
+    fd_ = -1;
+    if (err != EWOULDBLOCK) throw IOError("cannot lock '" + path + "': " + std::strerror(err));
+    std::string pid = n > 0 ? std::string(buf, std::size_t(n)) : std::string();
+    while (!pid.empty() && (pid.back() == '\n' || pid.back() == ' ')) pid.pop_back();
+    throw ConsistencyError("another build is running on " + dir + " (pid " + (pid.empty() ? "unknown" : pid) + ")");
+  }
+  const std::string me = std::to_string(::getpid()) + "\n";
+  if (::ftruncate(fd_, 0) != 0 || ::pwrite(fd_, me.data(), me.size(), 0) != ssize_t(me.size())) {
+    ::close(fd_);
+    fd_ = -1;
+    throw IOError("cannot write the build lock '" + path + "'");
+  }
+}
+
+BuildLock::~BuildLock() {
+  if (fd_ < 0) return;
+  if (::ftruncate(fd_, 0) != 0) {
+    // Nothing to do: the lock is released by close() either way.
+  }
+  ::close(fd_);
+}
+
+// ------------------------------------------------------------------ stages
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// FNV-1a 64 of the canonical JSON dump: stable across runs and builds.
+std::string fingerprint(const json& j) {
+  const std::string s = j.dump();
+  std::uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : s) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  char b[17];
+  std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(h));
+  return b;
+}
+
+std::string object_id(const std::string& category, std::uint64_t seed, int index) {
+  char id[160];
+  std::snprintf(id, sizeof id, "proc-%s-s%llu-%04d", oak::slug(category).c_str(), static_cast<unsigned long long>(seed),
+                index);
+  return id;
+}
+
+struct Context {
+  const BuildOptions& o;
+  repo::Repository& repo;
+  std::vector<std::string> categories;  // canonical names
+  std::set<std::string> intents;        // of the ink stage: use, hold, lift-up, hand-out
+  void step(const std::string& stage) const {
+    if (o.after_step) o.after_step(stage);
+  }
+};
+
+json stage_oak(const Context& c) {
+  json counts = json::object();
+  int added = 0, present = 0;
+  for (const auto& cat : c.categories) {
+    int have = 0;
+    for (int i = 0; i < c.o.objects_per_category; ++i) have += c.repo.contains(object_id(cat, c.o.seed, i)) ? 1 : 0;
+    if (have == 0) {
+      // What `oakink oak build` runs, one category per transaction.
+      repo::ProceduralImport p;
+      p.per_category = c.o.objects_per_category;
+      p.seed = c.o.seed;
+      p.categories = {cat};
+      p.progress = c.o.progress;
+      added += int(repo::import_procedural(c.repo, p).added);
+    } else if (have < c.o.objects_per_category) {
+      throw ConsistencyError("the repository holds " + std::to_string(have) + " of the " +
+                             std::to_string(c.o.objects_per_category) + " library objects of " + cat + " (seed " +
+                             std::to_string(c.o.seed) +
+                             "); build it with the object count it was built with, or into a new folder");
+    } else {
+      present += have;
+    }
+    counts["objects." + oak::slug(cat)] = c.o.objects_per_category;
+    c.step("oak");
+  }
+  counts["objects_added"] = added;
+  counts["objects_present"] = present;
+  return counts;
+}
+
+json stage_ink(const Context& c) {
+  int stored = 0, succeeded = 0, failed = 0, pairs = 0, existing = 0;
+  for (const auto& cat : c.categories) {
+    // One call per intent, each with its own seed: intents that aim at the same part would
+    // otherwise start from the same draw and end in the same grasp. "hand-out" gives the
+    // handover pairs (hand-out + receive).
+    const std::vector<std::string> all{"use", "hold", "lift-up", "hand-out"};
+    for (std::size_t i = 0; i < all.size(); ++i) {
+      if (!c.intents.count(all[i])) continue;
+      SynthBatchOptions s;
+      s.category = cat;
+      s.object_ids = {object_id(cat, c.o.seed, 0)};  // the category's source object
+      s.intents = {all[i]};
+      s.per_object = c.o.grasps_per_intent;
+      s.seed = c.o.seed + i;
+      s.model = c.o.model;
+      s.progress = c.o.progress;
+      s.threads = c.o.threads;
+      if (c.o.synthesis_pitch_mm > 0) s.synthesis.sdf_pitch_m = c.o.synthesis_pitch_mm / 1000.0;
+      const SynthBatchReport r = synthesise_into(c.repo, s);
+      stored += r.stored;
+      succeeded += r.succeeded;
+      failed += r.failed;
+      pairs += r.handover_pairs;
+      existing += r.skipped_existing;
+    }
+    c.step("ink");
+  }
+  return {{"grasps_stored", stored},
+          {"grasps_succeeded", succeeded},
+          {"grasps_failed", failed},
+          {"handover_pairs_added", pairs},
+          {"grasps_already_stored", existing}};
+}
+
+json stage_tink(const Context& c) {
+  int trained = 0, done = 0, skipped = 0, failed_pairs = 0, passed = 0, failed_filter = 0;
+  std::string first_failure;
+  double train_s = 0, transfer_s = 0;
+  for (const auto& cat : c.categories) {
+    TrainCategoryOptions t;
+    t.category = cat;
+    t.decoder.width = c.o.deepsdf_width;
+    t.decoder.depth = c.o.deepsdf_depth;
+    t.decoder.code_size = c.o.deepsdf_code;
+    t.train.steps = c.o.deepsdf_steps;
+    t.train.seed = c.o.seed;
+    t.samples_per_shape = c.o.sdf_samples;
+    t.progress = c.o.progress;
+    const TrainCategoryReport tr = train_category(c.repo, t);
+    trained += tr.already_trained ? 0 : 1;
+    train_s += tr.seconds;
+
+    TinkRunOptions r;
+    r.category = cat;
+    r.transfer.path.count = c.o.path_count;
+    r.transfer.path.reconstruct.resolution = c.o.path_resolution;
+    r.threads = c.o.threads;
+    r.model = c.o.model;
+    r.progress = c.o.progress;
+    // The seam runs on the workers: an exception there stops the run and is rethrown here.
+    std::mutex m;
+    std::exception_ptr interrupted;
+    if (c.o.after_step)
+      r.on_pair_done = [&](const std::string&) {
+        std::lock_guard<std::mutex> lock(m);
+        if (interrupted) return false;
+        try {
+          c.step("tink");
+        } catch (...) {
+          interrupted = std::current_exception();
+          return false;
+        }
+        return true;
+      };
+    const TinkRunReport rr = run_tink(c.repo, r);
+    if (interrupted) std::rethrow_exception(interrupted);
+    if (rr.stopped) throw ConsistencyError("the Tink run of " + cat + " stopped before its end");
+    done += rr.pairs_done;
+    skipped += rr.pairs_skipped;
+    failed_pairs += rr.pairs_failed;
+    if (first_failure.empty() && !rr.failures.empty()) first_failure = rr.failures.front();
+    passed += rr.passed_filter;
+    failed_filter += rr.failed_filter;
+    transfer_s += rr.seconds;
+    c.step("tink");
+  }
+  return {{"models_trained", trained},       {"train_seconds", train_s},       {"pairs_transferred", done},
+          {"pairs_already_stored", skipped}, {"pairs_failed", failed_pairs},   {"transfer_seconds", transfer_s},
+          {"passed_filter", passed},         {"failed_filter", failed_filter}, {"first_failure", first_failure}};
+}
+
+json stage_quality(const Context& c) {
+  MetricsBatchOptions m;
+  m.threads = c.o.threads;
+  m.progress = c.o.progress;
+  m.model = c.o.model;
+  const MetricsBatchReport r = compute_metrics(c.repo, m);
+  c.step("quality");
+  const ReportData d = summarise_repository(c.repo);
+  return {{"metrics_computed", r.computed},
+          {"metrics_present", r.skipped},
+          {"source_passing_filter", d.source.passing_filter},
+          {"source_measured", d.source.with_metrics},
+          {"transferred_passing_filter", d.transferred.passing_filter},
+          {"transferred_measured", d.transferred.with_metrics}};
+}
+
+json stage_report(const Context& c) {
+  ReportOptions r;
+  r.model = c.o.model;
+  r.progress = c.o.progress;
+  const ReportResult res = write_report(c.repo, (fs::path(c.repo.root()) / "report").string(), r);
+  c.step("report");
+  return {{"images", res.images.size()}, {"interactions", res.data.counts.interactions}};
+}
+
+}  // namespace
+
+BuildReport run_build(const BuildOptions& options) {
+  const auto t0 = Clock::now();
+  const BuildOptions o = resolve_build_options(options);
+  // Refuses a foreign folder or a corrupt database before anything is written.
+  repo::Repository repo = repo::Repository::open(o.repo_dir, repo::OpenMode::Create);
+  const BuildLock lock(repo.root());
+  auto log = [&](const std::string& s) {
+    if (o.log) o.log(s);
+  };
+
+  {
+    std::string cats;
+    for (const auto& cat : o.categories) cats += (cats.empty() ? "" : ", ") + cat;
+    log("oakink build-repo (" + build_size_name(o.size) + "): " + std::to_string(o.categories.size()) +
+        " categories (" + cats + "), " + std::to_string(o.objects_per_category) + " objects each, " +
+        std::to_string(o.grasps_per_intent) + " source grasps per intent, DeepSDF " + std::to_string(o.deepsdf_steps) +
+        " steps, into " + repo.root());
+  }
+  Context c{o, repo, {}, {}};
+  for (const auto& cat : o.categories) c.categories.push_back(repo.taxonomy().at(cat).name);
+  if (o.intents.empty()) {
+    c.intents = {"use", "hold", "lift-up", "hand-out"};
+  } else {
+    for (const auto& name : o.intents) {
+      const ink::Intent i = ink::parse_intent(name);
+      c.intents.insert(ink::intent_name(i == ink::Intent::Receive ? ink::Intent::HandOut : i));
+    }
+  }
+  // What each stage depends on; a stage's fingerprint chains the earlier ones.
+  std::vector<std::string> sorted = c.categories;
+  std::sort(sorted.begin(), sorted.end());
+  const json base{
+      {"categories", sorted}, {"objects_per_category", o.objects_per_category}, {"seed", o.seed}, {"model", o.model}};
+  const std::vector<json> params{
+      json::object(),
+      {{"grasps_per_intent", o.grasps_per_intent},
+       {"intents", std::vector<std::string>(c.intents.begin(), c.intents.end())},
+       {"synthesis_pitch_mm", o.synthesis_pitch_mm}},
+      {{"deepsdf_steps", o.deepsdf_steps},
+       {"deepsdf_width", o.deepsdf_width},
+       {"deepsdf_depth", o.deepsdf_depth},
+       {"deepsdf_code", o.deepsdf_code},
+       {"sdf_samples", o.sdf_samples},
+       {"path_count", o.path_count},
+       {"path_resolution", o.path_resolution}},
+      json::object(),
+      json::object(),
+  };
+  using StageFn = json (*)(const Context&);
+  const std::vector<StageFn> fns{stage_oak, stage_ink, stage_tink, stage_quality, stage_report};
+
+  BuildReport report;
+  report.repo_dir = repo.root();
+  report.report_html = (fs::path(repo.root()) / "report" / "index.html").string();
+  std::string chain = fingerprint(base);
+  bool forced = false;
+  const std::size_t n = build_stages().size();
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::string& name = build_stages()[k];
+    StageResult s;
+    s.name = name;
+    chain = fingerprint({{"previous", chain}, {"stage", name}, {"params", params[k]}});
+    s.fingerprint = chain;
+    char tag_buf[64];
+    std::snprintf(tag_buf, sizeof tag_buf, "[%zu/%zu] %s", k + 1, n, name.c_str());
+    const std::string tag = tag_buf;
+    forced = forced || std::find(o.force_stages.begin(), o.force_stages.end(), name) != o.force_stages.end();
+    const std::string key = "build.stage." + name;
+    if (!forced) {
+      if (const auto rec = repo.info(key)) {
+        const json j = json::parse(*rec, nullptr, false);
+        const bool output_there = name != "report" || fs::exists(report.report_html);
+        if (j.is_object() && j.value("fingerprint", std::string()) == chain && output_there) {
+          s.skipped = true;
+          s.seconds = j.value("seconds", 0.0);
+          if (j.contains("counts")) s.counts = j["counts"];
+          log(tag + ": done earlier, skipped");
+          report.stages.push_back(std::move(s));
+          continue;
+        }
+      }
+    }
+    log(tag + ": started");
+    const auto ts = Clock::now();
+    s.counts = fns[k](c);
+    s.seconds = seconds_since(ts);
+    repo.set_info(key, json{{"fingerprint", chain},
+                            {"seconds", s.seconds},
+                            {"finished_at", repo::utc_now()},
+                            {"size", build_size_name(o.size)},
+                            {"params", params[k]},
+                            {"counts", s.counts}}
+                           .dump());
+    char b[64];
+    std::snprintf(b, sizeof b, "%.1f s", s.seconds);
+    std::string detail;
+    for (const auto& [key2, v] : s.counts.items())
+      if (v.is_number_integer()) detail += (detail.empty() ? "" : ", ") + key2 + " " + v.dump();
+    log(tag + ": done in " + b + (detail.empty() ? "" : " (" + detail + ")"));
+    report.stages.push_back(std::move(s));
+    forced = true;  // what follows a stage that ran sees its new work
+  }
+  report.seconds = seconds_since(t0);
+  return report;
+}
+
+}  // namespace oakink::pipeline

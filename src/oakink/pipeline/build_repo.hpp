@@ -1,0 +1,92 @@
+#pragma once
+// `oakink build-repo` (issue 7): an OakInk-style knowledge repository built end to end the
+// way the paper built OakInk, on the embedded default (open hand + procedural library):
+//   oak      the object library (categories x objects, parts and phrases; repo::import_procedural)
+//   ink      intent-oriented source grasps on each category's source object (its first
+//            object), all five intents, handover pairs included (synthesise_into)
+//   tink     per-category shape models (train_category) and the transfer of every source grasp
+//            to every other object of the category (run_tink, which also measures and filters)
+//   quality  metrics of every interaction still without them (compute_metrics) and the
+//            automatic filter's counts
+//   report   <repo>/report/index.html + README.md + images (write_report)
+// Each stage records its completion in the repository info ("build.stage.<name>": JSON with
+// counts, seconds, finished_at and the fingerprint of the options it ran with) and is skipped
+// when recorded with the same fingerprint; inside a stage the batch functions skip finished
+// work, so an interrupted build resumes where it stopped and ends with the same result.
+// A build holds an exclusive lock (flock on <repo>/build.lock) for its whole run.
+#include <cstdint>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+namespace oakink::pipeline {
+
+enum class BuildSize { Quick, Default, Full };
+std::string build_size_name(BuildSize size);  // "quick", "default", "full"
+
+// The stages, in order: oak, ink, tink, quality, report.
+const std::vector<std::string>& build_stages();
+
+struct BuildOptions {
+  std::string repo_dir;                 // required; created when absent or empty
+  BuildSize size = BuildSize::Default;  // the preset the zero / empty fields below come from
+  std::vector<std::string> categories;  // empty: the preset's
+  int objects_per_category = 0;         // >= 2 (one source, the rest targets); 0: preset
+  int grasps_per_intent = 0;            // source grasps (or handover pairs) per intent; 0: preset
+  std::vector<std::string> intents;     // empty: all five ("hand-out" brings "receive": handover pairs)
+  double synthesis_pitch_mm = 0;        // object SDF grid pitch of the synthesis; 0: its default (2 mm)
+  int deepsdf_steps = 0;                // training steps per category; 0: preset
+  int deepsdf_width = 0, deepsdf_depth = 0, deepsdf_code = 0;  // network; 0: preset
+  int sdf_samples = 0;                                         // SDF samples per object; 0: preset
+  int path_count = 0, path_resolution = 0;                     // Tink interpolation path; 0: preset
+  std::uint64_t seed = 0;                                      // library and synthesis seed
+  std::string model = "open";                                  // hand model spec
+  int threads = 2;
+  bool progress = true;                   // progress bars of the stages on stderr
+  std::vector<std::string> force_stages;  // rerun these even when recorded (and the ones after)
+  // Stage lines ("[2/5] ink: ..."), one per start and end of a stage; default: none.
+  std::function<void(const std::string&)> log;
+  // Test seam: called after each unit of work of a stage (a category of oak / ink / tink, a
+  // transferred pair of tink) with the stage name; throwing simulates an interruption.
+  std::function<void(const std::string& stage)> after_step;
+};
+
+// The options with every preset default filled in, as recorded in the stage fingerprints.
+BuildOptions resolve_build_options(const BuildOptions& options);
+
+struct StageResult {
+  std::string name;
+  bool skipped = false;  // recorded with the same fingerprint: nothing done
+  double seconds = 0;    // of this run (the record's when skipped)
+  nlohmann::json counts = nlohmann::json::object();
+  std::string fingerprint;
+};
+
+struct BuildReport {
+  std::string repo_dir;
+  std::vector<StageResult> stages;
+  std::string report_html;  // <repo>/report/index.html
+  double seconds = 0;
+  std::string summary() const;
+};
+
+// Runs the stages in order. Throws ConsistencyError for a foreign folder or a corrupt
+// database (nothing in it is touched) and when another build holds the lock ("another build
+// is running on <dir> (pid N)"); InvalidInputError for bad options.
+BuildReport run_build(const BuildOptions& options);
+
+// An exclusive advisory lock on <dir>/build.lock holding the owner's pid, released on
+// destruction. Throws ConsistencyError naming the holder's pid when it is held.
+class BuildLock {
+ public:
+  explicit BuildLock(const std::string& dir);
+  BuildLock(const BuildLock&) = delete;
+  BuildLock& operator=(const BuildLock&) = delete;
+  ~BuildLock();
+
+ private:
+  int fd_ = -1;
+};
+
+}  // namespace oakink::pipeline
