@@ -130,8 +130,8 @@ TEST(Synthesis, DeterministicForASeedAndDistinctApproaches) {
   SynthesisOptions o = fast_options(5, 3);
   o.iterations = 10;
   const GraspSynthesizer synth(right_layer(), can(), o);
-  const auto a = synth.synthesise(Intent::LiftUp);
-  const auto b = synth.synthesise(Intent::LiftUp);
+  const auto a = synth.synthesise(Intent::Hold);
+  const auto b = synth.synthesise(Intent::Hold);
   ASSERT_EQ(a.size(), 3u);
   for (std::size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i].interaction, b[i].interaction);
   // Distinct: approach directions at least 60 degrees apart, wrists at least 3 cm apart.
@@ -145,8 +145,28 @@ TEST(Synthesis, DeterministicForASeedAndDistinctApproaches) {
   // Another seed gives other grasps.
   SynthesisOptions o2 = o;
   o2.seed = 6;
-  const auto c = GraspSynthesizer(right_layer(), can(), o2).synthesise(Intent::LiftUp);
+  const auto c = GraspSynthesizer(right_layer(), can(), o2).synthesise(Intent::Hold);
   EXPECT_NE(c[0].interaction.hand, a[0].interaction.hand);
+}
+
+TEST(Synthesis, IntentsOnTheSamePartTakeItDifferently) {
+  // Hold, lift-up and hand-out all grip a can's body: lift-up comes from above and high on
+  // it, hand-out low on it (the top stays free for the receiver), hold in between.
+  SynthesisOptions o = fast_options(5, 3);
+  o.iterations = 10;
+  const GraspSynthesizer synth(right_layer(), can(), o);
+  auto mean_wrist_z = [&](const std::vector<SynthesisResult>& r) {
+    double z = 0;
+    for (const auto& x : r) z += pose_hand(right_layer(), x.interaction.hand).joints(0, 2);
+    return z / double(r.size());
+  };
+  const auto hold = synth.synthesise(Intent::Hold);
+  const auto lift = synth.synthesise(Intent::LiftUp);
+  const auto give = synth.synthesise(Intent::HandOut);
+  for (const auto& x : lift) EXPECT_LT(x.report.approach.z(), -0.4) << "lift-up approaches from above";
+  for (const auto& x : hold) EXPECT_GT(x.report.approach.z(), -0.4);
+  EXPECT_GT(mean_wrist_z(lift), mean_wrist_z(hold) + 0.005);
+  EXPECT_LT(mean_wrist_z(give), mean_wrist_z(hold) - 0.005);
 }
 
 TEST(Synthesis, FailuresAreReportedWithTheReason) {

@@ -421,6 +421,15 @@ SynthesisResult GraspSynthesizer::synthesise_one(Intent intent, int k, const Syn
     const bool flip = vertical ? axis.z() < 0 : rng.uniform() < 0.5;
     const Eigen::Vector3d radial = std::cos(theta) * e1 + std::sin(theta) * e2;
     Eigen::Vector3d d = -(std::cos(tilt) * radial + std::sin(tilt) * axis).normalized();
+    // Intents that share a part differ in where and from where the hand takes it (objects
+    // are z-up): lift-up from above, hand-out low on the part from slightly below (leaving
+    // the top and the functional part free for the receiver), hold from the side.
+    const double bias = intent == Intent::LiftUp ? 35 * kDeg : intent == Intent::HandOut ? -10 * kDeg : 0.0;
+    if (bias != 0 && std::abs(d.z()) < 0.9) {
+      const Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
+      const Eigen::Vector3d level = (d - d.dot(up) * up).normalized();
+      d = (std::cos(bias) * level - std::sin(bias) * up).normalized();
+    }
     Eigen::Vector3d thumb = (flip ? -axis : axis);
     if (blade_thumb.squaredNorm() > 0) {
       // Fingers (R x = -d x thumb) along the edge direction: d = edge x thumb, rolled by up
@@ -449,7 +458,18 @@ SynthesisResult GraspSynthesizer::synthesise_one(Intent intent, int k, const Syn
     for (int a = 0; a < hand::kNumAnchors; ++a)
       if (hand::anchor_region(a) >= 15) palm += Eigen::Vector3d(anc[3 * a], anc[3 * a + 1], anc[3 * a + 2]), ++np;
     palm /= np;
-    x.tail<3>() = centre - palm;
+    // Along a vertical part: lift-up grips its upper half, hand-out its lower half.
+    Eigen::Vector3d target_centre = centre;
+    if (vertical && actuated < 0 && (intent == Intent::LiftUp || intent == Intent::HandOut)) {
+      const Eigen::Vector3d up = axis.z() >= 0 ? axis : Eigen::Vector3d(-axis);
+      double lo = 1e9, hi = -1e9;
+      for (int i : grip_ids) {
+        const double t = (object_.mesh.vertex(i) - centre).dot(up);
+        lo = std::min(lo, t), hi = std::max(hi, t);
+      }
+      target_centre += (intent == Intent::LiftUp ? 0.25 * hi : 0.25 * lo) * up;
+    }
+    x.tail<3>() = target_centre - palm;
     for (int step = 0; step < 200; ++step) {
       layer_.forward(x.data(), x.data() + 48, x.data() + 48 + S, probe);
       double mind = 1e9;
