@@ -349,7 +349,7 @@ void run_heatmap(const InkArgs& a) {
     ho.size_px = a.size;
     ho.views = a.views;
     ho.caption = rec.id + " (" + std::to_string(xs.size()) + " grasps)";
-    render::Image panel = ink::render_heatmap(o.mesh, ink::contact_frequency(maps), ho);
+    render::Image panel = ink::render_heatmap(o.mesh, ink::contact_frequency(maps, ink::kTouchContactness), ho);
     if (!one_file) {
       const std::string path = (fs::path(a.output) / (file_stem(rec.id) + ".png")).string();
       render::write_png(path, panel);

@@ -277,6 +277,11 @@ TEST(Heatmap, FrequencyAndMeanContactnessByHand) {
   EXPECT_DOUBLE_EQ(f[1], 2.0 / 3.0);
   EXPECT_DOUBLE_EQ(f[2], 0.0);
   EXPECT_DOUBLE_EQ(f[3], 1.0 / 3.0);
+  // Counting only points touched with contactness >= 0.45.
+  const std::vector<double> t = contact_frequency(maps, 0.45);
+  EXPECT_DOUBLE_EQ(t[0], 1.0 / 3.0);
+  EXPECT_DOUBLE_EQ(t[1], 2.0 / 3.0);
+  EXPECT_DOUBLE_EQ(t[3], 0.0);
   const std::vector<double> c = mean_contactness(maps);
   EXPECT_DOUBLE_EQ(c[0], 0.5);
   EXPECT_DOUBLE_EQ(c[1], 1.4 / 3.0);

@@ -17,12 +17,12 @@ void check_maps(const std::vector<ContactMap>& maps, const char* what) {
 
 }  // namespace
 
-std::vector<double> contact_frequency(const std::vector<ContactMap>& maps) {
+std::vector<double> contact_frequency(const std::vector<ContactMap>& maps, double min_contactness) {
   check_maps(maps, "contact_frequency");
   std::vector<double> f(size_t(maps[0].size()), 0.0);
   for (const ContactMap& m : maps)
     for (size_t p = 0; p < f.size(); ++p)
-      if (m.region[p] >= 0) f[p] += 1.0;
+      if (m.region[p] >= 0 && m.contactness[p] >= min_contactness) f[p] += 1.0;
   for (double& v : f) v /= double(maps.size());
   return f;
 }

@@ -10,9 +10,14 @@
 
 namespace oakink::ink {
 
-// Per point, the share of maps in which it is in contact (region >= 0), in [0, 1].
-// \pre at least one map, all of the same size
-std::vector<double> contact_frequency(const std::vector<ContactMap>& maps);
+// Per point, the share of maps in which it is in contact (region >= 0 and contactness at least
+// min_contactness), in [0, 1]. \pre at least one map, all of the same size
+std::vector<double> contact_frequency(const std::vector<ContactMap>& maps, double min_contactness = 0);
+// The contactness from which a point counts as touched in the heat maps of the report and of
+// `oakink ink heatmap`: with the paper's 25 mm radius, 0.8 is about 5 mm from the hand (the
+// metrics' contact threshold); every point within 25 mm of an anchor would paint most of a
+// small object.
+inline constexpr double kTouchContactness = 0.8;
 // Per point, the mean contactness over the maps, in [0, 1]. \pre as contact_frequency
 std::vector<double> mean_contactness(const std::vector<ContactMap>& maps);
 

@@ -593,13 +593,13 @@ ReportResult write_report(const repo::Repository& repo, const std::string& out_d
         ho.elevation_deg = 55;  // flat objects (knives, pans) are seen from above
         ho.caption = cat + (k == 0 ? " source object" : " target object") + ", " + std::to_string(ok.size()) +
                      (k == 0 ? " source grasps" : " transferred grasps");
-        tiles.push_back(ink::render_heatmap(o.mesh, ink::contact_frequency(ok), ho));
+        tiles.push_back(ink::render_heatmap(o.mesh, ink::contact_frequency(ok, ink::kTouchContactness), ho));
       }
       if (tiles.empty()) continue;
       any = true;
       const std::string rel =
           save("heatmap_" + oak::slug(cat) + ".png", render::tile(tiles, 2, render::Color(1, 1, 1), 6));
-      doc.image(rel, cat + ": share of grasps touching each point (light grey never, dark red always).");
+      doc.image(rel, cat + ": share of grasps touching each point, i.e. within about 5 mm of the hand (contactness >= 0.8; light grey never, dark red always).");
     }
     if (!any) doc.paragraph("No stored contacts.");
   }
