@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -528,13 +529,28 @@ ReportResult write_report(const repo::Repository& repo, const std::string& out_d
   doc.heading("Tink transfers (source beside target)");
   {
     std::vector<render::Image> rows;
-    std::set<std::string> targets_shown;
+    // Candidates per category (one per target object and intent), then taken round-robin over
+    // the categories so that every category shows up before any shows twice.
+    std::map<std::string, std::vector<const ink::Interaction*>> per_category;
+    std::set<std::string> seen;
     for (const auto& x : interactions) {
-      if (!is_transferred(x) || int(rows.size()) >= options.max_transfers) continue;
-      auto it = by_id.find(x.provenance.source_interaction);
-      if (it == by_id.end() || targets_shown.count(x.object_id + "/" + ink::intent_name(x.intent))) continue;
-      targets_shown.insert(x.object_id + "/" + ink::intent_name(x.intent));
-      const ink::Interaction& s = *it->second;
+      if (!is_transferred(x) || !by_id.count(x.provenance.source_interaction)) continue;
+      if (!seen.insert(x.object_id + "/" + ink::intent_name(x.intent)).second) continue;
+      per_category[object(x.object_id).category].push_back(&x);
+    }
+    std::vector<const ink::Interaction*> picked;
+    for (std::size_t round = 0; int(picked.size()) < options.max_transfers; ++round) {
+      bool any_left = false;
+      for (const auto& [cat, list] : per_category) {
+        if (round >= list.size() || int(picked.size()) >= options.max_transfers) continue;
+        any_left = true;
+        picked.push_back(list[round]);
+      }
+      if (!any_left) break;
+    }
+    for (const ink::Interaction* xp : picked) {
+      const ink::Interaction& x = *xp;
+      const ink::Interaction& s = *by_id.find(x.provenance.source_interaction)->second;
       const geom::Mesh hs = ink::hand_mesh(layers.get(s.hand.side), s.hand);
       const geom::Mesh ht = ink::hand_mesh(layers.get(x.hand.side), x.hand);
       std::string verdict;
