@@ -226,42 +226,8 @@ namespace {
 double evaluate(const Grid3& g, const Vec3& p, Vec3* gradient) {
   // Not require(): that would build the message string on every lookup.
   if (g.nx < 2) throw InvalidInputError("SdfGrid: the grid is empty (default-constructed)");
-  const int n[3] = {g.nx, g.ny, g.nz};
-  int cell[3];
-  double u[3];
-  Vec3 outside = Vec3::Zero();
-  for (int k = 0; k < 3; ++k) {
-    const double hi = g.origin[k] + g.pitch * (n[k] - 1);
-    const double q = std::clamp(p[k], g.origin[k], hi);
-    outside[k] = p[k] - q;
-    const double s = (q - g.origin[k]) / g.pitch;
-    cell[k] = std::clamp(int(std::floor(s)), 0, n[k] - 2);
-    u[k] = std::clamp(s - cell[k], 0.0, 1.0);
-  }
-  const int i = cell[0], j = cell[1], k = cell[2];
-  const double c000 = g.at(i, j, k), c100 = g.at(i + 1, j, k);
-  const double c010 = g.at(i, j + 1, k), c110 = g.at(i + 1, j + 1, k);
-  const double c001 = g.at(i, j, k + 1), c101 = g.at(i + 1, j, k + 1);
-  const double c011 = g.at(i, j + 1, k + 1), c111 = g.at(i + 1, j + 1, k + 1);
-  const double x = u[0], y = u[1], z = u[2];
-  // Interpolate along x, then y, then z.
-  const double c00 = c000 + x * (c100 - c000), c10 = c010 + x * (c110 - c010);
-  const double c01 = c001 + x * (c101 - c001), c11 = c011 + x * (c111 - c011);
-  const double c0 = c00 + y * (c10 - c00), c1 = c01 + y * (c11 - c01);
-  const double dist = outside.norm();
-  const double value = c0 + z * (c1 - c0) + dist;
-  if (gradient) {
-    const double dx = (1 - y) * (1 - z) * (c100 - c000) + y * (1 - z) * (c110 - c010) +
-                      (1 - y) * z * (c101 - c001) + y * z * (c111 - c011);
-    const double dy = (1 - z) * (c10 - c00) + z * (c11 - c01);
-    const double dz = c1 - c0;
-    Vec3 grad = Vec3(dx, dy, dz) / g.pitch;
-    // Along a clamped axis the interpolant is constant and the distance term takes over.
-    for (int a = 0; a < 3; ++a)
-      if (outside[a] != 0) grad[a] = outside[a] / dist;
-    *gradient = grad;
-  }
-  return value;
+  return interpolate_grid(g.nx, g.ny, g.nz, g.origin, g.pitch, [&g](int i, int j, int k) { return g.at(i, j, k); }, p,
+                          gradient);
 }
 
 }  // namespace

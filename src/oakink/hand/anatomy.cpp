@@ -174,12 +174,11 @@ Pose48 Anatomy::pose_from_angles(const Eigen::Matrix<double, 45, 1>& a, const Ei
   return p;
 }
 
-double Anatomy::cost(const Pose48& pose, Pose48* grad) const {
-  double c = 0;
-  if (grad) grad->setZero();
+void Anatomy::limit_residuals(const Pose48& pose, std::vector<LimitResidual>& out, bool jacobian) const {
+  out.clear();
   for (int j = 1; j < 16; ++j) {
     Eigen::Matrix3d Jac;
-    const Eigen::Vector3d a = angles(j, pose.segment<3>(3 * j), grad ? &Jac : nullptr);
+    const Eigen::Vector3d a = angles(j, pose.segment<3>(3 * j), jacobian ? &Jac : nullptr);
     const JointLimits& L = limits_[j];
     const double lo[3] = {L.twist_lo * kDeg, L.spread_lo * kDeg, L.bend_lo * kDeg};
     const double hi[3] = {L.twist_hi * kDeg, L.spread_hi * kDeg, L.bend_hi * kDeg};
@@ -188,9 +187,24 @@ double Anatomy::cost(const Pose48& pose, Pose48* grad) const {
       if (a[k] > hi[k]) e = a[k] - hi[k];
       else if (a[k] < lo[k]) e = a[k] - lo[k];
       if (e == 0) continue;
-      c += e * e;
-      if (grad) grad->segment<3>(3 * j) += 2 * e * Jac.row(k).transpose();
+      LimitResidual r;
+      r.joint = j;
+      r.angle = k;
+      r.excess = e;
+      if (jacobian) r.d_axis_angle = Jac.row(k);
+      out.push_back(r);
     }
+  }
+}
+
+double Anatomy::cost(const Pose48& pose, Pose48* grad) const {
+  std::vector<LimitResidual> hinges;
+  limit_residuals(pose, hinges, grad != nullptr);
+  double c = 0;
+  if (grad) grad->setZero();
+  for (const LimitResidual& h : hinges) {
+    c += h.excess * h.excess;
+    if (grad) grad->segment<3>(3 * h.joint) += 2 * h.excess * h.d_axis_angle.transpose();
   }
   return c;
 }

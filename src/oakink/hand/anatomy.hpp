@@ -82,6 +82,17 @@ class Anatomy {
   // The pose whose joints 1..15 have these angles (radians); root from `root`.
   Pose48 pose_from_angles(const Eigen::Matrix<double, 45, 1>& angles, const Eigen::Vector3d& root = Eigen::Vector3d::Zero()) const;
 
+  // One active limit hinge: angle `angle` (0 twist, 1 spread, 2 bend) of joint `joint` beyond
+  // its limit by `excess` (radians; positive above the upper limit, negative below the lower),
+  // and d excess / d (axis-angle of that joint) when asked for.
+  struct LimitResidual {
+    int joint = 0, angle = 0;
+    double excess = 0;
+    Eigen::RowVector3d d_axis_angle = Eigen::RowVector3d::Zero();
+  };
+  // The active hinges of a pose, joints 1..15 in order: the residuals whose squares sum to
+  // cost(). Least-squares solvers (grasp synthesis, Tink's refinement) take them as rows.
+  void limit_residuals(const Pose48& pose, std::vector<LimitResidual>& out, bool jacobian = true) const;
   // Limit cost: sum over joints 1..15 and the three angles of the squared hinge (radians^2)
   // max(0, a - hi)^2 + max(0, lo - a)^2. grad (48 values, root entries 0) when not null.
   double cost(const Pose48& pose, Pose48* grad = nullptr) const;

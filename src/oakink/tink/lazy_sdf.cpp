@@ -47,42 +47,10 @@ double LazySdfGrid::node(int i, int j, int k) const {
   return v;
 }
 
-// The trilinear interpolant and its extension, as geom::SdfGrid (geom/sdf.cpp, evaluate()).
+// The interpolant of geom::SdfGrid over nodes computed on first use.
 double LazySdfGrid::evaluate(const geom::Vec3& p, geom::Vec3* gradient) const {
-  const int n[3] = {nx_, ny_, nz_};
-  int cell[3];
-  double u[3];
-  geom::Vec3 outside = geom::Vec3::Zero();
-  for (int k = 0; k < 3; ++k) {
-    const double hi = origin_[k] + pitch_ * (n[k] - 1);
-    const double q = std::clamp(p[k], origin_[k], hi);
-    outside[k] = p[k] - q;
-    const double s = (q - origin_[k]) / pitch_;
-    cell[k] = std::clamp(int(std::floor(s)), 0, n[k] - 2);
-    u[k] = std::clamp(s - cell[k], 0.0, 1.0);
-  }
-  const int i = cell[0], j = cell[1], k = cell[2];
-  const double c000 = node(i, j, k), c100 = node(i + 1, j, k);
-  const double c010 = node(i, j + 1, k), c110 = node(i + 1, j + 1, k);
-  const double c001 = node(i, j, k + 1), c101 = node(i + 1, j, k + 1);
-  const double c011 = node(i, j + 1, k + 1), c111 = node(i + 1, j + 1, k + 1);
-  const double x = u[0], y = u[1], z = u[2];
-  const double c00 = c000 + x * (c100 - c000), c10 = c010 + x * (c110 - c010);
-  const double c01 = c001 + x * (c101 - c001), c11 = c011 + x * (c111 - c011);
-  const double c0 = c00 + y * (c10 - c00), c1 = c01 + y * (c11 - c01);
-  const double dist = outside.norm();
-  const double value = c0 + z * (c1 - c0) + dist;
-  if (gradient) {
-    const double dx = (1 - y) * (1 - z) * (c100 - c000) + y * (1 - z) * (c110 - c010) +
-                      (1 - y) * z * (c101 - c001) + y * z * (c111 - c011);
-    const double dy = (1 - z) * (c10 - c00) + z * (c11 - c01);
-    const double dz = c1 - c0;
-    geom::Vec3 grad = geom::Vec3(dx, dy, dz) / pitch_;
-    for (int a = 0; a < 3; ++a)
-      if (outside[a] != 0) grad[a] = outside[a] / dist;
-    *gradient = grad;
-  }
-  return value;
+  return geom::interpolate_grid(nx_, ny_, nz_, origin_, pitch_, [this](int i, int j, int k) { return node(i, j, k); }, p,
+                                gradient);
 }
 
 }  // namespace oakink::tink::detail

@@ -185,25 +185,16 @@ struct Refiner::Impl {
     }
     if (penetration_mm) *penetration_mm = 1000 * deepest;
     // Anatomy (eq. 5): squared hinge on twist / spread / bend of joints 1..15.
-    const auto& lim = anatomy->limits();
-    for (int j = 1; j < hand::kNumJoints; ++j) {
-      Eigen::Matrix3d J3;
-      const Eigen::Vector3d ang = anatomy->angles(j, x.segment<3>(3 * j), jac ? &J3 : nullptr);
-      const double lo[3] = {lim[j].twist_lo, lim[j].spread_lo, lim[j].bend_lo};
-      const double hi[3] = {lim[j].twist_hi, lim[j].spread_hi, lim[j].bend_hi};
-      for (int k = 0; k < 3; ++k) {
-        double viol = 0;
-        if (ang[k] > hi[k] * kDeg) viol = ang[k] - hi[k] * kDeg;
-        else if (ang[k] < lo[k] * kDeg) viol = ang[k] - lo[k] * kDeg;
-        if (viol == 0) continue;
-        const double r = o.anatomy_weight * viol;
-        if (jac) {
-          Eigen::RowVectorXd row = Eigen::RowVectorXd::Zero(P);
-          row.segment<3>(3 * j) = o.anatomy_weight * J3.row(k);
-          add_row(r, row, e.anatomy);
-        } else {
-          e.anatomy += r * r;
-        }
+    std::vector<hand::Anatomy::LimitResidual> hinges;
+    anatomy->limit_residuals(x.head<48>(), hinges, jac);
+    for (const auto& h : hinges) {
+      const double r = o.anatomy_weight * h.excess;
+      if (jac) {
+        Eigen::RowVectorXd row = Eigen::RowVectorXd::Zero(P);
+        row.segment<3>(3 * h.joint) = o.anatomy_weight * h.d_axis_angle;
+        add_row(r, row, e.anatomy);
+      } else {
+        e.anatomy += r * r;
       }
     }
     // Regularisers towards the source grasp: finger pose, shape, translation.
