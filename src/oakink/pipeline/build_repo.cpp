@@ -12,6 +12,7 @@
 #include <exception>
 #include <filesystem>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -322,14 +323,42 @@ json stage_report(const Context& c) {
   return {{"images", res.images.size()}, {"interactions", res.data.counts.interactions}};
 }
 
+// flock(LOCK_EX) on the repository folder itself, held while the repository is opened (and
+// created when the folder is absent or empty) and the build lock taken: two builds started at
+// the same moment on an empty folder would otherwise both create the database before either
+// holds build.lock. The second waits here (milliseconds) and is then refused by BuildLock.
+// Locking a folder changes nothing in it; when it cannot be opened, Repository::open reports why.
+class FolderLock {
+ public:
+  explicit FolderLock(const std::string& dir) {
+    std::error_code ec;
+    if (!fs::exists(dir, ec)) fs::create_directories(dir, ec);
+    fd_ = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (fd_ >= 0 && ::flock(fd_, LOCK_EX) != 0) {
+      ::close(fd_);
+      fd_ = -1;
+    }
+  }
+  FolderLock(const FolderLock&) = delete;
+  FolderLock& operator=(const FolderLock&) = delete;
+  ~FolderLock() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+
+ private:
+  int fd_ = -1;
+};
+
 }  // namespace
 
 BuildReport run_build(const BuildOptions& options) {
   const auto t0 = Clock::now();
   const BuildOptions o = resolve_build_options(options);
   // Refuses a foreign folder or a corrupt database before anything is written.
+  std::optional<FolderLock> creating(std::in_place, o.repo_dir);
   repo::Repository repo = repo::Repository::open(o.repo_dir, repo::OpenMode::Create);
   const BuildLock lock(repo.root());
+  creating.reset();
   auto log = [&](const std::string& s) {
     if (o.log) o.log(s);
   };
