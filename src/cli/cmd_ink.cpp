@@ -73,21 +73,6 @@ ink::ContactOptions contact_options(const std::string& method) {
   return o;
 }
 
-// The right-hand layer of --model and its mirror image for left hands.
-struct Layers {
-  std::unique_ptr<hand::HandLayer> right, left;
-  ink::HandLayers get() const { return {right.get(), left.get()}; }
-};
-
-Layers make_layers(const std::string& spec) {
-  hand::HandModel m = hand::model_from_spec(spec);
-  if (m.side == hand::Side::Left) m = hand::mirror_model(m);
-  Layers l;
-  l.left = std::make_unique<hand::HandLayer>(hand::mirror_model(m));
-  l.right = std::make_unique<hand::HandLayer>(std::move(m));
-  return l;
-}
-
 json interaction_json(const ink::Interaction& x) {
   json j = {{"id", x.id},
             {"object_id", x.object_id},
@@ -144,7 +129,7 @@ void run_contact(const InkArgs& a) {
   auto r = repo::Repository::open(a.repo, repo::OpenMode::ReadWrite);
   const ink::Interaction x = r.load_interaction(a.id);
   const oak::Object o = r.load_object(x.object_id);
-  const Layers layers = make_layers(a.model);
+  const ink::OwnedHandLayers layers = ink::hand_layers_from_spec(a.model);
   const ink::ContactMap map = ink::interaction_contact(layers.get(), x, o.mesh, contact_options(a.method));
   r.store_contact(x.id, map, a.method);
   const json regions = region_counts_json(map);
@@ -186,7 +171,7 @@ void run_render(const InkArgs& a) {
   auto r = repo::Repository::open(a.repo, repo::OpenMode::ReadOnly);
   const ink::Interaction x = r.load_interaction(a.id);
   const oak::Object o = r.load_object(x.object_id);
-  const Layers layers = make_layers(a.model);
+  const ink::OwnedHandLayers layers = ink::hand_layers_from_spec(a.model);
   std::vector<double> contactness;
   std::string from = "stored";
   if (auto stored = r.find_contact(x.id); stored && std::size_t(stored->map.size()) == std::size_t(o.mesh.num_vertices())) {
@@ -322,7 +307,7 @@ void run_heatmap(const InkArgs& a) {
     q.category = category->name;
     records = r.find_objects(q);
   }
-  const Layers layers = make_layers(a.model);
+  const ink::OwnedHandLayers layers = ink::hand_layers_from_spec(a.model);
   const bool one_file = fs::path(a.output).extension() == ".png";
   if (!one_file) fs::create_directories(a.output);
   else if (const fs::path parent = fs::path(a.output).parent_path(); !parent.empty()) fs::create_directories(parent);

@@ -163,7 +163,7 @@ void run_transfer(const TinkArgs& a) {
   if (a.store && r.contains_interaction(new_id)) throw ConsistencyError("interaction " + new_id + " is already stored");
   const learn::DeepSdf model = pipeline::load_category_model(r, src.category);
   const oak::Object so = r.load_object(src.object_id), to = r.load_object(a.target);
-  const auto layers = pipeline::make_hand_layers(a.model);
+  const auto layers = ink::hand_layers_from_spec(a.model);
   const tink::TransferOptions o = transfer_options(a, r);
   const tink::TransferResult res = tink::transfer(layers.get(), model, src, so.mesh, pipeline::latent_code(r, model, src.object_id),
                                                   to.mesh, pipeline::latent_code(r, model, a.target), a.target, new_id, o);
@@ -253,10 +253,10 @@ void run_review(const TinkArgs& a) {
     auto r = repo::Repository::open(a.repo, repo::OpenMode::ReadOnly);
     const auto pending = pipeline::pending_transfers(r, a.category);
     const int required = a.required > 0 ? a.required : pipeline::required_reviewers(r);
-    std::optional<pipeline::OwnedHandLayers> layers;
+    std::optional<ink::OwnedHandLayers> layers;
     if (!a.pictures.empty()) {
       fs::create_directories(a.pictures);
-      layers = pipeline::make_hand_layers(a.model);
+      layers = ink::hand_layers_from_spec(a.model);
     }
     json out = json::array();
     for (const ink::Interaction& x : pending) {
@@ -303,7 +303,7 @@ void run_render(const TinkArgs& a) {
   require(a.size >= 16 && a.shapes >= 1, "--size must be at least 16 and --shapes at least 1");
   auto r = repo::Repository::open(a.repo, repo::OpenMode::ReadWrite);
   const ink::Interaction x = r.load_interaction(a.id);
-  const auto layers = pipeline::make_hand_layers(a.model);
+  const auto layers = ink::hand_layers_from_spec(a.model);
   const render::Image image = pipeline::transfer_picture(r, layers.get(), x, a.size, a.shapes);
   make_parent(a.output);
   render::write_png(a.output, image);

@@ -253,7 +253,7 @@ TEST(TinkRun, PartialAndInterruptedRunsEqualOneFullRun) {
   EXPECT_EQ(pipeline::pending_transfers(part, "can").size(), std::size_t(p4.passed_filter));
 
   // Pictures: a review picture of a result; the source is not a transfer.
-  const auto layers = pipeline::make_hand_layers("open");
+  const auto layers = oakink::ink::hand_layers_from_spec("open");
   const oakink::render::Image pic = pipeline::review_picture(part, layers.get(), part.load_interaction(ids[0]), 64);
   EXPECT_GE(pic.width, 128);
   EXPECT_THROW(pipeline::review_picture(part, layers.get(), part.load_interaction("src/e1/hold"), 64), InvalidInputError);

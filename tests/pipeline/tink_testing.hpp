@@ -82,7 +82,7 @@ inline void build_untrained(const std::string& dir) {
   const oakink::oak::Object objects[] = {ellipsoid("e1", 0.035, 0.035, 0.05), ellipsoid("e2", 0.03, 0.04, 0.055),
                                          ellipsoid("e3", 0.04, 0.032, 0.045)};
   for (const auto& o : objects) r.add_object(o);
-  const auto layers = pipeline::make_hand_layers("open");
+  const auto layers = oakink::ink::hand_layers_from_spec("open");
   for (int i = 0; i < 2; ++i) {
     oakink::ink::SynthesisOptions so;
     so.num_grasps = 1;

@@ -174,8 +174,10 @@ Pose48 Anatomy::pose_from_angles(const Eigen::Matrix<double, 45, 1>& a, const Ei
   return p;
 }
 
-void Anatomy::limit_residuals(const Pose48& pose, std::vector<LimitResidual>& out, bool jacobian) const {
-  out.clear();
+// Calls fn(joint, angle, excess, J) for every angle of joints 1..15 outside its limits; J is the
+// 3 x 3 Jacobian of the joint's angles (valid only when `jacobian`). No allocation.
+template <class Fn>
+void Anatomy::for_each_excess(const Pose48& pose, bool jacobian, Fn&& fn) const {
   for (int j = 1; j < 16; ++j) {
     Eigen::Matrix3d Jac;
     const Eigen::Vector3d a = angles(j, pose.segment<3>(3 * j), jacobian ? &Jac : nullptr);
@@ -186,26 +188,30 @@ void Anatomy::limit_residuals(const Pose48& pose, std::vector<LimitResidual>& ou
       double e = 0;
       if (a[k] > hi[k]) e = a[k] - hi[k];
       else if (a[k] < lo[k]) e = a[k] - lo[k];
-      if (e == 0) continue;
-      LimitResidual r;
-      r.joint = j;
-      r.angle = k;
-      r.excess = e;
-      if (jacobian) r.d_axis_angle = Jac.row(k);
-      out.push_back(r);
+      if (e != 0) fn(j, k, e, Jac);
     }
   }
 }
 
+void Anatomy::limit_residuals(const Pose48& pose, std::vector<LimitResidual>& out, bool jacobian) const {
+  out.clear();
+  for_each_excess(pose, jacobian, [&](int j, int k, double e, const Eigen::Matrix3d& J) {
+    LimitResidual r;
+    r.joint = j;
+    r.angle = k;
+    r.excess = e;
+    if (jacobian) r.d_axis_angle = J.row(k);
+    out.push_back(r);
+  });
+}
+
 double Anatomy::cost(const Pose48& pose, Pose48* grad) const {
-  std::vector<LimitResidual> hinges;
-  limit_residuals(pose, hinges, grad != nullptr);
   double c = 0;
   if (grad) grad->setZero();
-  for (const LimitResidual& h : hinges) {
-    c += h.excess * h.excess;
-    if (grad) grad->segment<3>(3 * h.joint) += 2 * h.excess * h.d_axis_angle.transpose();
-  }
+  for_each_excess(pose, grad != nullptr, [&](int j, int k, double e, const Eigen::Matrix3d& J) {
+    c += e * e;
+    if (grad) grad->segment<3>(3 * j) += 2 * e * J.row(k).transpose();
+  });
   return c;
 }
 

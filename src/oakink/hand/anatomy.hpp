@@ -103,6 +103,8 @@ class Anatomy {
   Pose48 fist_pose() const;
 
  private:
+  template <class Fn>
+  void for_each_excess(const Pose48& pose, bool jacobian, Fn&& fn) const;
   std::array<Eigen::Matrix3d, 16> frames_;
   std::array<JointLimits, 16> limits_;
   double side_sign_ = 1;  // +1 right, -1 left (twist and spread)

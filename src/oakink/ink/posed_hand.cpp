@@ -3,8 +3,18 @@
 #include <algorithm>
 
 #include "oakink/core/errors.hpp"
+#include "oakink/hand/params_json.hpp"
 
 namespace oakink::ink {
+
+OwnedHandLayers hand_layers_from_spec(const std::string& spec) {
+  hand::HandModel m = hand::model_from_spec(spec);
+  if (m.side == hand::Side::Left) m = hand::mirror_model(m);
+  OwnedHandLayers l;
+  l.left = std::make_shared<const hand::HandLayer>(hand::mirror_model(m));
+  l.right = std::make_shared<const hand::HandLayer>(std::move(m));
+  return l;
+}
 
 const hand::HandLayer& HandLayers::get(Side side) const {
   const hand::HandLayer* layer = side == Side::Right ? right : left;

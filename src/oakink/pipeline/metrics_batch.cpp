@@ -49,15 +49,6 @@ ink::QualityMetrics to_quality(const metrics::GraspMetrics& m) {
   return q;
 }
 
-HandLayerPair HandLayerPair::from_spec(const std::string& spec) {
-  hand::HandModel m = hand::model_from_spec(spec);
-  if (m.side == hand::Side::Left) m = hand::mirror_model(m);
-  HandLayerPair l;
-  l.left = std::make_unique<hand::HandLayer>(hand::mirror_model(m));
-  l.right = std::make_unique<hand::HandLayer>(std::move(m));
-  return l;
-}
-
 std::string metrics_method(const metrics::MetricsOptions& o, const std::string& model) {
   char buf[512];
   const auto& g = o.simulation.gravity;
@@ -103,7 +94,7 @@ MetricsBatchReport compute_metrics(repo::Repository& repo, const MetricsBatchOpt
     report.seconds = seconds_since(t0);
     return report;
   }
-  const HandLayerPair layers = HandLayerPair::from_spec(options.model);
+  const ink::OwnedHandLayers layers = ink::hand_layers_from_spec(options.model);
   const std::string method = metrics_method(options.metrics, options.model);
   Progress progress("metrics", total, options.progress);
   for (const std::string& object_id : order) {

@@ -46,14 +46,6 @@ struct MetricsBatchReport {
 // sim_displacement (cm), in_contact (1/0), min_distance (cm), sim_rotation (deg).
 ink::QualityMetrics to_quality(const metrics::GraspMetrics& m);
 
-// The right hand of a model spec and its mirror image for left hands (a left-hand spec is
-// mirrored to the right first), as the ink commands pose interactions.
-struct HandLayerPair {
-  std::unique_ptr<hand::HandLayer> right, left;
-  ink::HandLayers get() const { return {right.get(), left.get()}; }
-  static HandLayerPair from_spec(const std::string& spec);
-};
-
 // The QualityMetrics::method string: tool, version, hand model and the metric settings.
 std::string metrics_method(const metrics::MetricsOptions& options, const std::string& model);
 

@@ -168,18 +168,6 @@ struct Document {
   }
 };
 
-// Posing hands for pictures and keypoints.
-struct Hands {
-  std::unique_ptr<hand::HandLayer> right, left;
-  explicit Hands(const std::string& spec) {
-    hand::HandModel m = hand::model_from_spec(spec);
-    if (m.side == hand::Side::Left) m = hand::mirror_model(m);
-    left = std::make_unique<hand::HandLayer>(hand::mirror_model(m));
-    right = std::make_unique<hand::HandLayer>(std::move(m));
-  }
-  ink::HandLayers layers() const { return {right.get(), left.get()}; }
-};
-
 const render::Color kSkin(0.93f, 0.76f, 0.64f);
 
 // One view of the object coloured by part, with the hand when given.
@@ -366,8 +354,8 @@ ReportResult write_report(const repo::Repository& repo, const std::string& out_d
     if (it == loaded.end()) it = loaded.emplace(id, repo.load_object(id)).first;
     return it->second;
   };
-  const Hands hands(options.model);
-  const ink::HandLayers layers = hands.layers();
+  const ink::OwnedHandLayers hands = ink::hand_layers_from_spec(options.model);
+  const ink::HandLayers layers = hands.get();
   auto save = [&](const std::string& name, const render::Image& img) {
     const fs::path p = images / name;
     render::write_png(p.string(), img);

@@ -117,7 +117,7 @@ SynthBatchReport synthesise_into(repo::Repository& repo, const SynthBatchOptions
   report.objects = int(records.size());
   const int N = options.per_object;
   for (ink::Intent i : intents) report.requested += int(records.size()) * N * (i == ink::Intent::HandOut ? 2 : 1);
-  const HandLayerPair layers = HandLayerPair::from_spec(options.model);
+  const ink::OwnedHandLayers layers = ink::hand_layers_from_spec(options.model);
   ink::SynthesisOptions so = options.synthesis;
   so.num_grasps = N;
   so.seed = options.seed;

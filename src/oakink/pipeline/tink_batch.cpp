@@ -268,15 +268,6 @@ std::string TinkRunReport::summary() const {
   return buf;
 }
 
-OwnedHandLayers make_hand_layers(const std::string& model_spec) {
-  hand::HandModel m = hand::model_from_spec(model_spec);
-  if (m.side == hand::Side::Left) m = hand::mirror_model(m);
-  OwnedHandLayers l;
-  l.left = std::make_shared<hand::HandLayer>(hand::mirror_model(m));
-  l.right = std::make_shared<hand::HandLayer>(std::move(m));
-  return l;
-}
-
 namespace {
 
 struct Job {
@@ -364,7 +355,7 @@ TinkRunReport run_tink(repo::Repository& repo, const TinkRunOptions& options) {
       codes.emplace(id, latent_code(repo, model, id, options.fit, &fitted));
       if (fitted) ++report.codes_fitted;
     }
-  const OwnedHandLayers layers = make_hand_layers(options.model);
+  const ink::OwnedHandLayers layers = ink::hand_layers_from_spec(options.model);
   tink::TransferOptions topt = options.transfer;
   if (topt.path.cache_dir.empty()) topt.path.cache_dir = (fs::path(repo.root()) / "cache").string();
   topt.path.reconstruct.threads = 1;  // one torch thread per worker (docs/learn.md)

@@ -135,13 +135,6 @@ VoteResult cast_vote(repo::Repository& repo, const std::string& interaction_id, 
 std::vector<ink::Interaction> pending_transfers(const repo::Repository& repo, const std::string& category = {});
 
 // ------------------------------------------------------------------ pictures
-// Layers for a hand model spec (hand::model_from_spec): right and its mirror image.
-struct OwnedHandLayers {
-  std::shared_ptr<const hand::HandLayer> right, left;
-  ink::HandLayers get() const { return {right.get(), left.get()}; }
-};
-OwnedHandLayers make_hand_layers(const std::string& model_spec);
-
 // One view of an interaction's hand on its object, the object coloured by its stored contact
 // (computed when none is stored), with a title; framed on `frame` when given, else on the scene.
 render::Image grasp_picture(const repo::Repository& repo, const ink::HandLayers& layers, const ink::Interaction& x,
