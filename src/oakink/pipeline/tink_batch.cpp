@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <thread>
@@ -374,11 +375,21 @@ TinkRunReport run_tink(repo::Repository& repo, const TinkRunOptions& options) {
       const geom::Mesh& tgt_mesh = objects.at(g.target_object).mesh;
       const std::vector<float>& src_code = codes.at(g.source_object);
       const std::vector<float>& tgt_code = codes.at(g.target_object);
+      // Per pair, once for all its grasps: the path (decoded and cached, then read back from the
+      // cache, so a result does not depend on whether its path was decoded in this run or an
+      // earlier one), the contact mapper along it and a refiner per hand side.
       std::string path_error;
+      std::optional<learn::ShapePath> path;
+      std::optional<tink::ContactMapper> mapper;
+      std::optional<tink::Refiner> refiners[2];
+      int empty_shapes = 0;
+      double path_seconds = 0;
       try {
-        // Decoded once per group and cached; every transfer then reads the cached path, so a
-        // result does not depend on whether its path was decoded in this run or an earlier one.
-        learn::interpolation_path(model, src_code, tgt_code, topt.path);
+        const auto tp = std::chrono::steady_clock::now();
+        path = learn::interpolation_path(model, src_code, tgt_code, topt.path);
+        if (!path->from_cache) path = learn::interpolation_path(model, src_code, tgt_code, topt.path);
+        path_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - tp).count();
+        mapper.emplace(src_mesh, tink::nonempty_shapes(path->meshes, &empty_shapes), tgt_mesh, topt.mapping);
       } catch (const Error& e) {
         path_error = e.what();
       }
@@ -387,8 +398,12 @@ TinkRunReport run_tink(repo::Repository& repo, const TinkRunOptions& options) {
         std::string failure = path_error;
         if (failure.empty()) {
           try {
-            tink::TransferResult r = tink::transfer(layers.get(), model, *job.source, src_mesh, src_code, tgt_mesh,
-                                                    tgt_code, job.target, job.id, topt);
+            const ink::Side side = job.source->hand.side;
+            auto& refiner = refiners[side == ink::Side::Left ? 1 : 0];
+            if (!refiner) refiner.emplace(layers.get().get(side), tgt_mesh, topt.refine);
+            tink::TransferResult r = tink::transfer(layers.get(), *job.source, src_mesh, *mapper, *refiner, empty_shapes,
+                                                    job.target, job.id, topt);
+            tink::record_path(r, *path, model, path_seconds);
             repo::MappedContact mc{job.id, r.mapped.points, r.mapped.region, r.mapped.contactness,
                                    tink::mapping_method_name(topt.mapping.method)};
             std::lock_guard<std::mutex> lock(store_mutex);

@@ -62,8 +62,19 @@ nlohmann::json TransferOptions::to_json() const {
                                 {"hand_vertices", c.tink_hand_vertices.size()}}}};
 }
 
+std::vector<geom::Mesh> nonempty_shapes(const std::vector<geom::Mesh>& path, int* empty) {
+  std::vector<geom::Mesh> shapes;
+  int skipped = 0;
+  for (const auto& m : path) {
+    if (m.num_faces() == 0) ++skipped;
+    else shapes.push_back(m);
+  }
+  if (empty) *empty = skipped;
+  return shapes;
+}
+
 TransferResult transfer(const ink::HandLayers& layers, const ink::Interaction& source, const geom::Mesh& source_mesh,
-                        const std::vector<geom::Mesh>& path, const geom::Mesh& target_mesh,
+                        const ContactMapper& mapper, const Refiner& refiner, int empty_path_shapes,
                         const std::string& target_object_id, const std::string& target_interaction_id,
                         const TransferOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -71,26 +82,13 @@ TransferResult transfer(const ink::HandLayers& layers, const ink::Interaction& s
     throw InvalidInputError("transfer: the target object id and interaction id must not be empty");
   if (source_mesh.num_faces() == 0)
     throw InvalidInputError("transfer: the source mesh of interaction '" + source.id + "' is empty");
-  if (target_mesh.num_faces() == 0)
-    throw InvalidInputError("transfer: the target mesh of object '" + target_object_id + "' is empty");
-  const hand::HandLayer& layer = layers.get(source.hand.side);
   // Source contact on the source object's vertices.
   const ink::ContactMap contact = ink::interaction_contact(layers, source, source_mesh, options.contact);
   const ContactPoints src = contact_points(source_mesh, contact);
   if (src.size() == 0)
     throw InvalidInputError("transfer: source interaction '" + source.id + "' has no contact on its object");
-  // Mapping along the path (empty decoded shapes skipped).
-  std::vector<geom::Mesh> shapes;
-  int skipped = 0;
-  for (const auto& m : path) {
-    if (m.num_faces() == 0) ++skipped;
-    else shapes.push_back(m);
-  }
   TransferResult res;
-  const ContactMapper mapper(source_mesh, shapes, target_mesh, options.mapping);
   res.mapped = mapper.map(src, &res.mapping);
-  // Refinement against the target.
-  const Refiner refiner(layer, target_mesh, options.refine);
   const ink::HandParams hand = refiner.refine(source.hand, res.mapped, &res.refine);
   res.total_seconds = seconds_since(t0);
 
@@ -107,8 +105,8 @@ TransferResult transfer(const ink::HandLayers& layers, const ink::Interaction& s
                             {"source_object", source.object_id},
                             {"options", options.to_json()},
                             {"source_contact_points", src.size()},
-                            {"path_shapes", int(shapes.size())},
-                            {"path_shapes_empty", skipped},
+                            {"path_shapes", res.mapping.steps - 1},
+                            {"path_shapes_empty", empty_path_shapes},
                             {"refine", res.refine.to_json()},
                             {"timings",
                              {{"mapping_s", res.mapping.seconds},
@@ -116,6 +114,39 @@ TransferResult transfer(const ink::HandLayers& layers, const ink::Interaction& s
                               {"sdf_grid_s", refiner.build_seconds()},
                               {"total_s", res.total_seconds}}}};
   return res;
+}
+
+TransferResult transfer(const ink::HandLayers& layers, const ink::Interaction& source, const geom::Mesh& source_mesh,
+                        const std::vector<geom::Mesh>& path, const geom::Mesh& target_mesh,
+                        const std::string& target_object_id, const std::string& target_interaction_id,
+                        const TransferOptions& options) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (target_mesh.num_faces() == 0)
+    throw InvalidInputError("transfer: the target mesh of object '" + target_object_id + "' is empty");
+  if (source_mesh.num_faces() == 0)
+    throw InvalidInputError("transfer: the source mesh of interaction '" + source.id + "' is empty");
+  const hand::HandLayer& layer = layers.get(source.hand.side);
+  int empty = 0;
+  const std::vector<geom::Mesh> shapes = nonempty_shapes(path, &empty);
+  const ContactMapper mapper(source_mesh, shapes, target_mesh, options.mapping);
+  const Refiner refiner(layer, target_mesh, options.refine);
+  TransferResult res =
+      transfer(layers, source, source_mesh, mapper, refiner, empty, target_object_id, target_interaction_id, options);
+  res.total_seconds = seconds_since(t0);
+  res.interaction.provenance.settings["timings"]["total_s"] = res.total_seconds;
+  return res;
+}
+
+void record_path(TransferResult& res, const learn::ShapePath& path, const learn::DeepSdf& model, double path_seconds) {
+  res.path_seconds = path_seconds;
+  res.path_from_cache = path.from_cache;
+  res.total_seconds += path_seconds;
+  auto& s = res.interaction.provenance.settings;
+  s["path_key"] = path.key;
+  s["path_from_cache"] = path.from_cache;
+  s["model"] = model.fingerprint();
+  s["timings"]["path_s"] = path_seconds;
+  s["timings"]["total_s"] = res.total_seconds;
 }
 
 TransferResult transfer(const ink::HandLayers& layers, const learn::DeepSdf& model, const ink::Interaction& source,
@@ -133,15 +164,7 @@ TransferResult transfer(const ink::HandLayers& layers, const learn::DeepSdf& mod
   const double path_seconds = seconds_since(t0);
   TransferResult res = transfer(layers, source, source_mesh, path.meshes, target_mesh, target_object_id,
                                 target_interaction_id, options);
-  res.path_seconds = path_seconds;
-  res.path_from_cache = path.from_cache;
-  res.total_seconds = seconds_since(t0);
-  auto& s = res.interaction.provenance.settings;
-  s["path_key"] = path.key;
-  s["path_from_cache"] = path.from_cache;
-  s["model"] = model.fingerprint();
-  s["timings"]["path_s"] = path_seconds;
-  s["timings"]["total_s"] = res.total_seconds;
+  record_path(res, path, model, path_seconds);
   return res;
 }
 

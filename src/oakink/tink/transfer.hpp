@@ -209,4 +209,19 @@ TransferResult transfer(const ink::HandLayers& layers, const ink::Interaction& s
                         const std::string& target_object_id, const std::string& target_interaction_id,
                         const TransferOptions& options = {});
 
+// The pair prepared once for every grasp that shares it (the batch): `mapper` built on the
+// source mesh, the path's non-empty shapes and the target mesh; `refiner` on the target for
+// the source's hand side; `empty_path_shapes` the decoded shapes that were dropped.
+TransferResult transfer(const ink::HandLayers& layers, const ink::Interaction& source, const geom::Mesh& source_mesh,
+                        const ContactMapper& mapper, const Refiner& refiner, int empty_path_shapes,
+                        const std::string& target_object_id, const std::string& target_interaction_id,
+                        const TransferOptions& options = {});
+
+// The path's non-empty shapes (a code may decode to nothing); `empty` counts the others.
+std::vector<geom::Mesh> nonempty_shapes(const std::vector<geom::Mesh>& path, int* empty = nullptr);
+
+// Records the path a transfer used (key, cache hit, model fingerprint, time) in its provenance.
+void record_path(TransferResult& result, const learn::ShapePath& path, const learn::DeepSdf& model,
+                 double path_seconds);
+
 }  // namespace oakink::tink
