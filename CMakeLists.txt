@@ -12,8 +12,16 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(OAKINK_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(OAKINK_BUILD_BENCH "Build the Google Benchmark programs" ON)
+# Prints every floating-point test comparison that passed within 5 % of its threshold
+# (tests/testing/margins.hpp): an audit for thresholds that another machine would miss.
+option(OAKINK_TEST_MARGINS "Report test comparisons that pass by a narrow margin" OFF)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+# Eigen sizes the blocks of its matrix products from the cache sizes it reads with cpuid at run
+# time, so the same binary summed in another order on another CPU and gave other last bits
+# (and a Tink test that failed there, issue 11). Without cpuid it uses fixed sizes: the same
+# binary gives the same results on every x86-64 machine.
+add_compile_definitions(EIGEN_NO_CPUID)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)

@@ -1,5 +1,5 @@
 // Grid and point algorithms of the geometry module: marching cubes, voxelisation,
-// make_watertight, Poisson-disk sampling. Wall-clock times (the algorithms use all cores).
+// make_watertight, Poisson-disk sampling, reading a scan. Wall-clock times (the algorithms use all cores).
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -62,6 +62,23 @@ void BM_MarchingCubes(benchmark::State& state) {
 }
 BENCHMARK(BM_MarchingCubes)->Args({128, 0})->Args({128, 1})->Args({256, 0})->Args({256, 1})
     ->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Reading a YCB scan (OBJ text, 7,866 vertices for the banana): was a timed test.
+void BM_ReadYcbObj(benchmark::State& state) {
+  fs::path dir = fs::path(OAKINK_SOURCE_DIR) / ".." / "shared" / "data";
+  if (const char* env = std::getenv("OAKINK_SHARED_DATA")) dir = env;
+  const fs::path p = dir / "ycb" / kScans[state.range(0)];
+  if (!fs::exists(p)) {
+    state.SkipWithError("shared data absent: ../shared/data/ycb");
+    return;
+  }
+  for (auto _ : state) {
+    Mesh m = read_mesh(p.string());
+    benchmark::DoNotOptimize(m.V.data());
+  }
+  state.SetLabel(kScans[state.range(0)]);
+}
+BENCHMARK(BM_ReadYcbObj)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 void BM_VoxelizeYcb128(benchmark::State& state) {
   const auto mesh = ycb(kScans[state.range(0)]);

@@ -362,7 +362,7 @@ TEST(MeshIO, YcbScansLoad) {
   }
 }
 
-TEST(MeshIO, YcbBananaSizeAndSpeed) {
+TEST(MeshIO, YcbBananaParsesToItsKnownSize) {
   OAKINK_REQUIRE_YCB(path, "011_banana.obj");
   std::ifstream in(path, std::ios::binary);
   std::stringstream ss;
@@ -375,10 +375,6 @@ TEST(MeshIO, YcbBananaSizeAndSpeed) {
   Mesh from_file = read_mesh(path);
   double file_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   std::cout << "011_banana.obj (" << text.size() << " bytes): parse_obj " << ms << " ms, read_mesh " << file_ms << " ms\n";
-#ifdef NDEBUG  // timings only mean something in optimized builds (not Debug / sanitizers)
-  EXPECT_LT(ms, 100.0);
-  EXPECT_LT(file_ms, 100.0);
-#endif
   EXPECT_EQ(from_file.V, m.V);
   EXPECT_EQ(m.num_vertices(), 7866);
   EXPECT_EQ(m.num_faces(), 15728);

@@ -330,7 +330,8 @@ TEST(Pickle, FuzzTruncationsAndFlipsNeverCrash) {
   LoadOptions opts;
   opts.tip_vertex_ids = std::array<int, 5>{0, 1, 2, 3, 4};
   // OAKINK_FUZZ_ITERATIONS=N runs N mutations per file and OAKINK_FUZZ_SEED another seed
-  // (deeper local runs, e.g. under ASan; the time limit then does not apply).
+  // (deeper local runs, e.g. under ASan). The time is printed, not asserted: speed belongs in
+  // the benchmarks, and a busy machine must not fail the suite.
   const char* env = std::getenv("OAKINK_FUZZ_ITERATIONS");
   const int per_file = env ? std::max(1, std::atoi(env)) : 800;
   int parsed = 0, rejected = 0, iterations = 0;
@@ -359,9 +360,6 @@ TEST(Pickle, FuzzTruncationsAndFlipsNeverCrash) {
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_EQ(parsed + rejected, iterations);
   EXPECT_GT(rejected, iterations / 2);
-  if (!env) {
-    EXPECT_LT(secs, 2.0) << iterations << " fuzz iterations took " << secs << " s";
-  }
   std::cout << "[ fuzz     ] " << iterations << " mutations: " << parsed << " parsed, " << rejected
             << " rejected with oakink::Error, " << secs << " s\n";
 }

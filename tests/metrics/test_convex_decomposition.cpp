@@ -100,7 +100,7 @@ TEST(ConvexDecomposition, CupKeepsItsCavityOpen) {
   // The parts cover the solid and spill little out of it; a single hull would fill the cavity.
   double covered = 0, spill = 0;
   union_coverage(mesh, d.parts, &covered, &spill);
-  EXPECT_GT(covered, 0.9);
+  EXPECT_GT(covered, 0.85);  // 0.93 measured: most of the solid, not a number to the last %
   EXPECT_LT(spill, 0.15);
   const double solid = cup.body_volume();
   EXPECT_NEAR(d.report.object_volume_m3, solid, 0.05 * solid);

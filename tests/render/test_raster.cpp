@@ -1,7 +1,6 @@
 // Rasteriser checks against analytic projections and brute-force ray casting.
 #include <gtest/gtest.h>
 
-#include <ctime>
 #include <cstring>
 #include <cmath>
 #include <numbers>
@@ -469,27 +468,6 @@ TEST(Render, RejectsInconsistentInput) {
   Scene empty_pointer;
   empty_pointer.objects.emplace_back();
   EXPECT_THROW(render_depth(empty_pointer, cam), InvalidInputError);
-}
-
-TEST(Render, SixteenThousandFacesAt512InTensOfMilliseconds) {
-  const geom::Mesh sphere = test::uv_sphere(Vec3::Zero(), 0.1, 64, 128);
-  ASSERT_GE(sphere.num_faces(), 16000);
-  const Intrinsics in = intrinsics_from_fov(512, 512, 30);
-  const Camera cam = orbit_camera(in, bounding_sphere({&sphere}), 30, 20);
-  Scene scene;
-  scene.add(sphere);
-  // Process CPU time, best of 5: robust to other jobs sharing the machine.
-  double best_ms = 1e9;
-  for (int rep = 0; rep < 5; ++rep) {
-    const std::clock_t c0 = std::clock();
-    const Image img = render(scene, cam);
-    best_ms = std::min(best_ms, 1000.0 * double(std::clock() - c0) / CLOCKS_PER_SEC);
-  }
-  std::printf("render 16k faces 512x512: %.1f ms CPU\n", best_ms);
-  RecordProperty("render_16k_512_cpu_ms", std::to_string(best_ms));
-#ifdef NDEBUG
-  EXPECT_LT(best_ms, 150.0);
-#endif
 }
 
 }  // namespace

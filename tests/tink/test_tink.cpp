@@ -272,6 +272,17 @@ TEST(TinkRefine, BadInputGivesClearErrors) {
 
 // ------------------------------------------------------------------ transfer
 
+// Centre of the palm anchors (regions 15, 16) of a posed right hand (m).
+Vec3 palm_centre(const ink::HandParams& hand) {
+  const hand::HandOutput out = ink::pose_hand(right_layer(), hand);
+  const hand::RowMatXd A = hand::anchor_positions(right_layer().model(), out.verts);
+  Vec3 palm = Vec3::Zero();
+  int n = 0;
+  for (int a = 0; a < hand::kNumAnchors; ++a)
+    if (hand::anchor_region(a) >= 15) palm += A.row(a).transpose(), ++n;
+  return palm / n;
+}
+
 // A flat hand whose palm rests 2 mm above a sphere of radius r at the origin.
 ink::Interaction palm_on_sphere(double r) {
   ink::Interaction in;
@@ -279,14 +290,7 @@ ink::Interaction palm_on_sphere(double r) {
   in.category = "ball";
   in.object_id = "ball-small";
   in.intent = ink::Intent::Hold;
-  const hand::HandOutput out = ink::pose_hand(right_layer(), in.hand);
-  const hand::RowMatXd A = hand::anchor_positions(right_layer().model(), out.verts);
-  Vec3 palm = Vec3::Zero();
-  int n = 0;
-  for (int a = 0; a < hand::kNumAnchors; ++a)
-    if (hand::anchor_region(a) >= 15) palm += A.row(a).transpose(), ++n;
-  palm /= n;
-  in.hand.tsl = Vec3(0, r + 0.002, 0) - palm;
+  in.hand.tsl = Vec3(0, r + 0.002, 0) - palm_centre(in.hand);
   return in;
 }
 
@@ -332,7 +336,15 @@ TEST(TinkTransfer, AnalyticPathMovesTheHandOntoALargerSphere) {
   EXPECT_GT(self_error, 5.0);
   EXPECT_LT(res.refine.contact_error_mm_after, 1.5 * self_error);
   EXPECT_LT(res.refine.after.total(), res.refine.before.total());
-  EXPECT_GT(res.interaction.hand.tsl.y() - src.hand.tsl.y(), 0.008);
+  // The palm, which sat 2 mm above the smaller sphere, is lifted onto the larger one: by more
+  // than half the 15 mm difference of the radii (10.7 mm measured; its anchors' centre lies
+  // under the curved palm surface) and not beyond it. Not the translation alone: the
+  // refinement also turns the wrist, and the root joint is not the palm. The bounds are wide
+  // on purpose: an earlier bound on tsl.y (> 8 mm, 8.6 measured here) failed on another CPU,
+  // where Eigen blocked a matrix product differently (now fixed: EIGEN_NO_CPUID).
+  const double rise = palm_centre(res.interaction.hand).norm() - palm_centre(src.hand).norm();
+  EXPECT_GT(rise, 0.0075);
+  EXPECT_LT(rise, 0.020);
   // No contact on the source: a clear error.
   ink::Interaction away = src;
   away.hand.tsl.y() += 0.5;
