@@ -40,7 +40,7 @@ oakink::geom::Mesh tiny_box() {
   return m;
 }
 
-// A 10,000-object repository built once: object i has category i mod 23 (the procedural
+// A 10,000-object repository built once: object i has category i mod 34 (the procedural
 // categories) and that category's parts and phrases, on a tiny mesh.
 struct BigStore {
   std::string dir;

@@ -44,7 +44,7 @@ TEST(ImportProcedural, BuildsTheRequestedInstancesDeterministically) {
   p.seed = 10;
   p.categories = {"box"};
   EXPECT_EQ(repo::import_procedural(r, p).added, 2u);
-  p.categories = {"wrench"};
+  p.categories = {"spatula"};  // every taxonomy category has a generator; this is none
   EXPECT_THROW(repo::import_procedural(r, p), oakink::InvalidInputError);
   EXPECT_EQ(r.count_objects(), 6u);
   (void)before;

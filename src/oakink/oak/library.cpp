@@ -5,85 +5,17 @@
 #include <functional>
 
 #include "oakink/core/errors.hpp"
+#include "oakink/oak/library_builder.hpp"
 #include "oakink/oak/taxonomy.hpp"
 
 namespace oakink::oak {
 
-using geom::Vec3;
-using P2 = Eigen::Vector2d;
+// The generators below are the containers, tools and functools of the first release; the other
+// tools and devices are in library_tools.cpp and library_devices.cpp. All draw from the Builder
+// of library_builder.hpp; the registry at the end lists them all.
+using namespace detail;
 
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
-
-// SplitMix64: fully specified, so a seed gives the same shape on every platform (std::
-// distributions are implementation-defined).
-struct Rng {
-  std::uint64_t s;
-  std::uint64_t next() {
-    std::uint64_t z = (s += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-  }
-  double uniform(double a, double b) { return a + (b - a) * double(next() >> 11) * 0x1.0p-53; }
-};
-
-std::uint64_t fnv1a(const std::string& s) {
-  std::uint64_t h = 0xcbf29ce484222325ull;
-  for (unsigned char c : s) h = (h ^ c) * 0x100000001b3ull;
-  return h;
-}
-
-struct Builder {
-  Design d;
-  Rng rng;
-  // Draws a parameter uniformly in [lo, hi] and records it.
-  double p(const char* name, double lo, double hi) {
-    double v = rng.uniform(lo, hi);
-    d.params[name] = v;
-    return v;
-  }
-  bool coin(const char* name, double probability) {
-    bool v = rng.uniform(0, 1) < probability;
-    d.params[name] = v ? 1.0 : 0.0;
-    return v;
-  }
-  int part(const std::string& name, std::vector<std::string> phrases) {
-    d.parts.push_back({name, std::move(phrases)});
-    return int(d.parts.size()) - 1;
-  }
-};
-
-const Frame I{};
-Frame at(double x, double y, double z) { return Frame::at(Vec3(x, y, z)); }
-
-// Inner wall of a revolved profile: each point moved by t along the inward normal of the
-// (r, z) curve; points that cross the axis are dropped. `curve` runs from the axis outwards.
-std::vector<P2> offset_inward(const std::vector<P2>& curve, double t) {
-  std::vector<P2> out;
-  for (std::size_t i = 0; i < curve.size(); ++i) {
-    P2 a = curve[i == 0 ? 0 : i - 1], b = curve[std::min(i + 1, curve.size() - 1)];
-    P2 tan = (b - a).normalized();
-    P2 n(tan.y(), -tan.x());  // outward (right of the upward-running curve)
-    P2 q = curve[i] - t * n;
-    if (q.x() >= 0) out.push_back(q);
-  }
-  return out;
-}
-
-// A cavity polygon: the inner curve closed along the axis and extended above `top_z`.
-std::vector<P2> cavity_from(const std::vector<P2>& inner, double top_z) {
-  std::vector<P2> poly;
-  poly.push_back(P2(0, inner.front().y()));
-  for (const auto& q : inner) poly.push_back(q);
-  poly.push_back(P2(inner.back().x(), top_z));
-  poly.push_back(P2(0, top_z));
-  return poly;
-}
-
-// A large box keeping z >= z0 (used as an intersection half-space).
-ImplicitPtr above(double z0, int part) { return rounded_box(at(0, 0, z0 + 0.5), Vec3(0.5, 0.5, 0.5), 0, part); }
 
 // ---------------------------------------------------------------- containers
 
@@ -695,9 +627,14 @@ const std::vector<Entry>& registry() {
       {"knife", knife},
       {"screwdriver", screwdriver},
       {"hammer", hammer},
+      {"wrench", wrench},
       {"toothbrush", toothbrush},
       {"pen", pen},
       {"frying pan", frying_pan},
+      {"drill", drill},
+      {"pincer", pincer},
+      {"scissors", scissors},
+      {"stapler", stapler},
       {"mug", mug},
       {"teapot", teapot},
       {"cup", cup},
@@ -708,7 +645,13 @@ const std::vector<Entry>& registry() {
       {"cylinder bottle", cylinder_bottle},
       {"trigger sprayer", trigger_sprayer},
       {"lotion bottle", lotion_bottle},
+      {"squeeze tube", squeeze_tube},
+      {"eyeglasses", eyeglasses},
+      {"headphones", headphones},
+      {"binoculars", binoculars},
+      {"game controller", game_controller},
       {"lightbulb", lightbulb},
+      {"camera", camera},
       {"flashlight", flashlight},
       {"mouse", mouse},
       {"phone", phone},
