@@ -38,7 +38,17 @@ SynthesisOptions fast_options(std::uint64_t seed, int k) {
   o.num_grasps = k;
   o.sdf_pitch_m = 0.003;
   o.iterations = 40;
+  o.candidates = 1;  // the optimiser alone; the ranking has its own test
   return o;
+}
+
+// The ranking's order of a grasp: tier (0 passes the checks and the filter, 1 the checks, 2
+// neither) first, then the metrics over the OakInk-Shape figures.
+double rank_score(const SynthesisResult& r, const metrics::GraspMetrics& m) {
+  const bool filter = m.in_contact && m.penetration_depth_cm <= 0.5 && m.sim_displacement_cm <= 2.0;
+  const int tier = !r.report.success ? 2 : filter ? 0 : 1;
+  return 1000.0 * tier + m.sim_displacement_cm / 0.94 + m.intersection_volume_cm3 / 0.62 +
+         m.penetration_depth_cm / 0.11;
 }
 
 }  // namespace
@@ -186,6 +196,39 @@ TEST(Synthesis, FailuresAreReportedWithTheReason) {
   o.iterations = 40;
   const auto fixed = GraspSynthesizer(right_layer(), can(), o).synthesise(Intent::Hold);
   for (const auto& r : fixed) EXPECT_TRUE(r.report.success) << r.report.failure;
+}
+
+TEST(Synthesis, CandidatesAreRankedByTheGraspMetrics) {
+  // Every start tried (no early stop): the kept grasp is the best of them by the metrics, so
+  // at least as good as the first start alone, and its metrics are the evaluator's.
+  SynthesisOptions one = fast_options(21, 3);
+  SynthesisOptions many = one;
+  many.candidates = 4;
+  many.good_displacement_cm = -1;  // never good enough: all three are measured
+  const metrics::GraspEvaluator evaluator(can().mesh, SynthesisOptions::z_up_metrics());
+  const auto first = GraspSynthesizer(right_layer(), can(), one).synthesise(Intent::Hold);
+  const GraspSynthesizer synth(right_layer(), can(), many);
+  const auto best = synth.synthesise(Intent::Hold);
+  ASSERT_EQ(best.size(), 3u);
+  int improved = 0;  // grasps where another start beat the first
+  for (std::size_t k = 0; k < best.size(); ++k) {
+    EXPECT_FALSE(first[k].report.metrics.has_value());
+    ASSERT_TRUE(best[k].report.metrics.has_value());
+    EXPECT_EQ(best[k].report.candidates_tried, 4);
+    EXPECT_EQ(best[k].interaction.provenance.settings.at("candidate"), best[k].report.candidate);
+    const metrics::GraspMetrics mb = evaluator.evaluate(hand_mesh(right_layer(), best[k].interaction.hand));
+    EXPECT_DOUBLE_EQ(mb.sim_displacement_cm, best[k].report.metrics->sim_displacement_cm);
+    EXPECT_DOUBLE_EQ(mb.intersection_volume_cm3, best[k].report.metrics->intersection_volume_cm3);
+    const metrics::GraspMetrics m0 = evaluator.evaluate(hand_mesh(right_layer(), first[k].interaction.hand));
+    EXPECT_LE(rank_score(best[k], mb), rank_score(first[k], m0));
+    improved += rank_score(best[k], mb) < rank_score(first[k], m0);
+    // Candidate 0 of the ranked search is the single start.
+    if (best[k].report.candidate == 0) EXPECT_EQ(best[k].interaction.hand, first[k].interaction.hand);
+  }
+  EXPECT_GT(improved, 0) << "no other start was better: the ranking is not exercised";
+  // Deterministic.
+  const auto again = synth.synthesise(Intent::Hold);
+  for (std::size_t k = 0; k < best.size(); ++k) EXPECT_EQ(again[k].interaction, best[k].interaction);
 }
 
 TEST(Synthesis, OneGraspAloneEqualsItsPlaceInTheBatch) {

@@ -8,6 +8,7 @@
 
 #include "oakink/oak/library.hpp"
 #include "oakink/pipeline/report.hpp"
+#include "oakink/pipeline/synth_batch.hpp"
 #include "oakink/render/image.hpp"
 #include "oakink/repo/store.hpp"
 #include "testing/testing.hpp"
@@ -93,6 +94,9 @@ std::string fill_repository(const std::string& base) {
   dup.quality.reset();
   r.add_interaction(dup);
   r.add_handover_pair({"s/mug/out", "s/mug/recv"});
+  // One source grasp the synthesis rejected itself, for two reasons.
+  r.set_review("s/mug/use", {ink::ReviewStatus::Rejected, kSynthesisReviewer, "2026-01-01T00:00:00Z",
+                             "penetrates 4.2 mm (limit 3.0); 3 regions in contact, thumb not (need 4 with the thumb)"});
   r.set_info("build.stage.oak",
              R"({"seconds": 1.5, "finished_at": "2026-01-01T00:00:00Z", "counts": {"objects_added": 4}})");
   r.set_info("build.stage.tink", R"({"seconds": 12.4, "counts": {"pairs_transferred": 4}})");
@@ -154,11 +158,37 @@ TEST(Report, NumbersComeFromTheRepository) {
     EXPECT_NEAR(q.sim_displacement_cm.mean, stats(transferred, &Grasp::disp).first, 1e-12);
     EXPECT_NEAR(q.sim_displacement_cm.std, stats(transferred, &Grasp::disp).second, 1e-12);
   }
+  // The failure breakdown: every criterion a grasp fails, and the synthesis' own rejections.
+  for (bool transferred : {false, true}) {
+    const QualityGroup& q = transferred ? d.transferred : d.source;
+    int contact = 0, pen = 0, disp = 0;
+    for (const Grasp& g : grasps())
+      if (g.source.empty() != transferred) contact += g.contact < 0.5, pen += g.pen > 0.5, disp += g.disp > 2.0;
+    auto n = [&](const char* k) { return q.failed_criteria.count(k) ? q.failed_criteria.at(k) : 0; };
+    EXPECT_EQ(n("no contact"), contact);
+    EXPECT_EQ(n("penetration"), pen);
+    EXPECT_EQ(n("displacement"), disp);
+    EXPECT_GT(contact + pen + disp, 0) << "the fixture has failing grasps in both groups";
+  }
+  EXPECT_EQ(d.source.synthesis_rejected.size(), 2u);
+  EXPECT_EQ(d.source.synthesis_rejected.at("penetrates"), 1);
+  EXPECT_EQ(d.source.synthesis_rejected.at("too few contacts"), 1);
+  EXPECT_TRUE(d.transferred.synthesis_rejected.empty());
   ASSERT_EQ(d.stages.size(), 2u);
   EXPECT_EQ(d.stages[0].stage, "oak");
   EXPECT_DOUBLE_EQ(d.stages[0].seconds, 1.5);
   EXPECT_EQ(d.stages[1].stage, "tink");
   EXPECT_EQ(d.stages[1].counts.at("pairs_transferred"), 4);
+}
+
+TEST(Report, SynthesisFailuresAreCountedByTheCheckTheyName) {
+  EXPECT_EQ(synthesis_failure_kinds(""), std::vector<std::string>{});
+  EXPECT_EQ(synthesis_failure_kinds("penetrates 3.4 mm (limit 3.0)"), std::vector<std::string>{"penetrates"});
+  EXPECT_EQ(synthesis_failure_kinds("joint limits exceeded by 6.0 deg; comes within 2.0 mm of the other hand (need 5.0)"),
+            (std::vector<std::string>{"joint limits", "hands too close"}));
+  EXPECT_EQ(synthesis_failure_kinds("the receiver's hand touches the giver's (0 mm)"),
+            std::vector<std::string>{"hands too close"});
+  EXPECT_EQ(synthesis_failure_kinds("something new"), std::vector<std::string>{"other"});
 }
 
 TEST(Report, WritesEverySectionAndValidPictures) {

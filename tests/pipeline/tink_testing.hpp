@@ -87,6 +87,7 @@ inline void build_untrained(const std::string& dir) {
     oakink::ink::SynthesisOptions so;
     so.num_grasps = 1;
     so.seed = 3;
+    so.candidates = 1;  // the fixture's grasps as first written (the tests are about the batch, not the ranking)
     const oakink::oak::Object loaded = r.load_object(objects[i].id);  // with part vertex sets
     const oakink::ink::GraspSynthesizer synth(*layers.right, loaded, so);
     oakink::ink::Interaction x = synth.synthesise(oakink::ink::Intent::Hold).at(0).interaction;

@@ -5,12 +5,14 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <mutex>
 #include <numbers>
 
 #include "oakink/core/errors.hpp"
 #include "oakink/geom/bvh.hpp"
 #include "oakink/hand/anatomy.hpp"
 #include "oakink/hand/regions.hpp"
+#include "oakink/ink/posed_hand.hpp"
 #include "oakink/oak/knowledge.hpp"
 #include "oakink/oak/phrases.hpp"
 
@@ -111,6 +113,9 @@ GraspTargets grasp_targets(const oak::Object& object, Intent intent) {
 
 struct GraspSynthesizer::Impl {
   geom::SdfGrid grid;
+  // The object as the ranking metrics see it, prepared on first use.
+  mutable std::once_flag evaluator_once;
+  mutable std::unique_ptr<metrics::GraspEvaluator> evaluator;
   std::vector<std::unique_ptr<geom::Bvh>> part_bvh;  // per part (null when it has no faces)
   std::unique_ptr<hand::Anatomy> anatomy;
   hand::Pose48 flex = hand::Pose48::Zero();  // initial finger flex (root 0)
@@ -227,8 +232,15 @@ struct Problem {
                        (part == actuated_part ? o.actuator_contact_weight : 1.0);
       dist_sum += (p - cp.point).norm();
       ++dist_n;
+      // The target sits contact_depth_m under the surface: the hand presses on the object.
+      geom::Vec3 target = cp.point;
+      if (o.contact_depth_m > 0) {
+        geom::Vec3 n;
+        grid.value_and_gradient(cp.point, &n);
+        if (n.norm() > 1e-9) target -= o.contact_depth_m * n.normalized();
+      }
       for (int c = 0; c < 3; ++c) {
-        const double r = w * (p[c] - cp.point[c]);
+        const double r = w * (p[c] - target[c]);
         if (jac) {
           const Eigen::RowVectorXd row = w * dA.row(3 * a + c);
           add_row(r, row, e.contact);
@@ -307,7 +319,51 @@ std::string fmt(const char* f, double v) {
 
 std::vector<SynthesisResult> GraspSynthesizer::synthesise(Intent intent) const { return synthesise(intent, nullptr); }
 
+const metrics::GraspEvaluator& GraspSynthesizer::evaluator() const {
+  std::call_once(impl_->evaluator_once,
+                 [&] { impl_->evaluator = std::make_unique<metrics::GraspEvaluator>(object_.mesh, options_.ranking); });
+  return *impl_->evaluator;
+}
+
 SynthesisResult GraspSynthesizer::synthesise_one(Intent intent, int k, const SynthesisObstacle* obstacle) const {
+  require(k >= 0 && k < options_.num_grasps, "synthesise_one: grasp index out of range");
+  const auto& o = options_;
+  const int C = std::max(1, o.candidates);
+  if (C == 1) return optimise(intent, k, 0, obstacle);
+  // Tier 0: passes the checks and the filter; 1: passes the checks; 2: fails them. Within a
+  // tier, the metrics over the OakInk-Shape figures.
+  auto rank = [&](const SynthesisResult& r) {
+    const metrics::GraspMetrics& m = *r.report.metrics;
+    const double disp = std::isfinite(m.sim_displacement_cm) ? m.sim_displacement_cm : 0.0;
+    const bool filter = m.in_contact && m.penetration_depth_cm <= o.filter_max_penetration_cm &&
+                        disp <= o.filter_max_displacement_cm;
+    const int tier = !r.report.success ? 2 : filter ? 0 : 1;
+    return 1000.0 * tier + disp / 0.94 + m.intersection_volume_cm3 / 0.62 + m.penetration_depth_cm / 0.11;
+  };
+  std::optional<SynthesisResult> best;
+  double best_score = std::numeric_limits<double>::infinity(), time_ms = 0;
+  int tried = 0;
+  for (int c = 0; c < C; ++c) {
+    const auto t0 = std::chrono::steady_clock::now();
+    SynthesisResult r = optimise(intent, k, c, obstacle);
+    r.report.metrics = evaluator().evaluate(hand_mesh(layer_, r.interaction.hand));
+    time_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    ++tried;
+    const double score = rank(r);
+    if (score < best_score) best_score = score, best = std::move(r);
+    const metrics::GraspMetrics& m = *best->report.metrics;
+    if (best_score < 1000 && !(m.sim_displacement_cm > o.good_displacement_cm) &&
+        m.intersection_volume_cm3 <= o.good_volume_cm3 && m.penetration_depth_cm <= o.good_penetration_cm)
+      break;
+  }
+  best->report.candidates_tried = tried;
+  best->report.time_ms = time_ms;
+  best->interaction.provenance.settings["candidate"] = best->report.candidate;
+  best->interaction.provenance.settings["candidates"] = C;
+  return std::move(*best);
+}
+
+SynthesisResult GraspSynthesizer::optimise(Intent intent, int k, int candidate, const SynthesisObstacle* obstacle) const {
   const GraspTargets targets = grasp_targets(object_, intent);
   const auto& model = layer_.model();
   const int S = layer_.num_shape();
@@ -400,7 +456,9 @@ SynthesisResult GraspSynthesizer::synthesise_one(Intent intent, int k, const Syn
     return best;
   };
   // One generator per grasp, so grasp k does not depend on the others.
-  SplitMix rng{SplitMix{o.seed ^ 0x5ee0a11ce5ULL ^ (std::uint64_t(k) << 40)}.next()};
+  SplitMix rng{SplitMix{o.seed ^ 0x5ee0a11ce5ULL ^ (std::uint64_t(k) << 40) ^
+                        (std::uint64_t(candidate) * 0x9e3779b97f4a7c15ULL)}
+                   .next()};
   hand::HandOutput out = layer_.make_output(true);
   hand::HandOutput probe = layer_.make_output(false);
   require(k >= 0 && k < o.num_grasps, "synthesise_one: grasp index out of range");
@@ -475,6 +533,7 @@ SynthesisResult GraspSynthesizer::synthesise_one(Intent intent, int k, const Syn
     SynthesisEnergy e = prob.evaluate(x, out, &H, &g);
     SynthesisReport rep;
     rep.index = k;
+    rep.candidate = candidate;
     rep.approach = d;
     rep.before = e;
     double lambda = 1e-3;
@@ -553,7 +612,7 @@ SynthesisResult GraspSynthesizer::synthesise_one(Intent intent, int k, const Syn
     in.hand.tsl = x.tail<3>();
     in.provenance.kind = ProvenanceKind::Synthesised;
     in.provenance.settings = {
-        {"generator", "oakink.synthesis/2"},
+        {"generator", "oakink.synthesis/3"},
         {"seed", o.seed},
         {"index", k},
         {"num_grasps", o.num_grasps},
@@ -561,6 +620,7 @@ SynthesisResult GraspSynthesizer::synthesise_one(Intent intent, int k, const Syn
         {"approach", {d.x(), d.y(), d.z()}},
         {"iterations", o.iterations},
         {"sdf_pitch_m", o.sdf_pitch_m},
+        {"contact_depth_m", o.contact_depth_m},
         {"weights",
          {{"contact", o.contact_weight},
           {"palm_contact", o.palm_contact_weight},

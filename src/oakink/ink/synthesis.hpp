@@ -25,11 +25,13 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 #include "oakink/geom/sdf.hpp"
 #include "oakink/hand/layer.hpp"
 #include "oakink/ink/interaction.hpp"
+#include "oakink/metrics/evaluator.hpp"
 #include "oakink/oak/object.hpp"
 
 namespace oakink::ink {
@@ -47,12 +49,30 @@ struct SynthesisOptions {
   double pose_prior_weight = 0.004;  // finger axis-angle values towards the initial flex (rad)
   double shape_weight = 0.01;        // betas towards 0
   double max_tilt_deg = 20;          // random tilt of the approach off the part's normal plane
+  double contact_depth_m = 0.0;      // anchors aim this far under the surface (a firm grip)
   // Success criteria.
   double max_penetration_mm = 3;     // deepest hand vertex inside the object
   double contact_distance_mm = 5;    // an anchor this close to the surface is in contact
   int min_contact_regions = 4;       // regions in contact (at least one of them the thumb)
   double max_anatomy_excess_deg = 5;
   double min_obstacle_distance_mm = 5;  // with an obstacle (a handover's giver hand)
+  // Candidates ranked by the grasp metrics (issue 18): grasp k is optimised from up to
+  // `candidates` starts (approach and tilt drawn anew for each, candidate 0 being the grasp of
+  // a single start) and the best is kept: first those passing the checks above and the
+  // filter below, then the smallest sum of simulation displacement, intersection volume and
+  // penetration depth, each over its OakInk-Shape figure (0.94 cm, 0.62 cm^3, 0.11 cm). The
+  // search stops at the first candidate below `good_*`. 1: no ranking, no metrics.
+  int candidates = 4;
+  metrics::MetricsOptions ranking = z_up_metrics();  // how candidates are measured
+  double filter_max_penetration_cm = 0.5;            // the automatic filter's limits
+  double filter_max_displacement_cm = 2.0;
+  double good_displacement_cm = 0.5, good_volume_cm3 = 0.8, good_penetration_cm = 0.15;
+  // The metrics of a z-up object frame (gravity -z), as a repository stores them.
+  static metrics::MetricsOptions z_up_metrics() {
+    metrics::MetricsOptions m;
+    m.simulation.gravity = Eigen::Vector3d(0, 0, -9.8);
+    return m;
+  }
 };
 
 // Another posed hand the synthesised one must keep clear of (the giver's hand when the
@@ -82,6 +102,10 @@ struct SynthesisReport {
   std::vector<int> contact_regions;     // regions with an anchor within contact_distance_mm of the surface
   double max_anatomy_excess_deg = 0;
   double obstacle_distance_mm = -1;     // closest hand vertex to the obstacle; -1 without one
+  int candidate = 0;                    // the start that was kept
+  int candidates_tried = 1;
+  // Metrics of the kept candidate (options.ranking), when candidates were ranked.
+  std::optional<metrics::GraspMetrics> metrics;
   bool success = false;
   std::string failure;                  // why not, one sentence; empty on success
 };
@@ -122,6 +146,9 @@ class GraspSynthesizer {
   const SynthesisOptions& options() const { return options_; }
 
  private:
+  // One start of grasp k (candidate c), optimised and checked; no ranking.
+  SynthesisResult optimise(Intent intent, int k, int candidate, const SynthesisObstacle* obstacle) const;
+  const metrics::GraspEvaluator& evaluator() const;
   struct Impl;
   const hand::HandLayer& layer_;
   const oak::Object& object_;

@@ -17,6 +17,7 @@
 #include "oakink/hand/params_json.hpp"
 #include "oakink/ink/heatmap.hpp"
 #include "oakink/ink/posed_hand.hpp"
+#include "oakink/pipeline/synth_batch.hpp"
 #include "oakink/pipeline/tsne.hpp"
 #include "oakink/render/render.hpp"
 
@@ -64,6 +65,21 @@ MetricSummary summarise(const std::vector<double>& v) {
   return s;
 }
 
+}  // namespace
+
+std::vector<std::string> synthesis_failure_kinds(const std::string& failure) {
+  std::vector<std::string> kinds;
+  auto has = [&](const char* w) { return failure.find(w) != std::string::npos; };
+  if (has("penetrates")) kinds.push_back("penetrates");
+  if (has("regions in contact")) kinds.push_back("too few contacts");
+  if (has("joint limits")) kinds.push_back("joint limits");
+  if (has("other hand") || has("giver")) kinds.push_back("hands too close");
+  if (kinds.empty() && !failure.empty()) kinds.push_back("other");
+  return kinds;
+}
+
+namespace {
+
 QualityGroup quality_group(const std::string& name, const std::vector<const ink::Interaction*>& xs,
                            const FilterOptions& filter) {
   QualityGroup g;
@@ -71,9 +87,13 @@ QualityGroup quality_group(const std::string& name, const std::vector<const ink:
   g.interactions = int(xs.size());
   std::vector<double> pen, vol, disp;
   for (const auto* x : xs) {
+    if (x->review.status == ink::ReviewStatus::Rejected && x->review.reviewer == kSynthesisReviewer)
+      for (const auto& k : synthesis_failure_kinds(x->review.comment)) g.synthesis_rejected[k]++;
     if (!x->quality) continue;
     g.with_metrics++;
-    if (filter_failure(*x->quality, filter).empty()) g.passing_filter++;
+    const auto failed = filter_failed_criteria(*x->quality, filter);
+    if (failed.empty()) g.passing_filter++;
+    for (const auto& k : failed) g.failed_criteria[k]++;
     if (const auto* m = x->quality->find("penetration_depth")) pen.push_back(m->value);
     if (const auto* m = x->quality->find("intersection_volume")) vol.push_back(m->value);
     if (const auto* m = x->quality->find("sim_displacement")) disp.push_back(m->value);
@@ -445,6 +465,26 @@ ReportResult write_report(const repo::Repository& repo, const std::string& out_d
     for (const auto& r : paper_quality_reference())
       t.rows.push_back({r.dataset, "", fmt(r.penetration_depth_cm), fmt(r.intersection_volume_cm3),
                         fmt(r.sim_displacement_mean_cm), fmt(r.sim_displacement_std_cm), ""});
+    doc.table(t);
+  }
+  // Why grasps fail: each filter criterion, and the synthesis' own rejections.
+  doc.paragraph(
+      "Why grasps fail: grasps with metrics failing each criterion of the filter (one grasp can fail several), and "
+      "source grasps the synthesis rejected itself, by the check it named.");
+  {
+    Table t{{"grasps", "with metrics", "no contact", "penetration", "displacement", "synthesis: penetrates",
+             "synthesis: too few contacts", "synthesis: joint limits", "synthesis: hands too close"},
+            {}};
+    for (const QualityGroup* g : {&d.source, &d.transferred}) {
+      auto n = [](const std::map<std::string, int>& m, const char* k) {
+        const auto it = m.find(k);
+        return std::to_string(it == m.end() ? 0 : it->second);
+      };
+      t.rows.push_back({g->name, std::to_string(g->with_metrics), n(g->failed_criteria, "no contact"),
+                        n(g->failed_criteria, "penetration"), n(g->failed_criteria, "displacement"),
+                        n(g->synthesis_rejected, "penetrates"), n(g->synthesis_rejected, "too few contacts"),
+                        n(g->synthesis_rejected, "joint limits"), n(g->synthesis_rejected, "hands too close")});
+    }
     doc.table(t);
   }
   progress.advance(1, "tables");

@@ -38,8 +38,17 @@ struct QualityGroup {
   int with_metrics = 0;    // interactions whose quality is stored
   int passing_filter = 0;  // of those, passing filter_failure()
   MetricSummary penetration_depth_cm, intersection_volume_cm3, sim_displacement_cm;
+  // Why grasps fail: interactions with metrics failing each filter criterion (a grasp can fail
+  // several; keys of filter_failed_criteria) and grasps the synthesis itself rejected, by the
+  // criterion it named (synthesis_failure_kind).
+  std::map<std::string, int> failed_criteria;
+  std::map<std::string, int> synthesis_rejected;
   double passing_share() const { return with_metrics ? double(passing_filter) / with_metrics : 0.0; }
 };
+
+// The kind of a synthesis failure sentence (ink::SynthesisReport::failure), for counting:
+// "penetrates", "too few contacts", "joint limits", "hands too close", else "other".
+std::vector<std::string> synthesis_failure_kinds(const std::string& failure);
 
 struct CategoryCounts {
   int objects = 0;

@@ -15,8 +15,6 @@ namespace oakink::pipeline {
 
 namespace {
 
-constexpr const char* kReviewer = "oakink-synth";
-
 double seconds_since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
@@ -35,7 +33,7 @@ ink::Interaction to_record(const ink::SynthesisResult& r, const std::string& id)
   x.id = id;
   if (!r.report.success) {
     x.review.status = ink::ReviewStatus::Rejected;
-    x.review.reviewer = kReviewer;
+    x.review.reviewer = kSynthesisReviewer;
     x.review.time = repo::utc_now();
     x.review.comment = r.report.failure;
   }
@@ -121,6 +119,7 @@ SynthBatchReport synthesise_into(repo::Repository& repo, const SynthBatchOptions
   ink::SynthesisOptions so = options.synthesis;
   so.num_grasps = N;
   so.seed = options.seed;
+  so.ranking = repository_metrics_options();  // candidates ranked by what the repository will store
   Batch batch{repo, options, report, {}};
   Progress progress("synth", records.size() * intents.size(), options.progress && !records.empty());
 
@@ -175,7 +174,7 @@ SynthBatchReport synthesise_into(repo::Repository& repo, const SynthBatchOptions
       }
       if (!object) object = repo.load_object(oid);
       try {
-        repo::Transaction tx(repo, kReviewer);
+        repo::Transaction tx(repo, kSynthesisReviewer);
         for (int k : missing) {
           if (!handover) {
             const ink::SynthesisResult r = synthesiser(hand::Side::Right).synthesise_one(intent, k);

@@ -14,6 +14,9 @@
 
 namespace oakink::pipeline {
 
+// The reviewer of the grasps the synthesis itself rejected (its criteria failed).
+inline constexpr const char* kSynthesisReviewer = "oakink-synth";
+
 struct SynthBatchOptions {
   std::string category;                 // required (name or alias)
   std::vector<std::string> object_ids;  // empty: every object of the category

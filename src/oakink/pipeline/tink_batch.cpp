@@ -220,24 +220,32 @@ std::vector<float> latent_code(repo::Repository& repo, const learn::DeepSdf& mod
 
 // ------------------------------------------------------------------ filter
 
-std::string filter_failure(const ink::QualityMetrics& quality, const FilterOptions& options) {
-  char buf[200];
+std::vector<std::string> filter_failed_criteria(const ink::QualityMetrics& quality, const FilterOptions& options) {
   const ink::Metric* pen = quality.find("penetration_depth");
   const ink::Metric* sim = quality.find("sim_displacement");
   const ink::Metric* contact = quality.find("in_contact");
-  if (!pen || !sim || !contact) return "metrics missing (penetration_depth, sim_displacement, in_contact)";
-  if (options.require_contact && contact->value < 0.5) return "the hand lost contact with the object";
-  if (pen->value > options.max_penetration_cm) {
-    std::snprintf(buf, sizeof buf, "the hand penetrates %.2f cm deep (limit %.2f cm)", pen->value,
-                  options.max_penetration_cm);
-    return buf;
-  }
-  if (std::isfinite(sim->value) && sim->value > options.max_sim_displacement_cm) {  // NaN: not simulated
-    std::snprintf(buf, sizeof buf, "the object moves %.2f cm in the simulation (limit %.2f cm)", sim->value,
-                  options.max_sim_displacement_cm);
-    return buf;
-  }
-  return {};
+  if (!pen || !sim || !contact) return {"metrics missing"};
+  std::vector<std::string> failed;
+  if (options.require_contact && contact->value < 0.5) failed.push_back("no contact");
+  if (pen->value > options.max_penetration_cm) failed.push_back("penetration");
+  if (std::isfinite(sim->value) && sim->value > options.max_sim_displacement_cm) failed.push_back("displacement");
+  return failed;
+}
+
+std::string filter_failure(const ink::QualityMetrics& quality, const FilterOptions& options) {
+  const std::vector<std::string> failed = filter_failed_criteria(quality, options);
+  if (failed.empty()) return {};
+  const std::string& first = failed.front();
+  if (first == "metrics missing") return "metrics missing (penetration_depth, sim_displacement, in_contact)";
+  if (first == "no contact") return "the hand lost contact with the object";
+  char buf[200];
+  if (first == "penetration")
+    std::snprintf(buf, sizeof buf, "the hand penetrates %.2f cm deep (limit %.2f cm)",
+                  quality.find("penetration_depth")->value, options.max_penetration_cm);
+  else
+    std::snprintf(buf, sizeof buf, "the object moves %.2f cm in the simulation (limit %.2f cm)",
+                  quality.find("sim_displacement")->value, options.max_sim_displacement_cm);
+  return buf;
 }
 
 std::string apply_filter(repo::Repository& repo, const std::string& interaction_id, const FilterOptions& options) {

@@ -54,6 +54,9 @@ struct FilterOptions {
 };
 // Empty when `quality` passes, else the reason (one sentence).
 std::string filter_failure(const ink::QualityMetrics& quality, const FilterOptions& options = {});
+// Every criterion `quality` fails, as short keys in this order: "metrics missing", "no contact",
+// "penetration", "displacement" (empty when it passes). For the failure breakdown of a report.
+std::vector<std::string> filter_failed_criteria(const ink::QualityMetrics& quality, const FilterOptions& options = {});
 
 // The filter on one stored result with metrics: when it fails and the result is still pending,
 // a reject vote of "oakink-filter" (kFilterReviewer) with the reason and the rejected review,
