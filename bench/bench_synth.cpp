@@ -39,16 +39,22 @@ oak::Object object(const std::string& category) {
   return oak::generate_object(category, 7, g);
 }
 
+// Arg: candidates (1: one start, the optimiser alone; 4: the default, each candidate measured
+// with the metrics and the best kept). The object's evaluator is built before the timing.
 void BM_SynthesiseOneGrasp(benchmark::State& state, const char* category, const char* intent) {
   const oak::Object obj = object(category);
   ink::SynthesisOptions o;
   o.num_grasps = 1;
+  o.candidates = int(state.range(0));
   const ink::GraspSynthesizer synth(layer(), obj, o);
-  for (auto _ : state) benchmark::DoNotOptimize(synth.synthesise(intent));
+  int tried = 0;
+  benchmark::DoNotOptimize(synth.synthesise(intent));  // warm: the ranking's evaluator
+  for (auto _ : state) tried = synth.synthesise(intent)[0].report.candidates_tried;
+  state.counters["candidates_tried"] = tried;
 }
-BENCHMARK_CAPTURE(BM_SynthesiseOneGrasp, can_hold, "can", "hold")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_SynthesiseOneGrasp, mug_use, "mug", "use")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_SynthesiseOneGrasp, knife_use, "knife", "use")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SynthesiseOneGrasp, can_hold, "can", "hold")->Arg(1)->Arg(4)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SynthesiseOneGrasp, mug_use, "mug", "use")->Arg(1)->Arg(4)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SynthesiseOneGrasp, knife_use, "knife", "use")->Arg(1)->Arg(4)->Unit(benchmark::kMillisecond);
 
 void BM_PrepareObject(benchmark::State& state) {
   const oak::Object obj = object("mug");
