@@ -60,6 +60,7 @@ struct InkArgs {
   bool no_metrics = false, recompute = false, no_simulation = false, no_progress = false;
   int threads = 0;
   double sdf_pitch_mm = 2;
+  int candidates = 4;
 };
 
 ink::ContactOptions contact_options(const std::string& method) {
@@ -206,6 +207,7 @@ json synth_report_json(const pipeline::SynthBatchReport& r) {
               {"skipped_existing", r.skipped_existing},
               {"handover_pairs", r.handover_pairs},
               {"synthesised", r.synthesised},
+              {"measured_by_synthesis", r.measured_by_synthesis},
               {"synthesis_ms_per_grasp", r.synthesised ? r.synthesis_ms / r.synthesised : 0.0},
               {"prepare_s", r.prepare_seconds},
               {"seconds_s", r.seconds},
@@ -233,6 +235,8 @@ void run_synth(const InkArgs& a) {
   o.threads = a.threads;
   o.receiver_side = a.receiver == "left" ? hand::Side::Left : hand::Side::Right;
   o.synthesis.sdf_pitch_m = a.sdf_pitch_mm / 1000;
+  require(a.candidates >= 1, "--candidates must be at least 1");
+  o.synthesis.candidates = a.candidates;
   const pipeline::SynthBatchReport report = pipeline::synthesise_into(r, o);
   if (a.json) {
     print_line(synth_report_json(report).dump());
@@ -413,6 +417,8 @@ void add_ink_commands(CLI::App& app) {
   syn->add_option("--model", a.model, "Hand model (default open)");
   syn->add_option("--receiver", a.receiver, "The receiving hand of a handover: right (default) or left");
   syn->add_option("--threads", a.threads, "Metrics threads (0: all cores)");
+  syn->add_option("--candidates", a.candidates,
+                  "Starts per grasp, the best kept by the grasp metrics (default 4; 1: the optimiser alone, no simulation)");
   syn->add_option("--sdf-pitch-mm", a.sdf_pitch_mm, "Object SDF grid pitch of the optimiser (default 2; 4 prepares 8x faster)")
       ->check(CLI::Range(0.5, 10.0));
   syn->add_flag("--no-metrics", a.no_metrics, "Do not compute contact and metrics of the new grasps");

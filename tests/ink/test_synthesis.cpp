@@ -74,6 +74,20 @@ TEST(SynthesisTargets, MugUseTargetsTheHandle) {
   for (int p : t.region_part) EXPECT_EQ(p, oak::find_part(mug, "handle"));
 }
 
+TEST(SynthesisTargets, APartTooWideToEncloseIsHeldByItsHandle) {
+  // A teapot's body (the Oak rule's held part) is 14-18 cm across: hold and lift-up take the
+  // handle; a mug's 8 cm body is held as the rule says.
+  const oak::Object teapot = oak::generate_object("teapot", 3, {.id = "", .target_vertices = 1500});
+  for (Intent i : {Intent::Hold, Intent::LiftUp}) EXPECT_EQ(grasp_targets(teapot, i).primary_part, "handle");
+  EXPECT_EQ(grasp_targets(teapot, Intent::Use).primary_part, "handle");
+  const oak::Object mug = oak::generate_object("mug", 3, {.id = "", .target_vertices = 1500});
+  EXPECT_EQ(grasp_targets(mug, Intent::Hold).primary_part, "body");
+  // Without geometry (a record without its mesh) the rule's part stays.
+  oak::Object record = teapot;
+  record.mesh = geom::Mesh{};
+  EXPECT_EQ(grasp_targets(record, Intent::Hold).primary_part, "body");
+}
+
 TEST(SynthesisTargets, BadInputGivesClearErrors) {
   EXPECT_THROW(parse_intent("juggle"), InvalidInputError);
   oak::Object noparts = can();

@@ -3,6 +3,8 @@
 // intents are reported, bad input is refused.
 #include <gtest/gtest.h>
 
+#include <map>
+
 #include <algorithm>
 #include <set>
 
@@ -62,7 +64,9 @@ TEST(SynthBatch, StoresEveryGraspUnderDeterministicIdsAndARerunAddsNothing) {
   const std::vector<std::string> expected = {"synth/can1/hold/5-0", "synth/can1/hold/5-1", "synth/can1/lift-up/5-0",
                                              "synth/can1/lift-up/5-1"};
   EXPECT_EQ(rep.ids, expected);
-  EXPECT_EQ(rep.metrics.computed, 4);
+  // The ranked candidates came with the repository's metrics: stored with them, not measured again.
+  EXPECT_EQ(rep.measured_by_synthesis, 4);
+  EXPECT_EQ(rep.metrics.computed, 0);
   for (const auto& id : expected) {
     SCOPED_TRACE(id);
     const ink::Interaction x = r.load_interaction(id);
@@ -87,6 +91,21 @@ TEST(SynthBatch, StoresEveryGraspUnderDeterministicIdsAndARerunAddsNothing) {
   EXPECT_EQ(again.metrics.computed, 0);
   EXPECT_EQ(r.count_interactions(), 4u);
   EXPECT_EQ(r.load_interaction("synth/can1/hold/5-1"), before);
+  // What the synthesis stored is what the metrics pass computes.
+  {
+    pipeline::MetricsBatchOptions mo;
+    mo.recompute = true;
+    mo.progress = false;
+    std::map<std::string, ink::QualityMetrics> stored;
+    for (const auto& id : expected) stored[id] = *r.load_interaction(id).quality;
+    EXPECT_EQ(pipeline::compute_metrics(r, mo).computed, 4);
+    for (const auto& id : expected) {
+      const ink::QualityMetrics q = *r.load_interaction(id).quality;
+      for (const char* m : {"penetration_depth", "intersection_volume", "sim_displacement", "in_contact"})
+        EXPECT_EQ(q.find(m)->value, stored[id].find(m)->value) << id << " " << m;
+      EXPECT_EQ(q.method, stored[id].method);
+    }
+  }
 
   // The same grasp from a fresh repository is identical (determinism across runs).
   auto r2 = repo::Repository::open(oakink::testing::temp_dir() + "/repo2", repo::OpenMode::Create);

@@ -156,7 +156,7 @@ TEST(InkCli, SynthMetricsAndHeatmapOnATinyLibrary) {
 
   CliRun syn = run_oakink(
       "ink synth --repo repo --category can --intent hold --intent hand-out --per-object 1 --seed 2 --json "
-      "--no-progress --sdf-pitch-mm 4 --no-metrics",
+      "--no-progress --sdf-pitch-mm 4 --no-metrics --candidates 1",
       dir);
   ASSERT_EQ(syn.code, 0) << syn.err;
   const json rep = json::parse(syn.out);
@@ -165,6 +165,7 @@ TEST(InkCli, SynthMetricsAndHeatmapOnATinyLibrary) {
   EXPECT_EQ(rep["stored"], 3);
   EXPECT_EQ(rep["handover_pairs"], 1);
   EXPECT_EQ(rep["metrics"]["computed"], 0);
+  EXPECT_EQ(rep["measured_by_synthesis"], 0);
   EXPECT_GT(rep["synthesis_ms_per_grasp"].get<double>(), 0.0);
   const std::string object_id = "proc-can-s0-0000";
   EXPECT_EQ(rep["ids"], json::parse(R"(["synth/)" + object_id + R"(/hold/2-0", "synth/)" + object_id +

@@ -70,6 +70,32 @@ void principal_axis(const geom::MatX3d& V, const std::vector<int>& ids, Eigen::V
   if (axis[k] < 0) axis = -axis;
 }
 
+// The widest a power grasp closes around (m): thumb to finger tips of an adult hand.
+constexpr double kMaxGripWidthM = 0.11;
+
+// Width of a part across its principal axis (m): the larger of its two extents perpendicular
+// to the axis of largest spread (what the hand must close around).
+double grip_width(const oak::Object& object, int part) {
+  const auto& ids = object.parts[std::size_t(part)].vertices;
+  if (ids.empty() || object.mesh.num_vertices() == 0) return 0;  // no geometry: nothing to measure
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (int i : ids) centre += object.mesh.V.row(i).transpose();
+  centre /= double(ids.size());
+  Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+  for (int i : ids) {
+    const Eigen::Vector3d d = object.mesh.V.row(i).transpose() - centre;
+    C += d * d.transpose();
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
+  double lo[2] = {1e9, 1e9}, hi[2] = {-1e9, -1e9};
+  for (int i : ids)
+    for (int k = 0; k < 2; ++k) {  // eigenvalues ascending: columns 0 and 1 are across the axis
+      const double t = (object.mesh.V.row(i).transpose() - centre).dot(es.eigenvectors().col(k));
+      lo[k] = std::min(lo[k], t), hi[k] = std::max(hi[k], t);
+    }
+  return std::max(hi[0] - lo[0], hi[1] - lo[1]);
+}
+
 Eigen::Vector3d any_perpendicular(const Eigen::Vector3d& a) {
   const Eigen::Vector3d t = std::abs(a.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
   return a.cross(t).normalized();
@@ -90,7 +116,17 @@ GraspTargets grasp_targets(const oak::Object& object, Intent intent) {
                             "': " + s.reason);
   GraspTargets t;
   t.primary_part = s.part;
-  const int primary = usable_part(object, s.part, intent);
+  int primary = usable_part(object, s.part, intent);
+  // A hand cannot close around a part wider than it spans (a teapot's 15 cm body): hold and
+  // lift-up then take the object by its handle, as people do, when it has one.
+  if ((intent == Intent::Hold || intent == Intent::LiftUp) && grip_width(object, primary) > kMaxGripWidthM)
+    for (std::size_t p = 0; p < object.parts.size(); ++p)
+      if (int(p) != primary && has_phrase(object.parts[p], "handled by sth") && !object.parts[p].vertices.empty() &&
+          grip_width(object, int(p)) <= kMaxGripWidthM) {
+        primary = int(p);
+        t.primary_part = object.parts[p].name;
+        break;
+      }
   t.region_part.fill(primary);
   const oak::Part& part = object.parts[std::size_t(primary)];
   const bool trigger = has_phrase(part, "trigger sth");

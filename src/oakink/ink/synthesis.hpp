@@ -115,7 +115,9 @@ struct SynthesisResult {
   SynthesisReport report;
 };
 
-// Which object part each hand region (0..16) targets for an intent, from the Oak rules.
+// Which object part each hand region (0..16) targets for an intent, from the Oak rules; hold
+// and lift-up take the handle instead of a held part wider than a hand closes around (11 cm
+// across its axis, a teapot's body).
 // Throws InvalidInputError when the object lacks the part the intent needs (or has no parts).
 struct GraspTargets {
   std::string primary_part;               // the part the intent acts on

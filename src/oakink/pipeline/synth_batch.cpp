@@ -7,6 +7,7 @@
 
 #include "oakink/core/errors.hpp"
 #include "oakink/core/progress.hpp"
+#include "oakink/ink/contact.hpp"
 #include "oakink/ink/handover.hpp"
 #include "oakink/ink/posed_hand.hpp"
 #include "oakink/oak/knowledge.hpp"
@@ -44,10 +45,28 @@ struct Batch {
   repo::Repository& repo;
   const SynthBatchOptions& options;
   SynthBatchReport& report;
+  ink::HandLayers layers;            // the batch's hand layers (pointers)
+  std::string metrics_method;        // of the ranking metrics, which are the repository's
   std::vector<std::string> all_ids;  // new and already stored grasps of this run
 
-  void store(repo::Transaction& tx, const ink::SynthesisResult& r, const std::string& id) {
-    tx.add_interaction(to_record(r, id));
+  // A grasp whose candidates were ranked comes with the repository's metrics already: they and
+  // its paper contact are stored with it, so the metrics pass does not measure it again.
+  void store(repo::Transaction& tx, const ink::SynthesisResult& r, const std::string& id, const oak::Object& object) {
+    ink::Interaction x = to_record(r, id);
+    const bool measured = options.compute_metrics && r.report.metrics.has_value();
+    if (measured) {
+      ink::QualityMetrics q = to_quality(*r.report.metrics);
+      q.computed_at = repo::utc_now();
+      q.method = metrics_method;
+      x.quality = q;
+    }
+    tx.add_interaction(x);
+    if (measured) {
+      const auto t = std::chrono::steady_clock::now();
+      tx.store_contact(id, ink::interaction_contact(layers, x, object.mesh), "paper");
+      report.contact_seconds += seconds_since(t);
+      ++report.measured_by_synthesis;
+    }
     report.ids.push_back(id);
     ++report.stored;
     if (r.report.success) {
@@ -120,7 +139,7 @@ SynthBatchReport synthesise_into(repo::Repository& repo, const SynthBatchOptions
   so.num_grasps = N;
   so.seed = options.seed;
   so.ranking = repository_metrics_options();  // candidates ranked by what the repository will store
-  Batch batch{repo, options, report, {}};
+  Batch batch{repo, options, report, layers.get(), metrics_method(so.ranking, options.model), {}};
   Progress progress("synth", records.size() * intents.size(), options.progress && !records.empty());
 
   for (const oak::Object& record : records) {
@@ -180,7 +199,7 @@ SynthBatchReport synthesise_into(repo::Repository& repo, const SynthBatchOptions
             const ink::SynthesisResult r = synthesiser(hand::Side::Right).synthesise_one(intent, k);
             batch.count(r);
             const std::string id = synth_interaction_id(oid, intent, options.seed, k);
-            batch.store(tx, r, id);
+            batch.store(tx, r, id, *object);
             batch.all_ids.push_back(id);
             continue;
           }
@@ -207,11 +226,11 @@ SynthBatchReport synthesise_into(repo::Repository& repo, const SynthBatchOptions
           }
           // Ids already stored were counted as existing above; store the others.
           if (!giver_stored) {
-            batch.store(tx, g, gid);
+            batch.store(tx, g, gid, *object);
             batch.all_ids.push_back(gid);
           }
           if (!receiver_stored) {
-            batch.store(tx, r, rid);
+            batch.store(tx, r, rid, *object);
             batch.all_ids.push_back(rid);
           }
           const auto pairs = repo.handover_pairs(oid);

@@ -46,6 +46,8 @@ struct SynthBatchReport {
   double prepare_seconds = 0;         // GraspSynthesizer construction (SDF grid, part BVHs), summed
   double synthesis_ms = 0;            // per-grasp synthesis time (SynthesisReport::time_ms), summed
   int synthesised = 0;                // grasps optimised (stored or not)
+  int measured_by_synthesis = 0;      // stored with the metrics their ranking computed
+  double contact_seconds = 0;         // paper contact maps of those, summed
   std::vector<std::string> ids;       // new interaction ids, in order
   std::vector<std::string> failures;  // "<id>: <reason>" per failed grasp
   std::vector<std::string> skipped_intents;  // "<object>: <intent>: <why>" (intent not supported)
