@@ -13,11 +13,17 @@
 
 #include "commands.hpp"
 #include "oakink/core/errors.hpp"
+#include "oakink/geom/checks.hpp"
+#include "oakink/geom/io.hpp"
+#include "oakink/geom/sampling.hpp"
+#include "oakink/geom/watertight.hpp"
 #include "oakink/oak/knowledge.hpp"
 #include "oakink/oak/library.hpp"
+#include "oakink/pipeline/tink_batch.hpp"
 #include "oakink/render/render.hpp"
 #include "oakink/repo/importers.hpp"
 #include "oakink/repo/store.hpp"
+#include "oakink/tink/label_transfer.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -44,6 +50,9 @@ struct OakArgs {
   double threshold = 0.5;
   // add / import / export / render
   std::string path, sidecar, meta, output;
+  // add --parts auto: parts by label transfer from the category's objects (trained model)
+  std::string parts_mode, add_id;
+  int label_sources = 5;
   std::vector<std::string> objects_roots;
   int size = 480;
   int views = 1;
@@ -285,7 +294,88 @@ void run_clusters(const OakArgs& a) {
   }
 }
 
+// `oak add MESH --category C --parts auto`: a mesh without parts (a scan, metres, z-up) labelled
+// by tink::transfer_labels from the category's objects in the repository, with the category's
+// shape model (`oakink tink train`). The stored mesh is the input when it is closed, else its
+// watertight copy (geom::make_watertight, 2 mm), centred on its bounding box.
+void run_add_auto_parts(const OakArgs& a) {
+  if (a.category.empty()) throw InvalidInputError("oak add --parts auto needs --category");
+  if (fs::is_directory(a.path)) throw InvalidInputError("oak add --parts auto takes one mesh file, not a folder");
+  auto r = open_repo(a, repo::OpenMode::ReadWrite);
+  const learn::DeepSdf model = pipeline::load_category_model(r, a.category);
+  repo::ObjectQuery q;
+  q.category = a.category;
+  std::vector<oak::Object> records = r.find_objects(q);
+  // objects the model was trained on first (their codes need no fitting)
+  std::stable_sort(records.begin(), records.end(), [&](const oak::Object& x, const oak::Object& y) {
+    return (model.find_code(x.id) >= 0) > (model.find_code(y.id) >= 0);
+  });
+  std::vector<tink::LabelledSource> sources;
+  std::string category;
+  for (const oak::Object& rec : records) {
+    if (int(sources.size()) >= a.label_sources) break;
+    if (rec.parts.empty()) continue;
+    const oak::Object o = r.load_object(rec.id);
+    category = o.category;
+    tink::LabelledSource s = tink::labelled_source(o, pipeline::latent_code(r, model, o.id));
+    if (std::none_of(s.labels.begin(), s.labels.end(), [](int l) { return l >= 0; })) continue;
+    sources.push_back(std::move(s));
+  }
+  if (sources.empty())
+    throw ConsistencyError("the repository has no object of category '" + a.category + "' with parts to label from");
+
+  geom::ReadOptions ro;
+  ro.weld = true;
+  ro.weld_tolerance_m = 1e-6;
+  geom::Mesh mesh = geom::read_mesh(a.path, ro);
+  mesh.colors.resize(0, 3);
+  mesh.N.resize(0, 3);
+  mesh.labels.clear();
+  oak::center_on_bounding_box(mesh);
+  bool closed_copy = false;
+  if (!geom::check_topology(mesh).watertight) {
+    geom::WatertightOptions wo;
+    wo.pitch_m = 0.002;
+    mesh = geom::make_watertight(mesh, wo);
+    closed_copy = true;
+  }
+  const tink::LabelTransferResult res = tink::transfer_labels(model, sources, mesh, {});
+  oak::Object o;
+  o.id = a.add_id.empty() ? fs::path(a.path).stem().string() : a.add_id;
+  o.name = fs::path(a.path).stem().string();
+  o.category = category;
+  o.source = oak::Source::User;
+  o.mesh = mesh;
+  o.parts = tink::to_oak_parts(res);
+  o.mesh.labels = res.labels;
+  o.provenance.imported_from = fs::absolute(a.path).string();
+  o.provenance.params["label_transfer_sources"] = double(sources.size());
+  o.provenance.params["watertight_copy"] = closed_copy ? 1.0 : 0.0;
+  oak::sync_counts(o);
+  const std::string id = r.add_object(o);
+  if (a.json) {
+    json parts = json::array();
+    for (const auto& p : o.parts) parts.push_back({{"name", p.name}, {"phrases", p.phrases}, {"num_vertices", p.vertex_count}});
+    json src = json::array();
+    for (const auto& s : res.report.sources) src.push_back({{"id", s.id}, {"weight", s.weight}, {"agreement", s.agreement}});
+    print_line(json{{"added", 1}, {"ids", {id}}, {"parts", parts}, {"sources", src}, {"watertight_copy", closed_copy},
+                    {"seconds", res.report.seconds}}
+                   .dump());
+    return;
+  }
+  std::cerr << res.report.summary() << "\n";
+  std::string parts;
+  for (const auto& p : o.parts) parts += (parts.empty() ? "" : ", ") + p.name + " (" + std::to_string(p.vertex_count) + ")";
+  print_line("added " + id + " (" + category + ") with parts by label transfer from " + std::to_string(sources.size()) +
+             " objects: " + parts + (closed_copy ? "; stored its watertight copy" : ""));
+}
+
 void run_add(const OakArgs& a) {
+  if (!a.parts_mode.empty()) {
+    if (a.parts_mode != "auto") throw InvalidInputError("--parts takes 'auto'");
+    run_add_auto_parts(a);
+    return;
+  }
   auto r = open_repo(a, repo::OpenMode::ReadWrite);
   repo::MeshImport m;
   m.sidecar = a.sidecar;
@@ -425,6 +515,14 @@ void add_oak_commands(CLI::App& app) {
   add->add_option("MESH", a.path, "A .ply/.obj file or a folder of them")->required();
   add->add_option("--sidecar", a.sidecar, "Sidecar JSON of a single mesh (default: same stem, .json)");
   add->add_flag("--no-progress", a.no_progress, "No progress bar");
+  add->add_option("--parts", a.parts_mode,
+                  "auto: no sidecar; parts by label transfer from the category's objects (needs --category and a "
+                  "trained model, `oakink tink train`)")
+      ->check(CLI::IsMember({"auto"}));
+  add->add_option("--category", a.category, "Category of the mesh (with --parts auto)");
+  add->add_option("--id", a.add_id, "Object id (with --parts auto; default: the file's stem)");
+  add->add_option("--label-sources", a.label_sources, "Labelled objects to transfer from (with --parts auto)")
+      ->check(CLI::Range(1, 100));
   json_flag(add);
   add->callback([] { run_add(a); });
 
