@@ -23,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_args.hpp"
 #include "oakink/geom/checks.hpp"
 #include "oakink/geom/io.hpp"
 #include "oakink/geom/sampling.hpp"
@@ -50,14 +51,6 @@ struct Args {
   bool run_ycb = true;
 };
 
-std::vector<std::string> split(const std::string& s) {
-  std::vector<std::string> v;
-  std::stringstream ss(s);
-  for (std::string item; std::getline(ss, item, ',');)
-    if (!item.empty()) v.push_back(item);
-  return v;
-}
-
 Args parse(int argc, char** argv) {
   Args a;
   for (int i = 1; i < argc; ++i) {
@@ -73,7 +66,7 @@ Args parse(int argc, char** argv) {
     else if (k == "--count") a.count = std::stoi(next());
     else if (k == "--threads") a.threads = std::stoi(next());
     else if (k == "--vertices") a.vertices = std::stoi(next());
-    else if (k == "--categories") a.categories = split(next());
+    else if (k == "--categories") a.categories = bench::split_commas(next());
     else if (k == "--ycb") a.ycb = next();
     else if (k == "--no-ycb") a.run_ycb = false;
     else throw std::runtime_error("unknown option " + k);

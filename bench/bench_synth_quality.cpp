@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_args.hpp"
 #include "oakink/pipeline/report.hpp"
 #include "oakink/pipeline/synth_batch.hpp"
 #include "oakink/repo/importers.hpp"
@@ -23,18 +24,6 @@ using namespace oakink;
 namespace fs = std::filesystem;
 
 namespace {
-
-std::vector<std::string> split(const std::string& s) {
-  std::vector<std::string> out;
-  std::size_t b = 0;
-  while (b <= s.size()) {
-    const std::size_t e = s.find(',', b);
-    out.push_back(s.substr(b, e == std::string::npos ? std::string::npos : e - b));
-    if (e == std::string::npos) break;
-    b = e + 1;
-  }
-  return out;
-}
 
 double metric(const ink::Interaction& x, const char* name) {
   if (!x.quality) return std::nan("");
@@ -58,7 +47,7 @@ int main(int argc, char** argv) try {
       return argv[++i];
     };
     if (k == "--work") work = next();
-    else if (k == "--categories") categories = split(next());
+    else if (k == "--categories") categories = bench::split_commas(next());
     else if (k == "--grasps") grasps = std::stoi(next());
     else if (k == "--seed") seed = std::stoull(next());
     else if (k == "--per-grasp") per_grasp = true;

@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_args.hpp"
 #include "oakink/hand/open_hand.hpp"
 #include "oakink/ink/contact.hpp"
 #include "oakink/ink/posed_hand.hpp"
@@ -50,14 +51,6 @@ struct Args {
   tink::RefineOptions refine;
 };
 
-std::vector<std::string> split(const std::string& s) {
-  std::vector<std::string> v;
-  std::stringstream ss(s);
-  for (std::string item; std::getline(ss, item, ',');)
-    if (!item.empty()) v.push_back(item);
-  return v;
-}
-
 Args parse(int argc, char** argv) {
   Args a;
   for (int i = 1; i < argc; ++i) {
@@ -68,7 +61,7 @@ Args parse(int argc, char** argv) {
     };
     if (k == "--work") a.work = next();
     else if (k == "--out") a.out = next();
-    else if (k == "--categories") a.categories = split(next());
+    else if (k == "--categories") a.categories = bench::split_commas(next());
     else if (k == "--objects") a.objects = std::stoi(next());
     else if (k == "--sources") a.sources = std::stoi(next());
     else if (k == "--grasps") a.grasps = std::stoi(next());
