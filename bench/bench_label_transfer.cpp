@@ -39,8 +39,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+using bench::Clock;
+using bench::since;
 
 struct Args {
   std::string out = "/tmp/oakink-bench-label-transfer";

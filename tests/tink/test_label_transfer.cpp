@@ -11,6 +11,7 @@
 #include "oakink/learn/learn.hpp"
 #include "oakink/oak/library.hpp"
 #include "oakink/tink/label_transfer.hpp"
+#include "tiny_deepsdf.hpp"
 
 namespace oakink::tink {
 namespace {
@@ -37,20 +38,8 @@ const MugCategory& mugs() {
       so.seed = std::uint64_t(i) + 1;
       samples.push_back(learn::sample_sdf(m.objects[std::size_t(i)].mesh, norm, so, m.objects[std::size_t(i)].id));
     }
-    learn::DecoderOptions d;
-    d.depth = 4;
-    d.width = 48;
-    d.code_size = 8;
-    m.model = std::make_unique<learn::DeepSdf>(d, 3);
-    learn::TrainOptions t;
-    t.steps = 300;
-    t.samples_per_shape = 512;
-    t.lr_decay_every = 0;
-    t.decoder_lr = 3e-3;
-    t.code_lr = 1e-2;
-    t.progress = false;
-    t.seed = 7;
-    m.model->train(samples, norm, t);
+    m.model = std::make_unique<learn::DeepSdf>(testing::tiny_decoder(), 3);
+    m.model->train(samples, norm, testing::tiny_training());
     for (int i = 0; i < 4; ++i) m.sources.push_back(labelled_source(m.objects[std::size_t(i)], m.model->code(i)));
     return m;
   }();

@@ -12,6 +12,7 @@
 #include "oakink/ink/posed_hand.hpp"
 #include "oakink/learn/learn.hpp"
 #include "oakink/tink/transfer.hpp"
+#include "tiny_deepsdf.hpp"
 #include "testing/testing.hpp"
 
 namespace oakink::tink {
@@ -359,20 +360,8 @@ TEST(TinkTransfer, LearnedPathFromATinyDeepSdfIsCached) {
   so.count = 6000;
   const std::vector<learn::SdfSamples> samples = {learn::sample_sdf(a, norm, so, "ball-small"),
                                                   learn::sample_sdf(b, norm, so, "ball-large")};
-  learn::DecoderOptions d;
-  d.depth = 4;
-  d.width = 48;
-  d.code_size = 8;
-  learn::DeepSdf model(d, 3);
-  learn::TrainOptions t;
-  t.steps = 300;
-  t.samples_per_shape = 512;
-  t.lr_decay_every = 0;
-  t.decoder_lr = 3e-3;
-  t.code_lr = 1e-2;
-  t.progress = false;
-  t.seed = 7;
-  model.train(samples, norm, t);
+  learn::DeepSdf model(testing::tiny_decoder(), 3);
+  model.train(samples, norm, testing::tiny_training());
 
   const ink::Interaction src = palm_on_sphere(0.03);
   const ink::HandLayers layers{&right_layer(), nullptr};

@@ -52,8 +52,10 @@ int usable_part(const oak::Object& object, const std::string& name, Intent inten
   return p;
 }
 
-// Principal axis (largest spread) and centre of a set of points.
-void principal_axis(const geom::MatX3d& V, const std::vector<int>& ids, Eigen::Vector3d& centre, Eigen::Vector3d& axis) {
+// Centre and principal directions of a set of points: eigenvectors of their scatter, by
+// ascending spread (column 2 is the axis of largest spread).
+void principal_frame(const geom::MatX3d& V, const std::vector<int>& ids, Eigen::Vector3d& centre,
+                     Eigen::Matrix3d& directions) {
   centre.setZero();
   for (int i : ids) centre += V.row(i).transpose();
   centre /= double(ids.size());
@@ -62,8 +64,15 @@ void principal_axis(const geom::MatX3d& V, const std::vector<int>& ids, Eigen::V
     const Eigen::Vector3d d = V.row(i).transpose() - centre;
     C += d * d.transpose();
   }
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
-  axis = es.eigenvectors().col(2).normalized();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
+  directions = es.eigenvectors();
+}
+
+// Principal axis (largest spread) and centre of a set of points.
+void principal_axis(const geom::MatX3d& V, const std::vector<int>& ids, Eigen::Vector3d& centre, Eigen::Vector3d& axis) {
+  Eigen::Matrix3d directions;
+  principal_frame(V, ids, centre, directions);
+  axis = directions.col(2).normalized();
   // A sign convention, so the axis does not depend on the solver: the largest component positive.
   int k = 0;
   axis.cwiseAbs().maxCoeff(&k);
@@ -78,19 +87,13 @@ constexpr double kMaxGripWidthM = 0.11;
 double grip_width(const oak::Object& object, int part) {
   const auto& ids = object.parts[std::size_t(part)].vertices;
   if (ids.empty() || object.mesh.num_vertices() == 0) return 0;  // no geometry: nothing to measure
-  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
-  for (int i : ids) centre += object.mesh.V.row(i).transpose();
-  centre /= double(ids.size());
-  Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
-  for (int i : ids) {
-    const Eigen::Vector3d d = object.mesh.V.row(i).transpose() - centre;
-    C += d * d.transpose();
-  }
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
+  Eigen::Vector3d centre;
+  Eigen::Matrix3d directions;
+  principal_frame(object.mesh.V, ids, centre, directions);
   double lo[2] = {1e9, 1e9}, hi[2] = {-1e9, -1e9};
   for (int i : ids)
-    for (int k = 0; k < 2; ++k) {  // eigenvalues ascending: columns 0 and 1 are across the axis
-      const double t = (object.mesh.V.row(i).transpose() - centre).dot(es.eigenvectors().col(k));
+    for (int k = 0; k < 2; ++k) {
+      const double t = (object.mesh.V.row(i).transpose() - centre).dot(directions.col(k));
       lo[k] = std::min(lo[k], t), hi[k] = std::max(hi[k], t);
     }
   return std::max(hi[0] - lo[0], hi[1] - lo[1]);
