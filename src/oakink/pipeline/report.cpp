@@ -1,22 +1,20 @@
+// The report's sections, in the order they appear (the numbers come from report_data.cpp, the
+// document writer from report_document.cpp, the renderings from report_pictures.cpp).
 #include "oakink/pipeline/report.hpp"
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <filesystem>
-#include <fstream>
-#include <memory>
 #include <map>
 #include <set>
-#include <sstream>
 
 #include "oakink/core/errors.hpp"
 #include "oakink/core/progress.hpp"
 #include "oakink/hand/layer.hpp"
-#include "oakink/hand/params_json.hpp"
 #include "oakink/ink/heatmap.hpp"
 #include "oakink/ink/posed_hand.hpp"
+#include "oakink/pipeline/report_detail.hpp"
 #include "oakink/pipeline/synth_batch.hpp"
 #include "oakink/pipeline/tsne.hpp"
 #include "oakink/render/render.hpp"
@@ -26,381 +24,43 @@ using nlohmann::json;
 
 namespace oakink::pipeline {
 
-const std::vector<PaperQualityReference>& paper_quality_reference() {
-  // OakInk paper (Yang et al., CVPR 2022), Tab. 3, as listed in FACTS.md section 7.
-  static const std::vector<PaperQualityReference> table{
-      {"OakInk-Shape (paper)", 0.11, 0.62, 0.94, 1.62},
-      {"OakInk-Core (paper)", 0.18, 1.03, 0.98, 1.74},
-      {"GRAB (paper)", 2.53, 7.61, 2.04, 3.17},
-      {"HO3D (paper)", 1.16, 2.08, 1.91, 2.88},
-  };
-  return table;
-}
+using namespace report_detail;
 
 namespace {
 
-const std::vector<std::string>& stage_order() {
-  static const std::vector<std::string> s{"oak", "ink", "tink", "quality", "report"};
-  return s;
-}
-
-const std::vector<ink::Intent>& all_intents() {
-  static const std::vector<ink::Intent> v{ink::Intent::Use, ink::Intent::Hold, ink::Intent::LiftUp,
-                                          ink::Intent::HandOut, ink::Intent::Receive};
-  return v;
-}
-
-bool is_transferred(const ink::Interaction& x) { return x.provenance.kind == ink::ProvenanceKind::Transferred; }
-
-MetricSummary summarise(const std::vector<double>& v) {
-  MetricSummary s;
-  s.n = int(v.size());
-  if (v.empty()) return s;
-  double sum = 0;
-  for (double x : v) sum += x;
-  s.mean = sum / double(v.size());
-  double sq = 0;
-  for (double x : v) sq += (x - s.mean) * (x - s.mean);
-  s.std = std::sqrt(sq / double(v.size()));
-  return s;
-}
-
-}  // namespace
-
-std::vector<std::string> synthesis_failure_kinds(const std::string& failure) {
-  std::vector<std::string> kinds;
-  auto has = [&](const char* w) { return failure.find(w) != std::string::npos; };
-  if (has("penetrates")) kinds.push_back("penetrates");
-  if (has("regions in contact")) kinds.push_back("too few contacts");
-  if (has("joint limits")) kinds.push_back("joint limits");
-  if (has("other hand") || has("giver")) kinds.push_back("hands too close");
-  if (kinds.empty() && !failure.empty()) kinds.push_back("other");
-  return kinds;
-}
-
-namespace {
-
-QualityGroup quality_group(const std::string& name, const std::vector<const ink::Interaction*>& xs,
-                           const FilterOptions& filter) {
-  QualityGroup g;
-  g.name = name;
-  g.interactions = int(xs.size());
-  std::vector<double> pen, vol, disp;
-  for (const auto* x : xs) {
-    if (x->review.status == ink::ReviewStatus::Rejected && x->review.reviewer == kSynthesisReviewer)
-      for (const auto& k : synthesis_failure_kinds(x->review.comment)) g.synthesis_rejected[k]++;
-    if (!x->quality) continue;
-    g.with_metrics++;
-    const auto failed = filter_failed_criteria(*x->quality, filter);
-    if (failed.empty()) g.passing_filter++;
-    for (const auto& k : failed) g.failed_criteria[k]++;
-    if (const auto* m = x->quality->find("penetration_depth")) pen.push_back(m->value);
-    if (const auto* m = x->quality->find("intersection_volume")) vol.push_back(m->value);
-    if (const auto* m = x->quality->find("sim_displacement")) disp.push_back(m->value);
-  }
-  g.penetration_depth_cm = summarise(pen);
-  g.intersection_volume_cm3 = summarise(vol);
-  g.sim_displacement_cm = summarise(disp);
-  return g;
-}
-
-std::string fmt(double v, int digits = 2) {
-  char b[64];
-  std::snprintf(b, sizeof b, "%.*f", digits, v);
-  return b;
-}
-
-std::string html_escape(const std::string& s) {
-  std::string o;
-  for (char c : s) {
-    switch (c) {
-      case '&':
-        o += "&amp;";
-        break;
-      case '<':
-        o += "&lt;";
-        break;
-      case '>':
-        o += "&gt;";
-        break;
-      case '"':
-        o += "&quot;";
-        break;
-      default:
-        o += c;
-    }
-  }
-  return o;
-}
-
-// A small table written both as HTML and as Markdown.
-struct Table {
-  std::vector<std::string> header;
-  std::vector<std::vector<std::string>> rows;
-  std::string html() const {
-    std::ostringstream o;
-    o << "<table><thead><tr>";
-    for (const auto& h : header) o << "<th>" << html_escape(h) << "</th>";
-    o << "</tr></thead><tbody>\n";
-    for (const auto& r : rows) {
-      o << "<tr>";
-      for (const auto& c : r) o << "<td>" << html_escape(c) << "</td>";
-      o << "</tr>\n";
-    }
-    o << "</tbody></table>\n";
-    return o.str();
-  }
-  std::string markdown() const {
-    std::ostringstream o;
-    o << "|";
-    for (const auto& h : header) o << " " << h << " |";
-    o << "\n|";
-    for (std::size_t i = 0; i < header.size(); ++i) o << (i == 0 ? "---|" : "---:|");
-    o << "\n";
-    for (const auto& r : rows) {
-      o << "|";
-      for (const auto& c : r) o << " " << c << " |";
-      o << "\n";
-    }
-    return o.str();
-  }
-};
-
-// The report document: sections of text, tables and pictures, written twice.
-struct Document {
-  std::ostringstream html, md;
-  void heading(const std::string& text, int level = 2) {
-    html << "<h" << level << ">" << html_escape(text) << "</h" << level << ">\n";
-    md << "\n" << std::string(std::size_t(level), '#') << " " << text << "\n\n";
-  }
-  void paragraph(const std::string& text) {
-    html << "<p>" << html_escape(text) << "</p>\n";
-    md << text << "\n\n";
-  }
-  void table(const Table& t) {
-    html << t.html();
-    md << t.markdown() << "\n";
-  }
-  void image(const std::string& rel, const std::string& caption) {
-    html << "<figure><img src=\"" << html_escape(rel) << "\" alt=\"" << html_escape(caption) << "\"><figcaption>"
-         << html_escape(caption) << "</figcaption></figure>\n";
-    md << "![" << caption << "](" << rel << ")\n\n*" << caption << "*\n\n";
-  }
-};
-
-const render::Color kSkin(0.93f, 0.76f, 0.64f);
-
-// One view of the object coloured by part, with the hand when given.
-render::Image picture(const geom::Mesh& object, const geom::Mesh* hand_mesh, int size, const std::string& caption,
-                      double azimuth_deg = 30, double elevation_deg = 25) {
-  render::Scene scene;
-  scene.add(object, object.labels.empty() ? render::Coloring::Uniform : render::Coloring::Label);
-  if (hand_mesh) scene.add(*hand_mesh, render::Coloring::Uniform).color = kSkin;
-  const render::Intrinsics K = render::intrinsics_from_fov(size, size, 40.0);
-  const render::Camera cam =
-      render::orbit_camera(K, render::bounding_sphere(scene.meshes()), azimuth_deg, elevation_deg);
-  render::RenderOptions ro;
-  ro.supersample = 2;
-  render::Image img = render::render(scene, cam, ro);
-  return caption.empty() ? img : render::add_caption(img, caption, render::Color(0, 0, 0), render::Color(1, 1, 1), 1);
-}
-
-std::string short_id(const std::string& id, std::size_t max = 34) {
-  if (id.size() <= max) return id;
-  return "..." + id.substr(id.size() - (max - 3));
-}
-
-// Scatter plot of a 2-D embedding: colour per group (light grey for group -1, drawn first);
-// `big` points drawn larger with a ring.
-render::Image scatter(const Eigen::MatrixXd& Y, const std::vector<int>& group, const std::vector<bool>& big, int size) {
-  render::Image img = render::Image::filled(size, size, render::Color(1, 1, 1));
-  const int margin = 16;
-  // Framed around the median; the scale follows the bulk of the points (1.5 times the 90th
-  // percentile of their distance to the median), farther outliers sit on the frame.
-  const int n = int(Y.rows());
-  Eigen::Vector2d mid;
-  for (int a = 0; a < 2; ++a) {
-    std::vector<double> v(Y.col(a).data(), Y.col(a).data() + n);
-    std::nth_element(v.begin(), v.begin() + n / 2, v.end());
-    mid[a] = v[std::size_t(n / 2)];
-  }
-  std::vector<double> dist;
-  for (int i = 0; i < n; ++i) dist.push_back(std::max(std::abs(Y(i, 0) - mid.x()), std::abs(Y(i, 1) - mid.y())));
-  std::vector<double> sorted = dist;
-  std::sort(sorted.begin(), sorted.end());
-  const double p90 = sorted[std::size_t(std::min(n - 1, int(0.9 * n)))];
-  const double half = std::max(1e-9, std::min(sorted.back(), 1.5 * p90));
-  const double span = 2 * half;
-  auto disc = [&](double cx, double cy, double r, const render::Color& c) {
-    for (int v = int(cy - r) - 1; v <= int(cy + r) + 1; ++v)
-      for (int u = int(cx - r) - 1; u <= int(cx + r) + 1; ++u)
-        if (u >= 0 && v >= 0 && u < size && v < size &&
-            (u + 0.5 - cx) * (u + 0.5 - cx) + (v + 0.5 - cy) * (v + 0.5 - cy) <= r * r)
-          img.set(u, v, c);
-  };
-  // Frame.
-  render::fill_rect(img, margin / 2, margin / 2, size - margin, 1, render::Color(0.6f, 0.6f, 0.6f));
-  render::fill_rect(img, margin / 2, size - margin / 2, size - margin, 1, render::Color(0.6f, 0.6f, 0.6f));
-  render::fill_rect(img, margin / 2, margin / 2, 1, size - margin, render::Color(0.6f, 0.6f, 0.6f));
-  render::fill_rect(img, size - margin / 2, margin / 2, 1, size - margin, render::Color(0.6f, 0.6f, 0.6f));
-  const double scale = (size - 2.0 * margin) / span;
-  auto at = [&](int i) {
-    const double lim = size / 2.0 - margin / 2.0;
-    return Eigen::Vector2d(size / 2.0 + std::clamp((Y(i, 0) - mid.x()) * scale, -lim, lim),
-                           size / 2.0 - std::clamp((Y(i, 1) - mid.y()) * scale, -lim, lim));
-  };
-  for (int pass = 0; pass < 3; ++pass)  // grey first, then coloured small points, sources on top
-    for (int i = 0; i < int(Y.rows()); ++i) {
-      const bool grey = group[std::size_t(i)] < 0;
-      if ((pass == 0) != grey || (!grey && big[std::size_t(i)] != (pass == 2))) continue;
-      const Eigen::Vector2d p = at(i);
-      const render::Color c = grey ? render::Color(0.8f, 0.8f, 0.8f) : render::palette_color(group[std::size_t(i)]);
-      if (pass == 2) {
-        disc(p.x(), p.y(), 6.5, render::Color(0, 0, 0));
-        disc(p.x(), p.y(), 5.0, c);
-      } else {
-        disc(p.x(), p.y(), 3.0, c);
-      }
-    }
-  return img;
-}
-
-void write_text(const fs::path& path, const std::string& text) {
-  std::ofstream f(path, std::ios::binary | std::ios::trunc);
-  f << text;
-  f.close();
-  if (!f) throw IOError("cannot write '" + path.string() + "'");
-}
-
-std::string stage_summary(const json& counts) {
-  std::string s;
-  if (!counts.is_object()) return s;
-  for (const auto& [k, v] : counts.items()) {
-    if (!v.is_number() && !v.is_string() && !v.is_boolean()) continue;
-    const std::string value = v.is_string()         ? v.get<std::string>()
-                              : v.is_number_float() ? fmt(v.get<double>(), 1)
-                                                    : v.dump();
-    s += (s.empty() ? "" : ", ") + k + " " + value;
-  }
-  return s;
-}
-
-}  // namespace
-
-ReportData summarise_repository(const repo::Repository& repo, const FilterOptions& filter) {
-  ReportData d;
-  const auto objects = repo.find_objects();
-  const auto interactions = repo.find_interactions();
-  auto& c = d.counts;
-  c.objects = int(objects.size());
-  std::map<std::string, std::string> category_of;
-  for (const auto& o : objects) {
-    c.per_category[o.category].objects++;
-    category_of[o.id] = o.category;
-  }
-  c.categories = int(c.per_category.size());
-  for (ink::Intent i : all_intents()) {
-    c.source_per_intent[ink::intent_name(i)] = 0;
-    c.transferred_per_intent[ink::intent_name(i)] = 0;
-  }
-  std::set<std::string> source_objects;
-  std::set<std::pair<std::string, std::vector<double>>> distinct;
-  std::vector<const ink::Interaction*> src, dst;
-  for (const auto& x : interactions) {
-    c.interactions++;
-    c.per_provenance[ink::provenance_name(x.provenance.kind)]++;
-    CategoryCounts& cc = c.per_category[category_of.count(x.object_id) ? category_of[x.object_id] : x.category];
-    if (is_transferred(x)) {
-      c.transferred_interactions++;
-      cc.transferred_interactions++;
-      c.transferred_per_intent[ink::intent_name(x.intent)]++;
-      dst.push_back(&x);
-    } else {
-      c.source_interactions++;
-      cc.source_interactions++;
-      c.source_per_intent[ink::intent_name(x.intent)]++;
-      source_objects.insert(x.object_id);
-      src.push_back(&x);
-    }
-    // Distinct: the object, the side and the 61 hand parameters.
-    std::vector<double> key(x.hand.pose.data(), x.hand.pose.data() + 48);
-    key.insert(key.end(), x.hand.shape.data(), x.hand.shape.data() + 10);
-    key.insert(key.end(), x.hand.tsl.data(), x.hand.tsl.data() + 3);
-    key.push_back(x.hand.side == hand::Side::Left ? 1.0 : 0.0);
-    distinct.emplace(x.object_id, std::move(key));
-  }
-  for (const auto& id : source_objects)
-    if (category_of.count(id)) c.per_category[category_of[id]].source_objects++;
-  c.distinct_interactions = int(distinct.size());
-  c.handover_pairs = int(repo.handover_pairs().size());
-  d.source = quality_group("source", src, filter);
-  d.transferred = quality_group("transferred", dst, filter);
-  for (const auto& name : stage_order()) {
-    const auto rec = repo.info("build.stage." + name);
-    if (!rec) continue;
-    StageTiming t;
-    t.stage = name;
-    const json j = json::parse(*rec, nullptr, false);
-    if (j.is_object()) {
-      t.seconds = j.value("seconds", 0.0);
-      t.finished_at = j.value("finished_at", std::string());
-      if (j.contains("counts")) t.counts = j["counts"];
-    }
-    d.stages.push_back(std::move(t));
-  }
-  return d;
-}
-
-ReportResult write_report(const repo::Repository& repo, const std::string& out_dir, const ReportOptions& options) {
-  const auto t0 = std::chrono::steady_clock::now();
-  ReportResult result;
-  result.data = summarise_repository(repo, options.filter);
-  const ReportData& d = result.data;
-  const fs::path out(out_dir), images = out / "images";
-  std::error_code ec;
-  fs::create_directories(images, ec);
-  if (ec) throw IOError("cannot create report folder '" + images.string() + "': " + ec.message());
-  // Pictures of an earlier report would mislead: start the folder afresh.
-  for (const auto& e : fs::directory_iterator(images))
-    if (e.path().extension() == ".png") fs::remove(e.path());
-
-  const auto objects = repo.find_objects();
-  const auto interactions = repo.find_interactions();
+// What every section reads (the repository's objects and interactions, loaded once) and
+// writes (the document, the pictures).
+struct ReportContext {
+  const repo::Repository& repo;
+  const ReportOptions& options;
+  const ReportData& data;
+  ReportResult& result;
+  fs::path images;
+  std::vector<oak::Object> objects;           // records (no meshes)
+  std::vector<ink::Interaction> interactions;
   std::map<std::string, const ink::Interaction*> by_id;
-  for (const auto& x : interactions) by_id[x.id] = &x;
-  std::map<std::string, oak::Object> loaded;
-  auto object = [&](const std::string& id) -> const oak::Object& {
+  ink::HandLayers layers;
+  Progress& progress;
+  Document doc;
+  std::map<std::string, oak::Object> loaded;  // objects with their meshes, loaded on first use
+
+  const oak::Object& object(const std::string& id) {
     auto it = loaded.find(id);
     if (it == loaded.end()) it = loaded.emplace(id, repo.load_object(id)).first;
     return it->second;
-  };
-  const ink::OwnedHandLayers hands = ink::hand_layers_from_spec(options.model);
-  const ink::HandLayers layers = hands.get();
-  auto save = [&](const std::string& name, const render::Image& img) {
+  }
+  // Writes images/<name> and returns its path relative to the report.
+  std::string save(const std::string& name, const render::Image& img) {
     const fs::path p = images / name;
     render::write_png(p.string(), img);
     result.images.push_back(p.string());
     return "images/" + name;
-  };
-  const int px = options.tile_px;
-  Progress progress("report", 6, options.progress);
+  }
+};
 
-  Document doc;
-  doc.html
-      << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>oakink knowledge repository "
-         "report</title>\n"
-      << "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}"
-      << "table{border-collapse:collapse;margin:0.5em 0 1.5em}th,td{border:1px solid #bbb;padding:3px "
-         "8px;text-align:right}"
-      << "th:first-child,td:first-child{text-align:left}th{background:#eee}img{max-width:100%;border:1px solid #ddd}"
-      << "figure{margin:0.5em 0 1.5em}figcaption{font-size:90%;color:#555}</style></head><body>\n";
-  doc.md << "# oakink knowledge repository report\n\n";
-  doc.html << "<h1>oakink knowledge repository report</h1>\n";
-  doc.paragraph("Repository " + repo.root() + " (schema " + std::to_string(repo.schema_version()) +
-                "), report written " + repo::utc_now() +
-                ". Every number and picture below is computed from this repository.");
-
-  // ---------------------------------------------------------------- counts
+void section_counts(ReportContext& ctx) {
+  Document& doc = ctx.doc;
+  const ReportData& d = ctx.data;
   const auto& c = d.counts;
   doc.heading("Dataset");
   doc.paragraph(std::to_string(c.objects) + " objects in " + std::to_string(c.categories) + " categories; " +
@@ -436,7 +96,13 @@ ReportResult write_report(const repo::Repository& repo, const std::string& out_d
     doc.table(t);
   }
 
-  // ---------------------------------------------------------------- quality
+}
+
+void section_quality(ReportContext& ctx) {
+  Document& doc = ctx.doc;
+  const ReportData& d = ctx.data;
+  const ReportOptions& options = ctx.options;
+  Progress& progress = ctx.progress;
   doc.heading("Grasp quality");
   doc.paragraph(
       "Penetration depth (cm), solid intersection volume (cm3) and simulation displacement (cm, mean and population "
@@ -450,13 +116,17 @@ ReportResult write_report(const repo::Repository& repo, const std::string& out_d
     Table t{{"grasps", "n", "penetration depth (cm)", "intersection volume (cm3)", "sim. displacement mean (cm)",
              "sim. displacement std (cm)", "passing filter"},
             {}};
-    for (const QualityGroup* g : {&d.source, &d.transferred}) {
+    for (const QualityGroup* g : {&d.source, &d.transferred, &d.scan_source, &d.scan_transferred}) {
+      if (g->interactions == 0 && g != &d.source && g != &d.transferred) continue;
       const std::string share = g->with_metrics
                                     ? std::to_string(g->passing_filter) + " / " + std::to_string(g->with_metrics) +
                                           " (" + fmt(100.0 * g->passing_share(), 1) + "%)"
                                     : "-";
       auto m = [&](const MetricSummary& s, double v) { return s.n ? fmt(v) : std::string("-"); };
-      t.rows.push_back({g->name == "source" ? "source (recorded / synthesised)" : "transferred (Tink)",
+      const std::string label = g == &d.source        ? "source (recorded / synthesised)"
+                                : g == &d.transferred ? "transferred (Tink)"
+                                                      : g->name;
+      t.rows.push_back({label,
                         std::to_string(g->with_metrics), m(g->penetration_depth_cm, g->penetration_depth_cm.mean),
                         m(g->intersection_volume_cm3, g->intersection_volume_cm3.mean),
                         m(g->sim_displacement_cm, g->sim_displacement_cm.mean),
@@ -475,7 +145,8 @@ ReportResult write_report(const repo::Repository& repo, const std::string& out_d
     Table t{{"grasps", "with metrics", "no contact", "penetration", "displacement", "synthesis: penetrates",
              "synthesis: too few contacts", "synthesis: joint limits", "synthesis: hands too close"},
             {}};
-    for (const QualityGroup* g : {&d.source, &d.transferred}) {
+    for (const QualityGroup* g : {&d.source, &d.transferred, &d.scan_source, &d.scan_transferred}) {
+      if (g->interactions == 0 && g != &d.source && g != &d.transferred) continue;
       auto n = [](const std::map<std::string, int>& m, const char* k) {
         const auto it = m.find(k);
         return std::to_string(it == m.end() ? 0 : it->second);
@@ -489,7 +160,16 @@ ReportResult write_report(const repo::Repository& repo, const std::string& out_d
   }
   progress.advance(1, "tables");
 
-  // ---------------------------------------------------------------- objects
+}
+
+void section_objects(ReportContext& ctx) {
+  Document& doc = ctx.doc;
+  const ReportOptions& options = ctx.options;
+  const int px = ctx.options.tile_px;
+  auto object = [&](const std::string& id) -> const oak::Object& { return ctx.object(id); };
+  auto save = [&](const std::string& name, const render::Image& img) { return ctx.save(name, img); };
+  const std::vector<oak::Object>& objects = ctx.objects;
+  Progress& progress = ctx.progress;
   doc.heading("Objects, coloured by part");
   {
     std::vector<render::Image> tiles;
@@ -519,7 +199,17 @@ ReportResult write_report(const repo::Repository& repo, const std::string& out_d
   }
   progress.advance(1, "objects");
 
-  // ---------------------------------------------------------------- source grasps
+}
+
+void section_source_grasps(ReportContext& ctx) {
+  Document& doc = ctx.doc;
+  const ReportData& d = ctx.data;
+  const int px = ctx.options.tile_px;
+  auto object = [&](const std::string& id) -> const oak::Object& { return ctx.object(id); };
+  auto save = [&](const std::string& name, const render::Image& img) { return ctx.save(name, img); };
+  const ink::HandLayers& layers = ctx.layers;
+  const std::vector<ink::Interaction>& interactions = ctx.interactions;
+  Progress& progress = ctx.progress;
   doc.heading("Source grasps per intent");
   {
     bool any = false;
@@ -538,8 +228,8 @@ ReportResult write_report(const repo::Repository& repo, const std::string& out_d
       std::vector<render::Image> tiles;
       for (const auto* x : chosen) {
         const geom::Mesh h = ink::hand_mesh(layers.get(x->hand.side), x->hand);
-        tiles.push_back(picture(object(x->object_id).mesh, &h, px,
-                                object(x->object_id).category + " / " + ink::intent_name(intent)));
+        tiles.push_back(two_views(object(x->object_id).mesh, &h, px,
+                                  object(x->object_id).category + " / " + ink::intent_name(intent)));
       }
       if (tiles.empty()) continue;
       any = true;
@@ -547,13 +237,25 @@ ReportResult write_report(const repo::Repository& repo, const std::string& out_d
           save("grasps_" + ink::intent_name(intent) + ".png", render::tile(tiles, 6, render::Color(1, 1, 1), 3));
       doc.image(rel, "Intent " + ink::intent_name(intent) + ": " +
                          std::to_string(d.counts.source_per_intent.at(ink::intent_name(intent))) + " source grasps, " +
-                         std::to_string(tiles.size()) + " shown.");
+                         std::to_string(tiles.size()) + " shown, each from the front and from behind.");
     }
     if (!any) doc.paragraph("No source grasps.");
   }
   progress.advance(1, "grasps");
 
-  // ---------------------------------------------------------------- transfers
+}
+
+void section_transfers(ReportContext& ctx) {
+  Document& doc = ctx.doc;
+  const ReportData& d = ctx.data;
+  const ReportOptions& options = ctx.options;
+  const int px = ctx.options.tile_px;
+  auto object = [&](const std::string& id) -> const oak::Object& { return ctx.object(id); };
+  auto save = [&](const std::string& name, const render::Image& img) { return ctx.save(name, img); };
+  const ink::HandLayers& layers = ctx.layers;
+  const std::vector<ink::Interaction>& interactions = ctx.interactions;
+  const std::map<std::string, const ink::Interaction*>& by_id = ctx.by_id;
+  Progress& progress = ctx.progress;
   doc.heading("Tink transfers (source beside target)");
   {
     std::vector<render::Image> rows;
@@ -587,22 +289,88 @@ ReportResult write_report(const repo::Repository& repo, const std::string& out_d
         verdict = why.empty() ? "passes filter" : "fails filter";
       }
       rows.push_back(render::tile(
-          {picture(object(s.object_id).mesh, &hs, px, "source: " + short_id(s.object_id, 30)),
-           picture(object(x.object_id).mesh, &ht, px,
-                   "target: " + short_id(x.object_id, 30) + "\n" + ink::intent_name(x.intent) + ", " + verdict)},
+          {two_views(object(s.object_id).mesh, &hs, px, "source: " + short_id(s.object_id, 30)),
+           two_views(object(x.object_id).mesh, &ht, px,
+                     "target: " + short_id(x.object_id, 30) + "\n" + ink::intent_name(x.intent) + ", " + verdict)},
           2, render::Color(1, 1, 1), 3));
     }
     if (!rows.empty()) {
-      const std::string rel = save("transfers.png", render::tile(rows, 2, render::Color(0.85f, 0.85f, 0.85f), 6));
+      const std::string rel = save("transfers.png", render::tile(rows, 3, render::Color(0.85f, 0.85f, 0.85f), 6));
       doc.image(rel, std::to_string(rows.size()) + " of " + std::to_string(d.counts.transferred_interactions) +
-                         " transferred grasps, each beside its source grasp.");
+                         " transferred grasps, each beside its source grasp, from the front and from behind.");
     } else {
       doc.paragraph("No transferred grasps.");
     }
   }
   progress.advance(1, "transfers");
 
-  // ---------------------------------------------------------------- heat maps
+}
+
+// The objects that are not from the procedural library (a user's scans): each with its parts,
+// a grasp of every intent synthesised on it and a transfer onto it, all from two sides.
+void section_scans(ReportContext& ctx) {
+  std::vector<const oak::Object*> scans;
+  for (const auto& o : ctx.objects)
+    if (o.source != oak::Source::Procedural) scans.push_back(&o);
+  if (scans.empty()) return;
+  Document& doc = ctx.doc;
+  const int px = ctx.options.tile_px;
+  doc.heading("Scans (objects not from the library)");
+  const ReportData& d = ctx.data;
+  doc.paragraph(std::to_string(scans.size()) + " objects; " + std::to_string(d.scan_source.interactions) +
+                " grasps synthesised on them (" + std::to_string(d.scan_source.passing_filter) + " of " +
+                std::to_string(d.scan_source.with_metrics) + " measured pass the filter) and " +
+                std::to_string(d.scan_transferred.interactions) + " transferred to them (" +
+                std::to_string(d.scan_transferred.passing_filter) + " of " +
+                std::to_string(d.scan_transferred.with_metrics) +
+                " pass); their rows in the quality table above. Per scan: its parts, then per intent its first "
+                "stored grasp, then the first transfer onto it; front above, behind below.");
+  auto verdict = [&](const ink::Interaction& i) -> std::string {
+    if (i.review.status == ink::ReviewStatus::Rejected && i.review.reviewer == kSynthesisReviewer)
+      return "rejected by synthesis";
+    if (!i.quality) return "not measured";
+    return filter_failure(*i.quality, ctx.options.filter).empty() ? "passes filter" : "fails filter";
+  };
+  for (const oak::Object* rec : scans) {
+    const oak::Object& o = ctx.object(rec->id);
+    std::vector<render::Image> tiles;
+    std::string parts;
+    for (const auto& p : o.parts) parts += (parts.empty() ? "" : ", ") + p.name;
+    tiles.push_back(two_views(o.mesh, nullptr, px, short_id(o.id, 30) + "\n" + std::to_string(o.parts.size()) + " parts"));
+    const ink::Interaction* transfer = nullptr;
+    for (const auto& i : ctx.interactions)
+      if (i.object_id == o.id && is_transferred(i)) {
+        transfer = &i;
+        break;
+      }
+    for (ink::Intent intent : {ink::Intent::Use, ink::Intent::Hold, ink::Intent::LiftUp, ink::Intent::HandOut}) {
+      for (const auto& i : ctx.interactions) {
+        if (i.object_id != o.id || is_transferred(i) || i.intent != intent) continue;
+        const geom::Mesh h = ink::hand_mesh(ctx.layers.get(i.hand.side), i.hand);
+        tiles.push_back(two_views(o.mesh, &h, px, ink::intent_name(intent) + ", " + verdict(i)));
+        break;
+      }
+    }
+    if (transfer) {
+      const geom::Mesh h = ink::hand_mesh(ctx.layers.get(transfer->hand.side), transfer->hand);
+      tiles.push_back(two_views(o.mesh, &h, px,
+                                "transferred, " + ink::intent_name(transfer->intent) + "\n" + verdict(*transfer)));
+    }
+    const std::string rel =
+        ctx.save("scan_" + oak::slug(o.id) + ".png", render::tile(tiles, int(tiles.size()), render::Color(1, 1, 1), 3));
+    doc.image(rel, o.id + " (" + o.category + "): parts " + parts + "; grasps on it.");
+  }
+  ctx.progress.advance(1, "scans");
+}
+
+void section_heat_maps(ReportContext& ctx) {
+  Document& doc = ctx.doc;
+  const int px = ctx.options.tile_px;
+  auto object = [&](const std::string& id) -> const oak::Object& { return ctx.object(id); };
+  auto save = [&](const std::string& name, const render::Image& img) { return ctx.save(name, img); };
+  const std::vector<ink::Interaction>& interactions = ctx.interactions;
+  const repo::Repository& repo = ctx.repo;
+  Progress& progress = ctx.progress;
   doc.heading("Contact heat maps per category");
   {
     // Per category: the object with the most stored contacts of source grasps, and the one
@@ -649,7 +417,16 @@ ReportResult write_report(const repo::Repository& repo, const std::string& out_d
   }
   progress.advance(1, "heat maps");
 
-  // ---------------------------------------------------------------- t-SNE
+}
+
+void section_t_sne(ReportContext& ctx) {
+  Document& doc = ctx.doc;
+  const ReportOptions& options = ctx.options;
+  auto object = [&](const std::string& id) -> const oak::Object& { return ctx.object(id); };
+  auto save = [&](const std::string& name, const render::Image& img) { return ctx.save(name, img); };
+  const ink::HandLayers& layers = ctx.layers;
+  const std::vector<ink::Interaction>& interactions = ctx.interactions;
+  Progress& progress = ctx.progress;
   doc.heading("Hand poses (t-SNE)");
   {
     // 21 keypoints (object frame, cm) per grasp; colour = the source grasp (a transferred grasp
@@ -715,7 +492,11 @@ ReportResult write_report(const repo::Repository& repo, const std::string& out_d
   }
   progress.advance(1, "t-SNE");
 
-  // ---------------------------------------------------------------- timing
+}
+
+void section_timing(ReportContext& ctx) {
+  Document& doc = ctx.doc;
+  const ReportData& d = ctx.data;
   doc.heading("Timing per stage");
   if (d.stages.empty()) {
     doc.paragraph("No build stage records (this repository was not built by oakink build-repo).");
@@ -729,13 +510,59 @@ ReportResult write_report(const repo::Repository& repo, const std::string& out_d
     t.rows.push_back({"all recorded", fmt(total, 1), "", ""});
     doc.table(t);
   }
-  doc.html << "</body></html>\n";
+
+}
+
+}  // namespace
+
+ReportResult write_report(const repo::Repository& repo, const std::string& out_dir, const ReportOptions& options) {
+  const auto t0 = std::chrono::steady_clock::now();
+  ReportResult result;
+  result.data = summarise_repository(repo, options.filter);
+  const fs::path out(out_dir), images = out / "images";
+  std::error_code ec;
+  fs::create_directories(images, ec);
+  if (ec) throw IOError("cannot create report folder '" + images.string() + "': " + ec.message());
+  // Pictures of an earlier report would mislead: start the folder afresh.
+  for (const auto& e : fs::directory_iterator(images))
+    if (e.path().extension() == ".png") fs::remove(e.path());
+
+  const ink::OwnedHandLayers hands = ink::hand_layers_from_spec(options.model);
+  Progress progress("report", 7, options.progress);
+  ReportContext ctx{repo, options, result.data, result, images, repo.find_objects(), repo.find_interactions(), {},
+                  hands.get(), progress, {}, {}};
+  for (const auto& i : ctx.interactions) ctx.by_id[i.id] = &i;
+
+  ctx.doc.html
+      << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>oakink knowledge repository "
+         "report</title>\n"
+      << "<style>body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}"
+      << "table{border-collapse:collapse;margin:0.5em 0 1.5em}th,td{border:1px solid #bbb;padding:3px "
+         "8px;text-align:right}"
+      << "th:first-child,td:first-child{text-align:left}th{background:#eee}img{max-width:100%;border:1px solid #ddd}"
+      << "figure{margin:0.5em 0 1.5em}figcaption{font-size:90%;color:#555}</style></head><body>\n";
+  ctx.doc.md << "# oakink knowledge repository report\n\n";
+  ctx.doc.html << "<h1>oakink knowledge repository report</h1>\n";
+  ctx.doc.paragraph("Repository " + ctx.repo.root() + " (schema " + std::to_string(ctx.repo.schema_version()) +
+                "), report written " + repo::utc_now() +
+                ". Every number and picture below is computed from this repository.");
+
+  section_counts(ctx);
+  section_quality(ctx);
+  section_objects(ctx);
+  section_source_grasps(ctx);
+  section_transfers(ctx);
+  section_scans(ctx);
+  section_heat_maps(ctx);
+  section_t_sne(ctx);
+  section_timing(ctx);
+  ctx.doc.html << "</body></html>\n";
   progress.finish();
 
   result.html_path = (out / "index.html").string();
   result.markdown_path = (out / "README.md").string();
-  write_text(result.html_path, doc.html.str());
-  write_text(result.markdown_path, doc.md.str());
+  write_text(result.html_path, ctx.doc.html.str());
+  write_text(result.markdown_path, ctx.doc.md.str());
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return result;
 }

@@ -80,6 +80,9 @@ struct StageTiming {
 struct ReportData {
   RepositoryCounts counts;
   QualityGroup source, transferred;
+  // The same, restricted to the objects that are not from the procedural library (a user's
+  // scans, imported objects): "source on scans" and "transferred to scans"; empty without any.
+  QualityGroup scan_source, scan_transferred;
   std::vector<StageTiming> stages;  // in pipeline order (oak, ink, tink, quality, report)
 };
 
