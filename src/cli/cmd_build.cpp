@@ -22,6 +22,9 @@ struct BuildArgs {
   int objects = 0, grasps = 0, steps = 0, threads = 2;
   std::string model = "open";
   std::string output;
+  std::string objects_from;
+  std::vector<std::string> scan_categories;  // STEM=CATEGORY
+  int label_sources = 5;
 };
 
 void run_build_repo(const BuildArgs& a) {
@@ -38,6 +41,14 @@ void run_build_repo(const BuildArgs& a) {
   o.model = a.model;
   o.force_stages = a.force;
   o.progress = !a.no_progress;
+  o.objects_from = a.objects_from;
+  o.label_sources = a.label_sources;
+  for (const auto& m : a.scan_categories) {
+    const auto eq = m.find('=');
+    if (eq == std::string::npos || eq == 0 || eq + 1 == m.size())
+      throw InvalidInputError("--scan-category takes STEM=CATEGORY (e.g. 035_power_drill=drill), not '" + m + "'");
+    o.object_categories[m.substr(0, eq)] = m.substr(eq + 1);
+  }
   o.log = [](const std::string& line) { std::cerr << line << std::endl; };
   const pipeline::BuildReport report = pipeline::run_build(o);
   char total[32];
@@ -76,6 +87,15 @@ void add_build_commands(CLI::App& app) {
   b->add_option("--model", a.model, "Hand model: open (default) or a MANO_RIGHT.pkl");
   b->add_option("--force-stage", a.force, "Rerun this stage (oak, ink, tink, quality, report) and the ones after it")
       ->delimiter(',');
+  b->add_option("--objects-from", a.objects_from,
+                "A folder of scans (.obj/.ply, metres) built on beside the library: parts from their sidecars "
+                "(<stem>.json) or by label transfer, grasps synthesised on them and transferred to them")
+      ->check(CLI::ExistingDirectory);
+  b->add_option("--scan-category", a.scan_categories,
+                "STEM=CATEGORY for a scan without a sidecar (comma separated or repeated)")
+      ->delimiter(',');
+  b->add_option("--label-sources", a.label_sources, "Labelled objects voting for a scan's parts")
+      ->check(CLI::Range(1, 100));
   b->add_flag("--no-progress", a.no_progress, "No progress bars");
   b->callback([] { run_build_repo(a); });
 

@@ -22,6 +22,7 @@
 #include "oakink/oak/taxonomy.hpp"
 #include "oakink/pipeline/metrics_batch.hpp"
 #include "oakink/pipeline/report.hpp"
+#include "oakink/pipeline/scans.hpp"
 #include "oakink/pipeline/synth_batch.hpp"
 #include "oakink/pipeline/tink_batch.hpp"
 #include "oakink/repo/importers.hpp"
@@ -60,6 +61,19 @@ BuildOptions resolve_build_options(const BuildOptions& options) {
       {"mug", "knife", "cylinder bottle", "trigger sprayer", "hammer", "teapot"}, 4, 3, 800, 128, 4, 32, 50000, 6, 40};
   const Preset full{oak::procedural_categories(), 6, 3, 2000, 128, 6, 32, 100000, 10, 64};
   const Preset& p = o.size == BuildSize::Quick ? quick : o.size == BuildSize::Full ? full : standard;
+  require(o.label_sources >= 1, "build-repo: at least one labelled source object per scan");
+  if (!o.objects_from.empty()) {
+    // The scans' categories are the build's, or join the ones asked for.
+    for (const ScanInput& s : list_scans(o.objects_from, o.object_categories, oak::Taxonomy::builtin())) {
+      const bool listed = std::any_of(o.categories.begin(), o.categories.end(), [&](const std::string& c) {
+        const oak::Category* k = oak::Taxonomy::builtin().find(c);
+        return k && k->name == s.category;
+      });
+      if (!listed) o.categories.push_back(s.category);
+    }
+  } else {
+    require(o.object_categories.empty(), "build-repo: scan categories given without a folder of scans (--objects-from)");
+  }
   if (o.categories.empty()) o.categories = p.categories;
   auto fill = [](int& v, int d) {
     if (v == 0) v = d;
@@ -171,8 +185,28 @@ struct Context {
   repo::Repository& repo;
   std::vector<std::string> categories;  // canonical names
   std::set<std::string> intents;        // of the ink stage: use, hold, lift-up, hand-out
+  std::vector<ScanInput> scans;         // of objects_from
   void step(const std::string& stage) const {
     if (o.after_step) o.after_step(stage);
+  }
+  std::vector<std::string> scan_ids(const std::string& category) const {
+    std::vector<std::string> ids;
+    for (const auto& s : scans)
+      if (s.category == category) ids.push_back(s.id);
+    return ids;
+  }
+  // The category model's training, the same in the oak stage (for label transfer) and in tink.
+  TrainCategoryOptions train_options(const std::string& category) const {
+    TrainCategoryOptions t;
+    t.category = category;
+    t.decoder.width = o.deepsdf_width;
+    t.decoder.depth = o.deepsdf_depth;
+    t.decoder.code_size = o.deepsdf_code;
+    t.train.steps = o.deepsdf_steps;
+    t.train.seed = o.seed;
+    t.samples_per_shape = o.sdf_samples;
+    t.progress = o.progress;
+    return t;
   }
 };
 
@@ -203,6 +237,28 @@ json stage_oak(const Context& c) {
   }
   counts["objects_added"] = added;
   counts["objects_present"] = present;
+  if (c.scans.empty()) return counts;
+
+  // The scans: the category models train on the library objects first (label transfer needs
+  // them; the scans get fitted codes like any new object), then each scan is added once.
+  int scans_added = 0, scans_present = 0;
+  std::set<std::string> trained;
+  for (const ScanInput& s : c.scans) {
+    if (c.repo.contains(s.id)) {
+      const oak::Object have = *c.repo.find_object(s.id);
+      if (have.category != s.category)
+        throw ConsistencyError("the repository's object '" + s.id + "' is a " + have.category + ", the scan " + s.path +
+                               " a " + s.category + "; build into a new folder");
+      ++scans_present;
+      continue;
+    }
+    if (!s.has_parts && trained.insert(s.category).second) train_category(c.repo, c.train_options(s.category));
+    add_scan(c.repo, s, c.o.label_sources);
+    ++scans_added;
+    c.step("oak");
+  }
+  counts["scans_added"] = scans_added;
+  counts["scans_present"] = scans_present;
   return counts;
 }
 
@@ -217,7 +273,8 @@ json stage_ink(const Context& c) {
       if (!c.intents.count(all[i])) continue;
       SynthBatchOptions s;
       s.category = cat;
-      s.object_ids = {object_id(cat, c.o.seed, 0)};  // the category's source object
+      s.object_ids = {object_id(cat, c.o.seed, 0)};  // the category's source object, and its scans
+      for (const auto& id : c.scan_ids(cat)) s.object_ids.push_back(id);
       s.intents = {all[i]};
       s.per_object = c.o.grasps_per_intent;
       s.seed = c.o.seed + i;
@@ -246,21 +303,22 @@ json stage_tink(const Context& c) {
   std::string first_failure;
   double train_s = 0, transfer_s = 0;
   for (const auto& cat : c.categories) {
-    TrainCategoryOptions t;
-    t.category = cat;
-    t.decoder.width = c.o.deepsdf_width;
-    t.decoder.depth = c.o.deepsdf_depth;
-    t.decoder.code_size = c.o.deepsdf_code;
-    t.train.steps = c.o.deepsdf_steps;
-    t.train.seed = c.o.seed;
-    t.samples_per_shape = c.o.sdf_samples;
-    t.progress = c.o.progress;
-    const TrainCategoryReport tr = train_category(c.repo, t);
+    const TrainCategoryReport tr = train_category(c.repo, c.train_options(cat));
     trained += tr.already_trained ? 0 : 1;
     train_s += tr.seconds;
 
     TinkRunOptions r;
     r.category = cat;
+    // The grasps of the source object go to every other object (the scans' own grasps stay
+    // where they were synthesised).
+    repo::InteractionQuery sq;
+    sq.object_id = object_id(cat, c.o.seed, 0);
+    for (const auto& x : c.repo.find_interactions(sq))
+      if (x.provenance.kind != ink::ProvenanceKind::Transferred) r.sources.push_back(x.id);
+    if (r.sources.empty()) {
+      c.step("tink");
+      continue;
+    }
     r.transfer.path.count = c.o.path_count;
     r.transfer.path.reconstruct.resolution = c.o.path_resolution;
     r.threads = c.o.threads;
@@ -371,7 +429,11 @@ BuildReport run_build(const BuildOptions& options) {
         std::to_string(o.grasps_per_intent) + " source grasps per intent, DeepSDF " + std::to_string(o.deepsdf_steps) +
         " steps, into " + repo.root());
   }
-  Context c{o, repo, {}, {}};
+  Context c{o, repo, {}, {}, {}};
+  if (!o.objects_from.empty()) {
+    c.scans = list_scans(o.objects_from, o.object_categories, oak::Taxonomy::builtin());
+    log("  and " + std::to_string(c.scans.size()) + " scans from " + o.objects_from);
+  }
   for (const auto& cat : o.categories) c.categories.push_back(repo.taxonomy().at(cat).name);
   if (o.intents.empty()) {
     c.intents = {"use", "hold", "lift-up", "hand-out"};
@@ -386,8 +448,23 @@ BuildReport run_build(const BuildOptions& options) {
   std::sort(sorted.begin(), sorted.end());
   const json base{
       {"categories", sorted}, {"objects_per_category", o.objects_per_category}, {"seed", o.seed}, {"model", o.model}};
+  // The scans (when any) join the oak stage's fingerprint: their files, categories and how
+  // their parts are found (which trains the category models there).
+  json oak_params = json::object();
+  if (!c.scans.empty()) {
+    json scans = json::array();
+    for (const auto& s : c.scans) {
+      std::error_code ec;
+      const auto bytes = fs::file_size(s.path, ec);
+      scans.push_back({{"id", s.id}, {"category", s.category}, {"file", fs::absolute(s.path).string()},
+                       {"bytes", ec ? 0 : bytes}, {"sidecar_parts", s.has_parts}});
+    }
+    oak_params = {{"scans", scans},
+                  {"label_sources", o.label_sources},
+                  {"deepsdf", {o.deepsdf_steps, o.deepsdf_width, o.deepsdf_depth, o.deepsdf_code, o.sdf_samples}}};
+  }
   const std::vector<json> params{
-      json::object(),
+      oak_params,
       {{"grasps_per_intent", o.grasps_per_intent},
        {"intents", std::vector<std::string>(c.intents.begin(), c.intents.end())},
        {"synthesis_pitch_mm", o.synthesis_pitch_mm}},

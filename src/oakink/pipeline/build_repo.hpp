@@ -2,10 +2,13 @@
 // `oakink build-repo` (issue 7): an OakInk-style knowledge repository built end to end the
 // way the paper built OakInk, on the embedded default (open hand + procedural library):
 //   oak      the object library (categories x objects, parts and phrases; repo::import_procedural)
+//            and, with objects_from, a user's folder of scans (list_scans / add_scan: parts from
+//            their sidecars or by label transfer, for which the category's model trains here)
 //   ink      intent-oriented source grasps on each category's source object (its first
-//            object), all five intents, handover pairs included (synthesise_into)
-//   tink     per-category shape models (train_category) and the transfer of every source grasp
-//            to every other object of the category (run_tink, which also measures and filters)
+//            object) and on each scan, all five intents, handover pairs included (synthesise_into)
+//   tink     per-category shape models (train_category) and the transfer of every grasp of the
+//            source object to every other object of the category, scans included (run_tink,
+//            which also measures and filters)
 //   quality  metrics of every interaction still without them (compute_metrics) and the
 //            automatic filter's counts
 //   report   <repo>/report/index.html + README.md + images (write_report)
@@ -16,6 +19,7 @@
 // A build holds an exclusive lock (flock on <repo>/build.lock) for its whole run.
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -42,6 +46,12 @@ struct BuildOptions {
   int path_count = 0, path_resolution = 0;                     // Tink interpolation path; 0: preset
   std::uint64_t seed = 0;                                      // library and synthesis seed
   std::string model = "open";                                  // hand model spec
+  // A folder of scans (.obj / .ply, metres) to build on beside the library (list_scans); its
+  // categories are the build's when `categories` is empty. object_categories maps a file stem
+  // to its category for scans without a sidecar; label_sources: labelled objects voting.
+  std::string objects_from;
+  std::map<std::string, std::string> object_categories;
+  int label_sources = 5;
   int threads = 2;
   bool progress = true;                   // progress bars of the stages on stderr
   std::vector<std::string> force_stages;  // rerun these even when recorded (and the ones after)
