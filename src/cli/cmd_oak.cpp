@@ -13,17 +13,13 @@
 
 #include "commands.hpp"
 #include "oakink/core/errors.hpp"
-#include "oakink/geom/checks.hpp"
 #include "oakink/geom/io.hpp"
-#include "oakink/geom/sampling.hpp"
-#include "oakink/geom/watertight.hpp"
 #include "oakink/oak/knowledge.hpp"
 #include "oakink/oak/library.hpp"
-#include "oakink/pipeline/tink_batch.hpp"
+#include "oakink/pipeline/scans.hpp"
 #include "oakink/render/render.hpp"
 #include "oakink/repo/importers.hpp"
 #include "oakink/repo/store.hpp"
-#include "oakink/tink/label_transfer.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -104,18 +100,20 @@ json intents_json(const std::vector<oak::IntentSupport>& v) {
 // ---------------------------------------------------------------- pictures
 
 // A picture of one labelled mesh coloured by part, from a view that suits its shape: flat
-// objects (thinnest along z) from above, long thin ones from their side.
-render::Image object_picture(const geom::Mesh& mesh, int size, double azimuth_deg = 30) {
+// objects (thinnest along z) from above, long thin ones from their side; `turn_deg` turns the
+// camera about the vertical from there (the other views of `oak render --views N`).
+render::Image object_picture(const geom::Mesh& mesh, int size, double turn_deg = 0) {
   render::Scene scene;
   scene.add(mesh, mesh.labels.empty() ? render::Coloring::Uniform : render::Coloring::Label);
   render::Sphere sphere = render::bounding_sphere(scene.meshes());
   geom::Vec3 ext = mesh.V.colwise().maxCoeff() - mesh.V.colwise().minCoeff();
   int thin = 0;
   ext.minCoeff(&thin);
-  double elevation = 20;
+  double elevation = 20, azimuth_deg = 30;
   if (thin == 2) elevation = 55;
   if (thin == 1) azimuth_deg = -15;
   if (thin == 0) azimuth_deg = 75;
+  azimuth_deg += turn_deg;
   render::RenderOptions options;
   options.supersample = 2;
   render::Camera cam = render::orbit_camera(render::intrinsics_from_fov(size, size, 30), sphere, azimuth_deg, elevation);
@@ -295,79 +293,32 @@ void run_clusters(const OakArgs& a) {
 }
 
 // `oak add MESH --category C --parts auto`: a mesh without parts (a scan, metres, z-up) labelled
-// by tink::transfer_labels from the category's objects in the repository, with the category's
-// shape model (`oakink tink train`). The stored mesh is the input when it is closed, else its
-// watertight copy (geom::make_watertight, 2 mm), centred on its bounding box.
+// by label transfer from the category's objects in the repository (pipeline::add_with_auto_parts).
 void run_add_auto_parts(const OakArgs& a) {
   if (a.category.empty()) throw InvalidInputError("oak add --parts auto needs --category");
   if (fs::is_directory(a.path)) throw InvalidInputError("oak add --parts auto takes one mesh file, not a folder");
   auto r = open_repo(a, repo::OpenMode::ReadWrite);
-  const learn::DeepSdf model = pipeline::load_category_model(r, a.category);
-  repo::ObjectQuery q;
-  q.category = a.category;
-  std::vector<oak::Object> records = r.find_objects(q);
-  // objects the model was trained on first (their codes need no fitting)
-  std::stable_sort(records.begin(), records.end(), [&](const oak::Object& x, const oak::Object& y) {
-    return (model.find_code(x.id) >= 0) > (model.find_code(y.id) >= 0);
-  });
-  std::vector<tink::LabelledSource> sources;
-  std::string category;
-  for (const oak::Object& rec : records) {
-    if (int(sources.size()) >= a.label_sources) break;
-    if (rec.parts.empty()) continue;
-    const oak::Object o = r.load_object(rec.id);
-    category = o.category;
-    tink::LabelledSource s = tink::labelled_source(o, pipeline::latent_code(r, model, o.id));
-    if (std::none_of(s.labels.begin(), s.labels.end(), [](int l) { return l >= 0; })) continue;
-    sources.push_back(std::move(s));
-  }
-  if (sources.empty())
-    throw ConsistencyError("the repository has no object of category '" + a.category + "' with parts to label from");
-
-  geom::ReadOptions ro;
-  ro.weld = true;
-  ro.weld_tolerance_m = 1e-6;
-  geom::Mesh mesh = geom::read_mesh(a.path, ro);
-  mesh.colors.resize(0, 3);
-  mesh.N.resize(0, 3);
-  mesh.labels.clear();
-  oak::center_on_bounding_box(mesh);
-  bool closed_copy = false;
-  if (!geom::check_topology(mesh).watertight) {
-    geom::WatertightOptions wo;
-    wo.pitch_m = 0.002;
-    mesh = geom::make_watertight(mesh, wo);
-    closed_copy = true;
-  }
-  const tink::LabelTransferResult res = tink::transfer_labels(model, sources, mesh, {});
-  oak::Object o;
-  o.id = a.add_id.empty() ? fs::path(a.path).stem().string() : a.add_id;
-  o.name = fs::path(a.path).stem().string();
-  o.category = category;
-  o.source = oak::Source::User;
-  o.mesh = mesh;
-  o.parts = tink::to_oak_parts(res);
-  o.mesh.labels = res.labels;
-  o.provenance.imported_from = fs::absolute(a.path).string();
-  o.provenance.params["label_transfer_sources"] = double(sources.size());
-  o.provenance.params["watertight_copy"] = closed_copy ? 1.0 : 0.0;
-  oak::sync_counts(o);
-  const std::string id = r.add_object(o);
+  pipeline::AutoPartsOptions opt;
+  opt.label_sources = a.label_sources;
+  opt.id = a.add_id;
+  const pipeline::AutoPartsResult res = pipeline::add_with_auto_parts(r, a.path, a.category, opt);
+  const oak::Object& o = res.object;
   if (a.json) {
     json parts = json::array();
     for (const auto& p : o.parts) parts.push_back({{"name", p.name}, {"phrases", p.phrases}, {"num_vertices", p.vertex_count}});
     json src = json::array();
-    for (const auto& s : res.report.sources) src.push_back({{"id", s.id}, {"weight", s.weight}, {"agreement", s.agreement}});
-    print_line(json{{"added", 1}, {"ids", {id}}, {"parts", parts}, {"sources", src}, {"watertight_copy", closed_copy},
-                    {"seconds", res.report.seconds}}
+    for (const auto& s : res.transfer.report.sources)
+      src.push_back({{"id", s.id}, {"weight", s.weight}, {"agreement", s.agreement}});
+    print_line(json{{"added", 1}, {"ids", {res.id}}, {"parts", parts}, {"sources", src},
+                    {"watertight_copy", res.watertight_copy}, {"seconds", res.transfer.report.seconds}}
                    .dump());
     return;
   }
-  std::cerr << res.report.summary() << "\n";
+  std::cerr << res.transfer.report.summary() << "\n";
   std::string parts;
   for (const auto& p : o.parts) parts += (parts.empty() ? "" : ", ") + p.name + " (" + std::to_string(p.vertex_count) + ")";
-  print_line("added " + id + " (" + category + ") with parts by label transfer from " + std::to_string(sources.size()) +
-             " objects: " + parts + (closed_copy ? "; stored its watertight copy" : ""));
+  print_line("added " + res.id + " (" + o.category + ") with parts by label transfer from " + std::to_string(res.sources) +
+             " objects: " + parts + (res.watertight_copy ? "; stored its watertight copy" : ""));
 }
 
 void run_add(const OakArgs& a) {
@@ -423,7 +374,7 @@ void run_render(const OakArgs& a) {
   auto r = open_repo(a, repo::OpenMode::ReadOnly);
   oak::Object o = r.load_object(a.id);
   std::vector<render::Image> views;
-  for (int i = 0; i < a.views; ++i) views.push_back(object_picture(o.mesh, a.size, 30 + 360.0 * i / a.views));
+  for (int i = 0; i < a.views; ++i) views.push_back(object_picture(o.mesh, a.size, 360.0 * i / a.views));
   render::Image picture = with_legend(render::tile(views, 0, render::Color(1, 1, 1), 2), o, true);
   render::write_png(a.output, picture);
   print_line("wrote " + a.output + ": " + o.id + " coloured by part (" + std::to_string(o.parts.size()) + " parts)");

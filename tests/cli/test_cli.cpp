@@ -133,3 +133,19 @@ TEST(Cli, MeshInfoOfYcbScan) {
   EXPECT_EQ(j["faces"], 15728);
   EXPECT_GT(j["bbox_size_m"][0].get<double>(), 0.15);
 }
+
+// `oak render --views 2` shows two different sides, for long thin objects too (their view is
+// chosen by their shape; the second view turns from there).
+TEST(Cli, OakRenderViewsDiffer) {
+  std::string dir = oakink::testing::temp_dir();
+  ASSERT_EQ(run_oakink("oak build --out lib --per-category 1 --categories knife --no-progress", dir).code, 0);
+  CliRun r = run_oakink("oak render proc-knife-s0-0000 --repo lib -o knife.png --views 2 --size 96", dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto img = oakink::render::read_png(dir + "/knife.png");
+  ASSERT_GE(img.width, 2 * 96);
+  // The two view tiles (side by side, a 2 px gap) differ in many pixels.
+  int differ = 0;
+  for (int v = 0; v < 96; ++v)
+    for (int u = 0; u < 96; ++u) differ += (img.get(u, v) - img.get(u + 96 + 2, v)).cwiseAbs().sum() > 0.3f;
+  EXPECT_GT(differ, 200) << "the two views look the same";
+}
