@@ -8,6 +8,7 @@
 //   bench_tink --work DIR [--out FILE] [--categories mug,can,...] [--objects 5] [--sources 2]
 //              [--grasps 2] [--steps 800] [--resolution 48] [--coarse 2] [--no-adam]
 //              [--penetration-weight W] [--contact-weight W] [--non-tip-weight W]
+//              [--no-resolution-study]
 //
 // Trained models and decoded paths are cached under DIR (reruns skip training and decoding;
 // the uncached path time of the first run is kept in DIR/<category>/path_times.json).
@@ -48,6 +49,7 @@ struct Args {
   std::vector<std::string> categories = {"mug", "can", "cylinder bottle", "cup"};
   int objects = 5, sources = 2, grasps = 2, steps = 800, resolution = 48, coarse = 2;
   bool adam = true;
+  bool resolution_study = true;  // the path-resolution table (4 more paths per category)
   tink::RefineOptions refine;
 };
 
@@ -69,6 +71,7 @@ Args parse(int argc, char** argv) {
     else if (k == "--resolution") a.resolution = std::stoi(next());
     else if (k == "--coarse") a.coarse = std::stoi(next());
     else if (k == "--no-adam") a.adam = false;
+    else if (k == "--no-resolution-study") a.resolution_study = false;
     else if (k == "--penetration-weight") a.refine.penetration_weight = std::stod(next());
     else if (k == "--contact-weight") a.refine.contact_weight = std::stod(next());
     else if (k == "--non-tip-weight") a.refine.non_tip_anchor_weight = std::stod(next());
@@ -117,6 +120,36 @@ struct Stats {
   }
 };
 
+// How the LM refinements ended (RefineReport::termination) and the penetration they left (the
+// refiner's grid, mm).
+struct Terminations {
+  int n = 0, converged = 0, no_step = 0, limit = 0, other = 0, deeper_than_1mm = 0;
+  double iterations = 0, penetration_mm = 0;
+  void add(const tink::RefineReport& r) {
+    ++n;
+    const std::string& t = r.termination;
+    if (t.rfind("converged", 0) == 0) ++converged;
+    else if (t.rfind("no step", 0) == 0) ++no_step;
+    else if (t.rfind("iteration limit", 0) == 0) ++limit;
+    else ++other;
+    iterations += r.iterations;
+    penetration_mm += r.penetration_mm_after;
+    deeper_than_1mm += r.penetration_mm_after > 1.0;
+  }
+  void add(const Terminations& o) {
+    n += o.n, converged += o.converged, no_step += o.no_step, limit += o.limit, other += o.other,
+        deeper_than_1mm += o.deeper_than_1mm, iterations += o.iterations, penetration_mm += o.penetration_mm;
+  }
+  std::string row(const std::string& name) const {
+    const double d = std::max(1, n);
+    char buf[320];
+    std::snprintf(buf, sizeof buf, "| %s | %d | %.0f%% | %.0f%% | %.0f%% | %.0f%% | %.1f | %.2f | %.0f%% |\n",
+                  name.c_str(), n, 100.0 * converged / d, 100.0 * no_step / d, 100.0 * limit / d, 100.0 * other / d,
+                  iterations / d, penetration_mm / d, 100.0 * deeper_than_1mm / d);
+    return buf;
+  }
+};
+
 std::string row(const std::string& name, const std::string& method, const Stats& s) {
   char buf[256];
   const double n = std::max(1, s.n);
@@ -141,7 +174,8 @@ int main(int argc, char** argv) try {
   const ink::HandLayers layers{&layer, nullptr};
   const auto t_all = Clock::now();
 
-  std::string quality_rows, timing_rows, resolution_rows;
+  std::string quality_rows, timing_rows, resolution_rows, termination_rows;
+  Terminations all_ends;
   std::map<std::string, Stats> overall;
   Timing total;
   for (const std::string& cat : args.categories) {
@@ -194,6 +228,7 @@ int main(int argc, char** argv) try {
       evaluators.push_back(std::make_unique<metrics::GraspEvaluator>(o.mesh));
     }
     std::map<std::string, Stats> stats;
+    Terminations ends;
     int failed_paths = 0;
     for (int s = 0; s < args.sources; ++s) {
       const oak::Object& src = objects[std::size_t(s)];
@@ -261,6 +296,7 @@ int main(int argc, char** argv) try {
           tink::RefineReport lm;
           const ink::HandParams tink_hand = refiner.refine(init, mapped, &lm);
           tm.refine += lm.seconds;
+          ends.add(lm);
           stats["direct copy"].add(judge(refiner, evaluator, layer, init, init, mapped), 0);
           stats["Tink (LM)"].add(judge(refiner, evaluator, layer, tink_hand, init, mapped), lm.seconds);
           tink::RefineReport lm4;
@@ -299,9 +335,12 @@ int main(int argc, char** argv) try {
         total.sdf += tm.sdf, total.refine += tm.refine, total.adam += tm.adam,
         total.contact += tm.contact;
 
+    termination_rows += ends.row(cat);
+    all_ends.add(ends);
+
     // Path resolution against mapping quality, on the first pair: mapped points of the
     // first grasp with this run's path against a resolution-64, coarse-step-2 path.
-    {
+    if (args.resolution_study) {
       ink::SynthesisOptions so;
       so.num_grasps = 1;
       const ink::GraspSynthesizer synth(layer, objects[0], so);
@@ -347,6 +386,11 @@ int main(int argc, char** argv) try {
   md += quality_rows;
   for (const char* m : {"source grasp, own object", "direct copy", "Adam 1500", "Tink (LM), eq. 4 centroids", "Tink (LM)"})
     if (overall.count(m)) md += row("**all**", m, overall[m]);
+  md += "\n### How the LM refinements end\n\n";
+  md += "| category | transfers | converged (tolerance) | no step decreased the energy | iteration limit | other | iterations (mean) | penetration after (mm, grid, mean) | deeper than 1 mm |\n";
+  md += "|---|---|---|---|---|---|---|---|---|\n";
+  md += termination_rows;
+  md += all_ends.row("**all**");
   md += "\n### Time (s, one thread unless noted)\n\n";
   md += "| category | pairs | transfers | training (s, once) | path uncached / pair | path cached / pair | mapping prep (ICP) / pair | mapping / grasp | SDF grid / target | LM / transfer | Adam / transfer |\n";
   md += "|---|---|---|---|---|---|---|---|---|---|---|\n";
@@ -377,10 +421,12 @@ int main(int argc, char** argv) try {
                   total.adam / T);
     md += buf;
   }
-  md += "\n### Path resolution against mapping quality (first pair of each category, one hold grasp)\n\n";
-  md += "| category | resolution / coarse step | path uncached (s) | mapped points vs res. 64 (mm, mean) | LM contact error (mm) | LM penetration (mm) |\n";
-  md += "|---|---|---|---|---|---|\n";
-  md += resolution_rows;
+  if (args.resolution_study) {
+    md += "\n### Path resolution against mapping quality (first pair of each category, one hold grasp)\n\n";
+    md += "| category | resolution / coarse step | path uncached (s) | mapped points vs res. 64 (mm, mean) | LM contact error (mm) | LM penetration (mm) |\n";
+    md += "|---|---|---|---|---|---|\n";
+    md += resolution_rows;
+  }
   std::fputs(md.c_str(), stdout);
   if (!args.out.empty()) std::ofstream(args.out) << md;
   std::fprintf(stderr, "[%6.0f s] done\n", since(t_all));
