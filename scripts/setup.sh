@@ -12,11 +12,13 @@ PKGS=(
   libcli11-dev           # command-line parsing
   libstb-dev             # PNG writing (stb_image_write)
   libnanoflann-dev       # k-d tree nearest neighbours
-  libtorch-dev           # DeepSDF shape models for Tink (learn module only; CPU)
+  libtorch-dev           # DeepSDF shape models for Tink (learn), generation networks (gen); CPU
+  zlib1g-dev             # deflated .npz members (gen: a user's bps.npz)
   libopenblas0-pthread   # the BLAS libtorch calls (4-8x faster than Debian's default ATLAS)
   libgtest-dev libgmock-dev  # tests
   libbenchmark-dev       # benchmarks
   python3 python3-numpy python3-scipy  # only to generate pickle test fixtures
+  python3-torch          # only in tests: the PyTorch reference forward pass of the gen networks
 )
 missing=()
 for p in "${PKGS[@]}"; do

@@ -1,0 +1,12 @@
+# Grasp generation, GrabNet-style (OakInk CVPR'22 Sec. 5.3; docs/gen.md). libtorch stays
+# private to this module: only networks.cpp includes it and no public header names a torch
+# type (the networks sit behind a pimpl). zlib inflates deflated .npz members.
+find_package(Torch REQUIRED)
+find_package(ZLIB REQUIRED)
+
+oakink_add_module(gen
+  SOURCES zip.cpp npy.cpp state_dict.cpp bps.cpp rotation6d.cpp networks.cpp distances.cpp
+  DEPS oakink::geom oakink::hand
+  PRIVATE_DEPS ${TORCH_LIBRARIES} ZLIB::ZLIB)
+# The basis must come out bit-identical everywhere: no fused multiply-add contraction.
+set_source_files_properties(bps.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

@@ -1,0 +1,54 @@
+#include "oakink/gen/distances.hpp"
+
+#include <cmath>
+
+#include "oakink/core/errors.hpp"
+
+namespace oakink::gen {
+namespace {
+
+Eigen::VectorXd nearest_distances(const geom::MatX3d& points, const geom::KdTree& tree) {
+  Eigen::VectorXd d(points.rows());
+  for (Eigen::Index v = 0; v < points.rows(); ++v) {
+    double sq = 0;
+    tree.nearest(points.row(v).transpose(), &sq);
+    d[v] = std::sqrt(sq);
+  }
+  return d;
+}
+
+}  // namespace
+
+MeshHandDistances::MeshHandDistances(const hand::HandLayer& layer, const geom::MatX3d& object_points,
+                                     TranslConvention convention, const geom::MatX3d& giver_vertices)
+    : layer_(&layer), convention_(convention) {
+  if (layer.num_vertices() != kHandVertices)
+    throw InvalidInputError("MeshHandDistances: the networks read one distance per MANO vertex (" +
+                            std::to_string(kHandVertices) + "), the hand model '" + layer.model().name + "' has " +
+                            std::to_string(layer.num_vertices()) + "; load MANO_RIGHT.pkl");
+  require(object_points.rows() >= 1, "MeshHandDistances: the object has no points");
+  require(giver_vertices.rows() == 0 || giver_vertices.rows() == kHandVertices,
+          "MeshHandDistances: the giver's hand must have 778 vertices");
+  object_ = std::make_shared<const geom::KdTree>(object_points);
+  if (giver_vertices.rows() > 0) giver_ = std::make_shared<const geom::KdTree>(giver_vertices);
+}
+
+geom::MatX3d MeshHandDistances::vertices(const HandParams& hand) const {
+  hand::HandOutput out = layer_->make_output();
+  layer_->forward(hand.pose.data(), nullptr, nullptr, out);
+  Eigen::RowVector3d offset = hand.transl.transpose();
+  if (convention_ == TranslConvention::OakInk) offset -= out.joints.row(4);
+  geom::MatX3d v = out.verts;
+  v.rowwise() += offset;
+  return v;
+}
+
+HandDistances MeshHandDistances::operator()(int, const HandParams& hand) const {
+  const geom::MatX3d v = vertices(hand);
+  HandDistances d;
+  d.to_object = nearest_distances(v, *object_);
+  if (giver_) d.to_giver = nearest_distances(v, *giver_);
+  return d;
+}
+
+}  // namespace oakink::gen

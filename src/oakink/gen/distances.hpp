@@ -1,0 +1,44 @@
+#pragma once
+// The hand-to-object (and hand-to-giver) distances RefineNet reads between iterations
+// (GENERATION.md section 1: `h2o` = unsigned distance from each of the 778 MANO vertices to
+// its nearest object point, GN:grabnet/tools/train_tools.py#L20-85; HoverGen's `h2h` to the
+// nearest giver-hand vertex, OGG refine_handover_net.py), computed with the hand layer and
+// the geom k-d tree.
+//
+// The meaning of `transl` differs between the two checkpoint families (GENERATION.md section 1
+// "MANO conventions"), so it is chosen explicitly:
+//   GrabNet: verts = LBS(pose, betas = 0) + transl (smplx MANO).
+//   OakInk:  verts = LBS - J_4 + transl, i.e. centred on joint 9 of the 21 keypoints (SNAP
+//            order), MANO joint 4, the middle-finger MCP (manotorch center_idx = 9).
+// Both: right hand, flat hand mean, full 45-D axis-angle, zero shape (inference).
+#include <memory>
+
+#include "oakink/gen/networks.hpp"
+#include "oakink/geom/sampling.hpp"
+#include "oakink/hand/layer.hpp"
+
+namespace oakink::gen {
+
+enum class TranslConvention { GrabNet, OakInk };
+
+// A HandDistanceFn over a MANO hand layer, an object's points and optionally a giver's hand.
+// Copy it into RefineNet::refine as the distance function (it is copyable and holds the trees).
+class MeshHandDistances {
+ public:
+  // object_points: #N x 3 in the object frame (m), e.g. PreparedObject::points; giver_vertices:
+  // 778 x 3 (HoverGen) or empty. \pre layer has kHandVertices vertices (MANO; the open hand
+  // has 1,754 and cannot feed these networks), #N >= 1
+  MeshHandDistances(const hand::HandLayer& layer, const geom::MatX3d& object_points, TranslConvention convention,
+                    const geom::MatX3d& giver_vertices = {});
+
+  // The hand's 778 vertices (m, object frame) under the convention.
+  geom::MatX3d vertices(const HandParams& hand) const;
+  HandDistances operator()(int sample, const HandParams& hand) const;
+
+ private:
+  const hand::HandLayer* layer_;
+  TranslConvention convention_;
+  std::shared_ptr<const geom::KdTree> object_, giver_;
+};
+
+}  // namespace oakink::gen
