@@ -259,7 +259,7 @@ hand::HandModel mano_sized_hand() {
   return m;
 }
 
-TEST(Distances, FollowTheTranslConventionAndRefuseNonManoHands) {
+TEST(Distances, FollowTheTranslConvention) {
   const hand::HandLayer layer(mano_sized_hand());
   geom::MatX3d object(3, 3);
   object << 0.0, 0.0, 0.0, 0.1, 0.0, 0.0, 0.0, 0.1, 0.0;
@@ -284,13 +284,55 @@ TEST(Distances, FollowTheTranslConventionAndRefuseNonManoHands) {
   EXPECT_NEAR(d.to_giver.maxCoeff(), out.joints.row(4).norm(), 0.02);
   EXPECT_TRUE(grab(0, h).to_giver.size() == 0);
 
+  // The giver must come from the same model.
+  EXPECT_THROW(MeshHandDistances(layer, object, TranslConvention::GrabNet, geom::MatX3d::Zero(10, 3)), InvalidInputError);
+}
+
+TEST(Distances, TheVertexCountComesFromTheModel) {
+  // The open hand (1,754 vertices): one distance per vertex, and a RefineNet sized for it.
   const hand::HandLayer open(hand::open_hand());
+  ASSERT_EQ(open.num_vertices(), 1754);
+  geom::MatX3d object(2, 3);
+  object << 0.0, 0.0, 0.0, 0.1, 0.05, 0.0;
+  HandParams h;
+  h.pose[3 * 2 + 2] = 0.3;
+  const MeshHandDistances grab(open, object, TranslConvention::GrabNet);
+  const MeshHandDistances handover(open, object, TranslConvention::GrabNet, grab.vertices(h));
+  EXPECT_EQ(grab.num_vertices(), 1754);
+  const geom::MatX3d v = grab.vertices(h);
+  ASSERT_EQ(v.rows(), 1754);
+  const HandDistances d = handover(0, h);
+  ASSERT_EQ(d.to_object.size(), 1754);
+  ASSERT_EQ(d.to_giver.size(), 1754);
+  EXPECT_EQ(d.to_giver.maxCoeff(), 0.0);  // the giver is this very hand
+  for (int i : {0, 877, 1753})
+    EXPECT_DOUBLE_EQ(d.to_object[i], std::min((v.row(i) - object.row(0)).norm(), (v.row(i) - object.row(1)).norm()));
+  EXPECT_THROW(MeshHandDistances(open, object, TranslConvention::GrabNet, mano_sized_hand().v_template), InvalidInputError);
+
+  // The reference RefineNet (778) refuses these distances with both counts named ...
+  std::vector<HandParams> start(1, h);
   try {
-    MeshHandDistances bad(open, object, TranslConvention::GrabNet);
-    FAIL() << "a 1,754-vertex hand was accepted";
+    RefineNet().refine(start, grab);
+    FAIL() << "1,754 distances were fed to a 778-vertex RefineNet";
   } catch (const InvalidInputError& e) {
-    EXPECT_NE(std::string(e.what()).find("778"), std::string::npos) << e.what();
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("778"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("1754"), std::string::npos) << msg;
   }
+  // ... a RefineNet with hand_vertices = 1,754 reads them. Its size: bn1 2 V, rb1 768 in +
+  // 133,888 with in = V + 99, rb2 = rb3 768 (in + 512) + 133,888, out_p 49,248, out_t 1,539,
+  // i.e. 2,306 V + 1,466,979 (V = 778: the reference 3,261,047).
+  const RefineNet open_net({.hand_vertices = 1754});
+  EXPECT_EQ(open_net.num_parameters(), 2306LL * 1754 + 1466979);
+  EXPECT_EQ(RefineNet({.hand_vertices = 778}).num_parameters(), 2306LL * 778 + 1466979);
+  RefineReport report;
+  const auto out = open_net.refine(start, grab, &report);
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(report.mean_h2o_m.size(), 3u);
+  EXPECT_NEAR(report.mean_h2o_m[0], d.to_object.mean(), 1e-12);
+  EXPECT_THROW(open_net.iterate(RowMatXd::Zero(1, 778), {}, {RowMatXd::Zero(1, 96), RowMatXd::Zero(1, 3)}),
+               InvalidInputError);
+  EXPECT_THROW(RefineNet({.hand_vertices = 0}), InvalidInputError);
 }
 
 TEST(Distances, DriveTheRefinementLoop) {

@@ -1,11 +1,13 @@
 # Grasp generation, GrabNet-style (OakInk CVPR'22 Sec. 5.3; docs/gen.md). libtorch stays
-# private to this module: only networks.cpp includes it and no public header names a torch
-# type (the networks sit behind a pimpl). zlib inflates deflated .npz members.
+# private to this module: only its .cpp files include it (through the internal header
+# torch_internal.hpp) and no public header names a torch type (the networks and the torch
+# hand layer sit behind pimpls). zlib inflates deflated .npz members.
 find_package(Torch REQUIRED)
 find_package(ZLIB REQUIRED)
 
 oakink_add_module(gen
-  SOURCES zip.cpp npy.cpp state_dict.cpp bps.cpp rotation6d.cpp networks.cpp distances.cpp
+  SOURCES zip.cpp npy.cpp state_dict.cpp bps.cpp rotation6d.cpp networks.cpp distances.cpp torch_hand.cpp
+          losses.cpp
   DEPS oakink::geom oakink::hand
   PRIVATE_DEPS ${TORCH_LIBRARIES} ZLIB::ZLIB)
 # The basis must come out bit-identical everywhere: no fused multiply-add contraction.

@@ -22,16 +22,16 @@ Eigen::VectorXd nearest_distances(const geom::MatX3d& points, const geom::KdTree
 MeshHandDistances::MeshHandDistances(const hand::HandLayer& layer, const geom::MatX3d& object_points,
                                      TranslConvention convention, const geom::MatX3d& giver_vertices)
     : layer_(&layer), convention_(convention) {
-  if (layer.num_vertices() != kHandVertices)
-    throw InvalidInputError("MeshHandDistances: the networks read one distance per MANO vertex (" +
-                            std::to_string(kHandVertices) + "), the hand model '" + layer.model().name + "' has " +
-                            std::to_string(layer.num_vertices()) + "; load MANO_RIGHT.pkl");
   require(object_points.rows() >= 1, "MeshHandDistances: the object has no points");
-  require(giver_vertices.rows() == 0 || giver_vertices.rows() == kHandVertices,
-          "MeshHandDistances: the giver's hand must have 778 vertices");
+  if (giver_vertices.rows() != 0 && giver_vertices.rows() != layer.num_vertices())
+    throw InvalidInputError("MeshHandDistances: the giver's hand has " + std::to_string(giver_vertices.rows()) +
+                            " vertices, the hand model '" + layer.model().name + "' " +
+                            std::to_string(layer.num_vertices()) + " (both hands must come from the same model)");
   object_ = std::make_shared<const geom::KdTree>(object_points);
   if (giver_vertices.rows() > 0) giver_ = std::make_shared<const geom::KdTree>(giver_vertices);
 }
+
+int MeshHandDistances::num_vertices() const { return layer_->num_vertices(); }
 
 geom::MatX3d MeshHandDistances::vertices(const HandParams& hand) const {
   hand::HandOutput out = layer_->make_output();

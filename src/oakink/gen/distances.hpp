@@ -1,9 +1,11 @@
 #pragma once
 // The hand-to-object (and hand-to-giver) distances RefineNet reads between iterations
-// (GENERATION.md section 1: `h2o` = unsigned distance from each of the 778 MANO vertices to
-// its nearest object point, GN:grabnet/tools/train_tools.py#L20-85; HoverGen's `h2h` to the
-// nearest giver-hand vertex, OGG refine_handover_net.py), computed with the hand layer and
-// the geom k-d tree.
+// (GENERATION.md section 1: `h2o` = unsigned distance from each hand vertex to its nearest
+// object point, GN:grabnet/tools/train_tools.py#L20-85; HoverGen's `h2h` to the nearest
+// giver-hand vertex, OGG refine_handover_net.py), computed with the hand layer and the geom
+// k-d tree. One distance per vertex of the layer's model: 778 for MANO (what the reference
+// checkpoints read), 1,754 for the open hand (a RefineNet with
+// RefineNetConfig::hand_vertices = 1,754, trained on it).
 //
 // The meaning of `transl` differs between the two checkpoint families (GENERATION.md section 1
 // "MANO conventions"), so it is chosen explicitly:
@@ -21,17 +23,19 @@ namespace oakink::gen {
 
 enum class TranslConvention { GrabNet, OakInk };
 
-// A HandDistanceFn over a MANO hand layer, an object's points and optionally a giver's hand.
+// A HandDistanceFn over a hand layer, an object's points and optionally a giver's hand.
 // Copy it into RefineNet::refine as the distance function (it is copyable and holds the trees).
 class MeshHandDistances {
  public:
   // object_points: #N x 3 in the object frame (m), e.g. PreparedObject::points; giver_vertices:
-  // 778 x 3 (HoverGen) or empty. \pre layer has kHandVertices vertices (MANO; the open hand
-  // has 1,754 and cannot feed these networks), #N >= 1
+  // #V x 3 (HoverGen; #V = layer.num_vertices()) or empty. The layer must outlive this object.
+  // \pre #N >= 1; the giver has the layer's vertex count
   MeshHandDistances(const hand::HandLayer& layer, const geom::MatX3d& object_points, TranslConvention convention,
                     const geom::MatX3d& giver_vertices = {});
 
-  // The hand's 778 vertices (m, object frame) under the convention.
+  // #V, the number of distances each call gives (the layer's vertex count).
+  int num_vertices() const;
+  // The hand's #V vertices (m, object frame) under the convention.
   geom::MatX3d vertices(const HandParams& hand) const;
   HandDistances operator()(int sample, const HandParams& hand) const;
 

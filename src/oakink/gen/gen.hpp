@@ -1,10 +1,13 @@
 #pragma once
 // The gen module: grasp generation, GrabNet-style (OakInk CVPR'22 Sec. 5.3: GraspGen, IntGen,
 // HoverGen). So far: .npy/.npz reading, the BPS object encoding, the CoarseNet / RefineNet
-// networks and their variants, PyTorch state dict loading (docs/gen.md).
+// networks and their variants, PyTorch state dict loading, the differentiable batch hand
+// layer and the training losses (docs/gen.md).
 #include "oakink/gen/bps.hpp"
 #include "oakink/gen/distances.hpp"
+#include "oakink/gen/losses.hpp"
 #include "oakink/gen/networks.hpp"
 #include "oakink/gen/npy.hpp"
 #include "oakink/gen/rotation6d.hpp"
 #include "oakink/gen/state_dict.hpp"
+#include "oakink/gen/torch_hand.hpp"

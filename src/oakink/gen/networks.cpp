@@ -1,14 +1,5 @@
 #include "oakink/gen/networks.hpp"
 
-#include <ATen/Parallel.h>
-#include <torch/nn/module.h>
-#include <torch/nn/modules/batchnorm.h>
-#include <torch/nn/modules/embedding.h>
-#include <torch/nn/modules/linear.h>
-#include <torch/nn/init.h>
-#include <torch/types.h>
-#include <torch/utils.h>
-
 #include <dlfcn.h>
 
 #include <chrono>
@@ -16,21 +7,16 @@
 #include <sstream>
 
 #include "oakink/core/errors.hpp"
+#include "oakink/gen/torch_internal.hpp"
 
 namespace oakink::gen {
-namespace {
+namespace detail {
 
-constexpr std::int64_t kBps = 4096, kHidden = 512, kResHidden = 256, kPoseIn = 12;
-constexpr double kSlope = 0.2;  // LeakyReLU negative slope of every ResBlock
-
-// Threads of libtorch and of the OpenBLAS under Debian's libtorch (see learn/deepsdf.cpp).
 void set_threads(int threads) {
   at::set_num_threads(threads);
   using SetThreads = void (*)(int);
   if (auto* f = reinterpret_cast<SetThreads>(::dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) f(threads);
 }
-
-torch::Tensor lrelu(const torch::Tensor& x) { return torch::leaky_relu(x, kSlope); }
 
 torch::Tensor to_tensor(const RowMatXd& m) {
   torch::Tensor t = torch::empty({m.rows(), m.cols()}, torch::kFloat32);
@@ -40,124 +26,109 @@ torch::Tensor to_tensor(const RowMatXd& m) {
 }
 
 RowMatXd to_matrix(const torch::Tensor& t) {
-  const torch::Tensor c = t.contiguous().to(torch::kFloat32);
-  RowMatXd m(c.size(0), c.size(1));
+  const torch::Tensor c = t.detach().contiguous().to(torch::kFloat32);
+  RowMatXd m(c.size(0), c.numel() / std::max<std::int64_t>(1, c.size(0)));
   const float* p = c.data_ptr<float>();
   for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = p[i];
   return m;
 }
 
-void require_shape(const RowMatXd& m, Eigen::Index rows, Eigen::Index cols, const std::string& what) {
-  if (m.rows() != rows || m.cols() != cols)
-    throw InvalidInputError(what + ": expected " + std::to_string(rows) + " x " + std::to_string(cols) + ", got " +
-                            std::to_string(m.rows()) + " x " + std::to_string(m.cols()));
+ResBlockImpl::ResBlockImpl(std::int64_t fin, std::int64_t fout) {
+  // Every GrabNet block has Fin != Fout, so the shortcut is always LReLU(fc3 x).
+  if (fin == fout) throw InvalidInputError("ResBlock: Fin == Fout has no fc3 shortcut in GrabNet");
+  fc1 = register_module("fc1", torch::nn::Linear(fin, kResHidden));
+  bn1 = register_module("bn1", torch::nn::BatchNorm1d(kResHidden));
+  fc2 = register_module("fc2", torch::nn::Linear(kResHidden, fout));
+  bn2 = register_module("bn2", torch::nn::BatchNorm1d(fout));
+  fc3 = register_module("fc3", torch::nn::Linear(fin, fout));
 }
 
-// GN grabnet/models/models.py#L27-62, with the hidden width always the default 256.
-struct ResBlockImpl : torch::nn::Module {
-  ResBlockImpl(std::int64_t fin, std::int64_t fout) {
-    // Every GrabNet block has Fin != Fout, so the shortcut is always LReLU(fc3 x).
-    if (fin == fout) throw InvalidInputError("ResBlock: Fin == Fout has no fc3 shortcut in GrabNet");
-    fc1 = register_module("fc1", torch::nn::Linear(fin, kResHidden));
-    bn1 = register_module("bn1", torch::nn::BatchNorm1d(kResHidden));
-    fc2 = register_module("fc2", torch::nn::Linear(kResHidden, fout));
-    bn2 = register_module("bn2", torch::nn::BatchNorm1d(fout));
-    fc3 = register_module("fc3", torch::nn::Linear(fin, fout));
-  }
-  torch::Tensor forward(const torch::Tensor& x) {
-    const torch::Tensor shortcut = lrelu(fc3(x));
-    const torch::Tensor y = bn2(fc2(lrelu(bn1(fc1(x)))));
-    return lrelu(shortcut + y);
-  }
-  torch::nn::Linear fc1{nullptr}, fc2{nullptr}, fc3{nullptr};
-  torch::nn::BatchNorm1d bn1{nullptr}, bn2{nullptr};
-};
-TORCH_MODULE(ResBlock);
+torch::Tensor ResBlockImpl::forward(const torch::Tensor& x) {
+  const torch::Tensor shortcut = lrelu(fc3(x));
+  const torch::Tensor y = bn2(fc2(lrelu(bn1(fc1(x)))));
+  return lrelu(shortcut + y);
+}
 
-// Condition width: IntGen's intent embedding (16), HoverGen's giver rotation + translation (12).
-std::int64_t condition_size(Variant v) { return v == Variant::IntGen ? kLatentSize : v == Variant::HoverGen ? 12 : 0; }
+CoarseModule::CoarseModule(Variant v, int num_intents) : variant(v) {
+  const std::int64_t enc_in = kBps + kPoseIn + condition_size(v), dec_in = kLatentSize + kBps + condition_size(v);
+  enc_bn0 = register_module("enc_bn0", torch::nn::BatchNorm1d(kBps));  // built, never used (GN L77)
+  enc_bn1 = register_module("enc_bn1", torch::nn::BatchNorm1d(enc_in));
+  enc_rb1 = register_module("enc_rb1", ResBlock(enc_in, kHidden));
+  enc_rb2 = register_module("enc_rb2", ResBlock(kHidden + enc_in, kHidden));
+  enc_mu = register_module("enc_mu", torch::nn::Linear(kHidden, kLatentSize));
+  enc_var = register_module("enc_var", torch::nn::Linear(kHidden, kLatentSize));
+  dec_bn1 = register_module("dec_bn1", torch::nn::BatchNorm1d(kBps));
+  dec_rb1 = register_module("dec_rb1", ResBlock(dec_in, kHidden));
+  dec_rb2 = register_module("dec_rb2", ResBlock(kHidden + dec_in, kHidden));
+  dec_pose = register_module("dec_pose", torch::nn::Linear(kHidden, kPose6dSize));
+  dec_trans = register_module("dec_trans", torch::nn::Linear(kHidden, 3));
+  if (v == Variant::IntGen) {
+    intent_embed = register_module("intent_embed", torch::nn::Embedding(num_intents, kLatentSize));
+    torch::NoGradGuard no_grad;
+    torch::nn::init::uniform_(intent_embed->weight, 0, 1);  // OGG coarse_intent_net.py#L47
+  }
+}
 
-// GN models.py#L65-149; OGG coarse_intent_net.py#L24-60, coarse_handover_net.py#L22-80.
-// Registration order follows the reference constructors, so state_dict keys come in its order.
-struct CoarseModule : torch::nn::Module {
-  CoarseModule(Variant v, int num_intents) : variant(v) {
-    const std::int64_t enc_in = kBps + kPoseIn + condition_size(v), dec_in = kLatentSize + kBps + condition_size(v);
-    enc_bn0 = register_module("enc_bn0", torch::nn::BatchNorm1d(kBps));  // built, never used (GN L77)
-    enc_bn1 = register_module("enc_bn1", torch::nn::BatchNorm1d(enc_in));
-    enc_rb1 = register_module("enc_rb1", ResBlock(enc_in, kHidden));
-    enc_rb2 = register_module("enc_rb2", ResBlock(kHidden + enc_in, kHidden));
-    enc_mu = register_module("enc_mu", torch::nn::Linear(kHidden, kLatentSize));
-    enc_var = register_module("enc_var", torch::nn::Linear(kHidden, kLatentSize));
-    dec_bn1 = register_module("dec_bn1", torch::nn::BatchNorm1d(kBps));
-    dec_rb1 = register_module("dec_rb1", ResBlock(dec_in, kHidden));
-    dec_rb2 = register_module("dec_rb2", ResBlock(kHidden + dec_in, kHidden));
-    dec_pose = register_module("dec_pose", torch::nn::Linear(kHidden, kPose6dSize));
-    dec_trans = register_module("dec_trans", torch::nn::Linear(kHidden, 3));
-    if (v == Variant::IntGen) {
-      intent_embed = register_module("intent_embed", torch::nn::Embedding(num_intents, kLatentSize));
-      torch::NoGradGuard no_grad;
-      torch::nn::init::uniform_(intent_embed->weight, 0, 1);  // OGG coarse_intent_net.py#L47
-    }
-  }
-  std::pair<torch::Tensor, torch::Tensor> encode(const torch::Tensor& bps, const torch::Tensor& rot,
-                                                 const torch::Tensor& transl, const torch::Tensor& cond) {
-    const torch::Tensor X = variant == Variant::IntGen     ? torch::cat({cond, bps, rot, transl}, 1)
-                            : variant == Variant::HoverGen ? torch::cat({bps, rot, transl, cond}, 1)
-                                                           : torch::cat({bps, rot, transl}, 1);
-    const torch::Tensor X0 = enc_bn1(X);
-    torch::Tensor h = enc_rb1(X0);
-    h = enc_rb2(torch::cat({X0, h}, 1));
-    return {enc_mu(h), torch::softplus(enc_var(h))};
-  }
-  std::pair<torch::Tensor, torch::Tensor> decode(const torch::Tensor& z, const torch::Tensor& bps, const torch::Tensor& cond) {
-    const torch::Tensor o = dec_bn1(bps);
-    const torch::Tensor X0 = variant == Variant::IntGen     ? torch::cat({z, cond, o}, 1)
-                             : variant == Variant::HoverGen ? torch::cat({z, o, cond}, 1)
-                                                            : torch::cat({z, o}, 1);
-    torch::Tensor h = dec_rb1(X0);
-    h = dec_rb2(torch::cat({X0, h}, 1));
-    return {dec_pose(h), dec_trans(h)};
-  }
+std::pair<torch::Tensor, torch::Tensor> CoarseModule::encode(const torch::Tensor& bps, const torch::Tensor& rot,
+                                                             const torch::Tensor& transl, const torch::Tensor& cond) {
+  const torch::Tensor X = variant == Variant::IntGen     ? torch::cat({cond, bps, rot, transl}, 1)
+                          : variant == Variant::HoverGen ? torch::cat({bps, rot, transl, cond}, 1)
+                                                         : torch::cat({bps, rot, transl}, 1);
+  const torch::Tensor X0 = enc_bn1(X);
+  torch::Tensor h = enc_rb1(X0);
+  h = enc_rb2(torch::cat({X0, h}, 1));
+  return {enc_mu(h), torch::softplus(enc_var(h))};
+}
 
-  Variant variant;
-  torch::nn::BatchNorm1d enc_bn0{nullptr}, enc_bn1{nullptr}, dec_bn1{nullptr};
-  ResBlock enc_rb1{nullptr}, enc_rb2{nullptr}, dec_rb1{nullptr}, dec_rb2{nullptr};
-  torch::nn::Linear enc_mu{nullptr}, enc_var{nullptr}, dec_pose{nullptr}, dec_trans{nullptr};
-  torch::nn::Embedding intent_embed{nullptr};
-};
+std::pair<torch::Tensor, torch::Tensor> CoarseModule::decode(const torch::Tensor& z, const torch::Tensor& bps,
+                                                             const torch::Tensor& cond) {
+  const torch::Tensor o = dec_bn1(bps);
+  const torch::Tensor X0 = variant == Variant::IntGen     ? torch::cat({z, cond, o}, 1)
+                           : variant == Variant::HoverGen ? torch::cat({z, o, cond}, 1)
+                                                          : torch::cat({z, o}, 1);
+  torch::Tensor h = dec_rb1(X0);
+  h = dec_rb2(torch::cat({X0, h}, 1));
+  return {dec_pose(h), dec_trans(h)};
+}
 
-// GN models.py#L152-202; OGG refine_handover_net.py (in_size 778 * 2 + 96 + 3).
-struct RefineModule : torch::nn::Module {
-  explicit RefineModule(Variant v) : variant(v) {
-    const std::int64_t in = kHandVertices * (v == Variant::HoverGen ? 2 : 1) + kPose6dSize + 3;
-    bn1 = register_module("bn1", torch::nn::BatchNorm1d(kHandVertices));
-    rb1 = register_module("rb1", ResBlock(in, kHidden));
-    rb2 = register_module("rb2", ResBlock(in + kHidden, kHidden));
-    rb3 = register_module("rb3", ResBlock(in + kHidden, kHidden));
-    out_p = register_module("out_p", torch::nn::Linear(kHidden, kPose6dSize));
-    out_t = register_module("out_t", torch::nn::Linear(kHidden, 3));
-  }
-  std::pair<torch::Tensor, torch::Tensor> iterate(const torch::Tensor& h2o, const torch::Tensor& h2h,
-                                                  const torch::Tensor& pose, const torch::Tensor& transl) {
-    const torch::Tensor X0 = variant == Variant::HoverGen ? torch::cat({bn1(h2o), h2h, pose, transl}, 1)
-                                                          : torch::cat({bn1(h2o), pose, transl}, 1);
-    torch::Tensor X = rb1(X0);
-    X = rb2(torch::cat({X, X0}, 1));
-    X = rb3(torch::cat({X, X0}, 1));
-    return {pose + out_p(X), transl + out_t(X)};
-  }
+RefineModule::RefineModule(Variant v, int V) : variant(v), hand_vertices(V) {
+  const std::int64_t in = std::int64_t(V) * (v == Variant::HoverGen ? 2 : 1) + kPose6dSize + 3;
+  bn1 = register_module("bn1", torch::nn::BatchNorm1d(V));
+  rb1 = register_module("rb1", ResBlock(in, kHidden));
+  rb2 = register_module("rb2", ResBlock(in + kHidden, kHidden));
+  rb3 = register_module("rb3", ResBlock(in + kHidden, kHidden));
+  out_p = register_module("out_p", torch::nn::Linear(kHidden, kPose6dSize));
+  out_t = register_module("out_t", torch::nn::Linear(kHidden, 3));
+}
 
-  Variant variant;
-  torch::nn::BatchNorm1d bn1{nullptr};
-  ResBlock rb1{nullptr}, rb2{nullptr}, rb3{nullptr};
-  torch::nn::Linear out_p{nullptr}, out_t{nullptr};
-};
+std::pair<torch::Tensor, torch::Tensor> RefineModule::iterate(const torch::Tensor& h2o, const torch::Tensor& h2h,
+                                                              const torch::Tensor& pose, const torch::Tensor& transl) {
+  const torch::Tensor X0 = variant == Variant::HoverGen ? torch::cat({bn1(h2o), h2h, pose, transl}, 1)
+                                                        : torch::cat({bn1(h2o), pose, transl}, 1);
+  const bool train = is_training();
+  torch::Tensor X = torch::dropout(rb1(X0), kDropout, train);
+  X = torch::dropout(rb2(torch::cat({X, X0}, 1)), kDropout, train);
+  X = torch::dropout(rb3(torch::cat({X, X0}, 1)), kDropout, train);
+  return {pose + out_p(X), transl + out_t(X)};
+}
 
 std::vector<std::pair<std::string, torch::Tensor>> named_state(const torch::nn::Module& m) {
   std::vector<std::pair<std::string, torch::Tensor>> out;
   for (const auto& p : m.named_parameters()) out.emplace_back(p.key(), p.value());
   for (const auto& b : m.named_buffers()) out.emplace_back(b.key(), b.value());
   return out;
+}
+
+}  // namespace detail
+
+namespace {
+
+using namespace detail;
+
+void require_shape(const RowMatXd& m, Eigen::Index rows, Eigen::Index cols, const std::string& what) {
+  if (m.rows() != rows || m.cols() != cols)
+    throw InvalidInputError(what + ": expected " + std::to_string(rows) + " x " + std::to_string(cols) + ", got " +
+                            std::to_string(m.rows()) + " x " + std::to_string(m.cols()));
 }
 
 std::int64_t count_parameters(const torch::nn::Module& m, const std::string& prefix = "") {
@@ -341,10 +312,11 @@ struct RefineNet::Impl {
 
 RefineNet::RefineNet(const RefineNetConfig& config, std::uint64_t seed) : impl_(std::make_unique<Impl>()) {
   require(config.iterations >= 1 && config.threads >= 1, "RefineNet: iterations and threads must be >= 1");
+  require(config.hand_vertices >= 1, "RefineNet: hand_vertices must be >= 1 (778 for MANO)");
   require(config.variant != Variant::IntGen, "RefineNet: IntGen reuses GraspGen's RefineNet; use Variant::GraspGen");
   impl_->config = config;
   torch::manual_seed(seed);
-  impl_->net = std::make_shared<RefineModule>(config.variant);
+  impl_->net = std::make_shared<RefineModule>(config.variant, config.hand_vertices);
   impl_->net->eval();
 }
 RefineNet::~RefineNet() = default;
@@ -363,9 +335,9 @@ void RefineNet::load_state_dict(const StateDict& dict, const std::string& source
 }
 
 RawPose RefineNet::iterate(const RowMatXd& h2o, const RowMatXd& h2h, const RawPose& state) const {
-  const Eigen::Index B = h2o.rows();
-  require_shape(h2o, B, kHandVertices, "RefineNet::iterate: h2o");
-  if (impl_->config.variant == Variant::HoverGen) require_shape(h2h, B, kHandVertices, "RefineNet::iterate: h2h");
+  const Eigen::Index B = h2o.rows(), V = impl_->config.hand_vertices;
+  require_shape(h2o, B, V, "RefineNet::iterate: h2o");
+  if (impl_->config.variant == Variant::HoverGen) require_shape(h2h, B, V, "RefineNet::iterate: h2h");
   require_shape(state.pose6d, B, kPose6dSize, "RefineNet::iterate: pose6d");
   require_shape(state.transl, B, 3, "RefineNet::iterate: transl");
   set_threads(impl_->config.threads);
@@ -387,16 +359,19 @@ std::vector<HandParams> RefineNet::refine(const std::vector<HandParams>& start, 
     state.transl.row(b) = start[std::size_t(b)].transl.transpose();
   }
   RefineReport r;
-  RowMatXd h2o(B, kHandVertices), h2h(handover ? B : 0, kHandVertices);
+  const Eigen::Index V = impl_->config.hand_vertices;
+  RowMatXd h2o(B, V), h2h(handover ? B : 0, V);
   for (int it = 0; it < impl_->config.iterations; ++it) {
     const std::vector<HandParams> hands = it == 0 ? start : decode_poses(state);
     for (Eigen::Index b = 0; b < B; ++b) {
       const HandDistances d = distances(int(b), hands[std::size_t(b)]);
-      if (d.to_object.size() != kHandVertices || (handover && d.to_giver.size() != kHandVertices))
-        throw InvalidInputError("RefineNet::refine: the distance function must give " + std::to_string(kHandVertices) +
+      if (d.to_object.size() != V || (handover && d.to_giver.size() != V))
+        throw InvalidInputError("RefineNet::refine: the network reads " + std::to_string(V) +
                                 " hand-to-object" + std::string(handover ? " and hand-to-giver" : "") +
-                                " distances, got " + std::to_string(d.to_object.size()) +
-                                (handover ? " and " + std::to_string(d.to_giver.size()) : std::string()));
+                                " distances (RefineNetConfig::hand_vertices), the distance function gave " +
+                                std::to_string(d.to_object.size()) +
+                                (handover ? " and " + std::to_string(d.to_giver.size()) : std::string()) +
+                                " (a hand model with another vertex count?)");
       h2o.row(b) = d.to_object.transpose();
       if (handover) h2h.row(b) = d.to_giver.transpose();
     }
@@ -416,5 +391,9 @@ std::vector<std::string> RefineNet::state_dict_keys() const {
   for (const auto& [name, t] : named_state(*impl_->net)) keys.push_back(name);
   return keys;
 }
+
+// Defined here, where both Impls are complete.
+std::shared_ptr<detail::CoarseModule> detail::NetworkAccess::module(const CoarseNet& net) { return net.impl_->net; }
+std::shared_ptr<detail::RefineModule> detail::NetworkAccess::module(const RefineNet& net) { return net.impl_->net; }
 
 }  // namespace oakink::gen

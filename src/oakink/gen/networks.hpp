@@ -16,8 +16,9 @@
 // HoverGen (CoarseHandoverNet): the giver's global rotation (9) and translation (3) appended:
 //   encoder [bps | R | t | R_giver | t_giver] (4120, through enc_bn1), decoder X0 = [z |
 //   dec_bn1(bps) | R_giver | t_giver] (4124, giver not normalised).
-// RefineNet, 3 iterations (in_size 877 = 778 + 96 + 3, h 512): X0 = [bn1(h2o) 778 | pose 96 |
-//   transl 3] -> rb1 -> rb2([X, X0]) -> rb3([X, X0]) (note [X, X0], the reverse of CoarseNet)
+// RefineNet, 3 iterations (in_size 877 = 778 + 96 + 3, h 512; V + 99 for a hand of V
+//   vertices, RefineNetConfig::hand_vertices): X0 = [bn1(h2o) 778 | pose 96 | transl 3]
+//   -> rb1 -> rb2([X, X0]) -> rb3([X, X0]) (note [X, X0], the reverse of CoarseNet)
 //   -> pose += out_p(X), transl += out_t(X); the 6D values accumulate raw and are orthonormalised
 //   only when decoded. Dropout 0.3 is inactive (inference).
 // RefineHandoverNet (HoverGen): X0 = [bn1(h2o) | h2h 778 (not normalised) | pose | transl]
@@ -43,7 +44,11 @@ namespace oakink::gen {
 using hand::RowMatXd;
 
 constexpr int kLatentSize = 16;   // CoarseNet's latentD
-constexpr int kHandVertices = 778;  // MANO vertices: RefineNet reads one distance per vertex
+constexpr int kHandVertices = 778;  // MANO vertices: the reference RefineNet reads one distance per vertex
+
+namespace detail {
+struct NetworkAccess;  // the trainer's access to the torch modules (torch_internal.hpp)
+}
 
 // Which of OakInk's generators a network belongs to.
 enum class Variant {
@@ -110,13 +115,15 @@ class CoarseNet {
   std::vector<std::string> state_dict_keys() const;  // parameters and buffers, reference names
 
  private:
+  friend struct detail::NetworkAccess;
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
 
-// Distances RefineNet reads for one decoded hand: kHandVertices unsigned distances (m) from
-// each hand vertex to the nearest object point, and for HoverGen to the nearest vertex of the
-// giver's hand (empty otherwise). See distances.hpp for the MANO-based implementation.
+// Distances RefineNet reads for one decoded hand: one unsigned distance (m) per hand vertex
+// (RefineNetConfig::hand_vertices of them) to the nearest object point, and for HoverGen to
+// the nearest vertex of the giver's hand (empty otherwise). See distances.hpp for the
+// implementation over a hand layer.
 struct HandDistances {
   Eigen::VectorXd to_object;
   Eigen::VectorXd to_giver;
@@ -128,6 +135,10 @@ struct RefineNetConfig {
   Variant variant = Variant::GraspGen;  // HoverGen: RefineHandoverNet; IntGen uses GraspGen's
   int iterations = 3;                   // n_iters
   int threads = 1;
+  // V, the vertex count of the hand model the distances come from: 778 (MANO) for the
+  // reference checkpoints; the open hand (1,754) needs a network trained on it (bn1 and rb1..3
+  // are sized by V: in_size V + 99, HoverGen 2 V + 99).
+  int hand_vertices = kHandVertices;
 };
 
 // What a refinement did (per distance evaluation: before iteration 1, 2, ...).
@@ -140,7 +151,8 @@ struct RefineReport {
 
 class RefineNet {
  public:
-  // \pre iterations >= 1, threads >= 1; variant != IntGen (IntGen reuses GraspGen's RefineNet)
+  // \pre iterations >= 1, threads >= 1, hand_vertices >= 1; variant != IntGen (IntGen reuses
+  // GraspGen's RefineNet)
   explicit RefineNet(const RefineNetConfig& config = {}, std::uint64_t seed = 0);
   ~RefineNet();
   RefineNet(RefineNet&&) noexcept;
@@ -151,8 +163,8 @@ class RefineNet {
   static RefineNet load(const std::string& path, const RefineNetConfig& config = {});
   void load_state_dict(const StateDict& dict, const std::string& source = "state dict");
 
-  // One iteration: h2o B x 778 (m, unsigned), h2h B x 778 (HoverGen only, else empty), the
-  // current state -> the next state.
+  // One iteration: h2o B x V (m, unsigned; V = config().hand_vertices, 778 by default), h2h
+  // B x V (HoverGen only, else empty), the current state -> the next state.
   RawPose iterate(const RowMatXd& h2o, const RowMatXd& h2h, const RawPose& state) const;
   // The whole refinement (GN models.py#L152-202): starts from `start` (e.g. CoarseNet's
   // decoded hands; their axis-angle is turned back into 6D, encode_pose), asks `distances`
@@ -161,10 +173,11 @@ class RefineNet {
                                  RefineReport* report = nullptr) const;
 
   const RefineNetConfig& config() const;
-  std::int64_t num_parameters() const;  // 3,261,047 (GraspGen), 5,053,559 (HoverGen)
+  std::int64_t num_parameters() const;  // 3,261,047 (GraspGen), 5,053,559 (HoverGen), at V = 778
   std::vector<std::string> state_dict_keys() const;
 
  private:
+  friend struct detail::NetworkAccess;
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
