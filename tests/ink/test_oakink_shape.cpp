@@ -38,11 +38,11 @@ void write_text(const fs::path& p, const std::string& s) {
 
 TEST(OakInkShape, Md5AndSplitMatchPython) {
   // RFC 1321 test vectors, and hashlib.md5 digests of object ids.
-  EXPECT_EQ(md5_hex(""), "d41d8cd98f00b204e9800998ecf8427e");
-  EXPECT_EQ(md5_hex("abc"), "900150983cd24fb0d6963f7d28e17f72");
-  EXPECT_EQ(md5_hex("12345678901234567890123456789012345678901234567890123456789012345678901234567890"),
+  EXPECT_EQ(oakink::md5_hex(""), "d41d8cd98f00b204e9800998ecf8427e");
+  EXPECT_EQ(oakink::md5_hex("abc"), "900150983cd24fb0d6963f7d28e17f72");
+  EXPECT_EQ(oakink::md5_hex("12345678901234567890123456789012345678901234567890123456789012345678901234567890"),
             "57edf4a22be3c955ac49da2e2107b67a");
-  EXPECT_EQ(md5_hex("A16013"), "524e047fb822bd13ddde6d3df469d2ec");
+  EXPECT_EQ(oakink::md5_hex("A16013"), "524e047fb822bd13ddde6d3df469d2ec");
   // int(md5, 16) % 10: A16013 -> 0, C50001 -> 1, O00009 -> 8, O00005 -> 9.
   EXPECT_EQ(shape_split("A16013"), "train");
   EXPECT_EQ(shape_split("C50001"), "train");
@@ -147,7 +147,7 @@ TEST(OakInkShape, ExportOfNewInteractions) {
   ExportOptions f64;
   f64.float64 = true;
   export_oakink_shape(dir + "/d", {s, t}, f64);
-  const std::string gid = md5_hex("synth-1").substr(0, 10);
+  const std::string gid = oakink::md5_hex("synth-1").substr(0, 10);
   ASSERT_TRUE(fs::exists(dir + "/d/mug/A16013/" + gid + "/hand_param.pkl"));
   ASSERT_TRUE(fs::exists(dir + "/d/mug/A16013/" + gid + "/S10009/hand_param.pkl"));
   const std::vector<Interaction> back = import_oakink_shape(dir + "/d");

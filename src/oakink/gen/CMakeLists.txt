@@ -7,7 +7,7 @@ find_package(ZLIB REQUIRED)
 
 oakink_add_module(gen
   SOURCES zip.cpp npy.cpp state_dict.cpp bps.cpp rotation6d.cpp networks.cpp distances.cpp torch_hand.cpp
-          losses.cpp
+          losses.cpp dataset.cpp trainer.cpp
   DEPS oakink::geom oakink::hand
   PRIVATE_DEPS ${TORCH_LIBRARIES} ZLIB::ZLIB)
 # The basis must come out bit-identical everywhere: no fused multiply-add contraction.

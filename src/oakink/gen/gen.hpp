@@ -2,8 +2,10 @@
 // The gen module: grasp generation, GrabNet-style (OakInk CVPR'22 Sec. 5.3: GraspGen, IntGen,
 // HoverGen). So far: .npy/.npz reading, the BPS object encoding, the CoarseNet / RefineNet
 // networks and their variants, PyTorch state dict loading, the differentiable batch hand
-// layer and the training losses (docs/gen.md).
+// layer, the training losses, the training dataset and the trainer of
+// CoarseNet / RefineNet (docs/gen.md).
 #include "oakink/gen/bps.hpp"
+#include "oakink/gen/dataset.hpp"
 #include "oakink/gen/distances.hpp"
 #include "oakink/gen/losses.hpp"
 #include "oakink/gen/networks.hpp"
@@ -11,3 +13,4 @@
 #include "oakink/gen/rotation6d.hpp"
 #include "oakink/gen/state_dict.hpp"
 #include "oakink/gen/torch_hand.hpp"
+#include "oakink/gen/trainer.hpp"

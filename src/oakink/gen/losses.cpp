@@ -6,6 +6,7 @@
 
 #include "oakink/core/errors.hpp"
 #include "oakink/gen/torch_internal.hpp"
+#include "oakink/geom/sampling.hpp"
 
 namespace oakink::gen {
 
@@ -62,11 +63,6 @@ ContactWeights ContactCounter::result() const {
 namespace detail {
 namespace {
 
-// Samples per nearest-neighbour chunk: at most about 2^24 distances at once.
-std::int64_t chunk_samples(std::int64_t V, std::int64_t N) {
-  return std::max<std::int64_t>(1, (std::int64_t(1) << 24) / std::max<std::int64_t>(1, V * N));
-}
-
 torch::Tensor norm3(const torch::Tensor& d) {
   const std::int64_t last[] = {-1};
   return torch::linalg_vector_norm(d, 2, at::IntArrayRef(last), false);  // backward is 0 at 0 (not NaN)
@@ -99,15 +95,27 @@ SignedDistances point2point_signed(const torch::Tensor& hand, const torch::Tenso
   const std::int64_t B = hand.size(0), V = hand.size(1), N = object.size(1);
   torch::Tensor hand_nn = torch::empty({B, V}, torch::kLong), object_nn = torch::empty({B, N}, torch::kLong);
   {
-    torch::NoGradGuard no_grad;
-    const torch::Tensor h = hand.detach(), o = object.detach();
-    const std::int64_t step = chunk_samples(V, N);
-    for (std::int64_t b = 0; b < B; b += step) {
-      const std::int64_t n = std::min(step, B - b);
-      // Differences, not the matrix-product expansion: exact nearest neighbours in float32.
-      const torch::Tensor d = torch::cdist(h.narrow(0, b, n), o.narrow(0, b, n), 2.0, 2);  // n x V x N
-      hand_nn.narrow(0, b, n).copy_(std::get<1>(d.min(2)));
-      object_nn.narrow(0, b, n).copy_(std::get<1>(d.min(1)));
+    // Nearest neighbours with k-d trees (geom::KdTree, double) per sample: O((V + N) log)
+    // instead of the V x N distances of a brute-force search (GN's chamfer kernel), which at
+    // training sizes (V 778, N 4,096, batch 256) dominated a step. The distances themselves
+    // are recomputed below in float32 from the chosen pairs (differentiable); only a tie
+    // between equidistant candidates can pick another index than a brute-force search.
+    const torch::Tensor h = hand.detach().to(torch::kFloat64).contiguous(), o = object.detach().to(torch::kFloat64).contiguous();
+    const double* hp = h.data_ptr<double>();
+    const double* op = o.data_ptr<double>();
+    std::int64_t* hn = hand_nn.data_ptr<std::int64_t>();
+    std::int64_t* on = object_nn.data_ptr<std::int64_t>();
+    const bool finite = torch::isfinite(h).all().item<bool>() && torch::isfinite(o).all().item<bool>();
+    if (!finite) {  // a diverged prediction: any index, the distances come out non-finite anyway
+      hand_nn.zero_();
+      object_nn.zero_();
+    }
+    for (std::int64_t b = 0; finite && b < B; ++b) {
+      const geom::MatX3d hv = Eigen::Map<const geom::MatX3d>(hp + b * V * 3, V, 3);
+      const geom::MatX3d ov = Eigen::Map<const geom::MatX3d>(op + b * N * 3, N, 3);
+      const geom::KdTree object_tree(ov), hand_tree(hv);
+      for (std::int64_t v = 0; v < V; ++v) hn[b * V + v] = object_tree.nearest(hv.row(v).transpose());
+      for (std::int64_t n = 0; n < N; ++n) on[b * N + n] = hand_tree.nearest(ov.row(n).transpose());
     }
   }
   SignedDistances out;

@@ -146,6 +146,19 @@ std::string shape_str(const torch::Tensor& t) {
   return s.str();
 }
 
+StateDict state_of(const torch::nn::Module& m) {
+  StateDict out;
+  for (const auto& [name, t] : named_state(m)) {
+    const torch::Tensor c = t.detach().contiguous().to(torch::kFloat64);
+    StateTensor st;
+    st.dtype = t.scalar_type() == torch::kFloat32 ? "float32" : t.scalar_type() == torch::kLong ? "int64" : "other";
+    st.shape.assign(t.sizes().begin(), t.sizes().end());
+    st.values.assign(c.data_ptr<double>(), c.data_ptr<double>() + c.numel());
+    out.emplace(name, std::move(st));
+  }
+  return out;
+}
+
 std::string join_some(const std::vector<std::string>& items) {
   constexpr std::size_t kShown = 12;
   std::string s;
@@ -290,6 +303,7 @@ std::int64_t CoarseNet::num_parameters() const { return count_parameters(*impl_-
 std::int64_t CoarseNet::num_decoder_parameters() const {
   return count_parameters(*impl_->net, "dec_") + count_parameters(*impl_->net, "intent_embed");
 }
+StateDict CoarseNet::state_dict() const { return state_of(*impl_->net); }
 std::vector<std::string> CoarseNet::state_dict_keys() const {
   std::vector<std::string> keys;
   for (const auto& [name, t] : named_state(*impl_->net)) keys.push_back(name);
@@ -386,6 +400,7 @@ std::vector<HandParams> RefineNet::refine(const std::vector<HandParams>& start, 
 
 const RefineNetConfig& RefineNet::config() const { return impl_->config; }
 std::int64_t RefineNet::num_parameters() const { return count_parameters(*impl_->net); }
+StateDict RefineNet::state_dict() const { return state_of(*impl_->net); }
 std::vector<std::string> RefineNet::state_dict_keys() const {
   std::vector<std::string> keys;
   for (const auto& [name, t] : named_state(*impl_->net)) keys.push_back(name);

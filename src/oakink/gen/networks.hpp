@@ -113,6 +113,9 @@ class CoarseNet {
   std::int64_t num_parameters() const;          // trainable parameters (14,039,707 for GraspGen)
   std::int64_t num_decoder_parameters() const;  // those sampling uses (7,036,003 for GraspGen)
   std::vector<std::string> state_dict_keys() const;  // parameters and buffers, reference names
+  // Every parameter and buffer by reference name (float32 values as double, exact), e.g. to
+  // compare two networks or to save them.
+  StateDict state_dict() const;
 
  private:
   friend struct detail::NetworkAccess;
@@ -175,6 +178,7 @@ class RefineNet {
   const RefineNetConfig& config() const;
   std::int64_t num_parameters() const;  // 3,261,047 (GraspGen), 5,053,559 (HoverGen), at V = 778
   std::vector<std::string> state_dict_keys() const;
+  StateDict state_dict() const;  // as CoarseNet::state_dict
 
  private:
   friend struct detail::NetworkAccess;

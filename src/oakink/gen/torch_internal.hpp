@@ -1,6 +1,6 @@
 #pragma once
 // INTERNAL to the gen module: included only by gen's .cpp files (networks.cpp, torch_hand.cpp,
-// losses.cpp; the trainer to come), never by a public header nor by the tests (gen links
+// losses.cpp, dataset.cpp, trainer.cpp), never by a public header nor by the tests (gen links
 // libtorch privately, so its include paths do not reach them). It names libtorch types, which the rest
 // of the project does not see (gen links libtorch privately).
 //
@@ -88,8 +88,7 @@ struct RefineModule : torch::nn::Module {
 // Parameters then buffers, with their reference names.
 std::vector<std::pair<std::string, torch::Tensor>> named_state(const torch::nn::Module& m);
 
-// What the trainer reaches behind the pimpl of the public classes (friend of both; not yet
-// called or tested).
+// What the trainer reaches behind the pimpl of the public classes (friend of both).
 struct NetworkAccess {
   static std::shared_ptr<CoarseModule> module(const CoarseNet& net);
   static std::shared_ptr<RefineModule> module(const RefineNet& net);
@@ -100,8 +99,8 @@ struct NetworkAccess {
 // B x 96 raw network values -> B x 16 x 3 x 3 rotation matrices (GN CRot2rotmat, Gram-Schmidt
 // on the columns (a0, a2, a4), (a1, a3, a5), norms clamped at 1e-12), differentiable.
 torch::Tensor rotmat_from_6d(const torch::Tensor& pose6d);
-// B x 16 x 3 x 3 -> B x 96 (R[:, :2] row-major per joint). (Both for the trainer; not yet
-// called or tested.)
+// B x 16 x 3 x 3 -> B x 96 (R[:, :2] row-major per joint). Both are the trainer's (RefineNet's
+// start state, the decode of CoarseNet's and RefineNet's outputs).
 torch::Tensor rotmat_to_6d(const torch::Tensor& R);
 // B x J x 3 axis-angle -> B x J x 3 x 3 (Rodrigues, exact and differentiable at 0).
 torch::Tensor rodrigues(const torch::Tensor& aa);
@@ -150,8 +149,8 @@ torch::Tensor vertex_normals(const torch::Tensor& verts, const torch::Tensor& fa
 // GN point2point_signed(hand, object, hand_normals) on B x V x 3 hand vertices and B x N x 3
 // object points: h2o B x V (unsigned, hand vertex -> nearest object point) and o2h B x N
 // (object point -> nearest hand vertex, negative where the object point is behind that hand
-// vertex's normal, i.e. inside the hand). Nearest neighbours by brute force in chunks of
-// samples (indices without gradient); the distances are differentiable in the hand vertices.
+// vertex's normal, i.e. inside the hand). Nearest neighbours by k-d trees (geom::KdTree, per
+// sample, indices without gradient); the distances are differentiable in the hand vertices.
 struct SignedDistances {
   torch::Tensor h2o, o2h;
 };

@@ -12,6 +12,7 @@
 #include <string_view>
 #include <vector>
 
+#include "oakink/core/md5.hpp"
 #include "oakink/ink/interaction.hpp"
 
 namespace oakink::ink {
@@ -30,8 +31,6 @@ struct SourceSequence {
 // Parses source.txt's text (as the OakInk toolkit does); throws InvalidInputError quoting it.
 SourceSequence parse_source(std::string_view text);
 
-// md5 of `data`, 32 lowercase hex digits.
-std::string md5_hex(std::string_view data);
 // OakInk-Shape split of an object: md5(object id) mod 10 < 8 "train", 8 "val", 9 "test".
 std::string shape_split(std::string_view object_id);
 

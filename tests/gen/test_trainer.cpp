@@ -1,0 +1,535 @@
+// The training dataset (split law, digest, contents, bad input) and the trainer of CoarseNet
+// and RefineNet on a tiny synthetic problem: a few boxes and spheres, a few poses of a small
+// open hand (the cage of the open hand, no subdivision), batch 4, a few epochs. Checks that
+// the training loss falls on a fixed small set, that a run resumed from a checkpoint ends
+// with exactly the weights of an uninterrupted run, determinism by seed and the errors.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <random>
+#include <set>
+#include <string>
+
+#include "oakink/core/errors.hpp"
+#include "oakink/gen/bps.hpp"
+#include "oakink/gen/dataset.hpp"
+#include "oakink/gen/distances.hpp"
+#include "oakink/gen/trainer.hpp"
+#include "oakink/geom/sampling.hpp"
+#include "oakink/hand/layer.hpp"
+#include "oakink/hand/open_hand.hpp"
+#include "testing/testing.hpp"
+
+namespace oakink::gen {
+namespace {
+
+// Python: int(hashlib.md5(id.encode()).hexdigest(), 16) % 10 for these ids.
+//   obj-0 8, obj-1 0, obj-2 5, obj-3 5, obj-7 1, obj-10 8, obj-18 9, obj-37 9
+
+geom::Mesh box(const geom::Vec3& lo, const geom::Vec3& hi) {
+  geom::Mesh m;
+  m.V.resize(8, 3);
+  for (int i = 0; i < 8; ++i) m.V.row(i) << (i & 1 ? hi.x() : lo.x()), (i & 2 ? hi.y() : lo.y()), (i & 4 ? hi.z() : lo.z());
+  m.F.resize(12, 3);
+  m.F << 0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7, 5;
+  return m;
+}
+
+// A UV sphere (closed, outward).
+geom::Mesh sphere(const geom::Vec3& c, double r, int n = 8) {
+  geom::Mesh m;
+  const int rings = n, segs = 2 * n;
+  m.V.resize(2 + (rings - 1) * segs, 3);
+  m.V.row(0) = (c + geom::Vec3(0, 0, r)).transpose();
+  for (int i = 1; i < rings; ++i)
+    for (int j = 0; j < segs; ++j) {
+      const double th = M_PI * i / rings, ph = 2 * M_PI * j / segs;
+      m.V.row(1 + (i - 1) * segs + j) = (c + r * geom::Vec3(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th))).transpose();
+    }
+  const int south = int(m.V.rows()) - 1;
+  m.V.row(south) = (c - geom::Vec3(0, 0, r)).transpose();
+  std::vector<Eigen::Vector3i> f;
+  auto at = [&](int i, int j) { return 1 + (i - 1) * segs + (j % segs); };
+  for (int j = 0; j < segs; ++j) f.emplace_back(0, at(1, j), at(1, j + 1));
+  for (int i = 1; i + 1 < rings; ++i)
+    for (int j = 0; j < segs; ++j) {
+      f.emplace_back(at(i, j), at(i + 1, j), at(i + 1, j + 1));
+      f.emplace_back(at(i, j), at(i + 1, j + 1), at(i, j + 1));
+    }
+  for (int j = 0; j < segs; ++j) f.emplace_back(south, at(rings - 1, j + 1), at(rings - 1, j));
+  m.F.resize(Eigen::Index(f.size()), 3);
+  for (std::size_t k = 0; k < f.size(); ++k) m.F.row(Eigen::Index(k)) = f[k].transpose();
+  return m;
+}
+
+// The open hand's cage (no subdivision): a small hand with MANO's structure.
+const hand::HandModel& small_hand() {
+  static const hand::HandModel m = hand::build_open_hand({.subdivisions = 0, .pca_samples = 60});
+  return m;
+}
+
+struct Problem {
+  std::vector<DatasetObject> objects;
+  std::vector<DatasetGrasp> grasps;
+};
+
+// Train: obj-1 (box), obj-2 (sphere), obj-3 (box), 8 grasps; val: obj-0 (sphere), 2 grasps;
+// test: obj-18 (box), 1 grasp. Objects are off the origin (the dataset centres them); hands
+// have a random root rotation, slightly bent fingers and the middle-finger knuckle (joint 4)
+// 1 cm outside the object's bounding sphere (raw transl = that point - J_4).
+Problem tiny_problem() {
+  const hand::HandLayer layer(small_hand());
+  hand::HandOutput out = layer.make_output();
+  Problem p;
+  p.objects.push_back({"obj-1", box({0.10, 0.00, 0.00}, {0.16, 0.05, 0.08})});
+  p.objects.push_back({"obj-2", sphere({-0.05, 0.02, 0.01}, 0.04)});
+  p.objects.push_back({"obj-3", box({0.00, -0.03, 0.02}, {0.04, 0.03, 0.12})});
+  p.objects.push_back({"obj-0", sphere({0.0, 0.0, 0.0}, 0.035)});
+  p.objects.push_back({"obj-18", box({-0.02, -0.02, -0.02}, {0.03, 0.02, 0.05})});
+  const int per_object[] = {3, 3, 2, 2, 1};
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> U(-1, 1);
+  for (int o = 0; o < 5; ++o) {
+    const geom::Mesh& mesh = p.objects[std::size_t(o)].mesh;
+    const geom::Vec3 c = 0.5 * (mesh.V.colwise().minCoeff() + mesh.V.colwise().maxCoeff()).transpose();
+    const double half = 0.5 * (mesh.V.colwise().maxCoeff() - mesh.V.colwise().minCoeff()).maxCoeff();
+    for (int k = 0; k < per_object[o]; ++k) {
+      DatasetGrasp g;
+      g.object = o;
+      g.intent = (o + k) % 2;  // use / hold
+      for (int j = 0; j < 3; ++j) g.pose[j] = 1.2 * U(rng);
+      for (int j = 3; j < 48; ++j) g.pose[j] = 0.15 * U(rng);
+      geom::Vec3 dir(U(rng), U(rng), U(rng));
+      dir.normalize();
+      layer.forward(g.pose.data(), nullptr, nullptr, out);
+      g.transl = c + (half + 0.01) * dir - out.joints.row(4).transpose();
+      p.grasps.push_back(g);
+    }
+  }
+  return p;
+}
+
+DatasetOptions tiny_options() {
+  DatasetOptions o;
+  o.num_points = 96;
+  o.seed = 3;
+  return o;
+}
+
+const GraspDataset& tiny_dataset() {
+  static const GraspDataset ds = [] {
+    const Problem p = tiny_problem();
+    return build_grasp_dataset(p.objects, p.grasps, small_hand(), tiny_options());
+  }();
+  return ds;
+}
+
+TrainerOptions tiny_trainer_options() {
+  TrainerOptions o;
+  o.batch_size = 4;
+  o.epochs = 4;
+  o.seed = 11;
+  return o;
+}
+
+std::string message_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const InvalidInputError& e) {
+    return e.what();
+  }
+  return "(no InvalidInputError)";
+}
+
+// ------------------------------------------------------------------------------ dataset
+
+TEST(GenDataset, Md5AndTheSplitLaw) {
+  // int(md5(id), 16) % 10 from Python (top of this file): 0..7 train, 8 val, 9 test.
+  EXPECT_EQ(object_split("obj-1"), Split::Train);
+  EXPECT_EQ(object_split("obj-2"), Split::Train);
+  EXPECT_EQ(object_split("obj-7"), Split::Train);
+  EXPECT_EQ(object_split("obj-0"), Split::Val);
+  EXPECT_EQ(object_split("obj-10"), Split::Val);
+  EXPECT_EQ(object_split("obj-18"), Split::Test);
+  EXPECT_EQ(object_split("obj-37"), Split::Test);
+}
+
+TEST(GenDataset, SplitsAreDisjointByObjectAndTheirDigestIsStable) {
+  const GraspDataset& ds = tiny_dataset();
+  ASSERT_EQ(ds.samples.size(), 11u);
+  const std::vector<int> tr = ds.split_indices(Split::Train), va = ds.split_indices(Split::Val),
+                         te = ds.split_indices(Split::Test);
+  EXPECT_EQ(tr.size(), 8u);
+  EXPECT_EQ(va.size(), 2u);
+  EXPECT_EQ(te.size(), 1u);
+  std::set<int> all(tr.begin(), tr.end());
+  all.insert(va.begin(), va.end());
+  all.insert(te.begin(), te.end());
+  EXPECT_EQ(all.size(), ds.samples.size());  // disjoint and covering
+  std::set<int> train_objects, other_objects;
+  for (int i : tr) train_objects.insert(ds.samples[std::size_t(i)].object);
+  for (int i : va) other_objects.insert(ds.samples[std::size_t(i)].object);
+  for (int i : te) other_objects.insert(ds.samples[std::size_t(i)].object);
+  for (int o : train_objects) EXPECT_EQ(other_objects.count(o), 0u) << "object " << o << " on both sides";
+  // Grasp ids default to <object id>#k; the digest is the md5 of the sorted lines.
+  EXPECT_EQ(ds.samples[0].id, "obj-1#0");
+  EXPECT_EQ(ds.samples[2].id, "obj-1#2");
+  EXPECT_EQ(ds.split_digest(Split::Val), md5_hex("obj-0\tobj-0#0\nobj-0\tobj-0#1\n"));
+  EXPECT_EQ(ds.split_digest(Split::Test), md5_hex("obj-18\tobj-18#0\n"));
+  // Same inputs, same digests; the order of the grasps does not matter (ids given), removing
+  // one changes the digest of its split only.
+  Problem p = tiny_problem();
+  for (std::size_t g = 0; g < p.grasps.size(); ++g) p.grasps[g].id = ds.samples[g].id;
+  std::reverse(p.grasps.begin(), p.grasps.end());
+  const GraspDataset again = build_grasp_dataset(p.objects, p.grasps, small_hand(), tiny_options());
+  for (Split s : {Split::Train, Split::Val, Split::Test}) EXPECT_EQ(again.split_digest(s), ds.split_digest(s));
+  p.grasps.erase(p.grasps.begin());  // the last one originally: obj-18's
+  const GraspDataset fewer = build_grasp_dataset(p.objects, p.grasps, small_hand(), tiny_options());
+  EXPECT_EQ(fewer.split_digest(Split::Train), ds.split_digest(Split::Train));
+  EXPECT_NE(fewer.split_digest(Split::Test), ds.split_digest(Split::Test));
+  const SplitSummary s = ds.split_summary(Split::Train);
+  EXPECT_EQ(s.grasps, 8);
+  EXPECT_EQ(s.objects, 3);
+  EXPECT_NE(ds.summary().find("train 8 grasps on 3 objects (md5 " + s.digest + ")"), std::string::npos) << ds.summary();
+}
+
+TEST(GenDataset, SamplesHoldTheCentredObjectTheHandAndItsDistances) {
+  const GraspDataset& ds = tiny_dataset();
+  const Problem p = tiny_problem();
+  const hand::HandLayer layer(small_hand());
+  EXPECT_EQ(ds.num_vertices, layer.num_vertices());
+  EXPECT_EQ(ds.num_points, 96);
+  EXPECT_EQ(ds.basis_fingerprint, bps_fingerprint(default_bps_basis()));
+  for (std::size_t g = 0; g < ds.samples.size(); ++g) {
+    const GraspSample& s = ds.samples[g];
+    const DatasetGrasp& in = p.grasps[g];
+    const ObjectData& o = ds.objects[std::size_t(s.object)];
+    const geom::Mesh& mesh = p.objects[std::size_t(s.object)].mesh;
+    const geom::Vec3 c = 0.5 * (mesh.V.colwise().minCoeff() + mesh.V.colwise().maxCoeff()).transpose();
+    EXPECT_LT((o.center_m - c).norm(), 1e-12);
+    // The networks' transl (OakInk convention): joint 4 of the posed hand, centred frame.
+    hand::HandOutput posed = layer.make_output();
+    layer.forward(in.pose.data(), nullptr, in.transl.data(), posed);
+    EXPECT_LT((s.transl - (posed.joints.row(4).transpose() - c)).norm(), 1e-12);
+    geom::MatX3d raw_verts = posed.verts;
+    raw_verts.rowwise() -= c.transpose();
+    EXPECT_LT((s.verts - raw_verts).cwiseAbs().maxCoeff(), 1e-12);
+    // The points lie in the centred bounding box; the BPS is theirs.
+    const geom::Vec3 half = 0.5 * (mesh.V.colwise().maxCoeff() - mesh.V.colwise().minCoeff()).transpose();
+    EXPECT_TRUE((o.points.cwiseAbs().colwise().maxCoeff().transpose().array() <= half.array() + 1e-9).all());
+    EXPECT_LT((o.bps - bps_distances(default_bps_basis(), o.points)).cwiseAbs().maxCoeff(), 1e-12);
+    // The same vertices from the networks' transl (as MeshHandDistances poses them).
+    const MeshHandDistances dist(layer, o.points, TranslConvention::OakInk);
+    HandParams hp;
+    hp.pose = in.pose;
+    hp.transl = s.transl;
+    EXPECT_LT((s.verts - dist.vertices(hp)).cwiseAbs().maxCoeff(), 1e-12);
+    EXPECT_LT((s.global_rotation - hand::rodrigues(in.pose.head<3>())).norm(), 1e-12);
+    // h2o (float32 inside) against the k-d tree's distances; o2h's magnitude is the distance
+    // from each object point to the nearest hand vertex; the surface is never farther than the
+    // nearest surface sample.
+    EXPECT_LT((s.h2o - dist(0, hp).to_object).cwiseAbs().maxCoeff(), 2e-6);
+    const geom::KdTree hand_tree(s.verts);
+    for (Eigen::Index n = 0; n < o.points.rows(); ++n) {
+      double sq = 0;
+      hand_tree.nearest(o.points.row(n).transpose(), &sq);
+      ASSERT_NEAR(std::abs(s.o2h[n]), std::sqrt(sq), 2e-6);
+    }
+    EXPECT_TRUE((s.surface_distance.array() <= s.h2o.array() + 1e-6).all());
+    EXPECT_TRUE((s.surface_distance.array() >= 0).all());
+    EXPECT_EQ(s.intent, in.intent);
+  }
+  // Some vertices touch (within 5 mm), not all: the contact weights are informative.
+  const ContactWeights w = ds.contact_weights(Split::Train);
+  EXPECT_EQ(w.grasps, 8);
+  EXPECT_EQ(w.weights.maxCoeff(), 1.0);
+  EXPECT_EQ(w.weights.minCoeff(), 0.0);
+}
+
+TEST(GenDataset, RotatedSamplesStayConsistent) {
+  // For both conventions: the hand layer poses the rotated parameters onto the rotated
+  // vertices, the BPS is the rotated points', the distances are those of the rotated pair.
+  const Problem p = tiny_problem();
+  const hand::HandLayer layer(small_hand());
+  for (TranslConvention conv : {TranslConvention::OakInk, TranslConvention::GrabNet}) {
+    DatasetOptions opt = tiny_options();
+    opt.convention = conv;
+    const GraspDataset ds = build_grasp_dataset(p.objects, p.grasps, small_hand(), opt);
+    const Eigen::Matrix3d R = euler_xyz({0.7, -1.1, 2.4});
+    EXPECT_LT((euler_xyz({0.7, 0, 0}) - hand::rodrigues({0.7, 0, 0})).norm(), 1e-12);
+    EXPECT_LT((R - hand::rodrigues({0, 0, 2.4}) * hand::rodrigues({0, -1.1, 0}) * hand::rodrigues({0.7, 0, 0})).norm(), 1e-12);
+    for (int i : {0, 4, 9}) {
+      const RotatedSample r = rotate_sample(ds, i, R);
+      const GraspSample& s = r.sample;
+      EXPECT_LT((r.points - ds.objects[std::size_t(s.object)].points * R.transpose()).cwiseAbs().maxCoeff(), 1e-15);
+      EXPECT_LT((r.bps - bps_distances(default_bps_basis(), r.points)).cwiseAbs().maxCoeff(), 1e-15);
+      EXPECT_LT((s.global_rotation - hand::rodrigues(s.pose.head<3>())).norm(), 1e-9);
+      const MeshHandDistances dist(layer, r.points, conv);
+      HandParams hp;
+      hp.pose = s.pose;
+      hp.transl = s.transl;
+      const geom::MatX3d v = dist.vertices(hp);
+      EXPECT_LT((v - s.verts).cwiseAbs().maxCoeff(), 1e-9) << "sample " << i;
+      EXPECT_LT((v - ds.samples[std::size_t(i)].verts * R.transpose()).cwiseAbs().maxCoeff(), 1e-9);
+      EXPECT_LT((dist(0, hp).to_object - s.h2o).cwiseAbs().maxCoeff(), 2e-6);
+      EXPECT_EQ(rotate_sample(ds, i, R, false).bps.size(), 0);
+    }
+    EXPECT_THROW(rotate_sample(ds, 99, R), InvalidInputError);
+    EXPECT_THROW(rotate_sample(ds, 0, 2 * R), InvalidInputError);
+  }
+}
+
+TEST(GenDataset, BadInputIsRefusedWithTheReason) {
+  const Problem p = tiny_problem();
+  const hand::HandModel& m = small_hand();
+  EXPECT_NE(message_of([&] { build_grasp_dataset({}, p.grasps, m); }).find("no objects"), std::string::npos);
+  EXPECT_NE(message_of([&] { build_grasp_dataset(p.objects, {}, m); }).find("no grasps"), std::string::npos);
+  Problem q = p;
+  q.grasps[3].object = 9;
+  EXPECT_NE(message_of([&] { build_grasp_dataset(q.objects, q.grasps, m); }).find("grasp 3 names object 9"),
+            std::string::npos);
+  q = p;
+  q.objects[2].id = "obj-1";
+  EXPECT_NE(message_of([&] { build_grasp_dataset(q.objects, q.grasps, m); }).find("also object 0"), std::string::npos);
+  q = p;
+  q.objects[1].id.clear();
+  EXPECT_NE(message_of([&] { build_grasp_dataset(q.objects, q.grasps, m); }).find("no id"), std::string::npos);
+  q = p;
+  q.grasps[0].intent = 4;
+  EXPECT_NE(message_of([&] { build_grasp_dataset(q.objects, q.grasps, m); }).find("intent 4"), std::string::npos);
+  q = p;
+  q.grasps[1].shape = Eigen::VectorXd::Zero(11);
+  EXPECT_NE(message_of([&] { build_grasp_dataset(q.objects, q.grasps, m); }).find("11 shape coefficients"),
+            std::string::npos);
+  q = p;
+  q.grasps[2].pose[5] = std::nan("");
+  EXPECT_NE(message_of([&] { build_grasp_dataset(q.objects, q.grasps, m); }).find("non-finite"), std::string::npos);
+  q = p;
+  q.objects[0].mesh.F.resize(0, 3);
+  EXPECT_NE(message_of([&] { build_grasp_dataset(q.objects, q.grasps, m); }).find("no faces"), std::string::npos);
+  DatasetOptions o;
+  o.basis = geom::MatX3d::Zero(10, 3);
+  EXPECT_NE(message_of([&] { build_grasp_dataset(p.objects, p.grasps, m, o); }).find("4096 x 3"), std::string::npos);
+}
+
+// ------------------------------------------------------------------------------ trainer
+
+bool same_state(const StateDict& a, const StateDict& b, std::string* first_difference) {
+  if (a.size() != b.size()) return false;
+  for (const auto& [name, t] : a) {
+    const auto it = b.find(name);
+    if (it == b.end() || it->second.shape != t.shape || it->second.values != t.values) {
+      *first_difference = name;
+      return false;
+    }
+  }
+  return true;
+}
+
+TEST(GenTrainer, BadInputIsRefusedWithTheReason) {
+  const GraspDataset& ds = tiny_dataset();
+  const TrainerOptions o = tiny_trainer_options();
+  EXPECT_NE(message_of([&] { Trainer(GraspDataset{}, small_hand(), o); }).find("dataset is empty"), std::string::npos);
+  // A hand model with another vertex count than the dataset's.
+  const std::string other = message_of([&] { Trainer(ds, hand::open_hand(), o); });
+  EXPECT_NE(other.find("vertices"), std::string::npos) << other;
+  EXPECT_NE(other.find(std::to_string(ds.num_vertices)), std::string::npos) << other;
+  // A sample whose vertices do not match the model's count.
+  GraspDataset broken = ds;
+  broken.samples[5].verts.conservativeResize(10, 3);
+  const std::string mismatch = message_of([&] { Trainer(broken, small_hand(), o); });
+  EXPECT_NE(mismatch.find("sample 5"), std::string::npos) << mismatch;
+  EXPECT_NE(mismatch.find("mismatched vertex counts"), std::string::npos) << mismatch;
+  TrainerOptions b = o;
+  b.batch_size = 9;
+  EXPECT_NE(message_of([&] { Trainer(ds, small_hand(), b); }).find("fewer than batch_size 9"), std::string::npos);
+  b.batch_size = 1;
+  EXPECT_NE(message_of([&] { Trainer(ds, small_hand(), b); }).find("batch_size must be >= 2"), std::string::npos);
+  b = o;
+  b.variant = Variant::HoverGen;
+  EXPECT_NE(message_of([&] { Trainer(ds, small_hand(), b); }).find("HoverGen"), std::string::npos);
+  b = o;
+  b.variant = Variant::IntGen;
+  b.num_intents = 1;  // the tiny problem has intents 0 and 1
+  EXPECT_NE(message_of([&] { Trainer(ds, small_hand(), b); }).find("intent 1"), std::string::npos);
+  b = o;
+  b.train_coarse = b.train_refine = false;
+  EXPECT_NE(message_of([&] { Trainer(ds, small_hand(), b); }).find("nothing to train"), std::string::npos);
+  GraspDataset no_val = ds;
+  for (ObjectData& od : no_val.objects)
+    if (od.split == Split::Val) od.split = Split::Test;
+  b = TrainerOptions::grabnet();
+  b.batch_size = 4;
+  EXPECT_NE(message_of([&] { Trainer(no_val, small_hand(), b); }).find("val split is empty"), std::string::npos);
+}
+
+// The mean of a loss over epochs [from, to) of a run.
+LossTerms epoch_mean(const TrainReport& r, bool refine, int from, int to) {
+  LossTerms m;
+  for (int e = from; e < to; ++e) m += (refine ? r.history[std::size_t(e)].refine_train : r.history[std::size_t(e)].coarse_train) * (1.0 / (to - from));
+  return m;
+}
+
+TEST(GenTrainer, LossFallsWhenOverfittingASmallSet) {
+  // The 8 train grasps in one batch (BatchNorm sees the same samples every step), no
+  // augmentation, lr 1e-4, each network alone. CoarseNet, 15 steps: the first epoch's loss is the untrained network's (one
+  // step, before the update), compared with the mean of the last 5 epochs. (At OakInk's 5e-4,
+  // Adam's first steps, which move every weight by about lr at once, first raise the loss of
+  // this tiny problem several times over; it falls below the start only after ~15 steps.)
+  // RefineNet, 40 steps: its loss is noisy (every step draws a new perturbation, 0.2 rad per
+  // finger component, and dropout) and falls slowly at first (in training mode its BatchNorms
+  // make the untrained residuals large; it first has to learn to leave the hand alone), so the
+  // means of the first and the last 10 epochs are compared.
+  const GraspDataset& ds = tiny_dataset();
+  TrainerOptions o = tiny_trainer_options();
+  o.batch_size = 8;
+  o.lr = 1e-4;
+  o.epochs = 15;
+  o.augment_coarse_deg = o.augment_refine_deg = 0;  // a fixed set
+  o.train_refine = false;
+  std::vector<std::string> lines;
+  o.on_progress = [&](const std::string& l) { lines.push_back(l); };
+  o.progress_interval_s = 1e9;  // only the first line and the forced final one
+  Trainer coarse(ds, small_hand(), o);
+  const TrainReport rc = coarse.train();
+  ASSERT_EQ(rc.history.size(), 15u);
+  EXPECT_EQ(rc.epochs_done, 15);
+  EXPECT_EQ(rc.steps_done, 15);
+  const LossTerms c0 = rc.history.front().coarse_train, c1 = epoch_mean(rc, false, 10, 15);
+  o.epochs = 40;
+  o.train_refine = true;
+  o.train_coarse = false;
+  o.on_progress = nullptr;
+  Trainer refine(ds, small_hand(), o);
+  const TrainReport rr = refine.train();
+  ASSERT_EQ(rr.history.size(), 40u);
+  const LossTerms r0 = epoch_mean(rr, true, 0, 10), r1 = epoch_mean(rr, true, 30, 40);
+  std::printf("[ losses ] coarse %.3f -> %.3f (vertex %.3f -> %.3f) in %.2f s; refine %.3f -> %.3f (vertex %.3f -> %.3f) in %.2f s\n",
+              c0.total, c1.total, c0.vertex, c1.vertex, rc.seconds, r0.total, r1.total, r0.vertex, r1.vertex, rr.seconds);
+  EXPECT_LT(c1.total, 0.25 * c0.total);
+  EXPECT_LT(c1.vertex, 0.25 * c0.vertex);
+  EXPECT_LT(r1.total, 0.8 * r0.total);
+  EXPECT_LT(r1.vertex, 0.8 * r0.vertex);
+  EXPECT_TRUE(rc.history.back().has_val);
+  EXPECT_GT(rc.history.back().coarse_val.total, 0);
+  EXPECT_EQ(rc.history.back().refine_train.total, 0);  // not trained
+  EXPECT_EQ(rc.train_digest, ds.split_digest(Split::Train));
+  EXPECT_EQ(rc.train_grasps, 8);
+  EXPECT_EQ(rc.val_grasps, 2);
+  ASSERT_EQ(lines.size(), 2u);  // at most one line per progress_interval_s, plus the final one
+  EXPECT_NE(lines.back().find("epoch 15"), std::string::npos) << lines.back();
+  EXPECT_NE(rc.summary().find("15 epochs"), std::string::npos) << rc.summary();
+}
+
+TEST(GenTrainer, ResumedRunEqualsTheUninterruptedOne) {
+  // 3 epochs of 2 steps with OGG's augmentation (the default), the lr halved from epoch 2 on (a
+  // milestone after the resume point).
+  const GraspDataset& ds = tiny_dataset();
+  const std::string dir = testing::temp_dir();
+  TrainerOptions o = tiny_trainer_options();
+  o.epochs = 3;
+  o.lr_milestones = {2};
+  o.lr_gamma = 0.5;
+  Trainer straight(ds, small_hand(), o);
+  const TrainReport ra = straight.train();
+  ASSERT_EQ(ra.epochs_done, 3);
+  EXPECT_EQ(ra.history[1].coarse_lr, o.lr);
+  EXPECT_EQ(ra.history[2].coarse_lr, 0.5 * o.lr);
+
+  // Stopped after epoch 1 (checkpoint written), then a new trainer resumes from the file.
+  TrainerOptions c = o;
+  c.checkpoint_path = dir + "/run.ckpt";
+  c.checkpoint_every = 100;  // written only when stopped and after the last epoch (about 200 MB each)
+  {
+    Trainer first(ds, small_hand(), c);
+    const TrainReport r1 = first.train([](const EpochReport& e) { return e.epoch < 1; });
+    EXPECT_EQ(r1.epochs_done, 1);
+    EXPECT_NE(r1.termination.find("stopped by the caller"), std::string::npos) << r1.termination;
+  }
+  Trainer resumed(ds, small_hand(), c);
+  const TrainReport rb = resumed.train();
+  EXPECT_EQ(rb.resumed_from_epoch, 1);
+  EXPECT_EQ(rb.epochs_done, 3);
+  EXPECT_EQ(rb.steps_done, ra.steps_done);
+  std::string diff;
+  EXPECT_TRUE(same_state(straight.coarse().state_dict(), resumed.coarse().state_dict(), &diff)) << diff;
+  EXPECT_TRUE(same_state(straight.refine().state_dict(), resumed.refine().state_dict(), &diff)) << diff;
+  ASSERT_EQ(rb.history.size(), 3u);
+  for (std::size_t e = 0; e < 3; ++e) {
+    EXPECT_EQ(rb.history[e].coarse_train.total, ra.history[e].coarse_train.total) << e;
+    EXPECT_EQ(rb.history[e].refine_val.total, ra.history[e].refine_val.total) << e;
+  }
+
+  // Explicit save / load: 2 epochs, save, load into a trainer asked for 3, 1 more.
+  TrainerOptions two = o;
+  two.epochs = 2;
+  Trainer k(ds, small_hand(), two);
+  k.train();
+  k.save_checkpoint(dir + "/two.ckpt");
+  std::printf("[ size   ] checkpoint %.1f MB\n", double(std::filesystem::file_size(dir + "/two.ckpt")) / 1e6);
+  Trainer rest(ds, small_hand(), o);
+  rest.load_checkpoint(dir + "/two.ckpt");
+  EXPECT_EQ(rest.epochs_done(), 2);
+  rest.train();
+  EXPECT_TRUE(same_state(straight.coarse().state_dict(), rest.coarse().state_dict(), &diff)) << diff;
+  EXPECT_TRUE(same_state(straight.refine().state_dict(), rest.refine().state_dict(), &diff)) << diff;
+
+  // A checkpoint of another run (another seed) is refused, naming what differs.
+  TrainerOptions other = o;
+  other.seed = 12;
+  Trainer wrong(ds, small_hand(), other);
+  const std::string m = message_of([&] { wrong.load_checkpoint(dir + "/two.ckpt"); });
+  EXPECT_NE(m.find("another run"), std::string::npos) << m;
+  EXPECT_NE(m.find("seed"), std::string::npos) << m;
+  EXPECT_THROW(wrong.load_checkpoint(dir + "/missing.ckpt"), IOError);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(GenTrainer, TheSeedDecides) {
+  const GraspDataset& ds = tiny_dataset();
+  TrainerOptions o = tiny_trainer_options();
+  o.epochs = 1;
+  o.train_refine = false;
+  Trainer a(ds, small_hand(), o), b(ds, small_hand(), o);
+  a.train();
+  b.train();
+  std::string diff;
+  EXPECT_TRUE(same_state(a.coarse().state_dict(), b.coarse().state_dict(), &diff)) << diff;
+  o.seed = 12;
+  Trainer c(ds, small_hand(), o);
+  c.train();
+  EXPECT_FALSE(same_state(a.coarse().state_dict(), c.coarse().state_dict(), &diff));
+  // The augmentation (on by default) changes the samples, hence the weights.
+  o.seed = 11;
+  o.augment_coarse_deg = 0;
+  Trainer d(ds, small_hand(), o);
+  d.train();
+  EXPECT_FALSE(same_state(a.coarse().state_dict(), d.coarse().state_dict(), &diff));
+  // Not trained: RefineNet keeps its initial weights.
+  Trainer fresh(ds, small_hand(), tiny_trainer_options());
+  EXPECT_TRUE(same_state(a.refine().state_dict(), fresh.refine().state_dict(), &diff)) << diff;
+}
+
+TEST(GenTrainer, IntGenTrainsTheIntentEmbedding) {
+  // CoarseIntentNet with the tiny problem's 2 intents (use, hold), with GraspGen's RefineNet.
+  const GraspDataset& ds = tiny_dataset();
+  TrainerOptions o = tiny_trainer_options();
+  o.variant = Variant::IntGen;
+  o.num_intents = 2;
+  o.epochs = 1;
+  o.train_refine = false;
+  Trainer t(ds, small_hand(), o);
+  const StateDict before = t.coarse().state_dict();
+  ASSERT_EQ(before.count("intent_embed.weight"), 1u);
+  const TrainReport r = t.train();
+  EXPECT_EQ(r.steps_done, 2);
+  EXPECT_TRUE(std::isfinite(r.history.back().coarse_train.total));
+  EXPECT_EQ(t.coarse().config().variant, Variant::IntGen);
+  EXPECT_NE(t.coarse().state_dict().at("intent_embed.weight").values, before.at("intent_embed.weight").values);
+  EXPECT_GT(t.evaluate_coarse(Split::Val).total, 0);
+}
+
+}  // namespace
+}  // namespace oakink::gen
