@@ -8,6 +8,8 @@
 //   bench_tink --work DIR [--out FILE] [--categories mug,can,...] [--objects 5] [--sources 2]
 //              [--grasps 2] [--steps 800] [--resolution 48] [--coarse 2] [--no-adam]
 //              [--penetration-weight W] [--contact-weight W] [--non-tip-weight W]
+//              [--max-iterations N] [--tolerance T] [--continuation 1,4,16] [--object-penetration-weight W]
+//              [--object-samples N]
 //              [--no-resolution-study]
 //
 // Trained models and decoded paths are cached under DIR (reruns skip training and decoding;
@@ -75,6 +77,14 @@ Args parse(int argc, char** argv) {
     else if (k == "--penetration-weight") a.refine.penetration_weight = std::stod(next());
     else if (k == "--contact-weight") a.refine.contact_weight = std::stod(next());
     else if (k == "--non-tip-weight") a.refine.non_tip_anchor_weight = std::stod(next());
+    else if (k == "--max-iterations") a.refine.max_iterations = std::stoi(next());
+    else if (k == "--tolerance") a.refine.tolerance = std::stod(next());
+    else if (k == "--object-penetration-weight") a.refine.object_penetration_weight = std::stod(next());
+    else if (k == "--object-samples") a.refine.object_samples = std::stoi(next());
+    else if (k == "--continuation") {
+      a.refine.penetration_continuation.clear();
+      for (const auto& f : bench::split_commas(next())) a.refine.penetration_continuation.push_back(std::stod(f));
+    }
     else throw std::runtime_error("unknown option " + k);
   }
   if (a.objects < 2 || a.sources < 1 || a.sources >= a.objects || a.grasps < 1)

@@ -2,8 +2,10 @@
 // category's shape model, show the interpolation path between two objects, transfer one grasp
 // or every grasp of a category (resumable batch with the automatic filter), review the
 // results (votes per reviewer, pictures of the pending ones) and render a transfer.
+#include <cmath>
 #include <filesystem>
 #include <optional>
+#include <sstream>
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
@@ -32,7 +34,8 @@ struct TinkArgs {
   std::uint64_t seed = 0;
   // path / transfer / run
   std::string source, target, id, output;
-  int count = 10, resolution = 64, iterations = 60, threads = 2;
+  int count = 10, resolution = 64, iterations = tink::RefineOptions{}.max_iterations, threads = 2;
+  pipeline::FilterOptions filter;  // --max-penetration-cm / --max-displacement-cm
   std::size_t max_pairs = 0;
   std::string mapping = "icp+nn";
   bool store = false;
@@ -61,6 +64,20 @@ tink::TransferOptions transfer_options(const TinkArgs& a, const repo::Repository
   o.mapping.method = tink::parse_mapping_method(a.mapping);
   o.refine.max_iterations = a.iterations;
   return o;
+}
+
+std::string fmt_number(double v) {
+  std::ostringstream o;
+  o << v;
+  return o.str();
+}
+
+pipeline::FilterOptions filter_options(const TinkArgs& a) {
+  require(std::isfinite(a.filter.max_penetration_cm) && a.filter.max_penetration_cm >= 0,
+          "--max-penetration-cm must be a non-negative depth (cm)");
+  require(std::isfinite(a.filter.max_sim_displacement_cm) && a.filter.max_sim_displacement_cm >= 0,
+          "--max-displacement-cm must be a non-negative distance (cm)");
+  return a.filter;
 }
 
 void run_train(const TinkArgs& a) {
@@ -192,7 +209,7 @@ void run_transfer(const TinkArgs& a) {
     mo.model = a.model;
     mo.threads = 1;
     pipeline::compute_metrics(r, mo);
-    const std::string reason = pipeline::apply_filter(r, new_id);
+    const std::string reason = pipeline::apply_filter(r, new_id, filter_options(a));
     const ink::Interaction stored = r.load_interaction(new_id);
     json metrics = json::object();
     for (const ink::Metric& m : stored.quality->values) metrics[m.name + (m.unit.empty() ? "" : "_" + m.unit)] = m.value;
@@ -224,6 +241,7 @@ void run_batch(const TinkArgs& a) {
   o.threads = a.threads;
   o.model = a.model;
   o.max_pairs = a.max_pairs;
+  o.filter = filter_options(a);
   o.progress = !a.json;
   const pipeline::TinkRunReport rep = pipeline::run_tink(r, o);
   if (a.json) {
@@ -323,8 +341,13 @@ void add_tink_commands(CLI::App& app) {
   auto transfer_opts = [&](CLI::App* c) {
     path_opts(c);
     c->add_option("--mapping", a.mapping, "Contact mapping: icp+nn (paper, default) or nn (released code)");
-    c->add_option("--iterations", a.iterations, "Pose refinement iterations at most (default 60)");
+    c->add_option("--iterations", a.iterations, "Pose refinement iterations at most (default " + std::to_string(tink::RefineOptions{}.max_iterations) + ")");
     c->add_option("--model", a.model, "Hand model: open (default), or a MANO pickle / .oakhand file");
+    c->add_option("--max-penetration-cm", a.filter.max_penetration_cm,
+                  "Filter: reject deeper penetration (cm, default " + fmt_number(a.filter.max_penetration_cm) + ")");
+    c->add_option("--max-displacement-cm", a.filter.max_sim_displacement_cm,
+                  "Filter: reject a larger simulation displacement (cm, default " +
+                      fmt_number(a.filter.max_sim_displacement_cm) + ")");
   };
 
   auto* train = tink->add_subcommand("train", "Train (or resume) the category's DeepSDF shape model on all its objects");

@@ -59,7 +59,10 @@ TEST(TinkCli, TrainsAndReusesTheModel) {
 TEST(TinkCli, KilledRunResumesToTheFullResultThenReview) {
   const std::string tmp = oakink::testing::temp_dir();
   const std::string dir = tink_testing::copy_of_base(tmp + "/repo");
-  const std::string run = "tink run --repo " + dir + " --category can --threads 2" + kCheap;
+  // The review below needs results the filter leaves pending: the tiny model's transfers of
+  // a can hold grip badly (2-3 cm in the simulation), so the displacement bound is loosened
+  // here (and in the reference run), which also tests the option.
+  const std::string run = "tink run --repo " + dir + " --category can --threads 2 --max-displacement-cm 4" + kCheap;
 
   // Reference: one uninterrupted run in process on another copy.
   const std::string ref_dir = tink_testing::copy_of_base(tmp + "/reference");
@@ -67,6 +70,7 @@ TEST(TinkCli, KilledRunResumesToTheFullResultThenReview) {
     auto r = repo::Repository::open(ref_dir, repo::OpenMode::ReadWrite);
     pipeline::TinkRunOptions o = tink_testing::tiny_run();
     o.metrics = pipeline::repository_metrics_options();  // the command's defaults
+    o.filter.max_sim_displacement_cm = 4;
     o.transfer = {};
     o.transfer.path.count = 3;
     o.transfer.path.reconstruct.resolution = 24;

@@ -6,6 +6,7 @@
 
 #include "geom/shapes.hpp"
 #include "oakink/core/errors.hpp"
+#include "oakink/geom/sdf.hpp"
 #include "oakink/hand/anatomy.hpp"
 #include "oakink/hand/open_hand.hpp"
 #include "oakink/hand/regions.hpp"
@@ -248,6 +249,40 @@ TEST(TinkRefine, HandPushedIntoABoxComesOut) {
   EXPECT_LT(rep.after.total(), 0.01 * rep.before.total());
   EXPECT_NEAR(res.tsl.y(), truth.tsl.y(), 0.0005);  // back up where it was
   EXPECT_LT(rep.contact_error_mm_after, 0.5);
+}
+
+TEST(TinkRefine, SmallObjectInsideThePalmIsFeltAndPushedOut) {
+  // A 3 mm ball inside the flat hand's palm: no hand vertex is inside the ball, so eq. 6 on
+  // the hand vertices alone sees nothing; the object-in-hand term does, and moves the hand off.
+  const ink::HandParams truth;
+  const geom::Mesh hand = ink::hand_mesh(right_layer(), truth);
+  geom::MatX3d centre(1, 3);
+  centre.row(0) = hand.V.colwise().mean();
+  const double depth = -geom::signed_distance(hand, centre)[0];
+  ASSERT_GT(depth, 0.005) << "the test needs the mean vertex inside the hand by more than the ball";
+  const geom::Mesh ball = sphere(0.003, centre.row(0).transpose());
+  const ContactPoints contact = anchors_as_contact(truth);
+
+  RefineOptions off = fast_refine();
+  off.object_penetration_weight = 0;
+  RefineReport rep_off;
+  const ink::HandParams same = Refiner(right_layer(), ball, off).refine(truth, contact, &rep_off);
+  EXPECT_EQ(rep_off.before.penetration, 0.0);
+  EXPECT_LT(rep_off.contact_error_mm_after, 1e-3);  // nothing moves it
+  EXPECT_LT((same.tsl - truth.tsl).norm(), 1e-6);
+
+  RefineOptions on = fast_refine();
+  on.object_penetration_weight = 2.0;  // off by default (the paper's eq. 6)
+  on.object_samples = 400;
+  on.contact_weight = 0.05;  // a weak pull back to the contact, so the ball can leave
+  RefineReport rep;
+  const ink::HandParams moved = Refiner(right_layer(), ball, on).refine(truth, contact, &rep);
+  EXPECT_GT(rep.before.penetration, 0.0);
+  EXPECT_LT(rep.after.penetration, 0.01 * rep.before.penetration) << rep.termination;
+  EXPECT_EQ(rep.termination.rfind("converged", 0), 0u) << rep.termination;
+  // The ball is out of the moved hand (within the sampling's resolution).
+  const geom::Mesh moved_hand = ink::hand_mesh(right_layer(), moved);
+  EXPECT_GT(geom::signed_distance(moved_hand, centre)[0], 0.0015);
 }
 
 TEST(TinkRefine, BadInputGivesClearErrors) {

@@ -6,7 +6,10 @@
 //       contactness-weighted centroid of J_a: one 3-vector residual per anchor (c_a moved to
 //       its closest point on the target when options.centroids_on_surface);
 //   anatomy (eq. 5): squared hinges on the twist / spread / bend limits of hand::Anatomy;
-//   penetration (eq. 6): the SDF grid value of every hand vertex inside the target (squared);
+//   penetration (eq. 6): the SDF grid value of every hand vertex inside the target (squared),
+//       and, the other way round, the depth of every target surface sample inside the hand
+//       (signed by the nearest hand vertex's normal, as GrabNet's o2h): hand vertices alone
+//       miss a thin handle or wall that cuts between them, the intersection volume does not;
 //   regularisers: finger pose, shape (and optionally translation) towards the source grasp.
 // The residual code follows ink/synthesis.cpp (Problem::evaluate and its Levenberg-Marquardt
 // loop): same hinge, same SDF-grid residual and same damping schedule, copied here so that
@@ -17,6 +20,7 @@
 #include <numbers>
 
 #include "oakink/core/errors.hpp"
+#include "oakink/geom/sampling.hpp"
 #include "oakink/hand/anatomy.hpp"
 #include "oakink/hand/regions.hpp"
 #include "oakink/tink/lazy_sdf.hpp"
@@ -85,6 +89,7 @@ struct Refiner::Impl {
   RefineOptions o;
   std::unique_ptr<detail::LazySdfGrid> grid;
   std::unique_ptr<hand::Anatomy> anatomy;
+  geom::MatX3d surface;  // target surface samples for the object-in-hand term
   double build_seconds = 0;
 
   // Anchor targets of a contact set, pairing resolved at the initial hand `x0`.
@@ -141,7 +146,7 @@ struct Refiner::Impl {
   // Energy at x; with jac, its Gauss-Newton gradient g = J^T r (and H = J^T J when H given).
   RefineEnergy evaluate(const Eigen::VectorXd& x, const Eigen::VectorXd& prior, const std::vector<AnchorTarget>& targets,
                         hand::HandOutput& out, Eigen::MatrixXd* H, Eigen::VectorXd* g, double* contact_mm = nullptr,
-                        double* penetration_mm = nullptr) const {
+                        double* penetration_mm = nullptr, double penetration_scale = 1.0) const {
     const int S = layer->num_shape();
     const int P = layer->num_params();
     const bool jac = g != nullptr;
@@ -179,11 +184,77 @@ struct Refiner::Impl {
       const double s = grid->value_and_gradient(p, &grad);
       if (s >= 0) continue;
       deepest = std::max(deepest, -s);
-      const double r = o.penetration_weight * s;
-      if (jac) add_row(r, o.penetration_weight * (grad.transpose() * out.d_verts.middleRows(3 * v, 3)), e.penetration);
+      const double w = penetration_scale * o.penetration_weight;
+      const double r = w * s;
+      if (jac) add_row(r, w * (grad.transpose() * out.d_verts.middleRows(3 * v, 3)), e.penetration);
       else e.penetration += r * r;
     }
     if (penetration_mm) *penetration_mm = 1000 * deepest;
+    // Penetration the other way: target surface samples inside the hand.
+    if (o.object_penetration_weight > 0 && surface.rows() > 0) {
+      const double margin = 0.01;
+      const Eigen::Array3d lo = out.verts.colwise().minCoeff().transpose().array() - margin;
+      const Eigen::Array3d hi = out.verts.colwise().maxCoeff().transpose().array() + margin;
+      std::vector<int> near;
+      for (int i = 0; i < surface.rows(); ++i) {
+        const Eigen::Array3d q = surface.row(i).transpose().array();
+        if ((q >= lo).all() && (q <= hi).all()) near.push_back(i);
+      }
+      if (!near.empty()) {
+        const geom::MatX3d verts = out.verts;
+        const geom::KdTree tree(verts);
+        const geom::MatX3d normals = hand_normals(verts);
+        const double w = penetration_scale * o.object_penetration_weight;
+        // The depth under the hand's surface: the signed plane distances (q - v).n of the hand
+        // vertices near q, weighted exp(-(d^2 - d_1^2) / s^2) with d_1 the nearest vertex's
+        // distance and s = 2 mm: the nearest vertices decide (a vertex far round a curved
+        // finger would read a point just outside as inside), and the value does not jump
+        // where the nearest vertex changes (vertices beyond d_1 + 6 mm weigh < 1e-4 and are
+        // left out). The normals are held fixed in the Jacobian.
+        constexpr double kSpread = 0.002, kReach = 0.006;
+        std::vector<int> nn;
+        std::vector<double> wk;
+        for (int i : near) {
+          const geom::Vec3 q = surface.row(i).transpose();
+          double d1 = 0;
+          const int v1 = tree.nearest(q, &d1);
+          if (v1 < 0 || d1 > margin * margin) continue;
+          // Clearly outside by the nearest vertex's plane (> s): the weighted depth is
+          // positive too unless vertices within a few mm disagree by more than s; skipping
+          // these spares the radius query for most samples of the box.
+          if ((q - verts.row(v1).transpose()).dot(normals.row(v1).transpose()) > kSpread) continue;
+          d1 = std::sqrt(d1);
+          tree.radius(q, d1 + kReach, nn);
+          double wsum = 0, depth = 0;
+          wk.resize(nn.size());
+          for (std::size_t k = 0; k < nn.size(); ++k) {
+            const geom::Vec3 dq = q - verts.row(nn[k]).transpose();
+            wk[k] = std::exp(-(dq.squaredNorm() - d1 * d1) / (kSpread * kSpread));
+            wsum += wk[k];
+            depth += wk[k] * dq.dot(normals.row(nn[k]).transpose());
+          }
+          if (!(wsum > 0)) continue;
+          depth /= wsum;  // < 0: inside the hand
+          if (depth >= 0) continue;
+          const double r = w * depth;
+          if (jac) {
+            // d depth / d v_k = (w_k / W) (-n_k + (a_k - depth) d log w_k / d v_k), with
+            // a_k = (q - v_k).n_k and d log w_k / d v_k = 2 (q - v_k) / s^2 (the d_1 factor
+            // of the weights cancels in the ratio); the normals are held fixed.
+            Eigen::RowVectorXd row = Eigen::RowVectorXd::Zero(P);
+            for (std::size_t k = 0; k < nn.size(); ++k) {
+              const geom::Vec3 dq = q - verts.row(nn[k]).transpose();
+              const geom::Vec3 n = normals.row(nn[k]).transpose();
+              const geom::Vec3 dv = -n + (dq.dot(n) - depth) * (2.0 / (kSpread * kSpread)) * dq;
+              row += (w * wk[k] / wsum) * (dv.transpose() * out.d_verts.middleRows(3 * nn[k], 3));
+            }
+            add_row(r, row, e.penetration);
+          } else {
+            e.penetration += r * r;
+          }
+        }
+      }
+    }
     // Anatomy (eq. 5): squared hinge on twist / spread / bend of joints 1..15.
     std::vector<hand::Anatomy::LimitResidual> hinges;
     anatomy->limit_residuals(x.head<48>(), hinges, jac);
@@ -210,6 +281,77 @@ struct Refiner::Impl {
     return e;
   }
 
+  // Levenberg-Marquardt with multiplicative damping (x 4 on a rejected step, / 3 on an
+  // accepted one, up to a damping of 1e10) from x, the penetration weight scaled by `scale`; stops on
+  // a relative energy decrease below the tolerance or after max_iterations. Returns the
+  // iterations run and says why it stopped in `termination`.
+  int solve_lm(Eigen::VectorXd& x, const Eigen::VectorXd& x0, const std::vector<AnchorTarget>& targets,
+               hand::HandOutput& out, hand::HandOutput& probe, double scale, std::string& termination) const {
+    const int P = layer->num_params();
+    Eigen::MatrixXd H;
+    Eigen::VectorXd g;
+    RefineEnergy e = evaluate(x, x0, targets, out, &H, &g, nullptr, nullptr, scale);
+    double lambda = 1e-3;
+    termination = "iteration limit (" + std::to_string(o.max_iterations) + ") reached";
+    for (int it = 0; it < o.max_iterations; ++it) {
+      if (e.total() <= 0) {
+        termination = "energy is zero";
+        return it;
+      }
+      bool accepted = false, converged = false;
+      // A rejected step is retried with 4x the damping until one decreases the energy or the
+      // damping reaches kMaxDamping (the step is then ~1e-10 of the Gauss-Newton step): after
+      // a run of accepted steps lambda sits at its floor (1e-7), where a fixed 8 tries
+      // (x 65,536) gave up at 6.6e-3, still almost the Gauss-Newton step.
+      constexpr double kMaxDamping = 1e10;
+      while (!accepted && lambda <= kMaxDamping) {
+        Eigen::MatrixXd A = H;
+        A.diagonal() += lambda * H.diagonal() + Eigen::VectorXd::Constant(P, 1e-9);
+        const Eigen::VectorXd xn = x - A.ldlt().solve(g);
+        if (!xn.allFinite()) {
+          lambda *= 4;
+          continue;
+        }
+        const RefineEnergy en = evaluate(xn, x0, targets, probe, nullptr, nullptr, nullptr, nullptr, scale);
+        if (en.total() < e.total()) {
+          converged = e.total() - en.total() < o.tolerance * e.total();
+          x = xn;
+          lambda = std::max(lambda / 3, 1e-7);
+          accepted = true;
+        } else {
+          lambda *= 4;
+        }
+      }
+      if (!accepted) {
+        termination = "no step decreased the energy (damping " + std::to_string(lambda) + ")";
+        return it;
+      }
+      e = evaluate(x, x0, targets, out, &H, &g, nullptr, nullptr, scale);
+      if (converged) {
+        termination = "converged: relative energy decrease below the tolerance";
+        return it + 1;
+      }
+    }
+    return o.max_iterations;
+  }
+
+  // Unit vertex normals of the posed hand (area-weighted face normals of the model's faces).
+  geom::MatX3d hand_normals(const geom::MatX3d& verts) const {
+    const auto& F = layer->model().faces;
+    geom::MatX3d N = geom::MatX3d::Zero(verts.rows(), 3);
+    for (int f = 0; f < F.rows(); ++f) {
+      const geom::Vec3 a = verts.row(F(f, 0)).transpose(), b = verts.row(F(f, 1)).transpose(),
+                       c = verts.row(F(f, 2)).transpose();
+      const geom::Vec3 n = (b - a).cross(c - a);
+      for (int k = 0; k < 3; ++k) N.row(F(f, k)) += n.transpose();
+    }
+    for (int v = 0; v < N.rows(); ++v) {
+      const double l = N.row(v).norm();
+      if (l > 0) N.row(v) /= l;
+    }
+    return N;
+  }
+
   void check_init(const ink::HandParams& init) const {
     if (init.side != layer->model().side)
       throw InvalidInputError(std::string("pose refinement: the hand model is a ") +
@@ -229,18 +371,22 @@ Refiner::Refiner(const hand::HandLayer& layer, const geom::Mesh& target, const R
                             std::to_string(layer.model().anchor_vertices.size()) + " anchors; 32 are needed");
   const auto& o = options;
   if (o.max_iterations < 0 || !(o.sdf_pitch_m > 0) || o.contact_weight < 0 || o.anatomy_weight < 0 ||
-      o.penetration_weight < 0 || o.pose_prior_weight < 0 || o.shape_prior_weight < 0 ||
+      o.penetration_weight < 0 || o.object_penetration_weight < 0 || o.object_samples < 0 || o.pose_prior_weight < 0 || o.shape_prior_weight < 0 ||
       o.translation_prior_weight < 0 || o.non_tip_anchor_weight < 0 || o.adam_iterations < 0 || !(o.adam_lr > 0) ||
-      o.adam_patience < 1 || !(o.adam_factor > 0 && o.adam_factor <= 1))
+      o.adam_patience < 1 || !(o.adam_factor > 0 && o.adam_factor <= 1) ||
+      std::any_of(o.penetration_continuation.begin(), o.penetration_continuation.end(),
+                  [](double k) { return !(k > 0) || !std::isfinite(k); }))
     throw InvalidInputError(
         "refine options need max_iterations >= 0, sdf_pitch_m > 0, non-negative weights, adam_iterations >= 0, "
-        "adam_lr > 0, adam_patience >= 1 and 0 < adam_factor <= 1");
+        "adam_lr > 0, adam_patience >= 1, 0 < adam_factor <= 1 and positive penetration continuation factors");
   impl_->layer = &layer;
   impl_->o = options;
   // Outside the grid the value grows with the distance to it (positive): a few cells of
   // padding are enough, nothing outside can penetrate.
   impl_->grid = std::make_unique<detail::LazySdfGrid>(target, o.sdf_pitch_m, std::max(3 * o.sdf_pitch_m, 0.006));
   impl_->anatomy = std::make_unique<hand::Anatomy>(layer.model());
+  if (o.object_penetration_weight > 0 && o.object_samples > 0)
+    impl_->surface = geom::sample_uniform(target, o.object_samples, 0).points;
   impl_->build_seconds = seconds_since(t0);
 }
 
@@ -269,7 +415,6 @@ ink::HandParams Refiner::refine(const ink::HandParams& init, const ContactPoints
   const Impl& m = *impl_;
   m.check_init(init);
   const int S = m.layer->num_shape();
-  const int P = m.layer->num_params();
   const Eigen::VectorXd x0 = params_to_x(init, S);
   const auto targets = m.targets(mapped, x0);
   hand::HandOutput out = m.layer->make_output(true);
@@ -277,50 +422,18 @@ ink::HandParams Refiner::refine(const ink::HandParams& init, const ContactPoints
   RefineReport rep;
   rep.solver = "lm";
   Eigen::VectorXd x = x0;
-  Eigen::MatrixXd H;
-  Eigen::VectorXd g;
-  RefineEnergy e = m.evaluate(x, x0, targets, out, &H, &g, &rep.contact_error_mm_before, &rep.penetration_mm_before);
-  rep.before = e;
-  // Levenberg-Marquardt with multiplicative damping (as ink/synthesis.cpp).
-  double lambda = 1e-3;
-  int it = 0;
-  rep.termination = "iteration limit (" + std::to_string(m.o.max_iterations) + ") reached";
-  for (; it < m.o.max_iterations; ++it) {
-    if (e.total() <= 0) {
-      rep.termination = "energy is zero";
-      break;
-    }
-    bool accepted = false, converged = false;
-    for (int tries = 0; tries < 8 && !accepted; ++tries) {
-      Eigen::MatrixXd A = H;
-      A.diagonal() += lambda * H.diagonal() + Eigen::VectorXd::Constant(P, 1e-9);
-      const Eigen::VectorXd xn = x - A.ldlt().solve(g);
-      if (!xn.allFinite()) {
-        lambda *= 4;
-        continue;
-      }
-      const RefineEnergy en = m.evaluate(xn, x0, targets, probe, nullptr, nullptr);
-      if (en.total() < e.total()) {
-        converged = e.total() - en.total() < m.o.tolerance * e.total();
-        x = xn;
-        lambda = std::max(lambda / 3, 1e-7);
-        accepted = true;
-      } else {
-        lambda *= 4;
-      }
-    }
-    if (!accepted) {
-      rep.termination = "no step decreased the energy (damping " + std::to_string(lambda) + ")";
-      break;
-    }
-    e = m.evaluate(x, x0, targets, out, &H, &g);
-    if (converged) {
-      ++it;
-      rep.termination = "converged: relative energy decrease below the tolerance";
-      break;
-    }
+  rep.before = m.evaluate(x, x0, targets, probe, nullptr, nullptr, &rep.contact_error_mm_before, &rep.penetration_mm_before);
+  // Levenberg-Marquardt (as ink/synthesis.cpp), once per stage of the penetration
+  // continuation (the penalty grows stage by stage while contact holds on).
+  std::vector<double> stages = m.o.penetration_continuation;
+  if (stages.empty()) stages = {1.0};
+  int total_iterations = 0;
+  for (std::size_t stage = 0; stage < stages.size(); ++stage) {
+    if (stage > 0 && m.evaluate(x, x0, targets, probe, nullptr, nullptr, nullptr, nullptr, stages[stage]).penetration <= 0)
+      break;  // nothing left to push out
+    total_iterations += m.solve_lm(x, x0, targets, out, probe, stages[stage], rep.termination);
   }
-  rep.iterations = it;
+  rep.iterations = total_iterations;
   rep.after = m.evaluate(x, x0, targets, probe, nullptr, nullptr, &rep.contact_error_mm_after, &rep.penetration_mm_after);
   rep.seconds = seconds_since(t0);
   if (report) *report = std::move(rep);

@@ -98,10 +98,14 @@ ContactPoints map_contact(const ContactPoints& source, const geom::Mesh& source_
 // ------------------------------------------------------------------ pose refinement
 
 struct RefineOptions {
-  int max_iterations = 60;
+  int max_iterations = 150;
   double contact_weight = 1.0;       // eq. 4: anchors to mapped points, weighted by contactness
   double anatomy_weight = 0.3;       // eq. 5: joint-limit hinges (rad)
   double penetration_weight = 4.0;   // eq. 6: hand vertices inside the target (SDF, m)
+  // Eq. 6 the other way: target surface samples inside the hand (depth along the nearest hand
+  // vertex's normal, m), `object_samples` uniform samples of the target; 0: off (the paper).
+  double object_penetration_weight = 0.0;
+  int object_samples = 4000;
   double pose_prior_weight = 0.01;   // finger pose towards the source pose (rad)
   double shape_prior_weight = 0.05;  // betas towards the source betas
   double sdf_pitch_m = 0.002;        // dense SDF grid of the target
@@ -114,6 +118,11 @@ struct RefineOptions {
   // the target surface, so contact and penetration do not pull against each other
   // (docs/tink.md); false: the centroid itself (eq. 4 as written).
   bool centroids_on_surface = true;
+  // Penalty continuation of eq. 6: the LM solve runs once per entry, the penetration weight
+  // multiplied by it, each stage from where the last ended (up to max_iterations each; a
+  // stage is skipped when nothing penetrates any more). {1}: one plain solve. The energies of
+  // the report are at the weights above (multiplier 1).
+  std::vector<double> penetration_continuation = {1.0};
   // The Adam baseline (refine_adam): Tink's solver (FACTS.md section 4).
   int adam_iterations = 1500;
   double adam_lr = 5e-4;
