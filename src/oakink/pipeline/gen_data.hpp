@@ -1,0 +1,40 @@
+#pragma once
+// The generation networks' training set from a repository (issue 12): the interactions of a
+// category as gen::DatasetObject / gen::DatasetGrasp, the plain inputs of
+// gen::build_grasp_dataset (the gen module knows nothing of the repository).
+//
+// Which grasps (GENERATION.md section 2: OakInk trains on OakInk-Shape, recorded + transferred
+// grasps of the right hand): right-hand interactions of the category, source grasps
+// (recorded, synthesised, imported) and, unless turned off, transferred ones; rejected ones
+// (by the filter or a reviewer) are left out unless asked for; receive grasps are left out
+// (they are HoverGen's, not IntGen's: the intents are use, hold, lift-up and hand-out ->
+// 0..3, gen::kNumIntents). Hands are in the object's canonical frame (m), as stored.
+#include <string>
+#include <vector>
+
+#include "oakink/gen/dataset.hpp"
+#include "oakink/repo/store.hpp"
+
+namespace oakink::pipeline {
+
+struct GenDataOptions {
+  std::string category;          // required (name or alias)
+  bool transferred = true;       // include Tink's transfers
+  bool include_rejected = false; // include grasps whose review is rejected
+};
+
+struct GenDataInputs {
+  std::vector<gen::DatasetObject> objects;  // every object some kept grasp is on, by id order
+  std::vector<gen::DatasetGrasp> grasps;    // id = the interaction id
+  int source = 0, transferred = 0;          // kept grasps by provenance
+  int skipped_rejected = 0, skipped_left = 0, skipped_receive = 0, skipped_transferred = 0;
+  std::string summary() const;  // one line: what was kept and what left out, by reason
+};
+
+// \pre the category has at least one kept grasp, else InvalidInputError saying what was found.
+GenDataInputs gen_dataset_inputs(const repo::Repository& repo, const GenDataOptions& options);
+
+// The intent index of gen::DatasetGrasp (use 0, hold 1, lift-up 2, hand-out 3), -1 for receive.
+int gen_intent_index(ink::Intent intent);
+
+}  // namespace oakink::pipeline

@@ -1,0 +1,141 @@
+// The generation networks' training set from a repository (pipeline/gen_data.hpp) and the
+// `oakink gen train` command on it: which grasps are kept, the split, a resumed run.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "oakink/core/errors.hpp"
+#include "oakink/gen/dataset.hpp"
+#include "oakink/pipeline/gen_data.hpp"
+#include "oakink/repo/store.hpp"
+#include "testing/testing.hpp"
+#include "tink_testing.hpp"
+
+namespace oakink::pipeline {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+// Objects g1, g2, g4 fall in the train split, g3 in val (md5 law; checked below).
+// Per object two right-hand grasps (use, hold), plus one of each kind that is left out or
+// kept only on request: a transfer onto g2, a rejected grasp on g1, a left hand on g4, a
+// receive on g3.
+std::string build(const std::string& dir) {
+  auto r = repo::Repository::open(dir, repo::OpenMode::Create);
+  const char* ids[] = {"g1", "g2", "g3", "g4"};
+  for (int i = 0; i < 4; ++i) r.add_object(tink_testing::ellipsoid(ids[i], 0.03 + 0.003 * i, 0.035, 0.05));
+  int n = 0;
+  auto add = [&](const std::string& object, ink::Intent intent, ink::ProvenanceKind kind, hand::Side side) {
+    ink::Interaction x;
+    x.id = "x" + std::to_string(n++);
+    x.category = tink_testing::kCategory;
+    x.object_id = object;
+    x.intent = intent;
+    x.hand.side = side;
+    x.hand.pose(3 + n % 40) = 0.2;  // distinct poses
+    x.hand.tsl = Eigen::Vector3d(0.06, -0.01 * (n % 3), 0.02);
+    x.provenance.kind = kind;
+    if (kind == ink::ProvenanceKind::Transferred) x.provenance.source_interaction = "x0";
+    return r.add_interaction(x);
+  };
+  for (const char* o : ids) {
+    add(o, ink::Intent::Use, ink::ProvenanceKind::Synthesised, hand::Side::Right);
+    add(o, ink::Intent::Hold, ink::ProvenanceKind::Synthesised, hand::Side::Right);
+  }
+  add("g2", ink::Intent::LiftUp, ink::ProvenanceKind::Transferred, hand::Side::Right);
+  const std::string rejected = add("g1", ink::Intent::HandOut, ink::ProvenanceKind::Synthesised, hand::Side::Right);
+  ink::Review rev;
+  rev.status = ink::ReviewStatus::Rejected;
+  rev.reviewer = "ann";
+  r.set_review(rejected, rev);
+  add("g4", ink::Intent::Hold, ink::ProvenanceKind::Synthesised, hand::Side::Left);
+  add("g3", ink::Intent::Receive, ink::ProvenanceKind::Synthesised, hand::Side::Right);
+  return dir;
+}
+
+TEST(GenData, KeepsTheRightHandGraspsOfTheCategory) {
+  ASSERT_EQ(gen::object_split("g1"), gen::Split::Train);
+  ASSERT_EQ(gen::object_split("g2"), gen::Split::Train);
+  ASSERT_EQ(gen::object_split("g3"), gen::Split::Val);
+  ASSERT_EQ(gen::object_split("g4"), gen::Split::Train);
+  const std::string dir = build(oakink::testing::temp_dir() + "/repo");
+  const auto r = repo::Repository::open(dir);
+  GenDataOptions o;
+  o.category = "can";
+  const GenDataInputs in = gen_dataset_inputs(r, o);
+  EXPECT_EQ(in.grasps.size(), 9u);
+  EXPECT_EQ(in.source, 8);
+  EXPECT_EQ(in.transferred, 1);
+  EXPECT_EQ(in.skipped_rejected, 1);
+  EXPECT_EQ(in.skipped_left, 1);
+  EXPECT_EQ(in.skipped_receive, 1);
+  ASSERT_EQ(in.objects.size(), 4u);
+  EXPECT_EQ(in.objects[0].id, "g1");  // id order
+  EXPECT_GT(in.objects[0].mesh.num_vertices(), 0);
+  for (const auto& g : in.grasps) {
+    EXPECT_GE(g.intent, 0);
+    EXPECT_LT(g.intent, gen::kNumIntents);
+    EXPECT_FALSE(g.id.empty());
+  }
+  EXPECT_NE(in.summary().find("1 rejected"), std::string::npos) << in.summary();
+
+  o.transferred = false;
+  o.include_rejected = true;
+  const GenDataInputs src = gen_dataset_inputs(r, o);
+  EXPECT_EQ(src.grasps.size(), 9u);  // 8 source + the rejected one, no transfer
+  EXPECT_EQ(src.transferred, 0);
+  EXPECT_EQ(src.skipped_transferred, 1);
+
+  o.category = "mug";
+  try {
+    gen_dataset_inputs(r, o);
+    FAIL() << "expected an error";
+  } catch (const InvalidInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("no grasp of category 'mug'"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(gen_intent_index(ink::Intent::HandOut), 3);
+  EXPECT_EQ(gen_intent_index(ink::Intent::Receive), -1);
+}
+
+TEST(GenCli, TrainsOneEpochThenResumesToTwo) {
+  const std::string dir = build(oakink::testing::temp_dir() + "/repo");
+  const std::string args = "gen train --repo " + dir + " --category can --batch 2 --points 512 --json";
+  const auto one = oakink::testing::run_oakink(args + " --epochs 1");
+  ASSERT_EQ(one.code, 0) << one.err;
+  const json j1 = json::parse(one.out);
+  EXPECT_EQ(j1["grasps"], 9);
+  EXPECT_EQ(j1["train_grasps"], 7);  // g1, g2 (with the transfer), g4
+  EXPECT_EQ(j1["val_grasps"], 2);    // g3
+  EXPECT_EQ(j1["epochs_done"], 1);
+  EXPECT_EQ(j1["resumed_from_epoch"], 0);
+  EXPECT_EQ(j1["steps_done"], 3);  // floor(7 / 2), drop_last
+  ASSERT_EQ(j1["history"].size(), 1u);
+  EXPECT_TRUE(j1["history"][0]["coarse_train_total"].get<double>() > 0);
+  const std::string ckpt = j1["checkpoint"];
+  EXPECT_EQ(fs::path(ckpt), fs::path(dir) / "models" / "gen" / "can-graspgen.ckpt");
+  EXPECT_TRUE(fs::exists(ckpt));
+
+  const auto two = oakink::testing::run_oakink(args + " --epochs 2");
+  ASSERT_EQ(two.code, 0) << two.err;
+  const json j2 = json::parse(two.out);
+  EXPECT_EQ(j2["resumed_from_epoch"], 1);
+  EXPECT_EQ(j2["epochs_done"], 2);
+  EXPECT_EQ(j2["steps_done"], 6);
+  EXPECT_EQ(j2["train_digest"], j1["train_digest"]);
+  ASSERT_EQ(j2["history"].size(), 2u);
+  EXPECT_EQ(j2["history"][0]["coarse_train_total"], j1["history"][0]["coarse_train_total"]);
+  fs::remove(ckpt);
+
+  const auto bad = oakink::testing::run_oakink("gen train --repo " + dir + " --category can --variant hovergen");
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.err.find("hovergen"), std::string::npos) << bad.err;
+  const auto none = oakink::testing::run_oakink("gen train --repo " + dir + " --category mug --epochs 1");
+  EXPECT_EQ(none.code, 1);
+  EXPECT_NE(none.err.find("no grasp of category 'mug'"), std::string::npos) << none.err;
+}
+
+}  // namespace
+}  // namespace oakink::pipeline
