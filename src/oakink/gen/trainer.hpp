@@ -96,8 +96,8 @@ struct TrainerOptions {
 
   std::string checkpoint_path;          // empty: none; an existing file: resume from it
   int checkpoint_every = 1;             // epochs between checkpoints (and after the last one)
-  // Called with one line of progress at most every progress_interval_s seconds (and after
-  // each epoch); none when empty.
+  // Called with one line of progress (a step, or an epoch's summary) at most every
+  // progress_interval_s seconds, and with the last epoch's summary always; none when empty.
   std::function<void(const std::string& line)> on_progress;
   double progress_interval_s = 5;
 
