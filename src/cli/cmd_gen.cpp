@@ -1,6 +1,7 @@
 // `oakink gen ...`: the grasp generation networks (GraspGen / IntGen, docs/gen.md). `gen train`
 // trains CoarseNet and RefineNet on a category's grasps in a repository (source and
 // transferred, rejected ones left out), resumable from its checkpoint.
+#include <algorithm>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -51,6 +52,11 @@ void run_train(const GenArgs& a) {
   gen::DatasetOptions dopt;
   dopt.num_points = a.points;
   const gen::GraspDataset ds = gen::build_grasp_dataset(in.objects, in.grasps, model, dopt);
+  const int train = ds.split_summary(gen::Split::Train).grasps;
+  if (train < a.batch)
+    throw InvalidInputError("--batch " + std::to_string(a.batch) + " is more than the " + std::to_string(train) +
+                            " grasps of the train split (" + ds.summary() + "): use --batch " +
+                            std::to_string(std::max(2, train)) + " or less");
   if (!a.json) {
     print_line("data: " + in.summary());
     print_line("split: " + ds.summary());

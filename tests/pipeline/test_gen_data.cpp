@@ -132,6 +132,9 @@ TEST(GenCli, TrainsOneEpochThenResumesToTwo) {
   const auto bad = oakink::testing::run_oakink("gen train --repo " + dir + " --category can --variant hovergen");
   EXPECT_EQ(bad.code, 1);
   EXPECT_NE(bad.err.find("hovergen"), std::string::npos) << bad.err;
+  const auto big = oakink::testing::run_oakink("gen train --repo " + dir + " --category can --batch 8 --epochs 1");
+  EXPECT_EQ(big.code, 1);
+  EXPECT_NE(big.err.find("--batch 8 is more than the 7 grasps of the train split"), std::string::npos) << big.err;
   const auto none = oakink::testing::run_oakink("gen train --repo " + dir + " --category mug --epochs 1");
   EXPECT_EQ(none.code, 1);
   EXPECT_NE(none.err.find("no grasp of category 'mug'"), std::string::npos) << none.err;
