@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <random>
 
+#include "geom/shapes.hpp"
 #include "gen_fixtures.hpp"
 #include "oakink/core/errors.hpp"
 #include "oakink/gen/bps.hpp"
@@ -108,18 +109,9 @@ TEST(Bps, LoadsAReferenceBasisAndRefusesWrongShapes) {
   EXPECT_THROW(load_bps_basis(dir + "/nokey.npz"), IOError);
 }
 
-// A closed axis-aligned box mesh from lo to hi.
-geom::Mesh box(const geom::Vec3& lo, const geom::Vec3& hi) {
-  geom::Mesh m;
-  m.V.resize(8, 3);
-  for (int i = 0; i < 8; ++i) m.V.row(i) << (i & 1 ? hi.x() : lo.x()), (i & 2 ? hi.y() : lo.y()), (i & 4 ? hi.z() : lo.z());
-  m.F.resize(12, 3);
-  m.F << 0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7, 5;
-  return m;
-}
 
 TEST(Bps, PrepareObjectCentresOnTheBoundingBoxAndSamplesTheSurface) {
-  const geom::Mesh m = box({0.2, 0.0, -0.1}, {0.3, 0.04, 0.1});
+  const geom::Mesh m = geom::shapes::make_box({0.2, 0.0, -0.1}, {0.3, 0.04, 0.1});
   const PreparedObject o = prepare_object(m, {.num_points = 1000, .seed = 4});
   EXPECT_TRUE(o.center_m.isApprox(geom::Vec3(0.25, 0.02, 0.0)));
   EXPECT_EQ(o.scale, 1);
@@ -138,7 +130,7 @@ TEST(Bps, PrepareObjectCentresOnTheBoundingBoxAndSamplesTheSurface) {
 
 TEST(Bps, PrepareObjectAppliesGrabNetsRescaleRuleOnTheRawVertices) {
   // max |v| = 0.5 m > 0.3 m: scaled by 0.08 / 0.5, then centred.
-  const geom::Mesh m = box({0.1, 0.1, 0.1}, {0.5, 0.2, 0.3});
+  const geom::Mesh m = geom::shapes::make_box({0.1, 0.1, 0.1}, {0.5, 0.2, 0.3});
   const PreparedObject o = prepare_object(m, {.num_points = 200, .rescale_above_m = 0.3, .rescaled_max_abs_m = 0.08});
   EXPECT_DOUBLE_EQ(o.scale, 0.16);
   EXPECT_TRUE(o.to_object({0.5, 0.2, 0.3}).isApprox(geom::Vec3(0.032, 0.008, 0.016)));
@@ -146,7 +138,7 @@ TEST(Bps, PrepareObjectAppliesGrabNetsRescaleRuleOnTheRawVertices) {
   EXPECT_TRUE((reach.array() <= Eigen::Array3d(0.032, 0.008, 0.016) + 1e-12).all()) << reach.transpose();
   EXPECT_GT(reach.x(), 0.03);
   // Below the threshold nothing is scaled.
-  EXPECT_EQ(prepare_object(box({0, 0, 0}, {0.2, 0.1, 0.1}), {.num_points = 10, .rescale_above_m = 0.3}).scale, 1);
+  EXPECT_EQ(prepare_object(geom::shapes::make_box({0, 0, 0}, {0.2, 0.1, 0.1}), {.num_points = 10, .rescale_above_m = 0.3}).scale, 1);
   EXPECT_THROW(prepare_object(m, {.num_points = 0}), InvalidInputError);
 }
 

@@ -12,6 +12,7 @@
 #include <set>
 #include <string>
 
+#include "geom/shapes.hpp"
 #include "oakink/core/errors.hpp"
 #include "oakink/gen/bps.hpp"
 #include "oakink/gen/dataset.hpp"
@@ -28,14 +29,6 @@ namespace {
 // Python: int(hashlib.md5(id.encode()).hexdigest(), 16) % 10 for these ids.
 //   obj-0 8, obj-1 0, obj-2 5, obj-3 5, obj-7 1, obj-10 8, obj-18 9, obj-37 9
 
-geom::Mesh box(const geom::Vec3& lo, const geom::Vec3& hi) {
-  geom::Mesh m;
-  m.V.resize(8, 3);
-  for (int i = 0; i < 8; ++i) m.V.row(i) << (i & 1 ? hi.x() : lo.x()), (i & 2 ? hi.y() : lo.y()), (i & 4 ? hi.z() : lo.z());
-  m.F.resize(12, 3);
-  m.F << 0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7, 5;
-  return m;
-}
 
 // A UV sphere (closed, outward).
 geom::Mesh sphere(const geom::Vec3& c, double r, int n = 8) {
@@ -83,11 +76,11 @@ Problem tiny_problem() {
   const hand::HandLayer layer(small_hand());
   hand::HandOutput out = layer.make_output();
   Problem p;
-  p.objects.push_back({"obj-1", box({0.10, 0.00, 0.00}, {0.16, 0.05, 0.08})});
+  p.objects.push_back({"obj-1", geom::shapes::make_box({0.10, 0.00, 0.00}, {0.16, 0.05, 0.08})});
   p.objects.push_back({"obj-2", sphere({-0.05, 0.02, 0.01}, 0.04)});
-  p.objects.push_back({"obj-3", box({0.00, -0.03, 0.02}, {0.04, 0.03, 0.12})});
+  p.objects.push_back({"obj-3", geom::shapes::make_box({0.00, -0.03, 0.02}, {0.04, 0.03, 0.12})});
   p.objects.push_back({"obj-0", sphere({0.0, 0.0, 0.0}, 0.035)});
-  p.objects.push_back({"obj-18", box({-0.02, -0.02, -0.02}, {0.03, 0.02, 0.05})});
+  p.objects.push_back({"obj-18", geom::shapes::make_box({-0.02, -0.02, -0.02}, {0.03, 0.02, 0.05})});
   const int per_object[] = {3, 3, 2, 2, 1};
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> U(-1, 1);

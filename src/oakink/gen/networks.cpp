@@ -1,7 +1,5 @@
 #include "oakink/gen/networks.hpp"
 
-#include <dlfcn.h>
-
 #include <chrono>
 #include <set>
 #include <sstream>
@@ -11,12 +9,6 @@
 
 namespace oakink::gen {
 namespace detail {
-
-void set_threads(int threads) {
-  at::set_num_threads(threads);
-  using SetThreads = void (*)(int);
-  if (auto* f = reinterpret_cast<SetThreads>(::dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) f(threads);
-}
 
 torch::Tensor to_tensor(const RowMatXd& m) {
   torch::Tensor t = torch::empty({m.rows(), m.cols()}, torch::kFloat32);

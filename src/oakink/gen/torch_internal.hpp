@@ -26,6 +26,7 @@
 #include "oakink/gen/losses.hpp"
 #include "oakink/gen/networks.hpp"
 #include "oakink/gen/torch_hand.hpp"
+#include "oakink/learn/torch_support.hpp"
 
 namespace oakink::gen::detail {
 
@@ -33,8 +34,8 @@ constexpr std::int64_t kBps = 4096, kHidden = 512, kResHidden = 256, kPoseIn = 1
 constexpr double kSlope = 0.2;     // LeakyReLU negative slope of every ResBlock
 constexpr double kDropout = 0.3;   // RefineNet's Dropout after each block (training only)
 
-// Threads of libtorch and of the OpenBLAS under Debian's libtorch (see learn/deepsdf.cpp).
-void set_threads(int threads);
+// Threads of libtorch and of the OpenBLAS under Debian's libtorch.
+using learn::torch_support::set_threads;
 
 inline torch::Tensor lrelu(const torch::Tensor& x) { return torch::leaky_relu(x, kSlope); }
 

@@ -43,6 +43,9 @@ std::uint64_t stream_seed(std::uint64_t seed, std::uint64_t what, std::uint64_t 
   return splitmix(a);
 }
 
+using learn::torch_support::read_string;
+using learn::torch_support::write_string;
+
 // Fisher-Yates with SplitMix64 (std::shuffle's algorithm is implementation-defined).
 std::vector<int> shuffled(std::vector<int> v, std::uint64_t seed) {
   std::uint64_t x = seed;
@@ -53,18 +56,6 @@ std::vector<int> shuffled(std::vector<int> v, std::uint64_t seed) {
   return v;
 }
 
-void write_string(torch::serialize::OutputArchive& ar, const std::string& key, const std::string& s) {
-  torch::Tensor t = torch::empty({std::int64_t(s.size())}, torch::kUInt8);
-  std::copy(s.begin(), s.end(), t.data_ptr<std::uint8_t>());
-  ar.write(key, t);
-}
-std::string read_string(torch::serialize::InputArchive& ar, const std::string& key) {
-  torch::Tensor t;
-  ar.read(key, t);
-  t = t.contiguous();
-  const auto* p = t.data_ptr<std::uint8_t>();
-  return std::string(p, p + t.numel());
-}
 
 Json terms_json(const LossTerms& t) { return Json::array({t.kl, t.h2o, t.o2h, t.vertex, t.edge, t.total}); }
 LossTerms terms_from_json(const Json& j) {
@@ -651,6 +642,19 @@ TrainReport Trainer::train(const std::function<bool(const EpochReport&)>& on_epo
     m.cm->train(do_coarse);
     m.rm->train(do_refine);
     std::string diverged;
+    // One optimiser step of a network on its loss, added to the epoch's means; false (and
+    // nothing updated) when the loss is not finite.
+    auto update = [&](const LossTensorsOut& out, torch::optim::Adam& adam, LossTerms& mean, const char* network) {
+      if (!std::isfinite(out.total.item<double>())) {
+        diverged = network;
+        return false;
+      }
+      adam.zero_grad();
+      out.total.backward();
+      adam.step();
+      mean += out.values() * (1.0 / steps_per_epoch);
+      return true;
+    };
     for (int s = 0; s < steps_per_epoch; ++s) {
       const std::int64_t global = std::int64_t(m.epoch) * steps_per_epoch + s;
       torch::manual_seed(stream_seed(o.seed, 1, std::uint64_t(global)));
@@ -662,15 +666,7 @@ TrainReport Trainer::train(const std::function<bool(const EpochReport&)>& on_epo
                                      augment_rotations(stream_seed(o.seed, 4, std::uint64_t(global)), o.batch_size,
                                                        o.augment_coarse_deg))
                             : plain;
-        const LossTensorsOut out = m.coarse_forward(b);
-        if (!std::isfinite(out.total.item<double>())) {
-          diverged = "CoarseNet";
-          break;
-        }
-        m.adam_c->zero_grad();
-        out.total.backward();
-        m.adam_c->step();
-        er.coarse_train += out.values() * (1.0 / steps_per_epoch);
+        if (!update(m.coarse_forward(b), *m.adam_c, er.coarse_train, "CoarseNet")) break;
       }
       if (do_refine) {
         const Batch b = o.augment_refine_deg > 0
@@ -679,15 +675,7 @@ TrainReport Trainer::train(const std::function<bool(const EpochReport&)>& on_epo
                                                        o.augment_refine_deg),
                                      false)
                             : plain;
-        const LossTensorsOut out = m.refine_forward(b);
-        if (!std::isfinite(out.total.item<double>())) {
-          diverged = "RefineNet";
-          break;
-        }
-        m.adam_r->zero_grad();
-        out.total.backward();
-        m.adam_r->step();
-        er.refine_train += out.values() * (1.0 / steps_per_epoch);
+        if (!update(m.refine_forward(b), *m.adam_r, er.refine_train, "RefineNet")) break;
       }
       ++m.steps;
       ++er.steps;

@@ -1,3 +1,4 @@
+#include "oakink/learn/torch_support.hpp"
 #include "oakink/learn/deepsdf.hpp"
 
 #include <ATen/Parallel.h>
@@ -7,7 +8,6 @@
 #include <torch/types.h>
 #include <torch/utils.h>
 
-#include <dlfcn.h>
 
 #include <algorithm>
 #include <chrono>
@@ -24,15 +24,9 @@
 namespace oakink::learn {
 namespace {
 
-// Sets the threads of libtorch and of the BLAS under it. Debian's libtorch calls the system
-// libblas.so.3; when that is OpenBLAS (scripts/setup.sh installs it), its own thread pool
-// would otherwise use every core regardless of at::set_num_threads, which slows the small
-// matrices of a CPU-sized decoder and breaks the "threads" option.
-void set_threads(int threads) {
-  at::set_num_threads(threads);
-  using SetThreads = void (*)(int);
-  if (auto* f = reinterpret_cast<SetThreads>(::dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) f(threads);
-}
+using torch_support::read_string;
+using torch_support::set_threads;
+using torch_support::write_string;
 
 constexpr const char* kFormat = "oakink.learn.deepsdf/1";
 
@@ -85,18 +79,6 @@ DecoderOptions options_from_json(const nlohmann::json& j) {
   return o;
 }
 
-void write_string(torch::serialize::OutputArchive& ar, const std::string& key, const std::string& s) {
-  torch::Tensor t = torch::empty({std::int64_t(s.size())}, torch::kUInt8);
-  std::copy(s.begin(), s.end(), t.data_ptr<std::uint8_t>());
-  ar.write(key, t);
-}
-std::string read_string(torch::serialize::InputArchive& ar, const std::string& key) {
-  torch::Tensor t;
-  ar.read(key, t);
-  t = t.contiguous();
-  const auto* p = t.data_ptr<std::uint8_t>();
-  return std::string(p, p + t.numel());
-}
 
 }  // namespace
 

@@ -201,9 +201,12 @@ struct Refiner::Impl {
         if ((q >= lo).all() && (q <= hi).all()) near.push_back(i);
       }
       if (!near.empty()) {
-        const geom::MatX3d verts = out.verts;
+        geom::Mesh posed;
+        posed.V = out.verts;
+        posed.F = layer->model().faces;
+        const geom::MatX3d& verts = posed.V;
         const geom::KdTree tree(verts);
-        const geom::MatX3d normals = hand_normals(verts);
+        const geom::MatX3d normals = geom::vertex_normals(posed);
         const double w = penetration_scale * o.object_penetration_weight;
         // The depth under the hand's surface: the signed plane distances (q - v).n of the hand
         // vertices near q, weighted exp(-(d^2 - d_1^2) / s^2) with d_1 the nearest vertex's
@@ -333,23 +336,6 @@ struct Refiner::Impl {
       }
     }
     return o.max_iterations;
-  }
-
-  // Unit vertex normals of the posed hand (area-weighted face normals of the model's faces).
-  geom::MatX3d hand_normals(const geom::MatX3d& verts) const {
-    const auto& F = layer->model().faces;
-    geom::MatX3d N = geom::MatX3d::Zero(verts.rows(), 3);
-    for (int f = 0; f < F.rows(); ++f) {
-      const geom::Vec3 a = verts.row(F(f, 0)).transpose(), b = verts.row(F(f, 1)).transpose(),
-                       c = verts.row(F(f, 2)).transpose();
-      const geom::Vec3 n = (b - a).cross(c - a);
-      for (int k = 0; k < 3; ++k) N.row(F(f, k)) += n.transpose();
-    }
-    for (int v = 0; v < N.rows(); ++v) {
-      const double l = N.row(v).norm();
-      if (l > 0) N.row(v) /= l;
-    }
-    return N;
   }
 
   void check_init(const ink::HandParams& init) const {

@@ -1,0 +1,31 @@
+#include "oakink/learn/torch_support.hpp"
+
+#include <ATen/Parallel.h>
+#include <dlfcn.h>
+
+#include <algorithm>
+#include <cstdint>
+
+namespace oakink::learn::torch_support {
+
+void set_threads(int threads) {
+  at::set_num_threads(threads);
+  using SetThreads = void (*)(int);
+  if (auto* f = reinterpret_cast<SetThreads>(::dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) f(threads);
+}
+
+void write_string(torch::serialize::OutputArchive& ar, const std::string& key, const std::string& s) {
+  torch::Tensor t = torch::empty({std::int64_t(s.size())}, torch::kUInt8);
+  std::copy(s.begin(), s.end(), t.data_ptr<std::uint8_t>());
+  ar.write(key, t);
+}
+
+std::string read_string(torch::serialize::InputArchive& ar, const std::string& key) {
+  torch::Tensor t;
+  ar.read(key, t);
+  t = t.contiguous();
+  const auto* p = t.data_ptr<std::uint8_t>();
+  return std::string(p, p + t.numel());
+}
+
+}  // namespace oakink::learn::torch_support
