@@ -251,6 +251,38 @@ TEST(TinkRefine, HandPushedIntoABoxComesOut) {
   EXPECT_LT(rep.contact_error_mm_after, 0.5);
 }
 
+TEST(TinkRefine, PenetrationContinuationPushesFurtherAgainstTheContact) {
+  // The contact asks for the hand 8 mm inside a box (its own anchors, pushed down): contact and
+  // penetration disagree, and a continuation {1, 16} ends less deep than a plain solve.
+  const ink::HandParams truth;
+  const hand::HandOutput out0 = ink::pose_hand(right_layer(), truth);
+  const Vec3 lo = out0.verts.colwise().minCoeff().transpose(), hi = out0.verts.colwise().maxCoeff().transpose();
+  const geom::Mesh box = geom::shapes::make_box(Vec3(lo.x() - 0.02, lo.y() - 0.05, lo.z() - 0.02),
+                                                Vec3(hi.x() + 0.02, lo.y() + 0.008, hi.z() + 0.02));
+  const ContactPoints contact = anchors_as_contact(truth);
+  RefineOptions plain = fast_refine();
+  RefineReport rep_plain;
+  Refiner(right_layer(), box, plain).refine(truth, contact, &rep_plain);
+  RefineOptions cont = plain;
+  cont.penetration_continuation = {1, 16};
+  RefineReport rep_cont;
+  Refiner(right_layer(), box, cont).refine(truth, contact, &rep_cont);
+  ASSERT_GT(rep_plain.penetration_mm_after, 0.5) << "the case needs a plain solve that stays inside";
+  EXPECT_LT(rep_cont.penetration_mm_after, 0.5 * rep_plain.penetration_mm_after);
+  EXPECT_GT(rep_cont.contact_error_mm_after, rep_plain.contact_error_mm_after);  // the price
+  EXPECT_GT(rep_cont.iterations, rep_plain.iterations);
+  // Nothing to push out: the later stage is skipped and the result is the plain one.
+  RefineReport far_plain, far_cont;
+  const ink::HandParams init = curled_hand();
+  const ContactPoints c = anchors_as_contact(init);
+  EXPECT_EQ(Refiner(right_layer(), far_box(), plain).refine(init, c, &far_plain),
+            Refiner(right_layer(), far_box(), cont).refine(init, c, &far_cont));
+  EXPECT_EQ(far_cont.iterations, far_plain.iterations);
+  RefineOptions bad = plain;
+  bad.penetration_continuation = {1, 0};
+  EXPECT_THROW(Refiner(right_layer(), box, bad), InvalidInputError);
+}
+
 TEST(TinkRefine, SmallObjectInsideThePalmIsFeltAndPushedOut) {
   // A 3 mm ball inside the flat hand's palm: no hand vertex is inside the ball, so eq. 6 on
   // the hand vertices alone sees nothing; the object-in-hand term does, and moves the hand off.
