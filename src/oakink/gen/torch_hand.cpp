@@ -91,12 +91,6 @@ torch::Tensor full_shape(const torch::Tensor& shape, std::int64_t B, std::int64_
 
 }  // namespace
 
-torch::Tensor TorchHandLayer::Impl::rest_joints(const torch::Tensor& shape, std::int64_t B) const {
-  const torch::Tensor beta = full_shape(shape, B, S, v_template.options());
-  const torch::Tensor v_shaped = v_template + torch::matmul(beta, shapedirs.t()).reshape({B, V, 3});
-  return torch::matmul(J_regressor, v_shaped);
-}
-
 // hand::HandLayer::forward (layer.hpp) on a batch:
 //   v_shaped = v_template + shapedirs beta, J = J_regressor v_shaped,
 //   v_posed = v_shaped + posedirs vec(R_j - I, j = 1..15) (row-major),

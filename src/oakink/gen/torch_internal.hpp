@@ -133,8 +133,6 @@ struct TorchHandLayer::Impl {
                                                   const torch::Tensor& transl) const {
     return forward_rotmat(detail::rodrigues(pose48.reshape({pose48.size(0), 16, 3})), shape, transl);
   }
-  // The shaped rest joints B x 16 x 3 (for the rotation of a hand about the origin).
-  torch::Tensor rest_joints(const torch::Tensor& shape, std::int64_t B) const;
 };
 
 }  // namespace oakink::gen
