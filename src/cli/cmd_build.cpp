@@ -19,7 +19,7 @@ struct BuildArgs {
   bool quick = false, full = false, no_progress = false;
   std::vector<std::string> categories, force;
   std::uint64_t seed = 0;
-  int objects = 0, grasps = 0, steps = 0, threads = 2;
+  int objects = 0, grasps = 0, steps = 0, threads = 2, gen_epochs = -1;
   std::string model = "open";
   std::string output;
   std::string objects_from;
@@ -38,6 +38,7 @@ void run_build_repo(const BuildArgs& a) {
   o.grasps_per_intent = a.grasps;
   o.deepsdf_steps = a.steps;
   o.threads = a.threads;
+  o.gen_epochs = a.gen_epochs;
   o.model = a.model;
   o.force_stages = a.force;
   o.progress = !a.no_progress;
@@ -72,11 +73,13 @@ void add_build_commands(CLI::App& app) {
   auto* b =
       app.add_subcommand("build-repo",
                          "Build an OakInk-style knowledge repository end to end (Oak library, Ink source grasps, Tink "
-                         "transfers, quality, report); resumable, each finished stage is skipped");
+                         "transfers, quality, a grasp generator, report); resumable, each finished stage is skipped");
   b->add_option("--repo", a.repo,
                 "Repository folder (default: $OAKINK_REPO, else ./oakink-repo); created when absent or empty");
   b->add_flag("--quick", a.quick, "Small size (2 categories, 3 objects each; a few minutes)");
   b->add_flag("--full", a.full, "All categories with a procedural generator, the paper-like network");
+  b->add_option("--gen-epochs", a.gen_epochs,
+                "Epochs of the GraspGen training of the gen stage (default: the size's, 40; --quick: none; 0: none)");
   b->add_option("--categories", a.categories, "Categories (comma separated) instead of the size's")->delimiter(',');
   b->add_option("--objects", a.objects, "Objects per category (one source, the rest targets)")
       ->check(CLI::Range(2, 1000));
@@ -85,7 +88,7 @@ void add_build_commands(CLI::App& app) {
   b->add_option("--seed", a.seed, "Library and synthesis seed");
   b->add_option("--threads", a.threads, "Worker threads")->check(CLI::Range(1, 256));
   b->add_option("--model", a.model, "Hand model: open (default) or a MANO_RIGHT.pkl");
-  b->add_option("--force-stage", a.force, "Rerun this stage (oak, ink, tink, quality, report) and the ones after it")
+  b->add_option("--force-stage", a.force, "Rerun this stage (oak, ink, tink, quality, gen, report) and the ones after it")
       ->delimiter(',');
   b->add_option("--objects-from", a.objects_from,
                 "A folder of scans (.obj/.ply, metres) built on beside the library: parts from their sidecars "

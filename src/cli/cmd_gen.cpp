@@ -1,17 +1,30 @@
 // `oakink gen ...`: the grasp generation networks (GraspGen / IntGen, docs/gen.md). `gen train`
 // trains CoarseNet and RefineNet on a category's grasps in a repository (source and
-// transferred, rejected ones left out), resumable from its checkpoint.
+// transferred, rejected ones left out), resumable from its checkpoint, and writes a model
+// folder (gen/model_dir.hpp); `gen sample` samples grasps of any mesh with such a model and
+// measures them as `oakink metrics grasp` does.
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <nlohmann/json.hpp>
 #include <string>
 
 #include "commands.hpp"
 #include "oakink/core/errors.hpp"
 #include "oakink/gen/dataset.hpp"
+#include "oakink/gen/model_dir.hpp"
+#include "oakink/gen/sample.hpp"
 #include "oakink/gen/trainer.hpp"
+#include "oakink/geom/io.hpp"
+#include "oakink/hand/layer.hpp"
 #include "oakink/hand/params_json.hpp"
+#include "oakink/ink/interaction.hpp"
+#include "oakink/metrics/evaluator.hpp"
 #include "oakink/pipeline/gen_data.hpp"
+#include "oakink/pipeline/gen_eval.hpp"
+#include "oakink/render/render.hpp"
 #include "oakink/repo/store.hpp"
 
 namespace fs = std::filesystem;
@@ -22,7 +35,7 @@ namespace {
 
 struct GenArgs {
   std::string repo = repo::default_repository_dir();
-  std::string category, variant = "graspgen", checkpoint, model = "open";
+  std::string category, variant = "graspgen", checkpoint, out, model = "open";
   int epochs = gen::TrainerOptions{}.epochs, batch = gen::TrainerOptions{}.batch_size, threads = 1;
   int points = gen::DatasetOptions{}.num_points;
   bool no_transferred = false, coarse_only = false, refine_only = false, json = false;
@@ -34,6 +47,13 @@ gen::Variant parse_variant(const std::string& v) {
   if (v == "graspgen") return gen::Variant::GraspGen;
   if (v == "intgen") return gen::Variant::IntGen;
   throw InvalidInputError("--variant: '" + v + "' is not one of graspgen, intgen (HoverGen training is not built yet)");
+}
+
+std::string model_stem(const std::string& category, const std::string& variant) {
+  return (category.empty() ? std::string("all") : category) + "-" + variant;
+}
+std::string default_model_dir(const std::string& repo, const std::string& category, const std::string& variant) {
+  return (fs::path(repo) / "models" / "gen" / model_stem(category, variant)).string();
 }
 
 void run_train(const GenArgs& a) {
@@ -71,7 +91,7 @@ void run_train(const GenArgs& a) {
   o.train_coarse = !a.refine_only;
   o.train_refine = !a.coarse_only;
   o.checkpoint_path = a.checkpoint.empty()
-                          ? (fs::path(a.repo) / "models" / "gen" / (a.category + "-" + a.variant + ".ckpt")).string()
+                          ? (fs::path(a.repo) / "models" / "gen" / (model_stem(a.category, a.variant) + ".ckpt")).string()
                           : a.checkpoint;
   fs::create_directories(fs::path(o.checkpoint_path).parent_path());
   const bool resuming = fs::exists(o.checkpoint_path);
@@ -81,6 +101,14 @@ void run_train(const GenArgs& a) {
   }
   gen::Trainer trainer(ds, model, o);
   const gen::TrainReport rep = trainer.train();
+  const std::string model_dir = a.out.empty() ? default_model_dir(a.repo, a.category, a.variant) : a.out;
+  const bool diverged = rep.termination.rfind("diverged", 0) == 0;
+  if (!diverged) {
+    gen::ModelInfo info = trainer.model_info();
+    info.category = a.category;
+    info.repository = fs::absolute(a.repo).lexically_normal().string();
+    trainer.save_model(model_dir, info);
+  }
   if (a.json) {
     json epochs = json::array();
     for (const auto& e : rep.history)
@@ -106,32 +134,239 @@ void run_train(const GenArgs& a) {
                     {"steps_done", rep.steps_done},
                     {"termination", rep.termination},
                     {"checkpoint", o.checkpoint_path},
+                    {"model_dir", diverged ? json(nullptr) : json(model_dir)},
                     {"time_s", rep.seconds},
                     {"history", epochs}}
                    .dump());
   } else {
     print_line(rep.summary());
+    print_line(diverged ? "no model written (the run diverged; rerun from the checkpoint with other options)"
+                        : "model: " + model_dir);
+  }
+}
+
+// ----------------------------------------------------------------------------------- gen sample
+
+struct SampleArgs {
+  std::string model_dir, object, intent, out, render, hand = "open";
+  int count = 8, refine_iters = -1, points = gen::SampleOptions{}.num_points, threads = 1;
+  std::uint64_t seed = 0;
+  bool json = false, no_sim = false, no_metrics = false;
+};
+
+SampleArgs sample_args;
+
+json number_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+std::vector<double> to_vector(const Eigen::Ref<const Eigen::VectorXd>& v) { return {v.data(), v.data() + v.size()}; }
+
+void run_sample(const SampleArgs& a) {
+  require(a.count >= 1, "-n must be at least 1");
+  require(a.refine_iters >= -1, "--refine-iters must be 0 or more");
+  require(a.threads >= 1, "--threads must be at least 1");
+  if (!fs::exists(a.object)) throw IOError("--object: " + a.object + " does not exist");
+  const hand::HandModel hand_model = hand::model_from_spec(a.hand);
+  const gen::GenModel model = gen::load_model(a.model_dir, hand_model, std::nullopt, a.threads);
+  const hand::HandLayer layer(hand_model);
+  gen::SampleOptions so;
+  so.count = a.count;
+  so.seed = a.seed;
+  so.num_points = a.points;
+  so.refine_iterations = a.refine_iters;
+  if (!a.intent.empty()) {
+    const ink::Intent intent = ink::parse_intent(a.intent);
+    if (model.info.variant != gen::Variant::IntGen)
+      throw InvalidInputError("--intent: the model in " + a.model_dir + " is " + gen::variant_name(model.info.variant) +
+                              ", which takes no intent (train one with --variant intgen)");
+    so.intent = pipeline::gen_intent_index(intent);
+    if (so.intent < 0) throw InvalidInputError("--intent receive: receivers come from HoverGen (not built yet)");
+  } else if (model.info.variant == gen::Variant::IntGen) {
+    throw InvalidInputError("--intent is required: the model is IntGen (use, hold, lift-up or hand-out)");
+  }
+
+  geom::ReadOptions ro;
+  ro.weld = true;  // scans split vertices at texture seams
+  const geom::Mesh object = geom::read_mesh(a.object, ro);
+  const gen::SampleResult r = gen::sample_grasps(model, layer, object, so);
+  if (!a.json) print_line(r.summary());
+
+  std::vector<geom::Mesh> hands(r.grasps.size());
+  for (std::size_t i = 0; i < r.grasps.size(); ++i) {
+    hands[i].V = r.grasps[i].verts;
+    hands[i].F = hand_model.faces;
+  }
+  std::vector<metrics::GraspMetrics> m;
+  if (!a.no_metrics) {
+    metrics::MetricsOptions mo;
+    mo.simulate = !a.no_sim;
+    const metrics::GraspEvaluator evaluator(object, mo);
+    m = evaluator.evaluate(hands, 0);
+    if (!a.json) print_line(metrics::summarize(m).summary());
+  }
+
+  json list = json::array();
+  for (std::size_t i = 0; i < r.grasps.size(); ++i) {
+    const gen::GeneratedGrasp& g = r.grasps[i];
+    json e{{"index", i},
+           {"pose", to_vector(Eigen::Map<const Eigen::VectorXd>(g.pose.data(), 48))},
+           {"shape", to_vector(g.shape)},
+           {"tsl", to_vector(g.tsl)},
+           {"flat_hand_mean", true},
+           {"side", "right"},
+           {"provenance", {{"kind", "generated"}, {"model", fs::absolute(a.model_dir).lexically_normal().string()},
+                           {"task", gen::variant_name(model.info.variant)}, {"seed", a.seed}, {"sample", i},
+                           {"intent", a.intent.empty() ? json(nullptr) : json(a.intent)}}}};
+    if (!m.empty()) {
+      const metrics::GraspMetrics& g2 = m[i];
+      e["metrics"] = {{"penetration_depth_cm", g2.penetration_depth_cm},
+                      {"intersection_volume_cm3", g2.intersection_volume_cm3},
+                      {"sim_displacement_cm", number_or_null(g2.sim_displacement_cm)},
+                      {"in_contact", g2.in_contact},
+                      {"inside_vertices", g2.inside_vertices},
+                      {"min_distance_cm", g2.min_distance_cm}};
+    }
+    list.push_back(std::move(e));
+  }
+  if (!a.out.empty()) {
+    fs::create_directories(a.out);
+    std::ofstream(fs::path(a.out) / "grasps.json") << list.dump(2) << "\n";
+    for (std::size_t i = 0; i < hands.size(); ++i)
+      geom::write_mesh((fs::path(a.out) / ("hand_" + std::to_string(i) + ".ply")).string(), hands[i]);
+    if (!a.json) print_line("wrote " + (fs::path(a.out) / "grasps.json").string() + " and " + std::to_string(hands.size()) +
+                            " hand meshes (PLY, m, the object's frame)");
+  }
+  if (!a.render.empty()) {
+    std::vector<render::Image> tiles;
+    for (std::size_t i = 0; i < hands.size(); ++i) {
+      std::string caption = "#" + std::to_string(i);
+      if (!m.empty()) {
+        std::ostringstream c;
+        c.precision(2);
+        c << std::fixed << "#" << i << " pen " << m[i].penetration_depth_cm << " cm";
+        if (std::isfinite(m[i].sim_displacement_cm)) c << "\nsim " << m[i].sim_displacement_cm << " cm";
+        caption = c.str();
+      }
+      tiles.push_back(render::hand_object_two_views(object, &hands[i], 256, caption));
+    }
+    render::Image grid = render::tile(tiles, std::min<int>(4, int(tiles.size())), render::Color(1, 1, 1), 4);
+    grid = render::add_caption(grid, fs::path(a.object).filename().string() + ": " + std::to_string(hands.size()) +
+                                         " grasps of " + gen::variant_name(model.info.variant) +
+                                         (a.intent.empty() ? std::string() : " (" + a.intent + ")") + ", seed " +
+                                         std::to_string(a.seed));
+    render::write_png(a.render, grid);
+    if (!a.json) print_line("picture: " + a.render);
+  }
+  if (a.json) print_line(list.dump(2));
+}
+
+// ------------------------------------------------------------------------------------- gen eval
+
+struct EvalArgs {
+  std::string model_dir, repo = repo::default_repository_dir(), split = "test", out, hand = "open";
+  std::vector<std::string> intents;
+  int samples = 5, threads = 1, pictures = 6;
+  std::uint64_t seed = 0;
+  bool no_sim = false, json = false;
+};
+
+EvalArgs eval_args;
+
+void run_eval(const EvalArgs& a) {
+  require(a.samples >= 1, "--samples-per-object must be at least 1");
+  require(a.threads >= 1, "--threads must be at least 1");
+  pipeline::GenEvalOptions o;
+  if (a.split == "test") o.splits = {gen::Split::Test};
+  else if (a.split == "val") o.splits = {gen::Split::Val};
+  else if (a.split == "train") o.splits = {gen::Split::Train};
+  else if (a.split == "held-out") o.splits = {gen::Split::Val, gen::Split::Test};
+  else throw InvalidInputError("--split must be test, val, held-out (val and test) or train, not '" + a.split + "'");
+  o.samples_per_object = a.samples;
+  o.seed = a.seed;
+  o.simulate = !a.no_sim;
+  o.picture_objects = a.out.empty() ? 0 : a.pictures;
+  o.progress = !a.json;
+  for (const std::string& i : a.intents) {
+    const int k = pipeline::gen_intent_index(ink::parse_intent(i));
+    if (k < 0) throw InvalidInputError("--intent receive: receivers come from HoverGen (not built yet)");
+    o.intents.push_back(k);
+  }
+  const hand::HandModel hand_model = hand::model_from_spec(a.hand);
+  const gen::GenModel model = gen::load_model(a.model_dir, hand_model, std::nullopt, a.threads);
+  if (!o.intents.empty() && model.info.variant != gen::Variant::IntGen)
+    throw InvalidInputError("--intent: the model is " + std::string(gen::variant_name(model.info.variant)) + ", which takes no intent");
+  const hand::HandLayer layer(hand_model);
+  const auto r = repo::Repository::open(a.repo, repo::OpenMode::ReadOnly);
+  render::Image grid;
+  const pipeline::GenEvalReport rep = pipeline::evaluate_generator(model, r, layer, o, a.out.empty() ? nullptr : &grid);
+  if (!a.out.empty()) {
+    fs::create_directories(a.out);
+    std::ofstream(fs::path(a.out) / "eval.md") << rep.markdown();
+    std::ofstream(fs::path(a.out) / "eval.json") << rep.json() << "\n";
+    if (grid.width > 0) render::write_png((fs::path(a.out) / "eval.png").string(), grid);
+  }
+  if (a.json) {
+    print_line(rep.json());
+  } else {
+    print_line(rep.markdown());
+    if (!a.out.empty()) print_line("wrote " + (fs::path(a.out) / "eval.md").string() + ", eval.json" +
+                                   (grid.width > 0 ? ", eval.png" : ""));
+    print_line("time: " + std::to_string(rep.seconds) + " s");
   }
 }
 
 void add_gen_commands(CLI::App& app) {
-  auto* g = app.add_subcommand("gen", "Grasp generation networks (GraspGen / IntGen, GrabNet-style): training");
+  auto* g = app.add_subcommand("gen", "Grasp generation networks (GraspGen / IntGen, GrabNet-style): training, sampling, evaluation");
   g->require_subcommand(1);
   auto* t = g->add_subcommand("train", "Train CoarseNet and RefineNet on a category's grasps (resumes from the checkpoint)");
   t->add_option("--repo", args.repo, "Repository folder (default: $OAKINK_REPO, else ./oakink-repo)");
-  t->add_option("--category", args.category, "Object category")->required();
+  t->add_option("--category", args.category, "Object category (default: every category, as GraspGen trains)");
   t->add_option("--variant", args.variant, "graspgen (default) or intgen (the intent as a condition)");
   t->add_option("--epochs", args.epochs, "Epochs in all, including resumed ones (default " + std::to_string(args.epochs) + ")");
   t->add_option("--batch", args.batch, "Batch size (default " + std::to_string(args.batch) + ")");
   t->add_option("--threads", args.threads, "Threads of libtorch (default 1)");
   t->add_option("--points", args.points, "Surface points per object (default " + std::to_string(args.points) + ")");
   t->add_option("--checkpoint", args.checkpoint, "Checkpoint file (default REPO/models/gen/CATEGORY-VARIANT.ckpt); resumed when it exists");
+  t->add_option("--out", args.out, "Model folder to write (default REPO/models/gen/CATEGORY-VARIANT/)");
   t->add_option("--model", args.model, "Hand model: open (default) or a MANO pickle / .oakhand file");
   t->add_flag("--no-transferred", args.no_transferred, "Source grasps only (no Tink transfers)");
   t->add_flag("--coarse-only", args.coarse_only, "Train CoarseNet only");
   t->add_flag("--refine-only", args.refine_only, "Train RefineNet only");
   t->add_flag("--json", args.json, "JSON output (no progress lines)");
   t->callback([] { run_train(args); });
+
+  SampleArgs& s = sample_args;
+  auto* sm = g->add_subcommand("sample", "Sample grasps of any mesh with a trained model (right hands, the mesh's frame)");
+  sm->add_option("--model", s.model_dir, "Model folder written by `gen train`")->required();
+  sm->add_option("--object", s.object, "Object mesh (OBJ or PLY, metres; open scans are made watertight for the metrics)")->required();
+  sm->add_option("-n,--count", s.count, "Grasps to sample (default 8)");
+  sm->add_option("--seed", s.seed, "Seed of the latent codes and surface samples (default 0)");
+  sm->add_option("--intent", s.intent, "IntGen: use, hold, lift-up or hand-out");
+  sm->add_option("--refine-iters", s.refine_iters, "RefineNet iterations (default: the model's, 3; 0: CoarseNet only)");
+  sm->add_option("--points", s.points, "Surface samples of the object (default " + std::to_string(s.points) + ")");
+  sm->add_option("--hand", s.hand, "Hand model the network was trained with (default open)");
+  sm->add_option("--threads", s.threads, "Threads of libtorch (default 1)");
+  sm->add_option("--out", s.out, "Folder for grasps.json and the hand meshes (hand_K.ply)");
+  sm->add_option("--render", s.render, "PNG of every grasp from two sides");
+  sm->add_flag("--no-sim", s.no_sim, "Skip the simulation (sim_displacement_cm null)");
+  sm->add_flag("--no-metrics", s.no_metrics, "Skip the metrics");
+  sm->add_flag("--json", s.json, "Print a JSON list of grasps (pose 48, shape, tsl as `hand forward` reads them; metrics)");
+  sm->callback([] { run_sample(sample_args); });
+
+  EvalArgs& e = eval_args;
+  auto* ev = g->add_subcommand("eval", "Evaluate a model on a repository's held-out objects (the paper's Table 6 metrics)");
+  ev->add_option("--model", e.model_dir, "Model folder written by `gen train`")->required();
+  ev->add_option("--repo", e.repo, "Repository folder (default: $OAKINK_REPO, else ./oakink-repo)");
+  ev->add_option("--split", e.split, "Objects of this split (md5 law): test (default), val, held-out (val and test) or train");
+  ev->add_option("--samples-per-object", e.samples, "Grasps sampled per object and intent (default 5)");
+  ev->add_option("--intent", e.intents, "IntGen: intents to evaluate (default: those of the category's grasps)");
+  ev->add_option("--seed", e.seed, "Seed (default 0)");
+  ev->add_option("--hand", e.hand, "Hand model the network was trained with (default open)");
+  ev->add_option("--threads", e.threads, "Threads of libtorch (default 1)");
+  ev->add_option("--out", e.out, "Folder for eval.md, eval.json and the picture grid eval.png");
+  ev->add_option("--picture-objects", e.pictures, "Objects in the picture grid (default 6)");
+  ev->add_flag("--no-sim", e.no_sim, "Skip the simulation");
+  ev->add_flag("--json", e.json, "Print the rows as JSON");
+  ev->callback([] { run_eval(eval_args); });
 }
 
 }  // namespace

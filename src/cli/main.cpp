@@ -20,7 +20,8 @@ bool CommandRegistry::add(int order, Registrar r) {
   return true;
 }
 
-void print_line(const std::string& s) { std::cout << s << "\n"; }
+// Flushed: progress lines must reach a log file or pipe when they are written, not at exit.
+void print_line(const std::string& s) { std::cout << s << std::endl; }
 
 }  // namespace oakink::cli
 

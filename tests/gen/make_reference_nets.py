@@ -88,11 +88,11 @@ class CoarseNet(nn.Module):
 
 
 class RefineNet(nn.Module):
-    def __init__(self, handover=False, h_size=512):
+    def __init__(self, handover=False, h_size=512, n_verts=778):
         super().__init__()
-        in_size = 778 * (2 if handover else 1) + 16 * 6 + 3
+        in_size = n_verts * (2 if handover else 1) + 16 * 6 + 3
         self.handover = handover
-        self.bn1 = nn.BatchNorm1d(778)
+        self.bn1 = nn.BatchNorm1d(n_verts)
         self.rb1 = ResBlock(in_size, h_size)
         self.rb2 = ResBlock(in_size + h_size, h_size)
         self.rb3 = ResBlock(in_size + h_size, h_size)

@@ -83,7 +83,7 @@ TEST(BuildRepo, PresetsFillTheOptions) {
   o.force_stages = {};
   o.repo_dir = "";
   EXPECT_THROW(resolve_build_options(o), InvalidInputError);
-  EXPECT_EQ(build_stages(), (std::vector<std::string>{"oak", "ink", "tink", "quality", "report"}));
+  EXPECT_EQ(build_stages(), (std::vector<std::string>{"oak", "ink", "tink", "quality", "gen", "report"}));
 }
 
 TEST(BuildRepo, SecondBuildOnTheSameFolderIsRefused) {
@@ -158,17 +158,25 @@ TEST(BuildRepo, CommandLineRefusesBadOptions) {
 TEST(BuildRepoEndToEnd, InterruptedBuildResumesToTheSameResult) {
   const std::string tmp = oakink::testing::temp_dir();
   const std::string ref = tmp + "/ref", cut = tmp + "/cut";
-  const BuildReport a = run_build(tiny(ref));
-  ASSERT_EQ(a.stages.size(), 5u);
+  BuildOptions ro = tiny(ref);
+  ro.gen_epochs = 1;  // a generator (both mugs are in the train split: trained, not evaluated)
+  const BuildReport a = run_build(ro);
+  ASSERT_EQ(a.stages.size(), 6u);
   for (const auto& s : a.stages) EXPECT_FALSE(s.skipped) << s.name;
   EXPECT_TRUE(fs::exists(a.report_html));
   const Snapshot expected = interactions_of(ref);
   int transferred = 0;
   for (const auto& s : expected.sources) transferred += s.empty() ? 0 : 1;
   ASSERT_GE(transferred, 2) << "the tiny build should transfer a few grasps: " << a.stages[2].counts.dump();
+  ASSERT_EQ(a.stages[4].name, "gen");
+  EXPECT_EQ(a.stages[4].counts.value("trained", -1), 1) << a.stages[4].counts.dump();
+  EXPECT_EQ(a.stages[4].counts.value("evaluated", -1), 0) << a.stages[4].counts.dump();
+  EXPECT_NE(a.stages[4].counts.value("note", std::string()).find("train split"), std::string::npos);
+  EXPECT_TRUE(fs::exists(ref + "/models/gen/all-graspgen/model.json"));
+  EXPECT_FALSE(fs::exists(ref + "/models/gen/all-graspgen.ckpt"));  // removed once the model is written
 
   // Again: every stage recorded with the same options is skipped.
-  const BuildReport again = run_build(tiny(ref));
+  const BuildReport again = run_build(ro);
   for (const auto& s : again.stages) EXPECT_TRUE(s.skipped) << s.name;
 
   BuildOptions o = tiny(cut);
@@ -190,7 +198,9 @@ TEST(BuildRepoEndToEnd, InterruptedBuildResumesToTheSameResult) {
   const BuildReport b = run_build(o);
   EXPECT_TRUE(b.stages[0].skipped);
   EXPECT_TRUE(b.stages[2].skipped);   // tink finished in the second run
-  EXPECT_FALSE(b.stages[4].skipped);  // the report did not
+  EXPECT_TRUE(b.stages[4].skipped);   // gen (none at the quick size) too
+  EXPECT_EQ(b.stages[4].counts.value("trained", -1), 0);
+  EXPECT_FALSE(b.stages[5].skipped);  // the report did not
   const Snapshot got = interactions_of(cut);
   EXPECT_EQ(got.ids, expected.ids);
   EXPECT_EQ(got.sources, expected.sources);
@@ -203,4 +213,5 @@ TEST(BuildRepoEndToEnd, InterruptedBuildResumesToTheSameResult) {
   EXPECT_TRUE(c.stages[2].skipped);
   EXPECT_FALSE(c.stages[3].skipped);
   EXPECT_FALSE(c.stages[4].skipped);
+  EXPECT_FALSE(c.stages[5].skipped);
 }

@@ -140,5 +140,80 @@ TEST(GenCli, TrainsOneEpochThenResumesToTwo) {
   EXPECT_NE(none.err.find("no grasp of category 'mug'"), std::string::npos) << none.err;
 }
 
+// A trained model folder: sampling on a mesh (JSON that `metrics grasp` reads back to the same
+// numbers, files, pictures, determinism by seed) and the evaluation on the repository.
+TEST(GenCli, TrainedModelSamplesAndEvaluates) {
+  const std::string dir = build(oakink::testing::temp_dir() + "/repo");
+  const std::string model = dir + "/m";
+  const auto train = oakink::testing::run_oakink("gen train --repo " + dir +
+                                                 " --category can --batch 2 --points 512 --epochs 1 --json --out " + model);
+  ASSERT_EQ(train.code, 0) << train.err;
+  EXPECT_EQ(json::parse(train.out)["model_dir"], model);
+  const json info = json::parse(oakink::testing::read_text(model + "/model.json"));
+  EXPECT_EQ(info["task"], "graspgen");
+  EXPECT_EQ(info["data"]["category"], "can");
+  EXPECT_EQ(info["data"]["train"]["grasps"], 7);
+  EXPECT_EQ(info["training"]["epochs"], 1);
+
+  const std::string mesh = dir + "/meshes/g3.ply";
+  ASSERT_TRUE(fs::exists(mesh));
+  const std::string sample = "gen sample --model " + model + " --object " + mesh + " -n 3 --seed 1 --no-sim --json";
+  const auto s1 = oakink::testing::run_oakink(sample + " --out " + dir + "/s --render " + dir + "/s.png");
+  ASSERT_EQ(s1.code, 0) << s1.err;
+  const json grasps = json::parse(s1.out);
+  ASSERT_EQ(grasps.size(), 3u);
+  for (const json& g : grasps) {
+    EXPECT_EQ(g["pose"].size(), 48u);
+    EXPECT_EQ(g["shape"].size(), 10u);
+    EXPECT_EQ(g["tsl"].size(), 3u);
+    EXPECT_EQ(g["provenance"]["kind"], "generated");
+    EXPECT_TRUE(g["metrics"].contains("penetration_depth_cm"));
+    EXPECT_TRUE(g["metrics"]["sim_displacement_cm"].is_null());  // --no-sim
+  }
+  EXPECT_TRUE(fs::exists(dir + "/s/grasps.json"));
+  EXPECT_TRUE(fs::exists(dir + "/s/hand_2.ply"));
+  EXPECT_TRUE(fs::exists(dir + "/s.png"));
+  const auto s2 = oakink::testing::run_oakink(sample);
+  ASSERT_EQ(s2.code, 0) << s2.err;
+  EXPECT_EQ(json::parse(s2.out), grasps);  // same seed, same grasps
+  const auto s3 = oakink::testing::run_oakink("gen sample --model " + model + " --object " + mesh +
+                                              " -n 3 --seed 2 --no-metrics --json");
+  ASSERT_EQ(s3.code, 0) << s3.err;
+  EXPECT_NE(json::parse(s3.out)[0]["pose"], grasps[0]["pose"]);
+  // `metrics grasp` reads the sampled parameters as they are and measures the same hands.
+  const auto m = oakink::testing::run_oakink("metrics grasp --object " + mesh + " --params " + dir +
+                                             "/s/grasps.json --no-sim --json");
+  ASSERT_EQ(m.code, 0) << m.err;
+  const json mj = json::parse(m.out);
+  ASSERT_EQ(mj.size(), 3u);
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_NEAR(mj[i]["penetration_depth_cm"].get<double>(), grasps[i]["metrics"]["penetration_depth_cm"].get<double>(), 1e-9);
+    EXPECT_NEAR(mj[i]["min_distance_cm"].get<double>(), grasps[i]["metrics"]["min_distance_cm"].get<double>(), 1e-9);
+  }
+  const auto intent = oakink::testing::run_oakink("gen sample --model " + model + " --object " + mesh + " --intent use");
+  EXPECT_EQ(intent.code, 1);
+  EXPECT_NE(intent.err.find("takes no intent"), std::string::npos) << intent.err;
+
+  // Evaluation on the val split (g3): the generated row, the repository's two grasps on g3
+  // (use, hold; the receive left out), the paper's rows.
+  const auto e = oakink::testing::run_oakink("gen eval --model " + model + " --repo " + dir +
+                                             " --split val --samples-per-object 2 --no-sim --json --out " + dir + "/e");
+  ASSERT_EQ(e.code, 0) << e.err;
+  const json ej = json::parse(e.out);
+  EXPECT_EQ(ej["objects"], json::array({"g3"}));
+  ASSERT_GE(ej["rows"].size(), 4u);
+  EXPECT_EQ(ej["rows"][0]["kind"], "generated");
+  EXPECT_EQ(ej["rows"][0]["grasps"], 2);
+  EXPECT_EQ(ej["rows"][1]["kind"], "repository");
+  EXPECT_EQ(ej["rows"][1]["grasps"], 2);
+  EXPECT_EQ(ej["rows"][2]["kind"], "paper");
+  EXPECT_DOUBLE_EQ(ej["rows"][2]["penetration_depth_cm"].get<double>(), 0.67);
+  EXPECT_TRUE(fs::exists(dir + "/e/eval.md"));
+  EXPECT_TRUE(fs::exists(dir + "/e/eval.png"));
+  const auto none = oakink::testing::run_oakink("gen eval --model " + model + " --repo " + dir + " --split test");
+  EXPECT_EQ(none.code, 1);
+  EXPECT_NE(none.err.find("falls in the test split"), std::string::npos) << none.err;
+}
+
 }  // namespace
 }  // namespace oakink::pipeline

@@ -19,6 +19,15 @@ Eigen::VectorXd nearest_distances(const geom::MatX3d& points, const geom::KdTree
 
 }  // namespace
 
+const char* convention_name(TranslConvention c) { return c == TranslConvention::OakInk ? "oakink" : "grabnet"; }
+
+Eigen::Vector3d raw_translation(const hand::HandLayer& layer, const HandParams& hand, TranslConvention convention) {
+  if (convention == TranslConvention::GrabNet) return hand.transl;
+  hand::HandOutput out = layer.make_output();
+  layer.forward(hand.pose.data(), nullptr, nullptr, out);
+  return hand.transl - out.joints.row(4).transpose();
+}
+
 MeshHandDistances::MeshHandDistances(const hand::HandLayer& layer, const geom::MatX3d& object_points,
                                      TranslConvention convention, const geom::MatX3d& giver_vertices)
     : layer_(&layer), convention_(convention) {

@@ -22,6 +22,12 @@
 namespace oakink::gen {
 
 enum class TranslConvention { GrabNet, OakInk };
+const char* convention_name(TranslConvention c);  // "grabnet", "oakink"
+
+// The raw translation of a hand whose networks' translation follows `convention`, so that
+// verts = LBS(pose, shape) + raw (as ink::pose_hand and `oakink hand forward` read `tsl`):
+// GrabNet: raw = transl; OakInk: raw = transl - J_4(pose, shape) (the posed middle-finger MCP).
+Eigen::Vector3d raw_translation(const hand::HandLayer& layer, const HandParams& hand, TranslConvention convention);
 
 // A HandDistanceFn over a hand layer, an object's points and optionally a giver's hand.
 // Copy it into RefineNet::refine as the distance function (it is copyable and holds the trees).

@@ -354,8 +354,10 @@ RawPose RefineNet::iterate(const RowMatXd& h2o, const RowMatXd& h2h, const RawPo
 }
 
 std::vector<HandParams> RefineNet::refine(const std::vector<HandParams>& start, const HandDistanceFn& distances,
-                                          RefineReport* report) const {
+                                          RefineReport* report, int iterations) const {
   require(!start.empty(), "RefineNet::refine: no hands to refine");
+  require(iterations >= -1, "RefineNet::refine: iterations must be -1 (the config's), 0 or more");
+  const int n_iters = iterations < 0 ? impl_->config.iterations : iterations;
   const auto t0 = std::chrono::steady_clock::now();
   const Eigen::Index B = Eigen::Index(start.size());
   const bool handover = impl_->config.variant == Variant::HoverGen;
@@ -367,7 +369,7 @@ std::vector<HandParams> RefineNet::refine(const std::vector<HandParams>& start, 
   RefineReport r;
   const Eigen::Index V = impl_->config.hand_vertices;
   RowMatXd h2o(B, V), h2h(handover ? B : 0, V);
-  for (int it = 0; it < impl_->config.iterations; ++it) {
+  for (int it = 0; it < n_iters; ++it) {
     const std::vector<HandParams> hands = it == 0 ? start : decode_poses(state);
     for (Eigen::Index b = 0; b < B; ++b) {
       const HandDistances d = distances(int(b), hands[std::size_t(b)]);
@@ -384,7 +386,7 @@ std::vector<HandParams> RefineNet::refine(const std::vector<HandParams>& start, 
     r.mean_h2o_m.push_back(h2o.mean());
     state = iterate(h2o, h2h, state);
   }
-  r.iterations = impl_->config.iterations;
+  r.iterations = n_iters;
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (report) *report = r;
   return decode_poses(state);

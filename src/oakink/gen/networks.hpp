@@ -171,9 +171,10 @@ class RefineNet {
   RawPose iterate(const RowMatXd& h2o, const RowMatXd& h2h, const RawPose& state) const;
   // The whole refinement (GN models.py#L152-202): starts from `start` (e.g. CoarseNet's
   // decoded hands; their axis-angle is turned back into 6D, encode_pose), asks `distances`
-  // for each sample before every iteration, returns the decoded final hands. \pre start non-empty
+  // for each sample before every iteration, returns the decoded final hands. iterations: -1
+  // the config's, 0 none (the start decoded back), else that many. \pre start non-empty
   std::vector<HandParams> refine(const std::vector<HandParams>& start, const HandDistanceFn& distances,
-                                 RefineReport* report = nullptr) const;
+                                 RefineReport* report = nullptr, int iterations = -1) const;
 
   const RefineNetConfig& config() const;
   std::int64_t num_parameters() const;  // 3,261,047 (GraspGen), 5,053,559 (HoverGen), at V = 778

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "oakink/core/errors.hpp"
+#include "oakink/core/files.hpp"
 #include "oakink/gen/zip.hpp"
 
 namespace oakink::gen {
@@ -256,6 +257,30 @@ void require_shape(const NpyArray& array, const std::vector<std::int64_t>& expec
   NpyArray e;
   e.shape = expected;
   fail(what, "expected shape " + e.shape_str() + ", found " + array.shape_str());
+}
+
+void write_npy(const std::string& path, const std::vector<std::int64_t>& shape, const std::vector<double>& values) {
+  std::int64_t n = 1;
+  std::string dims;
+  for (std::int64_t d : shape) {
+    n *= d;
+    dims += std::to_string(d) + ",";
+  }
+  if (shape.size() > 1) dims.pop_back();  // numpy writes (4096, 3) but (5,) for one axis
+  if (std::int64_t(values.size()) != n)
+    throw IOError(path + ": write_npy got " + std::to_string(values.size()) + " values for " + std::to_string(n) + " elements");
+  std::string header = "{'descr': '<f8', 'fortran_order': False, 'shape': (" + dims + "), }";
+  // Magic (6) + version (2) + length (2) + header + '\n', padded with spaces to a multiple of 64.
+  const std::size_t total = 10 + header.size() + 1;
+  header += std::string((64 - total % 64) % 64, ' ') + "\n";
+  std::string bytes = std::string("\x93NUMPY\x01\x00", 8);
+  bytes.push_back(char(header.size() & 0xff));
+  bytes.push_back(char(header.size() >> 8));
+  bytes += header;
+  const std::size_t at = bytes.size();
+  bytes.resize(at + 8 * values.size());
+  std::memcpy(bytes.data() + at, values.data(), 8 * values.size());  // little-endian hosts
+  write_file_atomic(path, bytes);
 }
 
 }  // namespace oakink::gen

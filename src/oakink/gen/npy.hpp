@@ -36,6 +36,10 @@ std::map<std::string, NpyArray> read_npz(const std::string& path);
 // One array of a .npz archive; IOError listing the keys present when `key` is absent.
 NpyArray read_npz_array(const std::string& path, const std::string& key);
 
+// Writes a little-endian float64 ("<f8") C-order .npy file (format 1.0) that numpy.load reads
+// and read_npy reads back exactly. \pre values.size() == product of shape. Throws IOError.
+void write_npy(const std::string& path, const std::vector<std::int64_t>& shape, const std::vector<double>& values);
+
 // Throws IOError "WHAT: expected shape (...), found (...)" unless array.shape == expected.
 void require_shape(const NpyArray& array, const std::vector<std::int64_t>& expected, const std::string& what);
 

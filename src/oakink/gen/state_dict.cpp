@@ -1,5 +1,6 @@
 #include "oakink/gen/state_dict.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -362,6 +363,50 @@ class Unpickler {
   std::unordered_map<std::string, std::vector<std::uint8_t>> storages_;
 };
 
+// The pickle of write_state_dict (protocol 2, the opcodes the reader above knows).
+class Pickler {
+ public:
+  void op(char c) { out_.push_back(c); }
+  void str(const std::string& s) {
+    op('X');
+    le(s.size(), 4);
+    out_ += s;
+  }
+  void integer(std::int64_t v) {
+    if (v >= std::numeric_limits<std::int32_t>::min() && v <= std::numeric_limits<std::int32_t>::max()) {
+      op('J');
+      le(std::uint64_t(std::int32_t(v)) & 0xFFFFFFFFu, 4);
+    } else {
+      op(char(0x8a));
+      out_.push_back(char(8));
+      le(std::uint64_t(v), 8);
+    }
+  }
+  void global(const std::string& module, const std::string& name) {
+    op('c');
+    out_ += module + "\n" + name + "\n";
+  }
+  void ordered_dict() {
+    global("collections", "OrderedDict");
+    op(')');
+    op('R');
+  }
+  std::string take() { return std::move(out_); }
+
+ private:
+  void le(std::uint64_t v, int n) {
+    for (int i = 0; i < n; ++i) out_.push_back(char(v >> (8 * i)));
+  }
+  std::string out_;
+};
+
+template <typename T>
+void append_le(std::vector<std::uint8_t>& b, T v) {
+  std::uint8_t raw[sizeof(T)];
+  std::memcpy(raw, &v, sizeof(T));
+  b.insert(b.end(), raw, raw + sizeof(T));  // little-endian hosts only (x86-64, aarch64)
+}
+
 }  // namespace
 
 std::int64_t StateTensor::numel() const {
@@ -376,6 +421,83 @@ std::string StateTensor::shape_str() const {
   for (std::size_t i = 0; i < shape.size(); ++i) s << (i ? ", " : "") << shape[i];
   s << "]";
   return s.str();
+}
+
+void write_state_dict(const StateDict& dict, const std::string& path, const std::vector<std::string>& order) {
+  std::vector<std::string> keys;
+  for (const std::string& k : order)
+    if (dict.count(k) && std::find(keys.begin(), keys.end(), k) == keys.end()) keys.push_back(k);
+  for (const auto& [k, v] : dict)
+    if (std::find(keys.begin(), keys.end(), k) == keys.end()) keys.push_back(k);
+
+  const std::string prefix = "archive";
+  ZipWriter zip;
+  std::vector<std::vector<std::uint8_t>> blobs;  // written after data.pkl, as torch.save orders them
+  Pickler p;
+  p.op(char(0x80));
+  p.op(char(2));
+  p.ordered_dict();
+  p.op('(');
+  for (std::size_t i = 0; i < keys.size(); ++i) {
+    const StateTensor& t = dict.at(keys[i]);
+    const std::string where = path + ": tensor '" + keys[i] + "'";
+    if (std::int64_t(t.values.size()) != t.numel())
+      throw IOError(where + " has " + std::to_string(t.values.size()) + " values for shape " + t.shape_str());
+    std::vector<std::uint8_t> data;
+    const char* storage = nullptr;
+    if (t.dtype == "float32") {
+      storage = "FloatStorage";
+      for (double v : t.values) append_le(data, float(v));
+    } else if (t.dtype == "float64") {
+      storage = "DoubleStorage";
+      for (double v : t.values) append_le(data, v);
+    } else if (t.dtype == "int64") {
+      storage = "LongStorage";
+      for (double v : t.values) {
+        if (!(std::abs(v) < 9.2e18) || v != std::floor(v)) throw IOError(where + ": value " + std::to_string(v) + " is not an int64");
+        append_le(data, std::int64_t(v));
+      }
+    } else {
+      throw IOError(where + ": dtype '" + t.dtype + "' is not written (float32, float64, int64 are)");
+    }
+    const std::string key = std::to_string(i);
+    blobs.push_back(std::move(data));
+
+    p.str(keys[i]);
+    p.global("torch._utils", "_rebuild_tensor_v2");
+    p.op('(');
+    p.op('(');  // the persistent id: ('storage', type, key, location, numel)
+    p.str("storage");
+    p.global("torch", storage);
+    p.str(key);
+    p.str("cpu");
+    p.integer(t.numel());
+    p.op('t');
+    p.op('Q');
+    p.integer(0);  // storage offset
+    p.op('(');
+    for (std::int64_t d : t.shape) p.integer(d);
+    p.op('t');
+    p.op('(');  // C-order strides
+    std::vector<std::int64_t> stride(t.shape.size(), 1);
+    for (std::size_t d = t.shape.size(); d-- > 1;) stride[d - 1] = stride[d] * t.shape[d];
+    for (std::int64_t s : stride) p.integer(s);
+    p.op('t');
+    p.op(char(0x89));  // requires_grad False
+    p.ordered_dict();  // backward hooks
+    p.op('t');
+    p.op('R');
+  }
+  p.op('u');
+  p.op('.');
+  zip.add(prefix + "/data.pkl", p.take());
+  for (std::size_t i = 0; i < blobs.size(); ++i) {
+    zip.add(prefix + "/data/" + std::to_string(i), blobs[i].data(), blobs[i].size());
+    std::vector<std::uint8_t>().swap(blobs[i]);
+  }
+  zip.add(prefix + "/version", "3\n");
+  zip.add(prefix + "/byteorder", "little");
+  zip.write(path);
 }
 
 StateDict read_state_dict(const std::string& path) {

@@ -29,6 +29,17 @@ struct StateTensor {
 // Tensors by state-dict key (e.g. "enc_rb1.fc1.weight").
 using StateDict = std::map<std::string, StateTensor>;
 
+// Writes a state dict as torch.save(state_dict, path) does (PyTorch >= 1.6's ZIP format:
+// `archive/data.pkl` a protocol-2 pickle of an OrderedDict key -> _rebuild_tensor_v2 over one
+// storage per tensor, `archive/data/<k>` the little-endian elements, `archive/version` 3,
+// `archive/byteorder` little), so that Python's torch.load and model.load_state_dict read it
+// and read_state_dict gives the same dict back. Keys are written in `order` first (e.g.
+// CoarseNet::state_dict_keys(), the modules' registration order), then the rest in key order.
+// dtypes written: float32, float64, int64 (values converted from the doubles exactly when they
+// fit). Written to path.tmp and renamed. Throws IOError (unwritable, another dtype, a value
+// that does not fit, values.size() != numel()).
+void write_state_dict(const StateDict& dict, const std::string& path, const std::vector<std::string>& order = {});
+
 // Reads a state dict file. Throws IOError (unreadable, corrupt, legacy format, a value that is
 // not a tensor) and SecurityError (a forbidden global), naming the file.
 StateDict read_state_dict(const std::string& path);

@@ -16,6 +16,7 @@
 
 #include "oakink/core/errors.hpp"
 #include "oakink/gen/bps.hpp"
+#include "oakink/gen/random.hpp"
 #include "oakink/gen/torch_hand.hpp"
 #include "oakink/gen/torch_internal.hpp"
 
@@ -27,13 +28,6 @@ using Json = nlohmann::json;
 
 constexpr const char* kFormat = "oakink.gen.trainer/1";
 
-// SplitMix64 (Steele et al. 2014): the random streams of the trainer.
-std::uint64_t splitmix(std::uint64_t& x) {
-  std::uint64_t z = (x += 0x9e3779b97f4a7c15ULL);
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
 // A seed that depends only on (seed, what, index): what 1 = a training step (index = global
 // step), 2 = evaluation, 3 = an epoch's order (index = epoch).
 std::uint64_t stream_seed(std::uint64_t seed, std::uint64_t what, std::uint64_t index) {
@@ -99,14 +93,10 @@ struct Batch {
 std::vector<Eigen::Matrix3d> augment_rotations(std::uint64_t seed, int B, double sigma_deg) {
   const double sigma = sigma_deg * M_PI / 180, limit = std::min(M_PI, 3 * sigma);
   std::uint64_t x = seed;
-  auto uniform = [&] { return (double(splitmix(x) >> 11) + 0.5) * 0x1.0p-53; };  // (0, 1)
   std::vector<Eigen::Matrix3d> out;
   for (int k = 0; k < B; ++k) {
     Eigen::Vector3d a;
-    for (int c = 0; c < 3; ++c) {
-      const double n = std::sqrt(-2 * std::log(uniform())) * std::cos(2 * M_PI * uniform());
-      a[c] = std::clamp(sigma * n, -limit, limit);
-    }
+    for (int c = 0; c < 3; ++c) a[c] = std::clamp(sigma * standard_normal(x), -limit, limit);
     out.push_back(euler_xyz(a));
   }
   return out;
@@ -187,8 +177,6 @@ struct Schedule {
     stopped = j.at("stopped");
   }
 };
-
-const char* convention_name(TranslConvention c) { return c == TranslConvention::OakInk ? "oakink" : "grabnet"; }
 
 }  // namespace
 
@@ -498,6 +486,43 @@ Trainer::Trainer(const GraspDataset& dataset, const hand::HandModel& model, cons
 Trainer::~Trainer() = default;
 Trainer::Trainer(Trainer&&) noexcept = default;
 Trainer& Trainer::operator=(Trainer&&) noexcept = default;
+
+std::string Trainer::signature() const { return impl_->signature.dump(); }
+
+ModelInfo Trainer::model_info() const {
+  const Impl& m = *impl_;
+  const GraspDataset& d = *m.ds;
+  ModelInfo info;
+  info.variant = m.opt.variant;
+  info.num_intents = m.opt.variant == Variant::IntGen ? m.opt.num_intents : 0;
+  info.refine_iterations = m.opt.refine_iterations;
+  info.hand_model = d.hand_model;
+  info.hand_vertices = d.num_vertices;
+  info.convention = d.convention;
+  info.basis_fingerprint = d.basis_fingerprint;
+  info.train_points = d.num_points;
+  const SplitSummary tr = d.split_summary(Split::Train), va = d.split_summary(Split::Val);
+  info.train_digest = tr.digest;
+  info.val_digest = va.digest;
+  info.train_grasps = tr.grasps;
+  info.val_grasps = va.grasps;
+  info.train_objects = tr.objects;
+  info.val_objects = va.objects;
+  info.epochs = m.epoch;
+  info.steps = m.steps;
+  info.seed = m.opt.seed;
+  info.trainer_signature = m.signature.dump();
+  if (!m.history.empty() && m.history.back().has_val) {
+    info.has_val = true;
+    info.coarse_val = m.history.back().coarse_val;
+    info.refine_val = m.history.back().refine_val;
+  }
+  return info;
+}
+
+void Trainer::save_model(const std::string& dir, const ModelInfo& info) const {
+  gen::save_model(dir, impl_->coarse, impl_->refine, info, impl_->ds->basis);
+}
 
 int Trainer::epochs_done() const { return impl_->epoch; }
 const ContactWeights& Trainer::contact_weights() const { return impl_->contact; }

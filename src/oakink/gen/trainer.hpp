@@ -47,6 +47,7 @@
 
 #include "oakink/gen/dataset.hpp"
 #include "oakink/gen/losses.hpp"
+#include "oakink/gen/model_dir.hpp"
 #include "oakink/gen/networks.hpp"
 
 namespace oakink::gen {
@@ -157,6 +158,16 @@ class Trainer {
   void load_checkpoint(const std::string& path);
 
   int epochs_done() const;
+  // The run's signature (JSON text): the dataset's digests, hand model, points, basis and
+  // convention, the variant and every option that shapes the weights (what load_checkpoint
+  // compares; model files keep it, model_dir.hpp).
+  std::string signature() const;
+  // The model folder's description of the networks as they are now (model_dir.hpp): task,
+  // hand model, basis, splits, epochs and steps done, the signature, the last epoch's
+  // validation losses. category and repository are left empty for the caller to fill.
+  ModelInfo model_info() const;
+  // save_model(dir, coarse(), refine(), info, the dataset's basis).
+  void save_model(const std::string& dir, const ModelInfo& info) const;
   const ContactWeights& contact_weights() const;
   // The networks being trained (in eval mode between calls), e.g. to sample or to compare.
   const CoarseNet& coarse() const;

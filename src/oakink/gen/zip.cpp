@@ -2,11 +2,14 @@
 
 #include <zlib.h>
 
+#include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <limits>
 
 #include "oakink/core/errors.hpp"
+#include "oakink/core/files.hpp"
 
 namespace oakink::gen {
 namespace {
@@ -159,6 +162,89 @@ std::vector<std::uint8_t> ZipArchive::read(const ZipEntry& e) const {
   if (std::uint32_t(crc32_z(0, out.data(), out.size())) != e.crc32)
     throw IOError(source_ + ": member '" + e.name + "' fails its CRC-32 check (corrupt archive)");
   return out;
+}
+
+}  // namespace oakink::gen
+
+namespace oakink::gen {
+namespace {
+
+void put(std::vector<std::uint8_t>& b, std::uint64_t v, int n) {
+  for (int i = 0; i < n; ++i) b.push_back(std::uint8_t(v >> (8 * i)));
+}
+
+}  // namespace
+
+void ZipWriter::add(const std::string& name, const std::uint8_t* data, std::size_t size) {
+  if (finished_) throw IOError("ZipWriter: member '" + name + "' added after finish()");
+  if (name.empty() || name.size() > 0xFFFF) throw IOError("ZipWriter: member name of " + std::to_string(name.size()) + " bytes");
+  const std::uint64_t offset = bytes_.size();
+  if (size >= 0xFFFFFFFFull || offset >= 0xFFFFFFFFull || count_ >= 0xFFFF)
+    throw IOError("ZipWriter: member '" + name + "' would need ZIP64 (archives stay below 4 GiB and 65,535 members)");
+  const std::uint32_t crc = std::uint32_t(::crc32(::crc32(0L, Z_NULL, 0), data, uInt(size)));
+  // Extra field: id 0x4650 ("FP", PyTorch's padding record) with enough bytes to align the data.
+  const std::uint64_t header = 30 + name.size();
+  std::uint64_t pad = 0;
+  if (alignment_ > 1) {
+    pad = (alignment_ - (offset + header + 4) % alignment_) % alignment_;
+  }
+  const std::uint64_t extra = alignment_ > 1 ? 4 + pad : 0;
+  auto header_fields = [&](std::vector<std::uint8_t>& b) {
+    put(b, 20, 2);      // version needed to extract (2.0)
+    put(b, 0, 2);       // flags
+    put(b, 0, 2);       // method: stored
+    put(b, 0, 2);       // time
+    put(b, 0x21, 2);    // date: 1980-01-01
+    put(b, crc, 4);
+    put(b, size, 4);    // compressed size
+    put(b, size, 4);    // size
+    put(b, name.size(), 2);
+  };
+  put(bytes_, kLocalSig, 4);
+  header_fields(bytes_);
+  put(bytes_, extra, 2);
+  bytes_.insert(bytes_.end(), name.begin(), name.end());
+  if (extra) {
+    put(bytes_, 0x4650, 2);
+    put(bytes_, pad, 2);
+    bytes_.insert(bytes_.end(), std::size_t(pad), std::uint8_t('Z'));
+  }
+  bytes_.insert(bytes_.end(), data, data + size);
+
+  put(central_, kCentralSig, 4);
+  put(central_, 20, 2);  // version made by
+  header_fields(central_);
+  put(central_, 0, 2);   // extra
+  put(central_, 0, 2);   // comment
+  put(central_, 0, 2);   // disk
+  put(central_, 0, 2);   // internal attributes
+  put(central_, 0, 4);   // external attributes
+  put(central_, offset, 4);
+  central_.insert(central_.end(), name.begin(), name.end());
+  ++count_;
+}
+
+std::vector<std::uint8_t> ZipWriter::finish() {
+  if (finished_) throw IOError("ZipWriter: finish() called twice");
+  finished_ = true;
+  const std::uint64_t cd_offset = bytes_.size();
+  if (cd_offset + central_.size() >= 0xFFFFFFFFull) throw IOError("ZipWriter: the archive would need ZIP64");
+  bytes_.insert(bytes_.end(), central_.begin(), central_.end());
+  put(bytes_, kEndSig, 4);
+  put(bytes_, 0, 2);
+  put(bytes_, 0, 2);
+  put(bytes_, count_, 2);
+  put(bytes_, count_, 2);
+  put(bytes_, central_.size(), 4);
+  put(bytes_, cd_offset, 4);
+  put(bytes_, 0, 2);  // comment length
+  central_.clear();
+  return std::move(bytes_);
+}
+
+void ZipWriter::write(const std::string& path) {
+  const std::vector<std::uint8_t> bytes = finish();
+  write_file_atomic(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
 
 }  // namespace oakink::gen

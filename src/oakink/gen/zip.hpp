@@ -1,7 +1,8 @@
 #pragma once
 // A small strict reader of ZIP archives held in memory, for the two ZIP-based formats the
 // generation module reads: numpy .npz (np.savez / np.savez_compressed) and PyTorch's
-// torch.save files (PyTorch >= 1.6). Reads the central directory (ZIP64 included, as numpy
+// torch.save files (PyTorch >= 1.6); and a writer of stored (uncompressed) archives, for the
+// state dicts the module writes (write_state_dict). Reads the central directory (ZIP64 included, as numpy
 // writes every member with force_zip64), members stored (method 0) or deflated (method 8,
 // zlib), and checks each member's CRC-32. Encrypted members, other methods, multi-disk
 // archives and inconsistent headers throw oakink::IOError naming the archive and member.
@@ -39,6 +40,29 @@ class ZipArchive {
   std::vector<std::uint8_t> bytes_;
   std::string source_;
   std::vector<ZipEntry> entries_;
+};
+
+// Builds a ZIP archive of stored members (method 0, CRC-32, no ZIP64: members and archive
+// below 4 GiB, fewer than 65,535 members; larger throws IOError). Each member's data starts at a
+// multiple of `alignment` bytes of the archive (padding in the local header's extra field, as
+// PyTorch's writer does so that readers may map tensors in place).
+class ZipWriter {
+ public:
+  explicit ZipWriter(std::uint64_t alignment = 64) : alignment_(alignment) {}
+  void add(const std::string& name, const std::uint8_t* data, std::size_t size);
+  void add(const std::string& name, const std::string& data) {
+    add(name, reinterpret_cast<const std::uint8_t*>(data.data()), data.size());
+  }
+  // The archive's bytes (central directory appended); the writer can take no more members.
+  std::vector<std::uint8_t> finish();
+  // finish() into path.tmp, then renamed to path (a reader never sees half a file). Throws IOError.
+  void write(const std::string& path);
+
+ private:
+  std::uint64_t alignment_;
+  std::vector<std::uint8_t> bytes_, central_;
+  std::uint64_t count_ = 0;
+  bool finished_ = false;
 };
 
 // The whole content of a file. Throws IOError naming the path when it cannot be read.

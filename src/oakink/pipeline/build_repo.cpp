@@ -20,6 +20,7 @@
 #include "oakink/ink/interaction.hpp"
 #include "oakink/oak/library.hpp"
 #include "oakink/oak/taxonomy.hpp"
+#include "oakink/pipeline/gen_build.hpp"
 #include "oakink/pipeline/metrics_batch.hpp"
 #include "oakink/pipeline/report.hpp"
 #include "oakink/pipeline/scans.hpp"
@@ -45,7 +46,7 @@ std::string build_size_name(BuildSize size) {
 }
 
 const std::vector<std::string>& build_stages() {
-  static const std::vector<std::string> s{"oak", "ink", "tink", "quality", "report"};
+  static const std::vector<std::string> s{"oak", "ink", "tink", "quality", "gen", "report"};
   return s;
 }
 
@@ -53,13 +54,13 @@ BuildOptions resolve_build_options(const BuildOptions& options) {
   BuildOptions o = options;
   struct Preset {
     std::vector<std::string> categories;
-    int objects, grasps, steps, width, depth, code, samples, path_count, path_res;
+    int objects, grasps, steps, width, depth, code, samples, path_count, path_res, gen_epochs;
   };
   // Sized on a 2-core machine (docs/build-repo.md): the Tink transfers dominate (about 1 s a pair).
-  const Preset quick{{"mug", "knife"}, 3, 1, 300, 64, 4, 16, 20000, 4, 32};
+  const Preset quick{{"mug", "knife"}, 3, 1, 300, 64, 4, 16, 20000, 4, 32, 0};
   const Preset standard{
-      {"mug", "knife", "cylinder bottle", "trigger sprayer", "hammer", "teapot"}, 4, 3, 800, 128, 4, 32, 50000, 6, 40};
-  const Preset full{oak::procedural_categories(), 6, 3, 2000, 128, 6, 32, 100000, 10, 64};
+      {"mug", "knife", "cylinder bottle", "trigger sprayer", "hammer", "teapot"}, 4, 3, 800, 128, 4, 32, 50000, 6, 40, 40};
+  const Preset full{oak::procedural_categories(), 6, 3, 2000, 128, 6, 32, 100000, 10, 64, 150};
   const Preset& p = o.size == BuildSize::Quick ? quick : o.size == BuildSize::Full ? full : standard;
   require(o.label_sources >= 1, "build-repo: at least one labelled source object per scan");
   if (!o.objects_from.empty()) {
@@ -87,6 +88,8 @@ BuildOptions resolve_build_options(const BuildOptions& options) {
   fill(o.sdf_samples, p.samples);
   fill(o.path_count, p.path_count);
   fill(o.path_resolution, p.path_res);
+  if (o.gen_epochs < 0) o.gen_epochs = p.gen_epochs;
+  require(o.gen_batch >= 2 && o.gen_points >= 1, "build-repo: gen batch >= 2 and gen points >= 1 required");
   require(!o.repo_dir.empty(), "build-repo needs a repository folder");
   require(o.objects_per_category >= 2, "build-repo needs at least 2 objects per category (a source and a target)");
   require(o.grasps_per_intent >= 1, "build-repo needs at least 1 grasp per intent");
@@ -105,7 +108,7 @@ BuildOptions resolve_build_options(const BuildOptions& options) {
   require(o.synthesis_pitch_mm >= 0, "build-repo: the synthesis pitch must not be negative");
   for (const auto& s : o.force_stages)
     require(std::find(build_stages().begin(), build_stages().end(), s) != build_stages().end(),
-            "unknown build stage '" + s + "' (oak, ink, tink, quality or report)");
+            "unknown build stage '" + s + "' (oak, ink, tink, quality, gen or report)");
   return o;
 }
 
@@ -372,6 +375,39 @@ json stage_quality(const Context& c) {
           {"transferred_measured", d.transferred.with_metrics}};
 }
 
+json stage_gen(const Context& c) {
+  if (c.o.gen_epochs == 0) {
+    c.step("gen");
+    return {{"trained", 0}, {"note", "no generator (gen epochs 0; --gen-epochs N asks for one)"}};
+  }
+  RepoGeneratorOptions g;
+  g.epochs = c.o.gen_epochs;
+  g.batch = c.o.gen_batch;
+  g.points = c.o.gen_points;
+  g.metric_threads = c.o.threads;
+  g.model = c.o.model;
+  g.progress = c.o.progress;
+  const RepoGeneratorReport r = build_repository_generator(c.repo, g);
+  c.step("gen");
+  if (!r.trained) return {{"trained", 0}, {"note", r.note}};
+  json counts{{"trained", 1},
+              {"evaluated", r.evaluated ? 1 : 0},
+              {"train_grasps", r.train.train_grasps},
+              {"val_grasps", r.train.val_grasps},
+              {"epochs", r.train.epochs_done},
+              {"train_seconds", r.train_seconds},
+              {"eval_objects", int(r.eval.objects.size())},
+              {"eval_seconds", r.eval_seconds},
+              {"model_dir", r.model_dir}};
+  if (!r.evaluated) counts["note"] = r.note;
+  if (!r.eval.rows.empty()) {
+    counts["generated_penetration_cm"] = r.eval.rows[0].penetration_depth_cm;
+    counts["generated_volume_cm3"] = r.eval.rows[0].intersection_volume_cm3;
+    counts["generated_sim_displacement_cm"] = r.eval.rows[0].sim_displacement_cm_mean;
+  }
+  return counts;
+}
+
 json stage_report(const Context& c) {
   ReportOptions r;
   r.model = c.o.model;
@@ -476,10 +512,11 @@ BuildReport run_build(const BuildOptions& options) {
        {"path_count", o.path_count},
        {"path_resolution", o.path_resolution}},
       json::object(),
+      {{"gen_epochs", o.gen_epochs}, {"gen_batch", o.gen_batch}, {"gen_points", o.gen_points}},
       json::object(),
   };
   using StageFn = json (*)(const Context&);
-  const std::vector<StageFn> fns{stage_oak, stage_ink, stage_tink, stage_quality, stage_report};
+  const std::vector<StageFn> fns{stage_oak, stage_ink, stage_tink, stage_quality, stage_gen, stage_report};
 
   BuildReport report;
   report.repo_dir = repo.root();

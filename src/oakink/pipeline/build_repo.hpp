@@ -11,6 +11,8 @@
 //            which also measures and filters)
 //   quality  metrics of every interaction still without them (compute_metrics) and the
 //            automatic filter's counts
+//   gen      GraspGen trained on the accepted grasps of every category, evaluated on the
+//            held-out objects (gen_build.hpp); skipped when gen_epochs resolves to 0 (--quick)
 //   report   <repo>/report/index.html + README.md + images (write_report)
 // Each stage records its completion in the repository info ("build.stage.<name>": JSON with
 // counts, seconds, finished_at and the fingerprint of the options it ran with) and is skipped
@@ -29,7 +31,7 @@ namespace oakink::pipeline {
 enum class BuildSize { Quick, Default, Full };
 std::string build_size_name(BuildSize size);  // "quick", "default", "full"
 
-// The stages, in order: oak, ink, tink, quality, report.
+// The stages, in order: oak, ink, tink, quality, gen, report.
 const std::vector<std::string>& build_stages();
 
 struct BuildOptions {
@@ -52,10 +54,14 @@ struct BuildOptions {
   std::string objects_from;
   std::map<std::string, std::string> object_categories;
   int label_sources = 5;
+  // The gen stage: GraspGen's training epochs (-1: the preset's, quick 0 = no generator,
+  // default 40, full 150; 0: none), batch and surface points per object.
+  int gen_epochs = -1;
+  int gen_batch = 32, gen_points = 2048;
   int threads = 2;
   bool progress = true;                   // progress bars of the stages on stderr
   std::vector<std::string> force_stages;  // rerun these even when recorded (and the ones after)
-  // Stage lines ("[2/5] ink: ..."), one per start and end of a stage; default: none.
+  // Stage lines ("[2/6] ink: ..."), one per start and end of a stage; default: none.
   std::function<void(const std::string&)> log;
   // Test seam: called after each unit of work of a stage (a category of oak / ink / tink, a
   // transferred pair of tink) with the stage name; throwing simulates an interruption.

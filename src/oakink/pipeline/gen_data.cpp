@@ -25,7 +25,6 @@ std::string GenDataInputs::summary() const {
 }
 
 GenDataInputs gen_dataset_inputs(const repo::Repository& repo, const GenDataOptions& options) {
-  require(!options.category.empty(), "gen data: a category is needed");
   repo::InteractionQuery q;
   q.category = options.category;
   const std::vector<ink::Interaction> found = repo.find_interactions(q);
@@ -44,7 +43,9 @@ GenDataInputs gen_dataset_inputs(const repo::Repository& repo, const GenDataOpti
     }
   }
   if (kept.empty())
-    throw InvalidInputError("gen data: no grasp of category '" + options.category + "' to train on (" +
+    throw InvalidInputError("gen data: no grasp of " +
+                            (options.category.empty() ? std::string("any category") : "category '" + options.category + "'") +
+                            " to train on (" +
                             std::to_string(found.size()) + " interactions found; " + in.summary() + ")");
   for (auto& [id, index] : object_index) {  // id order: the same inputs for the same repository
     index = int(in.objects.size());

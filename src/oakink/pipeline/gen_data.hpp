@@ -18,7 +18,7 @@
 namespace oakink::pipeline {
 
 struct GenDataOptions {
-  std::string category;          // required (name or alias)
+  std::string category;          // name or alias; empty: every category (GraspGen is trained on all of them)
   bool transferred = true;       // include Tink's transfers
   bool include_rejected = false; // include grasps whose review is rejected
 };

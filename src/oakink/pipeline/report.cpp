@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <set>
 
@@ -14,6 +15,7 @@
 #include "oakink/hand/layer.hpp"
 #include "oakink/ink/heatmap.hpp"
 #include "oakink/ink/posed_hand.hpp"
+#include "oakink/pipeline/gen_build.hpp"
 #include "oakink/pipeline/report_detail.hpp"
 #include "oakink/pipeline/synth_batch.hpp"
 #include "oakink/pipeline/tsne.hpp"
@@ -184,7 +186,7 @@ void section_objects(ReportContext& ctx) {
         const oak::Object& o = object(list[k]->id);
         std::string parts;
         for (const auto& p : o.parts) parts += (parts.empty() ? "" : ", ") + p.name;
-        tiles.push_back(picture(o.mesh, nullptr, px, cat + "\n" + short_id(parts, 36), 30, 45));
+        tiles.push_back(render::hand_object_view(o.mesh, nullptr, px, cat + "\n" + short_id(parts, 36), 30, 45));
       }
       if (!any) break;
     }
@@ -228,7 +230,7 @@ void section_source_grasps(ReportContext& ctx) {
       std::vector<render::Image> tiles;
       for (const auto* x : chosen) {
         const geom::Mesh h = ink::hand_mesh(layers.get(x->hand.side), x->hand);
-        tiles.push_back(two_views(object(x->object_id).mesh, &h, px,
+        tiles.push_back(render::hand_object_two_views(object(x->object_id).mesh, &h, px,
                                   object(x->object_id).category + " / " + ink::intent_name(intent)));
       }
       if (tiles.empty()) continue;
@@ -289,8 +291,8 @@ void section_transfers(ReportContext& ctx) {
         verdict = why.empty() ? "passes filter" : "fails filter";
       }
       rows.push_back(render::tile(
-          {two_views(object(s.object_id).mesh, &hs, px, "source: " + short_id(s.object_id, 30)),
-           two_views(object(x.object_id).mesh, &ht, px,
+          {render::hand_object_two_views(object(s.object_id).mesh, &hs, px, "source: " + short_id(s.object_id, 30)),
+           render::hand_object_two_views(object(x.object_id).mesh, &ht, px,
                      "target: " + short_id(x.object_id, 30) + "\n" + ink::intent_name(x.intent) + ", " + verdict)},
           2, render::Color(1, 1, 1), 3));
     }
@@ -336,7 +338,7 @@ void section_scans(ReportContext& ctx) {
     std::vector<render::Image> tiles;
     std::string parts;
     for (const auto& p : o.parts) parts += (parts.empty() ? "" : ", ") + p.name;
-    tiles.push_back(two_views(o.mesh, nullptr, px, short_id(o.id, 30) + "\n" + std::to_string(o.parts.size()) + " parts"));
+    tiles.push_back(render::hand_object_two_views(o.mesh, nullptr, px, short_id(o.id, 30) + "\n" + std::to_string(o.parts.size()) + " parts"));
     const ink::Interaction* transfer = nullptr;
     for (const auto& i : ctx.interactions)
       if (i.object_id == o.id && is_transferred(i)) {
@@ -347,13 +349,13 @@ void section_scans(ReportContext& ctx) {
       for (const auto& i : ctx.interactions) {
         if (i.object_id != o.id || is_transferred(i) || i.intent != intent) continue;
         const geom::Mesh h = ink::hand_mesh(ctx.layers.get(i.hand.side), i.hand);
-        tiles.push_back(two_views(o.mesh, &h, px, ink::intent_name(intent) + ", " + verdict(i)));
+        tiles.push_back(render::hand_object_two_views(o.mesh, &h, px, ink::intent_name(intent) + ", " + verdict(i)));
         break;
       }
     }
     if (transfer) {
       const geom::Mesh h = ink::hand_mesh(ctx.layers.get(transfer->hand.side), transfer->hand);
-      tiles.push_back(two_views(o.mesh, &h, px,
+      tiles.push_back(render::hand_object_two_views(o.mesh, &h, px,
                                 "transferred, " + ink::intent_name(transfer->intent) + "\n" + verdict(*transfer)));
     }
     const std::string rel =
@@ -494,6 +496,37 @@ void section_t_sne(ReportContext& ctx) {
 
 }
 
+// The gen stage's evaluation (gen_build.hpp), when the repository has a generator.
+void section_generation(ReportContext& ctx) {
+  const fs::path dir = fs::path(repository_generator_dir(ctx.repo)) / "eval";
+  if (!fs::exists(dir / "eval.json")) return;
+  std::ifstream in(dir / "eval.json");
+  const json j = json::parse(in, nullptr, false);
+  if (!j.is_object() || !j.contains("rows")) return;
+  Document& doc = ctx.doc;
+  doc.heading("Grasp generation (GraspGen trained on this repository)");
+  doc.paragraph(j.value("model", std::string()) + ". Evaluated on the " + j.value("split", std::string()) +
+                " objects (" + std::to_string(j["objects"].size()) +
+                ", never seen in training): grasps sampled per object and measured as the repository's "
+                "own; paper rows are the paper's numbers on OakInk-Shape (MANO, 183 test objects), for "
+                "comparison only. Files: " + repository_generator_dir(ctx.repo) + ".");
+  Table t;
+  t.header = {"grasps", "n", "penetration depth (cm)", "intersection volume (cm^3)", "sim displacement mean (cm)",
+              "std (cm)", "contact ratio", "diversity entropy", "cluster size (cm)"};
+  auto opt = [](const json& v) { return v.is_null() ? std::string("-") : fmt(v.get<double>()); };
+  for (const json& r : j["rows"])
+    t.rows.push_back({r.value("label", std::string()), r["grasps"].is_null() ? std::string("") : r["grasps"].dump(),
+                      fmt(r["penetration_depth_cm"].get<double>()), fmt(r["intersection_volume_cm3"].get<double>()),
+                      fmt(r["sim_displacement_cm_mean"].get<double>()), fmt(r["sim_displacement_cm_std"].get<double>()),
+                      opt(r["contact_ratio"]), opt(r["diversity_entropy"]), opt(r["diversity_cluster_size_cm"])});
+  doc.table(t);
+  if (fs::exists(dir / "eval.png")) {
+    const render::Image img = render::read_png((dir / "eval.png").string());
+    doc.image(ctx.save("generated_grasps.png", img),
+              "Generated grasps on held-out objects (two per object, front and back), beside a repository grasp");
+  }
+}
+
 void section_timing(ReportContext& ctx) {
   Document& doc = ctx.doc;
   const ReportData& d = ctx.data;
@@ -552,6 +585,7 @@ ReportResult write_report(const repo::Repository& repo, const std::string& out_d
   section_objects(ctx);
   section_source_grasps(ctx);
   section_transfers(ctx);
+  section_generation(ctx);
   section_scans(ctx);
   section_heat_maps(ctx);
   section_t_sne(ctx);

@@ -83,7 +83,7 @@ struct ReportData {
   // The same, restricted to the objects that are not from the procedural library (a user's
   // scans, imported objects): "source on scans" and "transferred to scans"; empty without any.
   QualityGroup scan_source, scan_transferred;
-  std::vector<StageTiming> stages;  // in pipeline order (oak, ink, tink, quality, report)
+  std::vector<StageTiming> stages;  // in pipeline order (oak, ink, tink, quality, gen, report)
 };
 
 // The numbers of the report, from the repository alone.

@@ -1,6 +1,7 @@
 #include <cmath>
 #include <set>
 
+#include "oakink/pipeline/build_repo.hpp"
 #include "oakink/pipeline/report_detail.hpp"
 #include "oakink/pipeline/synth_batch.hpp"
 
@@ -10,10 +11,7 @@ namespace oakink::pipeline {
 
 namespace report_detail {
 
-const std::vector<std::string>& stage_order() {
-  static const std::vector<std::string> s{"oak", "ink", "tink", "quality", "report"};
-  return s;
-}
+const std::vector<std::string>& stage_order() { return build_stages(); }
 
 const std::vector<ink::Intent>& all_intents() {
   static const std::vector<ink::Intent> v{ink::Intent::Use, ink::Intent::Hold, ink::Intent::LiftUp,

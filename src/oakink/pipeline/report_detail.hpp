@@ -20,7 +20,7 @@
 namespace oakink::pipeline::report_detail {
 
 // ---------------------------------------------------------------- data (report_data.cpp)
-const std::vector<std::string>& stage_order();   // oak, ink, tink, quality, report
+const std::vector<std::string>& stage_order();   // build_stages(): oak, ink, tink, quality, gen, report
 const std::vector<ink::Intent>& all_intents();   // use, hold, lift-up, hand-out, receive
 bool is_transferred(const ink::Interaction& x);
 
@@ -88,14 +88,6 @@ struct Document {
 };
 
 // ---------------------------------------------------------------- pictures (report_pictures.cpp)
-extern const render::Color kSkin;
-// One view of the object coloured by part, with the hand when given.
-render::Image picture(const geom::Mesh& object, const geom::Mesh* hand_mesh, int size, const std::string& caption,
-                      double azimuth_deg = 30, double elevation_deg = 25);
-// Two views of the same scene, one above the other: from the front (azimuth 30 degrees) and
-// from behind (210 degrees), so what one view hides (fingers behind the object) the other
-// shows. The caption goes under the first.
-render::Image two_views(const geom::Mesh& object, const geom::Mesh* hand_mesh, int size, const std::string& caption);
 std::string short_id(const std::string& id, std::size_t max = 34);
 // Scatter plot of a 2-D embedding: colour per group (light grey for group -1, drawn first);
 // `big` points drawn larger with a ring.

@@ -6,29 +6,9 @@
 
 namespace oakink::pipeline::report_detail {
 
-const render::Color kSkin(0.93f, 0.76f, 0.64f);
-
-render::Image picture(const geom::Mesh& object, const geom::Mesh* hand_mesh, int size, const std::string& caption,
-                      double azimuth_deg, double elevation_deg) {
-  render::Scene scene;
-  scene.add(object, object.labels.empty() ? render::Coloring::Uniform : render::Coloring::Label);
-  if (hand_mesh) scene.add(*hand_mesh, render::Coloring::Uniform).color = kSkin;
-  const render::Intrinsics K = render::intrinsics_from_fov(size, size, 40.0);
-  const render::Camera cam =
-      render::orbit_camera(K, render::bounding_sphere(scene.meshes()), azimuth_deg, elevation_deg);
-  render::RenderOptions ro;
-  ro.supersample = 2;
-  render::Image img = render::render(scene, cam, ro);
-  return caption.empty() ? img : render::add_caption(img, caption, render::Color(0, 0, 0), render::Color(1, 1, 1), 1);
-}
-
 std::string short_id(const std::string& id, std::size_t max) {
   if (id.size() <= max) return id;
   return "..." + id.substr(id.size() - (max - 3));
-}
-render::Image two_views(const geom::Mesh& object, const geom::Mesh* hand_mesh, int size, const std::string& caption) {
-  return render::tile({picture(object, hand_mesh, size, caption, 30), picture(object, hand_mesh, size, "", 210)}, 1,
-                      render::Color(1, 1, 1), 2);
 }
 
 render::Image scatter(const Eigen::MatrixXd& Y, const std::vector<int>& group, const std::vector<bool>& big, int size) {

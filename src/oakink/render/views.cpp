@@ -3,6 +3,8 @@
 #include <algorithm>
 
 #include "oakink/core/errors.hpp"
+#include "oakink/render/camera.hpp"
+#include "oakink/render/image.hpp"
 #include "oakink/render/text.hpp"
 
 namespace oakink::render {
@@ -45,6 +47,26 @@ Image add_caption(const Image& image, const std::string& caption, const Color& c
   draw_text(out, pad, pad, caption, color, scale);
   paste(out, image, 0, band);
   return out;
+}
+
+const Color kSkin(0.93f, 0.76f, 0.64f);
+
+Image hand_object_view(const geom::Mesh& object, const geom::Mesh* hand, int size, const std::string& caption,
+                       double azimuth_deg, double elevation_deg) {
+  Scene scene;
+  scene.add(object, object.labels.empty() ? Coloring::Uniform : Coloring::Label);
+  if (hand) scene.add(*hand, Coloring::Uniform).color = kSkin;
+  const Intrinsics K = intrinsics_from_fov(size, size, 40.0);
+  const Camera cam = orbit_camera(K, bounding_sphere(scene.meshes()), azimuth_deg, elevation_deg);
+  RenderOptions ro;
+  ro.supersample = 2;
+  Image img = render(scene, cam, ro);
+  return caption.empty() ? img : add_caption(img, caption, Color(0, 0, 0), Color(1, 1, 1), 1);
+}
+
+Image hand_object_two_views(const geom::Mesh& object, const geom::Mesh* hand, int size, const std::string& caption) {
+  return tile({hand_object_view(object, hand, size, caption, 30), hand_object_view(object, hand, size, "", 210)}, 1,
+              Color(1, 1, 1), 2);
 }
 
 }  // namespace oakink::render

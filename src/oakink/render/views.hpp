@@ -3,6 +3,7 @@
 #include <string>
 #include <vector>
 
+#include "oakink/geom/mesh.hpp"
 #include "oakink/render/raster.hpp"
 
 namespace oakink::render {
@@ -18,5 +19,18 @@ Image render_views(const Scene& scene, const std::vector<Camera>& cameras, const
 // lines) in `color`, at a font scale chosen from the image width unless scale > 0.
 Image add_caption(const Image& image, const std::string& caption, const Color& color = Color(0, 0, 0),
                   const Color& background = Color(1, 1, 1), int scale = 0);
+
+// The colour of hands in pictures of grasps.
+extern const Color kSkin;
+
+// One view (size x size px, 40 degree field of view, framed on the bounding sphere) of an
+// object, coloured by part when it has labels, with a hand in kSkin when given; the caption
+// (one or more lines) under it when not empty.
+Image hand_object_view(const geom::Mesh& object, const geom::Mesh* hand, int size, const std::string& caption = "",
+                       double azimuth_deg = 30, double elevation_deg = 25);
+// Two views of the same scene, one above the other: from the front (azimuth 30 degrees) and
+// from behind (210 degrees), so what one view hides (fingers behind the object) the other
+// shows. The caption goes under the first.
+Image hand_object_two_views(const geom::Mesh& object, const geom::Mesh* hand, int size, const std::string& caption = "");
 
 }  // namespace oakink::render

@@ -1,0 +1,90 @@
+#include "oakink/gen/sample.hpp"
+
+#include <chrono>
+#include <sstream>
+
+#include "oakink/core/errors.hpp"
+#include "oakink/gen/bps.hpp"
+#include "oakink/gen/random.hpp"
+
+namespace oakink::gen {
+namespace {
+
+double since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+std::string SampleResult::summary() const {
+  std::ostringstream s;
+  s.precision(3);
+  s << grasps.size() << " grasps in " << seconds * 1e3 << " ms (object " << object_seconds * 1e3 << ", CoarseNet "
+    << coarse_seconds * 1e3 << ", RefineNet " << refine_seconds * 1e3 << "); mean hand-to-object distance (mm)";
+  for (double d : refine.mean_h2o_m) s << " " << d * 1e3;
+  return s.str();
+}
+
+SampleResult sample_grasps(const GenModel& model, const hand::HandLayer& layer, const geom::Mesh& mesh,
+                           const SampleOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const ModelInfo& info = model.info;
+  require(o.count >= 1, "sample_grasps: count must be at least 1");
+  require(o.num_points >= 1, "sample_grasps: num_points must be at least 1");
+  require(o.refine_iterations >= -1, "sample_grasps: refine_iterations must be -1 (the model's), 0 or more");
+  if (layer.num_vertices() != info.hand_vertices || layer.model().name != info.hand_model)
+    throw InvalidInputError("sample_grasps: the model was trained with the hand '" + info.hand_model + "' (" +
+                            std::to_string(info.hand_vertices) + " vertices), the layer is '" + layer.model().name + "'");
+  if (info.variant == Variant::HoverGen)
+    throw InvalidInputError("sample_grasps: HoverGen samples a receiver for a giver's hand; that is not built yet");
+  if (info.variant == Variant::IntGen && (o.intent < 0 || o.intent >= info.num_intents))
+    throw InvalidInputError("sample_grasps: an IntGen model needs an intent 0.." + std::to_string(info.num_intents - 1) +
+                            " (use, hold, lift-up, hand-out in that order), got " + std::to_string(o.intent));
+  if (info.variant == Variant::GraspGen && o.intent != -1)
+    throw InvalidInputError("sample_grasps: a GraspGen model takes no intent (train an IntGen model for intents)");
+
+  SampleResult r;
+  ObjectOptions oo;
+  oo.num_points = o.num_points;
+  oo.seed = o.seed;
+  const PreparedObject obj = prepare_object(mesh, oo);
+  r.center_m = obj.center_m;
+  const Eigen::VectorXd bps = bps_distances(model.basis, obj.points);
+  r.object_seconds = since(t0);
+
+  const auto t1 = std::chrono::steady_clock::now();
+  const int B = o.count;
+  RowMatXd z(B, kLatentSize), bps_rows(B, kBpsSize);
+  std::uint64_t x = o.seed ^ 0x7a5eed5eedULL;
+  for (int b = 0; b < B; ++b) {
+    for (int k = 0; k < kLatentSize; ++k) z(b, k) = standard_normal(x);
+    bps_rows.row(b) = bps.transpose();
+  }
+  Condition cond;
+  if (info.variant == Variant::IntGen) cond.intent.assign(std::size_t(B), o.intent);
+  const std::vector<HandParams> coarse = decode_poses(model.coarse.decode(z, bps_rows, cond));
+  r.coarse_seconds = since(t1);
+
+  const auto t2 = std::chrono::steady_clock::now();
+  const MeshHandDistances distances(layer, obj.points, info.convention);
+  const std::vector<HandParams> refined = model.refine.refine(coarse, distances, &r.refine, o.refine_iterations);
+  r.refine_seconds = since(t2);
+
+  hand::HandOutput out = layer.make_output();
+  const Eigen::VectorXd shape = Eigen::VectorXd::Zero(layer.model().num_shape());
+  for (int b = 0; b < B; ++b) {
+    const HandParams& h = refined[std::size_t(b)];
+    GeneratedGrasp g;
+    g.pose = h.pose;
+    g.shape = shape;
+    g.tsl = raw_translation(layer, h, info.convention) + obj.center_m;
+    layer.forward(g.pose, g.shape, g.tsl, out);
+    g.verts = out.verts;
+    g.z = z.row(b).transpose();
+    r.grasps.push_back(std::move(g));
+  }
+  r.seconds = since(t0);
+  return r;
+}
+
+}  // namespace oakink::gen

@@ -1,0 +1,70 @@
+#pragma once
+// The evaluation of a trained generator on a repository (`oakink gen eval`, the paper's
+// Table 6 protocol, GENERATION.md section 4): on every object of the model's category (every
+// object when the model was trained on all categories) in the chosen splits (md5 law, gen/dataset.hpp; held-out by default: test), K grasps sampled per
+// object (per intent for IntGen), each measured as the repository measures its own grasps
+// (metrics::GraspEvaluator with repository_metrics_options: z-up gravity, OakInk's pybullet
+// settings): penetration depth (cm), solid intersection volume (cm^3), simulation
+// displacement mean and std (cm), contact ratio; diversity as metrics::grasp_diversity
+// (k-means over the 21 keypoints, entropy and mean distance to the centre, cm) with
+// min(20, #grasps / 2) clusters. Beside them: the same metrics of the repository's own grasps
+// on those objects (right hands, not rejected, receive left out: the training data's rule),
+// and the paper's rows (typed in from its Table 6 and Table 3, labelled as the paper's; they
+// are on OakInk-Shape's 183 test objects with MANO, not on this repository).
+// IntGen adds the Oak intent rule's check: the fraction of grasps whose hand comes within
+// 5 mm of a vertex of the part the intent acts on (oak::intents_of).
+// Units: as named in every field.
+#include <string>
+#include <vector>
+
+#include "oakink/gen/dataset.hpp"
+#include "oakink/gen/model_dir.hpp"
+#include "oakink/hand/layer.hpp"
+#include "oakink/metrics/evaluator.hpp"
+#include "oakink/render/image.hpp"
+#include "oakink/repo/store.hpp"
+
+namespace oakink::pipeline {
+
+struct GenEvalOptions {
+  std::vector<gen::Split> splits{gen::Split::Test};  // objects of these splits (held-out: val and test)
+  int samples_per_object = 5;
+  std::uint64_t seed = 0;           // sample k of object o uses seed + 1000 o + k... (see gen_eval.cpp)
+  int num_points = 2048;            // surface samples per object (the OakInk-Shape test protocol)
+  bool simulate = true;
+  int threads = 0;                  // metrics threads (0: all cores)
+  std::vector<int> intents;         // IntGen: intents to evaluate (0 use ...); empty: those of the category's grasps
+  int picture_objects = 6;          // objects in the picture grid (0: no picture)
+  bool progress = true;             // a line every few seconds on stderr
+};
+
+struct GenEvalRow {
+  std::string label;        // e.g. "generated (IntGen, use)", "repository grasps", "paper Table 6: GrabNet"
+  std::string kind;         // "generated", "repository", "paper"
+  int grasps = 0;
+  double penetration_depth_cm = 0, intersection_volume_cm3 = 0;
+  double sim_displacement_cm_mean = 0, sim_displacement_cm_std = 0;
+  double contact_ratio = -1;          // -1: not reported (paper rows)
+  double diversity_entropy = -1;      // -1: not computed
+  double diversity_cluster_size_cm = -1;
+  double intent_part_ratio = -1;      // IntGen rows: grasps touching the intent's part; -1 otherwise
+};
+
+struct GenEvalReport {
+  gen::ModelInfo model;
+  std::string split;                  // "test", "val+test", ...
+  std::vector<std::string> objects;   // evaluated object ids
+  std::vector<GenEvalRow> rows;
+  double seconds = 0;
+  std::string markdown() const;       // the table, units in the header
+  std::string json() const;           // the rows and objects as JSON text
+};
+
+// \pre the model's category has objects in the split (else InvalidInputError naming the
+// split's objects count and the category); the layer is the model's hand.
+// picture: when not null and picture_objects > 0, a grid (one row per object: generated
+// grasps, then a repository grasp when there is one, two views each).
+GenEvalReport evaluate_generator(const gen::GenModel& model, const repo::Repository& repo, const hand::HandLayer& layer,
+                                 const GenEvalOptions& options = {}, render::Image* picture = nullptr);
+
+}  // namespace oakink::pipeline
