@@ -79,7 +79,7 @@ void add_build_commands(CLI::App& app) {
   b->add_flag("--quick", a.quick, "Small size (2 categories, 3 objects each; a few minutes)");
   b->add_flag("--full", a.full, "All categories with a procedural generator, the paper-like network");
   b->add_option("--gen-epochs", a.gen_epochs,
-                "Epochs of the GraspGen training of the gen stage (default: the size's, 40; --quick: none; 0: none)");
+                "Epochs of the GraspGen training of the gen stage (default: the size's, 30; --quick: none; 0: none)");
   b->add_option("--categories", a.categories, "Categories (comma separated) instead of the size's")->delimiter(',');
   b->add_option("--objects", a.objects, "Objects per category (one source, the rest targets)")
       ->check(CLI::Range(2, 1000));

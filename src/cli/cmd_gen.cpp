@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -38,7 +39,8 @@ struct GenArgs {
   std::string category, variant = "graspgen", checkpoint, out, model = "open";
   int epochs = gen::TrainerOptions{}.epochs, batch = gen::TrainerOptions{}.batch_size, threads = 1;
   int points = gen::DatasetOptions{}.num_points;
-  bool no_transferred = false, coarse_only = false, refine_only = false, json = false;
+  std::vector<double> augment_deg{gen::TrainerOptions{}.augment_coarse_deg, gen::TrainerOptions{}.augment_refine_deg};
+  bool no_transferred = false, coarse_only = false, refine_only = false, json = false, keep_best = false;
 };
 
 GenArgs args;
@@ -88,6 +90,10 @@ void run_train(const GenArgs& a) {
   o.epochs = a.epochs;
   o.batch_size = a.batch;
   o.threads = a.threads;
+  require(a.augment_deg.size() == 2 && a.augment_deg[0] >= 0 && a.augment_deg[1] >= 0,
+          "--augment-deg takes two angles >= 0 (CoarseNet's, RefineNet's), e.g. 60,20 or 0,0");
+  o.augment_coarse_deg = a.augment_deg[0];
+  o.augment_refine_deg = a.augment_deg[1];
   o.train_coarse = !a.refine_only;
   o.train_refine = !a.coarse_only;
   o.checkpoint_path = a.checkpoint.empty()
@@ -100,15 +106,38 @@ void run_train(const GenArgs& a) {
     print_line(std::string(resuming ? "resuming from " : "checkpoint: ") + o.checkpoint_path);
   }
   gen::Trainer trainer(ds, model, o);
-  const gen::TrainReport rep = trainer.train();
   const std::string model_dir = a.out.empty() ? default_model_dir(a.repo, a.category, a.variant) : a.out;
-  const bool diverged = rep.termination.rfind("diverged", 0) == 0;
-  if (!diverged) {
+  auto describe = [&] {
     gen::ModelInfo info = trainer.model_info();
     info.category = a.category;
     info.repository = fs::absolute(a.repo).lexically_normal().string();
-    trainer.save_model(model_dir, info);
+    return info;
+  };
+  // --keep-best: the model folder holds the epoch with the lowest validation loss (coarse +
+  // refine totals) as GrabNet keeps its best snapshot; a resumed run starts from the folder's.
+  double best = std::numeric_limits<double>::infinity();
+  int best_epoch = 0;
+  if (a.keep_best && resuming && fs::exists(fs::path(model_dir) / "model.json")) {
+    const gen::ModelInfo prev = gen::read_model_info(model_dir);
+    if (prev.has_val && prev.trainer_signature == trainer.signature()) {
+      best = prev.coarse_val.total + prev.refine_val.total;
+      best_epoch = prev.epochs;
+    }
   }
+  auto on_epoch = [&](const gen::EpochReport& e) {
+    if (!a.keep_best || !e.has_val) return true;
+    const double v = e.coarse_val.total + e.refine_val.total;
+    if (v < best) {
+      best = v;
+      best_epoch = e.epoch;
+      trainer.save_model(model_dir, describe());
+    }
+    return true;
+  };
+  const gen::TrainReport rep = trainer.train(on_epoch);
+  const bool diverged = rep.termination.rfind("diverged", 0) == 0;
+  const bool best_written = a.keep_best && best_epoch > 0;
+  if (!diverged && !best_written) trainer.save_model(model_dir, describe());
   if (a.json) {
     json epochs = json::array();
     for (const auto& e : rep.history)
@@ -134,14 +163,16 @@ void run_train(const GenArgs& a) {
                     {"steps_done", rep.steps_done},
                     {"termination", rep.termination},
                     {"checkpoint", o.checkpoint_path},
-                    {"model_dir", diverged ? json(nullptr) : json(model_dir)},
+                    {"model_dir", diverged && !best_written ? json(nullptr) : json(model_dir)},
+                    {"model_epoch", best_written ? best_epoch : rep.epochs_done},
                     {"time_s", rep.seconds},
                     {"history", epochs}}
                    .dump());
   } else {
     print_line(rep.summary());
-    print_line(diverged ? "no model written (the run diverged; rerun from the checkpoint with other options)"
-                        : "model: " + model_dir);
+    print_line(best_written ? "model: " + model_dir + " (the best validation epoch, " + std::to_string(best_epoch) + ")"
+               : diverged     ? "no model written (the run diverged; rerun from the checkpoint with other options)"
+                              : "model: " + model_dir);
   }
 }
 
@@ -151,6 +182,7 @@ struct SampleArgs {
   std::string model_dir, object, intent, out, render, hand = "open";
   int count = 8, refine_iters = -1, points = gen::SampleOptions{}.num_points, threads = 1;
   std::uint64_t seed = 0;
+  std::vector<double> gravity{0, 9.8, 0};
   bool json = false, no_sim = false, no_metrics = false;
 };
 
@@ -199,6 +231,8 @@ void run_sample(const SampleArgs& a) {
   if (!a.no_metrics) {
     metrics::MetricsOptions mo;
     mo.simulate = !a.no_sim;
+    if (a.gravity.size() != 3) throw InvalidInputError("--gravity needs three values (m/s^2), e.g. 0,0,-9.8");
+    mo.simulation.gravity = geom::Vec3(a.gravity[0], a.gravity[1], a.gravity[2]);
     const metrics::GraspEvaluator evaluator(object, mo);
     m = evaluator.evaluate(hands, 0);
     if (!a.json) print_line(metrics::summarize(m).summary());
@@ -328,6 +362,12 @@ void add_gen_commands(CLI::App& app) {
   t->add_option("--checkpoint", args.checkpoint, "Checkpoint file (default REPO/models/gen/CATEGORY-VARIANT.ckpt); resumed when it exists");
   t->add_option("--out", args.out, "Model folder to write (default REPO/models/gen/CATEGORY-VARIANT/)");
   t->add_option("--model", args.model, "Hand model: open (default) or a MANO pickle / .oakhand file");
+  t->add_option("--augment-deg", args.augment_deg,
+                "Sigma (degrees) of the random rotation of CoarseNet's and RefineNet's samples (default 60,20; 0,0: none)")
+      ->delimiter(',')
+      ->expected(2);
+  t->add_flag("--keep-best", args.keep_best,
+              "Write the model of the epoch with the lowest validation loss (GrabNet's snapshot), not the last one");
   t->add_flag("--no-transferred", args.no_transferred, "Source grasps only (no Tink transfers)");
   t->add_flag("--coarse-only", args.coarse_only, "Train CoarseNet only");
   t->add_flag("--refine-only", args.refine_only, "Train RefineNet only");
@@ -347,6 +387,9 @@ void add_gen_commands(CLI::App& app) {
   sm->add_option("--threads", s.threads, "Threads of libtorch (default 1)");
   sm->add_option("--out", s.out, "Folder for grasps.json and the hand meshes (hand_K.ply)");
   sm->add_option("--render", s.render, "PNG of every grasp from two sides");
+  sm->add_option("--gravity", s.gravity, "Gravity x,y,z (m/s^2) of the simulation; +y as `metrics grasp` (default), 0,0,-9.8 for z-up meshes")
+      ->delimiter(',')
+      ->expected(3);
   sm->add_flag("--no-sim", s.no_sim, "Skip the simulation (sim_displacement_cm null)");
   sm->add_flag("--no-metrics", s.no_metrics, "Skip the metrics");
   sm->add_flag("--json", s.json, "Print a JSON list of grasps (pose 48, shape, tsl as `hand forward` reads them; metrics)");

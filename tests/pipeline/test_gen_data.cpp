@@ -140,6 +140,26 @@ TEST(GenCli, TrainsOneEpochThenResumesToTwo) {
   EXPECT_NE(none.err.find("no grasp of category 'mug'"), std::string::npos) << none.err;
 }
 
+// --keep-best: the model folder is the epoch with the lowest validation loss (coarse + refine).
+TEST(GenCli, KeepBestWritesTheLowestValidationEpoch) {
+  const std::string dir = build(oakink::testing::temp_dir() + "/repo");
+  const auto run = oakink::testing::run_oakink("gen train --repo " + dir +
+                                               " --category can --batch 2 --points 256 --epochs 4 --keep-best --json");
+  ASSERT_EQ(run.code, 0) << run.err;
+  const json j = json::parse(run.out);
+  int best = 0;
+  double lowest = 1e300;
+  for (const json& e : j["history"]) {
+    const double v = e["coarse_val_total"].get<double>() + e["refine_val_total"].get<double>();
+    if (v < lowest) lowest = v, best = e["epoch"].get<int>();
+  }
+  EXPECT_EQ(j["model_epoch"], best);
+  const json info = json::parse(oakink::testing::read_text(j["model_dir"].get<std::string>() + "/model.json"));
+  EXPECT_EQ(info["training"]["epochs"], best);
+  EXPECT_NEAR(info["val_losses"]["coarse"]["total"].get<double>() + info["val_losses"]["refine"]["total"].get<double>(),
+              lowest, 1e-9 * lowest);
+}
+
 // A trained model folder: sampling on a mesh (JSON that `metrics grasp` reads back to the same
 // numbers, files, pictures, determinism by seed) and the evaluation on the repository.
 TEST(GenCli, TrainedModelSamplesAndEvaluates) {
@@ -213,6 +233,16 @@ TEST(GenCli, TrainedModelSamplesAndEvaluates) {
   const auto none = oakink::testing::run_oakink("gen eval --model " + model + " --repo " + dir + " --split test");
   EXPECT_EQ(none.code, 1);
   EXPECT_NE(none.err.find("falls in the test split"), std::string::npos) << none.err;
+
+  // An open real scan (texture seams, not watertight): sampled and measured on its watertight copy.
+  if (const auto banana = oakink::testing::ycb_scan("011_banana.obj")) {
+    const auto y = oakink::testing::run_oakink("gen sample --model " + model + " --object " + *banana +
+                                               " -n 2 --no-sim --json");
+    ASSERT_EQ(y.code, 0) << y.err;
+    const json yj = json::parse(y.out);
+    ASSERT_EQ(yj.size(), 2u);
+    for (const json& g : yj) EXPECT_GE(g["metrics"]["intersection_volume_cm3"].get<double>(), 0.0);
+  }
 }
 
 }  // namespace

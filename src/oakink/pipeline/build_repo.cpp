@@ -59,7 +59,7 @@ BuildOptions resolve_build_options(const BuildOptions& options) {
   // Sized on a 2-core machine (docs/build-repo.md): the Tink transfers dominate (about 1 s a pair).
   const Preset quick{{"mug", "knife"}, 3, 1, 300, 64, 4, 16, 20000, 4, 32, 0};
   const Preset standard{
-      {"mug", "knife", "cylinder bottle", "trigger sprayer", "hammer", "teapot"}, 4, 3, 800, 128, 4, 32, 50000, 6, 40, 40};
+      {"mug", "knife", "cylinder bottle", "trigger sprayer", "hammer", "teapot"}, 4, 3, 800, 128, 4, 32, 50000, 6, 40, 30};
   const Preset full{oak::procedural_categories(), 6, 3, 2000, 128, 6, 32, 100000, 10, 64, 150};
   const Preset& p = o.size == BuildSize::Quick ? quick : o.size == BuildSize::Full ? full : standard;
   require(o.label_sources >= 1, "build-repo: at least one labelled source object per scan");

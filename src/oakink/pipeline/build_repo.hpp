@@ -55,7 +55,7 @@ struct BuildOptions {
   std::map<std::string, std::string> object_categories;
   int label_sources = 5;
   // The gen stage: GraspGen's training epochs (-1: the preset's, quick 0 = no generator,
-  // default 40, full 150; 0: none), batch and surface points per object.
+  // default 30, full 150; 0: none), batch and surface points per object.
   int gen_epochs = -1;
   int gen_batch = 32, gen_points = 2048;
   int threads = 2;

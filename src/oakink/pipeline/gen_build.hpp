@@ -18,7 +18,7 @@
 namespace oakink::pipeline {
 
 struct RepoGeneratorOptions {
-  int epochs = 40;
+  int epochs = 30;
   int batch = 32;                 // capped at the train split's size
   int points = 2048;              // surface points per object in training
   int samples_per_object = 5;     // in the evaluation

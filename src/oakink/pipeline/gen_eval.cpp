@@ -98,6 +98,13 @@ bool touches_part(const oak::Object& object, int part, const geom::KdTree& hand)
   return false;
 }
 
+// The index of the part the intent (0 use ... 3 hand-out) acts on by the Oak rule, or -1.
+int intent_part(const oak::Object& object, const std::vector<oak::IntentSupport>& support, int intent) {
+  for (const oak::IntentSupport& sup : support)
+    if (int(sup.intent) == intent && sup.supported) return oak::find_part(object, sup.part);
+  return -1;
+}
+
 std::string num(double v, int digits) {
   if (v < 0) return "-";
   std::ostringstream s;
@@ -242,9 +249,7 @@ GenEvalReport evaluate_generator(const gen::GenModel& model, const repo::Reposit
       const std::vector<metrics::GraspMetrics> m = evaluator.evaluate(hands, o.threads);
       generated[ii].metrics.insert(generated[ii].metrics.end(), m.begin(), m.end());
       if (intents[ii] >= 0) {
-        int part = -1;
-        for (const oak::IntentSupport& sup : support)
-          if (int(sup.intent) == intents[ii] && sup.supported) part = oak::find_part(ob, sup.part);
+        const int part = intent_part(ob, support, intents[ii]);
         if (part >= 0)
           for (const geom::Mesh& h : hands) {
             const geom::KdTree tree(h.V);
@@ -270,8 +275,17 @@ GenEvalReport evaluate_generator(const gen::GenModel& model, const repo::Reposit
         geom::Mesh h;
         h.V = out.verts;
         h.F = layer.model().faces;
-        hands.push_back(std::move(h));
         stored.keypoints.push_back(out.keypoints);
+        // The intent rule's check on the repository's own grasps (each with its intent): the
+        // calibration of the generated rows' ratio.
+        if (info.variant == gen::Variant::IntGen) {
+          const int part = intent_part(ob, support, gen_intent_index(x.intent));
+          if (part >= 0) {
+            ++stored.part_checked;
+            stored.part_hits += touches_part(ob, part, geom::KdTree(h.V));
+          }
+        }
+        hands.push_back(std::move(h));
       }
       const std::vector<metrics::GraspMetrics> m = evaluator.evaluate(hands, o.threads);
       stored.metrics.insert(stored.metrics.end(), m.begin(), m.end());
@@ -292,7 +306,8 @@ GenEvalReport evaluate_generator(const gen::GenModel& model, const repo::Reposit
     if (intents[ii] >= 0) label += std::string(", ") + intent_label(intents[ii]);
     rep.rows.push_back(summarise(label + ")", "generated", generated[ii], intents[ii] >= 0));
   }
-  rep.rows.push_back(summarise("repository grasps (same objects)", "repository", stored, false));
+  rep.rows.push_back(summarise("repository grasps (same objects)", "repository", stored,
+                               info.variant == gen::Variant::IntGen));
   for (GenEvalRow& r : paper_rows(info.variant)) rep.rows.push_back(std::move(r));
   if (picture && !rows_img.empty()) *picture = render::tile(rows_img, 1, render::Color(1, 1, 1), 8);
   rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -12,7 +12,8 @@
 // and the paper's rows (typed in from its Table 6 and Table 3, labelled as the paper's; they
 // are on OakInk-Shape's 183 test objects with MANO, not on this repository).
 // IntGen adds the Oak intent rule's check: the fraction of grasps whose hand comes within
-// 5 mm of a vertex of the part the intent acts on (oak::intents_of).
+// 5 mm of a vertex of the part the intent acts on (oak::intents_of), for the repository's
+// grasps too (each with its own intent), which calibrates the check.
 // Units: as named in every field.
 #include <string>
 #include <vector>
@@ -47,7 +48,7 @@ struct GenEvalRow {
   double contact_ratio = -1;          // -1: not reported (paper rows)
   double diversity_entropy = -1;      // -1: not computed
   double diversity_cluster_size_cm = -1;
-  double intent_part_ratio = -1;      // IntGen rows: grasps touching the intent's part; -1 otherwise
+  double intent_part_ratio = -1;      // IntGen evaluations: grasps touching their intent's part; -1 otherwise
 };
 
 struct GenEvalReport {

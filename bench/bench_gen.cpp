@@ -1,0 +1,120 @@
+// Grasp generation inference (issue 12, "Measurements"): one grasp sampled at batch 1 on one
+// thread (gen::sample_grasps: the object's BPS over 2,048 surface samples, CoarseNet's decode,
+// 3 RefineNet iterations with the hand layer and the k-d tree distances before each, the final
+// hand), against the same work in Debian's python3-torch (bench/gen_peer.py: the independent
+// PyTorch networks of tests/gen/make_reference_nets.py, an smplx-style skinning of the same
+// vertex count, torch.cdist for BPS and distances), run in the same invocation, alternately, so
+// the ratio compares like with like on whatever the machine is doing.
+//
+//   bench_gen [--repeats 50] [--rounds 3] [--points 2048] [--python /usr/bin/python3]
+//
+// Networks have random weights (time does not depend on their values), the hand is the open
+// hand (1,754 vertices; RefineNet sized for it), the object a procedural mug. Prints per round
+// the median of each side and the ratio; the claim is the median of the rounds' ratios.
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "bench_args.hpp"
+#include "oakink/gen/bps.hpp"
+#include "oakink/gen/sample.hpp"
+#include "oakink/hand/open_hand.hpp"
+#include "oakink/oak/library.hpp"
+
+using namespace oakink;
+using bench::Clock;
+using bench::since;
+
+namespace {
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+std::string run_capture(const std::string& cmd) {
+  std::string out;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return out;
+  char buf[4096];
+  while (fgets(buf, sizeof buf, p)) out += buf;
+  if (pclose(p) != 0) return {};
+  return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int repeats = 50, rounds = 3, points = 2048;
+  std::string python = std::getenv("OAKINK_PYTHON") ? std::getenv("OAKINK_PYTHON") : "/usr/bin/python3";
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string k = argv[i], v = argv[i + 1];
+    if (k == "--repeats") repeats = std::stoi(v);
+    else if (k == "--rounds") rounds = std::stoi(v);
+    else if (k == "--points") points = std::stoi(v);
+    else if (k == "--python") python = v;
+    else {
+      std::fprintf(stderr, "unknown option %s\n", k.c_str());
+      return 2;
+    }
+  }
+  const hand::HandModel hm = hand::open_hand();
+  const hand::HandLayer layer(hm);
+  gen::ModelInfo info;
+  info.variant = gen::Variant::GraspGen;
+  info.hand_model = hm.name;
+  info.hand_vertices = hm.num_vertices();
+  info.basis_fingerprint = gen::bps_fingerprint(gen::default_bps_basis());
+  const gen::GenModel model{"random", info, gen::CoarseNet(gen::CoarseNetConfig{}, 1),
+                            gen::RefineNet(gen::RefineNetConfig{gen::Variant::GraspGen, 3, 1, hm.num_vertices()}, 2),
+                            gen::default_bps_basis()};
+  const oak::Object mug = oak::generate_object("mug", oak::instance_seed(0, "mug", 0));
+  const std::string peer = std::string(OAKINK_SOURCE_DIR) + "/bench/gen_peer.py";
+
+  std::printf("| round | oakink median (ms) | BPS / Coarse / Refine (ms) | python3-torch median (ms) | BPS / Coarse / Refine (ms) | ratio |\n");
+  std::printf("|---|---:|---:|---:|---:|---:|\n");
+  std::vector<double> ratios;
+  for (int round = 0; round < rounds; ++round) {
+    std::vector<double> t;
+    double bps = 0, coarse = 0, refine = 0;
+    for (int r = 0; r < repeats + 3; ++r) {
+      gen::SampleOptions so;
+      so.count = 1;
+      so.seed = std::uint64_t(r);
+      so.num_points = points;
+      const auto t0 = Clock::now();
+      const gen::SampleResult s = gen::sample_grasps(model, layer, mug.mesh, so);
+      const double dt = since(t0);
+      if (r < 3) continue;  // warm-up
+      t.push_back(dt);
+      bps += s.object_seconds;
+      coarse += s.coarse_seconds;
+      refine += s.refine_seconds;
+    }
+    const std::string out = run_capture("'" + python + "' '" + peer + "' " + std::to_string(hm.num_vertices()) + " " +
+                                        std::to_string(points) + " " + std::to_string(repeats) + " 2>/dev/null");
+    double py = -1;
+    nlohmann::json j;
+    if (!out.empty()) {
+      j = nlohmann::json::parse(out);
+      py = j.at("median_ms").get<double>();
+    }
+    const double ours = 1e3 * median(t);
+    if (py > 0) ratios.push_back(py / ours);
+    std::printf("| %d | %.2f | %.2f / %.2f / %.2f | %s | %s | %s |\n", round + 1, ours, 1e3 * bps / repeats,
+                1e3 * coarse / repeats, 1e3 * refine / repeats, py > 0 ? std::to_string(py).c_str() : "(no python3-torch)",
+                py > 0 ? (std::to_string(j.at("bps_ms").get<double>()) + " / " + std::to_string(j.at("coarse_ms").get<double>()) +
+                          " / " + std::to_string(j.at("refine_ms").get<double>()))
+                             .c_str()
+                       : "-",
+                py > 0 ? (std::to_string(py / ours) + "x").c_str() : "-");
+    std::fflush(stdout);
+  }
+  if (!ratios.empty())
+    std::printf("\nmedian ratio python3-torch / oakink over %zu rounds: %.1fx (one grasp, batch 1, one thread, %d points, %d vertices)\n",
+                ratios.size(), median(ratios), points, hm.num_vertices());
+  return 0;
+}
