@@ -293,6 +293,39 @@ void run_sample(const SampleArgs& a) {
   if (a.json) print_line(list.dump(2));
 }
 
+// ----------------------------------------------------------------------------------- gen import
+
+struct ImportArgs {
+  std::string coarse, refine, bps, hand = "open", task = "graspgen", convention = "grabnet", out;
+  int intents = 2, iterations = 3;
+  bool json = false;
+};
+
+ImportArgs import_args;
+
+void run_import(const ImportArgs& a) {
+  gen::ImportOptions o;
+  o.coarse_path = a.coarse;
+  o.refine_path = a.refine;
+  o.bps_path = a.bps;
+  o.variant = gen::parse_variant(a.task);
+  o.num_intents = a.intents;
+  o.refine_iterations = a.iterations;
+  if (a.convention == "grabnet") o.convention = gen::TranslConvention::GrabNet;
+  else if (a.convention == "oakink") o.convention = gen::TranslConvention::OakInk;
+  else throw InvalidInputError("--convention must be grabnet (translation after skinning) or oakink (joint 9), not '" +
+                               a.convention + "'");
+  const hand::HandModel hand_model = hand::model_from_spec(a.hand);
+  const gen::ModelInfo info = gen::import_model(a.out, hand_model, o);
+  if (a.json)
+    print_line(json{{"model_dir", a.out}, {"task", gen::variant_name(info.variant)}, {"hand_model", info.hand_model},
+                    {"hand_vertices", info.hand_vertices}, {"convention", gen::convention_name(info.convention)}}
+                   .dump());
+  else
+    print_line("model: " + a.out + " (" + info.summary() + ", imported from " + info.imported_coarse + " and " +
+               info.imported_refine + (a.bps.empty() ? std::string(", oakink's own BPS basis") : ", basis " + a.bps) + ")");
+}
+
 // ------------------------------------------------------------------------------------- gen eval
 
 struct EvalArgs {
@@ -394,6 +427,20 @@ void add_gen_commands(CLI::App& app) {
   sm->add_flag("--no-metrics", s.no_metrics, "Skip the metrics");
   sm->add_flag("--json", s.json, "Print a JSON list of grasps (pose 48, shape, tsl as `hand forward` reads them; metrics)");
   sm->callback([] { run_sample(sample_args); });
+
+  ImportArgs& im = import_args;
+  auto* ip = g->add_subcommand("import", "Wrap reference networks (GrabNet's / OakInk's coarsenet.pt and refinenet.pt) into a model folder");
+  ip->add_option("--coarse", im.coarse, "CoarseNet state dict (torch.save(model.state_dict()))")->required();
+  ip->add_option("--refine", im.refine, "RefineNet state dict")->required();
+  ip->add_option("--hand", im.hand, "The hand they were trained with (MANO_RIGHT.pkl for the released ones; default open)");
+  ip->add_option("--bps", im.bps, "The basis they read: the reference bps.npz (key basis); default oakink's own");
+  ip->add_option("--task", im.task, "graspgen (default) or intgen");
+  ip->add_option("--intents", im.intents, "IntGen: rows of intent_embed (default 2, OakInk's shipped config)");
+  ip->add_option("--iterations", im.iterations, "RefineNet iterations (default 3)");
+  ip->add_option("--convention", im.convention, "Translation: grabnet (after skinning, default) or oakink (joint 9)");
+  ip->add_option("--out", im.out, "Model folder to write")->required();
+  ip->add_flag("--json", im.json, "JSON output");
+  ip->callback([] { run_import(import_args); });
 
   EvalArgs& e = eval_args;
   auto* ev = g->add_subcommand("eval", "Evaluate a model on a repository's held-out objects (the paper's Table 6 metrics)");

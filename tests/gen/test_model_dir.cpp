@@ -13,6 +13,7 @@
 
 #include "gen_fixtures.hpp"
 #include "geom/shapes.hpp"
+#include "hand/pickle_fixtures.hpp"
 #include "oakink/core/errors.hpp"
 #include "oakink/gen/bps.hpp"
 #include "oakink/gen/model_dir.hpp"
@@ -22,6 +23,7 @@
 #include "oakink/gen/zip.hpp"
 #include "oakink/hand/layer.hpp"
 #include "oakink/hand/open_hand.hpp"
+#include "oakink/hand/params_json.hpp"
 #include "testing/testing.hpp"
 
 namespace oakink::gen {
@@ -324,6 +326,51 @@ TEST(Sample, IntentsAreRequiredByIntGenAndRefusedByGraspGen) {
   other.name = "x";
   const hand::HandLayer other_layer(other);
   EXPECT_THROW(sample_grasps(gg, other_layer, test_object(geom::Vec3::Zero()), SampleOptions{}), InvalidInputError);
+}
+
+// Reference networks (PyTorch state dicts with the reference names, written by
+// make_reference_nets.py with random weights: MANO-sized RefineNet) imported with a
+// MANO-structured hand (the full-size fixture of tests/hand), then sampled.
+TEST(ImportModel, ReferenceStateDictsBecomeAModelFolderThatSamples) {
+  const auto python = test::find_python("import torch");
+  if (!python) GTEST_SKIP() << "python3 with torch (Debian python3-torch) not found";
+  const auto mano = hand::test::mano_fixture_dir();
+  if (!mano) GTEST_SKIP() << "python3 with numpy not found: no MANO-structured fixture";
+  TempDir t("import");
+  const std::string cmd = "'" + *python + "' '" + oakink::testing::source_dir() + "/tests/gen/make_reference_nets.py' '" +
+                          t.path.string() + "' >'" + (t / "log.txt") + "' 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << oakink::testing::read_text(t / "log.txt");
+  const hand::HandModel mano_hand = hand::model_from_spec(*mano + "/MANO_RIGHT.pkl");
+  ASSERT_EQ(mano_hand.num_vertices(), 778);
+  ImportOptions o;
+  o.coarse_path = t / "coarse_grasp.pt";
+  o.refine_path = t / "refine_grasp.pt";
+  const ModelInfo info = import_model(t / "m", mano_hand, o);
+  EXPECT_EQ(info.hand_vertices, 778);
+  EXPECT_EQ(info.convention, TranslConvention::GrabNet);
+  EXPECT_NE(info.imported_coarse.find("coarse_grasp.pt"), std::string::npos);
+  const GenModel m = load_model(t / "m", mano_hand, Variant::GraspGen);
+  // The same weights as the file.
+  const CoarseNet direct = CoarseNet::load(t / "coarse_grasp.pt");
+  const RowMatXd z = random_rows(2, 16, -1, 1, 21), bps = random_rows(2, 4096, 0, 0.1, 22);
+  EXPECT_EQ((m.coarse.decode(z, bps).pose6d - direct.decode(z, bps).pose6d).cwiseAbs().maxCoeff(), 0.0);
+  const hand::HandLayer layer(mano_hand);
+  SampleOptions so;
+  so.count = 2;
+  so.num_points = 256;
+  const SampleResult r = sample_grasps(m, layer, test_object(geom::Vec3(0.1, 0, 0)), so);
+  ASSERT_EQ(r.grasps.size(), 2u);
+  EXPECT_TRUE(r.grasps[0].verts.allFinite());
+  EXPECT_EQ(r.grasps[0].verts.rows(), 778);
+  // The open hand (1,754 vertices) does not fit a MANO-sized RefineNet: refused, saying why.
+  try {
+    import_model(t / "bad", hand::open_hand(), o);
+    FAIL() << "a RefineNet for 778 vertices was imported for the open hand";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("refine_grasp.pt"), std::string::npos) << e.what();
+  }
+  o.variant = Variant::IntGen;  // a GraspGen CoarseNet is not an IntGen one
+  EXPECT_THROW(import_model(t / "bad2", mano_hand, o), Error);
 }
 
 }  // namespace

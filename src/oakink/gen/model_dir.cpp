@@ -82,6 +82,10 @@ Json info_json(const ModelInfo& i) {
           {"val_losses", i.has_val ? Json{{"coarse", terms_json(i.coarse_val)}, {"refine", terms_json(i.refine_val)}}
                                    : Json(nullptr)},
           {"files", {{"coarsenet", "coarsenet.pt"}, {"refinenet", "refinenet.pt"}, {"basis", "bps_basis.npy"}}},
+          {"imported", i.imported_coarse.empty() ? Json(nullptr)
+                                                 : Json{{"coarsenet", i.imported_coarse},
+                                                        {"refinenet", i.imported_refine},
+                                                        {"bps", i.imported_bps.empty() ? Json(nullptr) : Json(i.imported_bps)}}},
           {"created", i.created}};
 }
 
@@ -117,6 +121,12 @@ ModelInfo info_from(const Json& j) {
     i.refine_val = terms_from(j.at("val_losses").at("refine"));
   }
   i.created = j.value("created", "");
+  if (j.contains("imported") && j.at("imported").is_object()) {
+    const Json& m = j.at("imported");
+    i.imported_coarse = m.at("coarsenet");
+    i.imported_refine = m.at("refinenet");
+    if (!m.at("bps").is_null()) i.imported_bps = m.at("bps");
+  }
   return i;
 }
 
@@ -129,6 +139,37 @@ RefineNetConfig refine_config(const ModelInfo& i, int threads) {
 }
 
 }  // namespace
+
+ModelInfo import_model(const std::string& dir, const hand::HandModel& hand, const ImportOptions& o) {
+  if (o.variant == Variant::HoverGen)
+    throw InvalidInputError("import_model: HoverGen networks are not sampled yet (the giver's hand is not built)");
+  require(o.refine_iterations >= 1, "import_model: RefineNet needs at least one iteration");
+  require(o.variant != Variant::IntGen || o.num_intents >= 1, "import_model: IntGen needs at least one intent");
+  ModelInfo info;
+  info.variant = o.variant;
+  info.num_intents = o.variant == Variant::IntGen ? o.num_intents : 0;
+  info.refine_iterations = o.refine_iterations;
+  info.hand_model = hand.name;
+  info.hand_vertices = hand.num_vertices();
+  info.convention = o.convention;
+  const geom::MatX3d basis = o.bps_path.empty() ? default_bps_basis() : load_bps_basis(o.bps_path);
+  info.basis_fingerprint = bps_fingerprint(basis);
+  info.imported_coarse = fs::absolute(o.coarse_path).lexically_normal().string();
+  info.imported_refine = fs::absolute(o.refine_path).lexically_normal().string();
+  if (!o.bps_path.empty()) info.imported_bps = fs::absolute(o.bps_path).lexically_normal().string();
+  const CoarseNet coarse = CoarseNet::load(o.coarse_path, coarse_config(info, 1));
+  const StateDict refine_dict = read_state_dict(o.refine_path);
+  // RefineNet reads one distance per hand vertex: its bn1 says how many the file was trained with.
+  if (const auto it = refine_dict.find("bn1.weight"); it != refine_dict.end() && it->second.numel() != hand.num_vertices())
+    throw InvalidInputError(o.refine_path + ": this RefineNet reads " + std::to_string(it->second.numel()) +
+                            " hand-to-object distances (bn1), the hand model '" + hand.name + "' has " +
+                            std::to_string(hand.num_vertices()) + " vertices; pass the hand it was trained with (" +
+                            (it->second.numel() == kHandVertices ? "MANO_RIGHT.pkl for 778" : "the same model") + ")");
+  RefineNet refine(refine_config(info, 1));
+  refine.load_state_dict(refine_dict, o.refine_path);
+  save_model(dir, coarse, refine, info, basis);
+  return read_model_info(dir);
+}
 
 Variant parse_variant(const std::string& name) {
   if (name == "graspgen") return Variant::GraspGen;

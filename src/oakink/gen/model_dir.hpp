@@ -54,6 +54,8 @@ struct ModelInfo {
   bool has_val = false;
   LossTerms coarse_val, refine_val; // the last epoch's validation losses (losses.hpp units)
   std::string created;              // UTC time of writing, ISO 8601
+  // Networks trained elsewhere (import_model): the files they came from; empty when trained here.
+  std::string imported_coarse, imported_refine, imported_bps;
 
   // "graspgen on mug (open hand, 1754 vertices): 35 train / 12 val grasps, 40 epochs"
   std::string summary() const;
@@ -85,6 +87,25 @@ ModelInfo read_model_info(const std::string& dir);
 // weights that do not fit, a basis that is not the one model.json names).
 GenModel load_model(const std::string& dir, const hand::HandModel& hand, std::optional<Variant> expected = std::nullopt,
                     int threads = 1);
+
+// Reference networks trained elsewhere (GrabNet's or OakInk's released coarsenet.pt /
+// refinenet.pt, or any state dicts with the reference names) wrapped into a model folder, so
+// that `gen sample` and `gen eval` use them. The caller says what the files are: the task
+// (and IntGen's intents), the translation convention of their family (GrabNet: after
+// skinning; OakInk: joint 9, distances.hpp), the hand they were trained with (MANO for the
+// released ones: RefineNet reads 778 distances) and the BPS basis (the reference bps.npz,
+// key `basis`; empty: this module's basis, right only for networks trained with it).
+struct ImportOptions {
+  std::string coarse_path, refine_path, bps_path;
+  Variant variant = Variant::GraspGen;
+  int num_intents = 2;              // IntGen (OakInk's shipped config: 2)
+  int refine_iterations = 3;
+  TranslConvention convention = TranslConvention::GrabNet;
+};
+// Loads both files (refusing, with the state dict loader's messages, weights that do not fit
+// the task or the hand's vertex count), writes the folder and returns its description.
+// HoverGen is refused (not sampled yet). Throws InvalidInputError / IOError.
+ModelInfo import_model(const std::string& dir, const hand::HandModel& hand, const ImportOptions& options);
 
 // "graspgen", "intgen", "hovergen" -> Variant; InvalidInputError listing them otherwise.
 Variant parse_variant(const std::string& name);
