@@ -37,7 +37,7 @@ namespace {
 struct GenArgs {
   std::string repo = repo::default_repository_dir();
   std::string category, variant = "graspgen", checkpoint, out, model = "open";
-  int epochs = gen::TrainerOptions{}.epochs, batch = gen::TrainerOptions{}.batch_size, threads = 1;
+  int epochs = gen::TrainerOptions{}.epochs, batch = gen::TrainerOptions{}.batch_size, threads = 1, kl_warmup = 0;
   int points = gen::DatasetOptions{}.num_points;
   std::vector<double> augment_deg{gen::TrainerOptions{}.augment_coarse_deg, gen::TrainerOptions{}.augment_refine_deg};
   bool no_transferred = false, coarse_only = false, refine_only = false, json = false, keep_best = false;
@@ -94,6 +94,8 @@ void run_train(const GenArgs& a) {
           "--augment-deg takes two angles >= 0 (CoarseNet's, RefineNet's), e.g. 60,20 or 0,0");
   o.augment_coarse_deg = a.augment_deg[0];
   o.augment_refine_deg = a.augment_deg[1];
+  require(a.kl_warmup >= 0, "--kl-warmup-epochs must be 0 or more");
+  o.kl_warmup_epochs = a.kl_warmup;
   o.train_coarse = !a.refine_only;
   o.train_refine = !a.coarse_only;
   o.checkpoint_path = a.checkpoint.empty()
@@ -399,6 +401,8 @@ void add_gen_commands(CLI::App& app) {
                 "Sigma (degrees) of the random rotation of CoarseNet's and RefineNet's samples (default 60,20; 0,0: none)")
       ->delimiter(',')
       ->expected(2);
+  t->add_option("--kl-warmup-epochs", args.kl_warmup,
+                "Raise CoarseNet's KL weight from 0 to its value over N epochs (against posterior collapse; default 0, the references)");
   t->add_flag("--keep-best", args.keep_best,
               "Write the model of the epoch with the lowest validation loss (GrabNet's snapshot), not the last one");
   t->add_flag("--no-transferred", args.no_transferred, "Source grasps only (no Tink transfers)");

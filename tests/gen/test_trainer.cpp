@@ -505,6 +505,30 @@ TEST(GenTrainer, TheSeedDecides) {
   EXPECT_TRUE(same_state(a.refine().state_dict(), fresh.refine().state_dict(), &diff)) << diff;
 }
 
+// The KL warm-up: no KL in the first epoch's training loss, half of it in the second (of a
+// 2-epoch warm-up), the full weight in validation throughout; and another run than without it.
+TEST(GenTrainer, KlWarmupRaisesTheTrainingKlWeightFromZero) {
+  const GraspDataset& ds = tiny_dataset();
+  TrainerOptions o = tiny_trainer_options();
+  o.epochs = 2;
+  o.train_refine = false;
+  o.kl_warmup_epochs = 2;
+  Trainer t(ds, small_hand(), o);
+  const TrainReport r = t.train();
+  ASSERT_EQ(r.history.size(), 2u);
+  EXPECT_EQ(r.history[0].coarse_train.kl, 0.0);
+  EXPECT_GT(r.history[1].coarse_train.kl, 0.0);
+  EXPECT_GT(r.history[0].coarse_val.kl, 0.0);
+  o.kl_warmup_epochs = 0;
+  Trainer plain(ds, small_hand(), o);
+  const TrainReport p = plain.train();
+  EXPECT_GT(p.history[0].coarse_train.kl, 0.0);
+  std::string diff;
+  EXPECT_FALSE(same_state(t.coarse().state_dict(), plain.coarse().state_dict(), &diff));
+  o.kl_warmup_epochs = -1;
+  EXPECT_NE(message_of([&] { Trainer(ds, small_hand(), o); }).find("kl_warmup_epochs"), std::string::npos);
+}
+
 TEST(GenTrainer, IntGenTrainsTheIntentEmbedding) {
   // CoarseIntentNet with the tiny problem's 2 intents (use, hold), with GraspGen's RefineNet.
   const GraspDataset& ds = tiny_dataset();

@@ -279,6 +279,7 @@ struct Trainer::Impl {
          {o.perturbation.transl_sigma_m, o.perturbation.root_sigma_rad, o.perturbation.finger_sigma_rad}},
         {"contact_radius_m", o.contact_radius_m},
         {"augment_deg", {o.augment_coarse_deg, o.augment_refine_deg}},
+        {"kl_warmup_epochs", o.kl_warmup_epochs},
         {"seed", o.seed}};
   }
 
@@ -293,7 +294,8 @@ struct Trainer::Impl {
     return opt.variant == Variant::IntGen ? cm->intent_embed->weight.index_select(0, b.intent) : torch::Tensor();
   }
 
-  LossTensorsOut coarse_forward(const Batch& b) const {
+  // kl_scale: the KL warm-up's factor in training (TrainerOptions::kl_warmup_epochs), 1 in validation.
+  LossTensorsOut coarse_forward(const Batch& b, double kl_scale = 1) const {
     const torch::Tensor cond = condition(b);
     const auto [mu, std] = cm->encode(b.bps, b.rot, b.transl, cond);
     const torch::Tensor z = mu + std * torch::randn_like(std);  // Normal(mu, std).rsample()
@@ -306,7 +308,9 @@ struct Trainer::Impl {
     in.gt_o2h = b.o2h;
     in.mu = mu;
     in.std = std;
-    return detail::coarse_loss(in, ctx, opt.coarse_loss);
+    CoarseLossWeights w = opt.coarse_loss;
+    w.kl_coef *= kl_scale;
+    return detail::coarse_loss(in, ctx, w);
   }
 
   torch::Tensor h2o_of(const torch::Tensor& verts, const torch::Tensor& object) const {
@@ -442,6 +446,7 @@ Trainer::Trainer(const GraspDataset& dataset, const hand::HandModel& model, cons
                               std::to_string(S));
   }
   require(o.batch_size >= 2, T + "batch_size must be >= 2 (BatchNorm needs two samples in training)");
+  require(o.kl_warmup_epochs >= 0, T + "kl_warmup_epochs must be >= 0 (0: off)");
   require(o.epochs >= 0, T + "epochs must be >= 0");
   require(std::isfinite(o.lr) && o.lr > 0, T + "lr must be > 0");
   require(std::isfinite(o.weight_decay) && o.weight_decay >= 0, T + "weight_decay must be >= 0");
@@ -691,7 +696,8 @@ TrainReport Trainer::train(const std::function<bool(const EpochReport&)>& on_epo
                                      augment_rotations(stream_seed(o.seed, 4, std::uint64_t(global)), o.batch_size,
                                                        o.augment_coarse_deg))
                             : plain;
-        if (!update(m.coarse_forward(b), *m.adam_c, er.coarse_train, "CoarseNet")) break;
+        const double kl_scale = o.kl_warmup_epochs > 0 ? std::min(1.0, double(m.epoch) / o.kl_warmup_epochs) : 1.0;
+        if (!update(m.coarse_forward(b, kl_scale), *m.adam_c, er.coarse_train, "CoarseNet")) break;
       }
       if (do_refine) {
         const Batch b = o.augment_refine_deg > 0

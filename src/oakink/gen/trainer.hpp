@@ -91,6 +91,11 @@ struct TrainerOptions {
   double augment_coarse_deg = 60;
   double augment_refine_deg = 20;
   double contact_radius_m = 0.005;      // ContactCounter radius over the train split
+  // KL warm-up (not in the references; against the posterior collapse of small datasets, where
+  // the encoder falls to the prior and the decoder ignores z): CoarseNet's training KL weight
+  // is kl_coef * min(1, epoch / kl_warmup_epochs) (0 in the first epoch); validation uses the
+  // full weight. 0: off (the references).
+  int kl_warmup_epochs = 0;
 
   std::uint64_t seed = 23;              // OGG's seed (GN 4815)
   int threads = 1;                      // at::set_num_threads and OpenBLAS's

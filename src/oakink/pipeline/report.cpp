@@ -510,6 +510,12 @@ void section_generation(ReportContext& ctx) {
                 ", never seen in training): grasps sampled per object and measured as the repository's "
                 "own; paper rows are the paper's numbers on OakInk-Shape (MANO, 183 test objects), for "
                 "comparison only. Files: " + repository_generator_dir(ctx.repo) + ".");
+  doc.paragraph("Read these grasps as a check of the pipeline, not of the method: the paper's GrabNet learnt "
+                "from 30,394 grasps over 268 epochs (about 31,600 steps per network), this generator from the "
+                "train split above in a few minutes of CPU time. At this size CoarseNet's posterior collapses to "
+                "the prior, so the samples of an object are nearly the same grasp (the cluster size column), "
+                "and many miss or cut into the object. `oakink gen train --epochs N` trains longer; docs/gen.md "
+                "section 14 has the measurements.");
   Table t;
   t.header = {"grasps", "n", "penetration depth (cm)", "intersection volume (cm^3)", "sim displacement mean (cm)",
               "std (cm)", "contact ratio", "diversity entropy", "cluster size (cm)"};
