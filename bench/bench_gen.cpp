@@ -7,6 +7,14 @@
 // the ratio compares like with like on whatever the machine is doing.
 //
 //   bench_gen [--repeats 50] [--rounds 3] [--points 2048] [--python /usr/bin/python3]
+//   bench_gen --train [--batch 32] [--steps 4] [--points 2048]
+//
+// --train: one training step of both networks (gen::Trainer: CoarseNet and RefineNet on the
+// same batch, OakInk's losses, Adam each; no augmentation) at batch B on one thread, against
+// bench/gen_train_peer.py doing the same step in python3-torch (distances by cdist + argmin
+// without gradient, then gathered with gradient, as a knn extension gives them). The dataset:
+// 8 procedural mugs of the train split, 8 grasps each (random finger bends and rotations, the
+// knuckle 1 cm off the object).
 //
 // Networks have random weights (time does not depend on their values), the hand is the open
 // hand (1,754 vertices; RefineNet sized for it), the object a procedural mug. Prints per round
@@ -15,12 +23,16 @@
 #include <cstdio>
 #include <cstdlib>
 #include <nlohmann/json.hpp>
+#include <random>
 #include <string>
 #include <vector>
 
 #include "bench_args.hpp"
 #include "oakink/gen/bps.hpp"
+#include "oakink/gen/dataset.hpp"
 #include "oakink/gen/sample.hpp"
+#include "oakink/gen/trainer.hpp"
+#include "oakink/hand/layer.hpp"
 #include "oakink/hand/open_hand.hpp"
 #include "oakink/oak/library.hpp"
 
@@ -45,14 +57,93 @@ std::string run_capture(const std::string& cmd) {
   return out;
 }
 
+// One step of both networks, C++ and Python, `rounds` times; returns 0.
+int train_benchmark(int batch, int steps, int points, int rounds, const std::string& python) {
+  const hand::HandModel hm = hand::open_hand();
+  const hand::HandLayer layer(hm);
+  std::vector<gen::DatasetObject> objects;
+  std::vector<gen::DatasetGrasp> grasps;
+  std::mt19937 rng(7);
+  std::normal_distribution<double> n01(0, 1);
+  for (int k = 0; int(objects.size()) < 8; ++k) {
+    const std::string id = "bench-mug-" + std::to_string(k);
+    if (gen::object_split(id) != gen::Split::Train) continue;
+    objects.push_back({id, oak::generate_object("mug", oak::instance_seed(0, "mug", k)).mesh});
+  }
+  hand::HandOutput out = layer.make_output();
+  for (int o = 0; o < 8; ++o)
+    for (int g = 0; g < 8; ++g) {
+      gen::DatasetGrasp d;
+      d.object = o;
+      for (int i = 3; i < 48; ++i) d.pose[i] = 0.3 * n01(rng);
+      for (int i = 0; i < 3; ++i) d.pose[i] = 1.5 * n01(rng);
+      layer.forward(d.pose, Eigen::VectorXd::Zero(hm.num_shape()), Eigen::Vector3d::Zero(), out);
+      const Eigen::Vector3d dir = Eigen::Vector3d(n01(rng), n01(rng), n01(rng)).normalized();
+      const geom::Mesh& m = objects[std::size_t(o)].mesh;
+      const Eigen::Vector3d c = 0.5 * (m.V.colwise().minCoeff() + m.V.colwise().maxCoeff()).transpose();
+      const double r = 0.5 * (m.V.colwise().maxCoeff() - m.V.colwise().minCoeff()).norm();
+      d.transl = c + (r + 0.01) * dir - out.joints.row(4).transpose();
+      grasps.push_back(d);
+    }
+  gen::DatasetOptions dopt;
+  dopt.num_points = points;
+  const gen::GraspDataset ds = gen::build_grasp_dataset(objects, grasps, hm, dopt);
+  const std::string peer = std::string(OAKINK_SOURCE_DIR) + "/bench/gen_train_peer.py";
+  std::printf("| round | oakink step (s) | python3-torch, cdist neighbours (s, ratio) | python3-torch, k-d tree neighbours (s, ratio) |\n|---|---:|---:|---:|\n");
+  std::vector<double> ratios;
+  for (int round = 0; round < rounds; ++round) {
+    gen::TrainerOptions o;
+    o.batch_size = batch;
+    o.epochs = 1 + (steps + (64 / batch) - 1) / (64 / batch);
+    o.augment_coarse_deg = o.augment_refine_deg = 0;
+    o.seed = std::uint64_t(round);
+    gen::Trainer t(ds, hm, o);
+    std::vector<double> per_step;
+    t.train([&](const gen::EpochReport& e) {
+      if (e.epoch > 1) per_step.push_back(e.seconds / e.steps);  // the first epoch warms up
+      return true;
+    });
+    const double ours = median(per_step);
+    // The peer twice: neighbours by torch.cdist, and by scipy's k-d tree (the fastest CPU way).
+    double py[2] = {-1, -1};
+    const char* knn[2] = {"cdist", "kdtree"};
+    for (int k = 0; k < 2; ++k) {
+      const std::string outp = run_capture("'" + python + "' '" + peer + "' " + std::to_string(hm.num_vertices()) + " " +
+                                           std::to_string(hm.faces.rows()) + " " + std::to_string(points) + " " +
+                                           std::to_string(batch) + " " + std::to_string(steps) + " " + knn[k] +
+                                           " 2>/dev/null");
+      if (!outp.empty()) py[k] = nlohmann::json::parse(outp).at("median_step_s").get<double>();
+    }
+    if (py[1] > 0) ratios.push_back(py[1] / ours);
+    auto cell = [&](double v) { return v > 0 ? std::to_string(v) + " (" + std::to_string(v / ours) + "x)" : std::string("-"); };
+    std::printf("| %d | %.3f | %s | %s |\n", round + 1, ours, cell(py[0]).c_str(), cell(py[1]).c_str());
+    std::fflush(stdout);
+  }
+  if (!ratios.empty())
+    std::printf("\nmedian ratio python3-torch (k-d tree neighbours) / oakink: %.1fx (one step of CoarseNet and RefineNet, batch %d, %d points, "
+                "%d vertices, one thread)\n",
+                median(ratios), batch, points, hm.num_vertices());
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  int repeats = 50, rounds = 3, points = 2048;
+  int repeats = 50, rounds = 3, points = 2048, batch = 32, steps = 4;
+  bool train = false;
   std::string python = std::getenv("OAKINK_PYTHON") ? std::getenv("OAKINK_PYTHON") : "/usr/bin/python3";
+  for (int i = 1; i < argc; ++i)
+    if (std::string(argv[i]) == "--train") {
+      train = true;
+      for (int j = i; j + 1 < argc; ++j) argv[j] = argv[j + 1];
+      --argc;
+      break;
+    }
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string k = argv[i], v = argv[i + 1];
     if (k == "--repeats") repeats = std::stoi(v);
+    else if (k == "--batch") batch = std::stoi(v);
+    else if (k == "--steps") steps = std::stoi(v);
     else if (k == "--rounds") rounds = std::stoi(v);
     else if (k == "--points") points = std::stoi(v);
     else if (k == "--python") python = v;
@@ -61,6 +152,7 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
+  if (train) return train_benchmark(batch, steps, points, rounds, python);
   const hand::HandModel hm = hand::open_hand();
   const hand::HandLayer layer(hm);
   gen::ModelInfo info;

@@ -68,6 +68,7 @@ RepoGeneratorReport build_repository_generator(const repo::Repository& repo, con
   t.batch_size = std::min(o.batch, train);
   t.threads = o.threads;
   t.checkpoint_path = (fs::path(repo.root()) / "models" / "gen" / "all-graspgen.ckpt").string();
+  t.checkpoint_every = 5;  // 235 MB a checkpoint: every epoch would cost a second of a 3 s epoch
   fs::create_directories(fs::path(t.checkpoint_path).parent_path());
   if (o.progress) {
     t.on_progress = [](const std::string& line) { std::cerr << "  " << line << std::endl; };
