@@ -181,7 +181,7 @@ void run_train(const GenArgs& a) {
 // ----------------------------------------------------------------------------------- gen sample
 
 struct SampleArgs {
-  std::string model_dir, object, intent, out, render, hand = "open";
+  std::string model_dir, object, intent, out, render, hand = "open", side = "right";
   int count = 8, refine_iters = -1, points = gen::SampleOptions{}.num_points, threads = 1;
   std::uint64_t seed = 0;
   std::vector<double> gravity{0, 9.8, 0};
@@ -207,6 +207,8 @@ void run_sample(const SampleArgs& a) {
   so.seed = a.seed;
   so.num_points = a.points;
   so.refine_iterations = a.refine_iters;
+  if (a.side != "right" && a.side != "left") throw InvalidInputError("--side must be right or left, not '" + a.side + "'");
+  so.side = a.side == "left" ? hand::Side::Left : hand::Side::Right;
   if (!a.intent.empty()) {
     const ink::Intent intent = ink::parse_intent(a.intent);
     if (model.info.variant != gen::Variant::IntGen)
@@ -224,10 +226,12 @@ void run_sample(const SampleArgs& a) {
   const gen::SampleResult r = gen::sample_grasps(model, layer, object, so);
   if (!a.json) print_line(r.summary());
 
+  // Left hands are posed by the mirrored model (faces flipped), as the repository poses them.
+  const geom::MatX3i faces = so.side == hand::Side::Left ? hand::mirror_model(hand_model).faces : hand_model.faces;
   std::vector<geom::Mesh> hands(r.grasps.size());
   for (std::size_t i = 0; i < r.grasps.size(); ++i) {
     hands[i].V = r.grasps[i].verts;
-    hands[i].F = hand_model.faces;
+    hands[i].F = faces;
   }
   std::vector<metrics::GraspMetrics> m;
   if (!a.no_metrics) {
@@ -248,7 +252,7 @@ void run_sample(const SampleArgs& a) {
            {"shape", to_vector(g.shape)},
            {"tsl", to_vector(g.tsl)},
            {"flat_hand_mean", true},
-           {"side", "right"},
+           {"side", a.side},
            {"provenance", {{"kind", "generated"}, {"model", fs::absolute(a.model_dir).lexically_normal().string()},
                            {"task", gen::variant_name(model.info.variant)}, {"seed", a.seed}, {"sample", i},
                            {"intent", a.intent.empty() ? json(nullptr) : json(a.intent)}}}};
@@ -412,7 +416,7 @@ void add_gen_commands(CLI::App& app) {
   t->callback([] { run_train(args); });
 
   SampleArgs& s = sample_args;
-  auto* sm = g->add_subcommand("sample", "Sample grasps of any mesh with a trained model (right hands, the mesh's frame)");
+  auto* sm = g->add_subcommand("sample", "Sample grasps of any mesh with a trained model (right or left hands, the mesh's frame)");
   sm->add_option("--model", s.model_dir, "Model folder written by `gen train`")->required();
   sm->add_option("--object", s.object, "Object mesh (OBJ or PLY, metres; open scans are made watertight for the metrics)")->required();
   sm->add_option("-n,--count", s.count, "Grasps to sample (default 8)");
@@ -421,6 +425,7 @@ void add_gen_commands(CLI::App& app) {
   sm->add_option("--refine-iters", s.refine_iters, "RefineNet iterations (default: the model's, 3; 0: CoarseNet only)");
   sm->add_option("--points", s.points, "Surface samples of the object (default " + std::to_string(s.points) + ")");
   sm->add_option("--hand", s.hand, "Hand model the network was trained with (default open)");
+  sm->add_option("--side", s.side, "right (default) or left: left hands are the right hand's samples on the mirrored mesh, mirrored back");
   sm->add_option("--threads", s.threads, "Threads of libtorch (default 1)");
   sm->add_option("--out", s.out, "Folder for grasps.json and the hand meshes (hand_K.ply)");
   sm->add_option("--render", s.render, "PNG of every grasp from two sides");

@@ -16,6 +16,7 @@
 #include "hand/pickle_fixtures.hpp"
 #include "oakink/core/errors.hpp"
 #include "oakink/gen/bps.hpp"
+#include "oakink/gen/dataset.hpp"
 #include "oakink/gen/model_dir.hpp"
 #include "oakink/gen/npy.hpp"
 #include "oakink/gen/sample.hpp"
@@ -298,6 +299,22 @@ TEST(Sample, SameSeedSameGraspsInTheMeshFrame) {
   hand::HandOutput out = layer.make_output();
   layer.forward(a.grasps[1].pose, a.grasps[1].shape, a.grasps[1].tsl, out);
   EXPECT_LE((out.verts - a.grasps[1].verts).cwiseAbs().maxCoeff(), 1e-12);
+  // Left hands: what the mirrored model (as the repository poses left hands) makes of the
+  // sampled parameters is the sampled mesh, and it is the right sample of the mirrored object
+  // mirrored back.
+  o.side = hand::Side::Left;
+  const SampleResult l = sample_grasps(m, layer, test_object(offset), o);
+  const hand::HandModel left_model = hand::mirror_model(small_hand());
+  const hand::HandLayer left_layer(left_model);
+  hand::HandOutput lo = left_layer.make_output();
+  left_layer.forward(l.grasps[0].pose, l.grasps[0].shape, l.grasps[0].tsl, lo);
+  EXPECT_LE((lo.verts - l.grasps[0].verts).cwiseAbs().maxCoeff(), 1e-9);
+  o.side = hand::Side::Right;
+  const SampleResult rm = sample_grasps(m, layer, mirror_mesh_x(test_object(offset)), o);
+  geom::MatX3d back = rm.grasps[0].verts;
+  back.col(0) *= -1;
+  EXPECT_LE((back - l.grasps[0].verts).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LE((l.center_m - geom::Vec3(-rm.center_m.x(), rm.center_m.y(), rm.center_m.z())).norm(), 1e-12);
   // No refinement: CoarseNet's hands.
   o.refine_iterations = 0;
   EXPECT_EQ(sample_grasps(m, layer, test_object(geom::Vec3::Zero()), o).refine.iterations, 0);

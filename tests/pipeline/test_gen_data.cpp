@@ -8,6 +8,8 @@
 
 #include "oakink/core/errors.hpp"
 #include "oakink/gen/dataset.hpp"
+#include "oakink/hand/layer.hpp"
+#include "oakink/hand/open_hand.hpp"
 #include "oakink/pipeline/gen_data.hpp"
 #include "oakink/repo/store.hpp"
 #include "testing/testing.hpp"
@@ -66,14 +68,41 @@ TEST(GenData, KeepsTheRightHandGraspsOfTheCategory) {
   GenDataOptions o;
   o.category = "can";
   const GenDataInputs in = gen_dataset_inputs(r, o);
-  EXPECT_EQ(in.grasps.size(), 9u);
-  EXPECT_EQ(in.source, 8);
+  EXPECT_EQ(in.grasps.size(), 10u);
+  EXPECT_EQ(in.source, 9);
   EXPECT_EQ(in.transferred, 1);
+  EXPECT_EQ(in.mirrored, 1);  // the left hand on g4
   EXPECT_EQ(in.skipped_rejected, 1);
-  EXPECT_EQ(in.skipped_left, 1);
+  EXPECT_EQ(in.skipped_left, 0);
   EXPECT_EQ(in.skipped_receive, 1);
-  ASSERT_EQ(in.objects.size(), 4u);
+  ASSERT_EQ(in.objects.size(), 5u);
   EXPECT_EQ(in.objects[0].id, "g1");  // id order
+  // The left grasp: the right hand's mirror grasp on g4's mirror image, on g4's side of the split.
+  EXPECT_EQ(in.objects[4].id, "g4~mirrored");
+  EXPECT_EQ(in.objects[4].split_key, "g4");
+  {
+    const auto all = r.find_interactions({});
+    const ink::Interaction* left = nullptr;
+    for (const auto& x : all)
+      if (x.hand.side == hand::Side::Left) left = &x;
+    ASSERT_NE(left, nullptr);
+    const gen::DatasetGrasp* g = nullptr;
+    for (const auto& d : in.grasps)
+      if (d.id == left->id) g = &d;
+    ASSERT_NE(g, nullptr);
+    EXPECT_EQ(g->object, 4);
+    const hand::HandModel right = hand::open_hand(), left_model = hand::mirror_model(right);
+    const hand::HandLayer rl(right), ll(left_model);
+    hand::HandOutput ro = rl.make_output(), lo = ll.make_output();
+    const Eigen::VectorXd shape = left->hand.shape;
+    ll.forward(left->hand.pose, shape, left->hand.tsl, lo);
+    rl.forward(g->pose, shape, g->transl, ro);
+    geom::MatX3d mirrored = lo.verts;
+    mirrored.col(0) *= -1;
+    EXPECT_LE((ro.verts - mirrored).cwiseAbs().maxCoeff(), 1e-9);
+    const geom::Mesh& original = r.load_object("g4").mesh;
+    EXPECT_LE((in.objects[4].mesh.V.col(0) + original.V.col(0)).cwiseAbs().maxCoeff(), 0.0);
+  }
   EXPECT_GT(in.objects[0].mesh.num_vertices(), 0);
   for (const auto& g : in.grasps) {
     EXPECT_GE(g.intent, 0);
@@ -84,8 +113,10 @@ TEST(GenData, KeepsTheRightHandGraspsOfTheCategory) {
 
   o.transferred = false;
   o.include_rejected = true;
+  o.mirror_left = false;
   const GenDataInputs src = gen_dataset_inputs(r, o);
-  EXPECT_EQ(src.grasps.size(), 9u);  // 8 source + the rejected one, no transfer
+  EXPECT_EQ(src.grasps.size(), 9u);  // 8 right-hand source + the rejected one, no transfer, no left hand
+  EXPECT_EQ(src.skipped_left, 1);
   EXPECT_EQ(src.transferred, 0);
   EXPECT_EQ(src.skipped_transferred, 1);
 
@@ -106,12 +137,12 @@ TEST(GenCli, TrainsOneEpochThenResumesToTwo) {
   const auto one = oakink::testing::run_oakink(args + " --epochs 1");
   ASSERT_EQ(one.code, 0) << one.err;
   const json j1 = json::parse(one.out);
-  EXPECT_EQ(j1["grasps"], 9);
-  EXPECT_EQ(j1["train_grasps"], 7);  // g1, g2 (with the transfer), g4
+  EXPECT_EQ(j1["grasps"], 10);
+  EXPECT_EQ(j1["train_grasps"], 8);  // g1, g2 (with the transfer), g4 and its mirrored left hand
   EXPECT_EQ(j1["val_grasps"], 2);    // g3
   EXPECT_EQ(j1["epochs_done"], 1);
   EXPECT_EQ(j1["resumed_from_epoch"], 0);
-  EXPECT_EQ(j1["steps_done"], 3);  // floor(7 / 2), drop_last
+  EXPECT_EQ(j1["steps_done"], 4);  // floor(8 / 2), drop_last
   ASSERT_EQ(j1["history"].size(), 1u);
   EXPECT_TRUE(j1["history"][0]["coarse_train_total"].get<double>() > 0);
   const std::string ckpt = j1["checkpoint"];
@@ -123,7 +154,7 @@ TEST(GenCli, TrainsOneEpochThenResumesToTwo) {
   const json j2 = json::parse(two.out);
   EXPECT_EQ(j2["resumed_from_epoch"], 1);
   EXPECT_EQ(j2["epochs_done"], 2);
-  EXPECT_EQ(j2["steps_done"], 6);
+  EXPECT_EQ(j2["steps_done"], 8);
   EXPECT_EQ(j2["train_digest"], j1["train_digest"]);
   ASSERT_EQ(j2["history"].size(), 2u);
   EXPECT_EQ(j2["history"][0]["coarse_train_total"], j1["history"][0]["coarse_train_total"]);
@@ -132,9 +163,9 @@ TEST(GenCli, TrainsOneEpochThenResumesToTwo) {
   const auto bad = oakink::testing::run_oakink("gen train --repo " + dir + " --category can --variant hovergen");
   EXPECT_EQ(bad.code, 1);
   EXPECT_NE(bad.err.find("hovergen"), std::string::npos) << bad.err;
-  const auto big = oakink::testing::run_oakink("gen train --repo " + dir + " --category can --batch 8 --epochs 1");
+  const auto big = oakink::testing::run_oakink("gen train --repo " + dir + " --category can --batch 9 --epochs 1");
   EXPECT_EQ(big.code, 1);
-  EXPECT_NE(big.err.find("--batch 8 is more than the 7 grasps of the train split"), std::string::npos) << big.err;
+  EXPECT_NE(big.err.find("--batch 9 is more than the 8 grasps of the train split"), std::string::npos) << big.err;
   const auto none = oakink::testing::run_oakink("gen train --repo " + dir + " --category mug --epochs 1");
   EXPECT_EQ(none.code, 1);
   EXPECT_NE(none.err.find("no grasp of category 'mug'"), std::string::npos) << none.err;
@@ -172,7 +203,7 @@ TEST(GenCli, TrainedModelSamplesAndEvaluates) {
   const json info = json::parse(oakink::testing::read_text(model + "/model.json"));
   EXPECT_EQ(info["task"], "graspgen");
   EXPECT_EQ(info["data"]["category"], "can");
-  EXPECT_EQ(info["data"]["train"]["grasps"], 7);
+  EXPECT_EQ(info["data"]["train"]["grasps"], 8);
   EXPECT_EQ(info["training"]["epochs"], 1);
 
   const std::string mesh = dir + "/meshes/g3.ply";

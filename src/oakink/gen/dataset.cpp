@@ -48,6 +48,14 @@ const char* split_name(Split split) {
   return "?";
 }
 
+geom::Mesh mirror_mesh_x(const geom::Mesh& mesh) {
+  geom::Mesh m = mesh;
+  m.V.col(0) *= -1;
+  m.F.col(1).swap(m.F.col(2));
+  if (m.N.rows() > 0) m.N.col(0) *= -1;  // normals mirror like the positions
+  return m;
+}
+
 Split object_split(std::string_view object_id) {
   const int r = md5_mod(object_id, 10);  // the digest as a big-endian 128-bit integer, mod 10
   return r < 8 ? Split::Train : r == 8 ? Split::Val : Split::Test;
@@ -161,7 +169,7 @@ GraspDataset build_grasp_dataset(const std::vector<DatasetObject>& objects, cons
     geom::validate(in.mesh, "object '" + in.id + "'");
     ObjectData od;
     od.id = in.id;
-    od.split = object_split(in.id);
+    od.split = object_split(in.split_key.empty() ? in.id : in.split_key);
     const PreparedObject prep =
         prepare_object(in.mesh, {.num_points = options.num_points, .seed = object_seed(options.seed, in.id)});
     od.center_m = prep.center_m;

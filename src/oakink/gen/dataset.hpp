@@ -60,6 +60,10 @@ Split object_split(std::string_view object_id);
 struct DatasetObject {
   std::string id;
   geom::Mesh mesh;
+  // The id the split law reads; empty: `id`. A derived object (the mirror image that carries
+  // a repository's left-hand grasps, pipeline/gen_data.hpp) names its original here, so both
+  // fall on the same side of the split.
+  std::string split_key;
 };
 
 // A ground-truth grasp, in the canonical frame of its object.
@@ -135,6 +139,12 @@ struct GraspDataset {
   // in contact; 5 mm is this module's choice, losses.hpp).
   ContactWeights contact_weights(Split split = Split::Train, double radius_m = 0.005) const;
 };
+
+// The mirror image x -> -x of a mesh, faces flipped so that a closed mesh still faces outward,
+// normals mirrored: the object of mirrored left-hand grasps (a left grasp (pose, shape, tsl) of
+// a hand made with hand::mirror_model is the right grasp (hand::mirror_pose(pose), shape,
+// (-x, y, z) tsl) of the mirrored object).
+geom::Mesh mirror_mesh_x(const geom::Mesh& mesh);
 
 // Rotation by xyz Euler angles (rad) in a static frame: R = Rz(c) Ry(b) Rx(a).
 Eigen::Matrix3d euler_xyz(const Eigen::Vector3d& angles);

@@ -5,6 +5,7 @@
 
 #include "oakink/core/errors.hpp"
 #include "oakink/gen/bps.hpp"
+#include "oakink/gen/dataset.hpp"
 #include "oakink/gen/random.hpp"
 
 namespace oakink::gen {
@@ -47,8 +48,10 @@ SampleResult sample_grasps(const GenModel& model, const hand::HandLayer& layer, 
   ObjectOptions oo;
   oo.num_points = o.num_points;
   oo.seed = o.seed;
-  const PreparedObject obj = prepare_object(mesh, oo);
+  const bool left = o.side == hand::Side::Left;
+  const PreparedObject obj = prepare_object(left ? mirror_mesh_x(mesh) : mesh, oo);
   r.center_m = obj.center_m;
+  if (left) r.center_m.x() = -r.center_m.x();
   const Eigen::VectorXd bps = bps_distances(model.basis, obj.points);
   r.object_seconds = since(t0);
 
@@ -80,6 +83,11 @@ SampleResult sample_grasps(const GenModel& model, const hand::HandLayer& layer, 
     g.tsl = raw_translation(layer, h, info.convention) + obj.center_m;
     layer.forward(g.pose, g.shape, g.tsl, out);
     g.verts = out.verts;
+    if (left) {  // back to the caller's left hand and frame
+      g.pose = hand::mirror_pose(g.pose);
+      g.tsl.x() = -g.tsl.x();
+      g.verts.col(0) *= -1;
+    }
     g.z = z.row(b).transpose();
     r.grasps.push_back(std::move(g));
   }

@@ -11,7 +11,8 @@
 //      the hand's vertices to the object's samples (distances.hpp), zero shape as the reference;
 //   4. back to the caller's frame: the translation under the model's convention turned into the
 //      raw one (verts = LBS(pose, 0) + tsl, raw_translation) and the bounding-box centre added.
-// The grasps come out right hands (the networks are trained on right hands, pipeline/gen_data),
+// The grasps come out right hands (the networks are trained on right hands, pipeline/gen_data;
+// SampleOptions::side Left mirrors them into left hands),
 // pose (48, rad, flat hand mean, global first), shape (zeros), tsl (m), ready for
 // `oakink hand forward` and `oakink metrics grasp`. Units: metres, radians.
 #include <cstdint>
@@ -28,6 +29,10 @@ struct SampleOptions {
   int intent = -1;               // IntGen: 0 use, 1 hold, 2 lift-up, 3 hand-out (below the model's intents)
   int num_points = 2048;         // surface samples of the object (BPS and RefineNet's distances)
   int refine_iterations = -1;    // -1: the model's; 0: CoarseNet's hands as they are
+  // Left: right grasps sampled on the mesh's mirror image (mirror_mesh_x) and mirrored back,
+  // for the left model hand::mirror_model(right) (pose mirror_pose, tsl (-x, y, z), vertices
+  // mirrored); the networks stay right-handed.
+  hand::Side side = hand::Side::Right;
 };
 
 struct GeneratedGrasp {

@@ -1,6 +1,6 @@
 #pragma once
 // The repository's own grasp generator (build-repo's `gen` stage, issue 12): GraspGen trained
-// on every category's accepted grasps (gen_data.hpp: right hands, source and transferred, not
+// on every category's accepted grasps (gen_data.hpp: right hands and mirrored left ones, source and transferred, not
 // rejected, receive left out) of the train split, written as a model folder, then evaluated
 // on the held-out objects (val and test, gen_eval.hpp) with a picture grid. Files:
 //   <repo>/models/gen/all-graspgen/            the model folder (gen/model_dir.hpp)

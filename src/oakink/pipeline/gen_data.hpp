@@ -4,7 +4,7 @@
 // gen::build_grasp_dataset (the gen module knows nothing of the repository).
 //
 // Which grasps (GENERATION.md section 2: OakInk trains on OakInk-Shape, recorded + transferred
-// grasps of the right hand): right-hand interactions of the category, source grasps
+// grasps of the right hand): the interactions of the category (left hands mirrored, below), source grasps
 // (recorded, synthesised, imported) and, unless turned off, transferred ones; rejected ones
 // (by the filter or a reviewer) are left out unless asked for; receive grasps are left out
 // (they are HoverGen's, not IntGen's: the intents are use, hold, lift-up and hand-out ->
@@ -21,18 +21,28 @@ struct GenDataOptions {
   std::string category;          // name or alias; empty: every category (GraspGen is trained on all of them)
   bool transferred = true;       // include Tink's transfers
   bool include_rejected = false; // include grasps whose review is rejected
+  // Left-hand grasps mirrored into the right-hand frame (the networks are right-handed): the
+  // grasp (mirror_pose(pose), shape, (-x, y, z) tsl) on the object's mirror image (x -> -x,
+  // faces flipped), a derived object "<id>~mirrored" on its original's side of the split.
+  // Exact, since the repository poses left hands with the mirrored right model
+  // (hand::mirror_model). false: left hands are left out.
+  bool mirror_left = true;
 };
 
 struct GenDataInputs {
   std::vector<gen::DatasetObject> objects;  // every object some kept grasp is on, by id order
   std::vector<gen::DatasetGrasp> grasps;    // id = the interaction id
   int source = 0, transferred = 0;          // kept grasps by provenance
+  int mirrored = 0;                         // of them, left hands mirrored (GenDataOptions::mirror_left)
   int skipped_rejected = 0, skipped_left = 0, skipped_receive = 0, skipped_transferred = 0;
   std::string summary() const;  // one line: what was kept and what left out, by reason
 };
 
 // \pre the category has at least one kept grasp, else InvalidInputError saying what was found.
 GenDataInputs gen_dataset_inputs(const repo::Repository& repo, const GenDataOptions& options);
+
+// The suffix of a mirrored object's id ("<id>~mirrored"; its mesh is gen::mirror_mesh_x).
+inline constexpr const char* kMirroredSuffix = "~mirrored";
 
 // The intent index of gen::DatasetGrasp (use 0, hold 1, lift-up 2, hand-out 3), -1 for receive.
 int gen_intent_index(ink::Intent intent);
