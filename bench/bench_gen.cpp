@@ -166,8 +166,8 @@ int main(int argc, char** argv) {
   const oak::Object mug = oak::generate_object("mug", oak::instance_seed(0, "mug", 0));
   const std::string peer = std::string(OAKINK_SOURCE_DIR) + "/bench/gen_peer.py";
 
-  std::printf("| round | oakink median (ms) | BPS / Coarse / Refine (ms) | python3-torch median (ms) | BPS / Coarse / Refine (ms) | ratio |\n");
-  std::printf("|---|---:|---:|---:|---:|---:|\n");
+  std::printf("| round | oakink median (ms) | BPS / Coarse / Refine (ms) | python3-torch, cdist: median (BPS / Coarse / Refine) ms, ratio | python3-torch, k-d tree: the same |\n");
+  std::printf("|---|---:|---:|---:|---:|\n");
   std::vector<double> ratios;
   for (int round = 0; round < rounds; ++round) {
     std::vector<double> t;
@@ -186,27 +186,33 @@ int main(int argc, char** argv) {
       coarse += s.coarse_seconds;
       refine += s.refine_seconds;
     }
-    const std::string out = run_capture("'" + python + "' '" + peer + "' " + std::to_string(hm.num_vertices()) + " " +
-                                        std::to_string(points) + " " + std::to_string(repeats) + " 2>/dev/null");
-    double py = -1;
-    nlohmann::json j;
-    if (!out.empty()) {
-      j = nlohmann::json::parse(out);
-      py = j.at("median_ms").get<double>();
+    // The peer twice: nearest neighbours by torch.cdist, and by scipy's k-d tree.
+    double py[2] = {-1, -1};
+    nlohmann::json j[2];
+    const char* knn[2] = {"cdist", "kdtree"};
+    for (int k = 0; k < 2; ++k) {
+      const std::string out = run_capture("'" + python + "' '" + peer + "' " + std::to_string(hm.num_vertices()) + " " +
+                                          std::to_string(points) + " " + std::to_string(repeats) + " " + knn[k] +
+                                          " 2>/dev/null");
+      if (out.empty()) continue;
+      j[k] = nlohmann::json::parse(out);
+      py[k] = j[k].at("median_ms").get<double>();
     }
     const double ours = 1e3 * median(t);
-    if (py > 0) ratios.push_back(py / ours);
-    std::printf("| %d | %.2f | %.2f / %.2f / %.2f | %s | %s | %s |\n", round + 1, ours, 1e3 * bps / repeats,
-                1e3 * coarse / repeats, 1e3 * refine / repeats, py > 0 ? std::to_string(py).c_str() : "(no python3-torch)",
-                py > 0 ? (std::to_string(j.at("bps_ms").get<double>()) + " / " + std::to_string(j.at("coarse_ms").get<double>()) +
-                          " / " + std::to_string(j.at("refine_ms").get<double>()))
-                             .c_str()
-                       : "-",
-                py > 0 ? (std::to_string(py / ours) + "x").c_str() : "-");
+    if (py[1] > 0) ratios.push_back(py[1] / ours);
+    auto cell = [&](int k) {
+      if (py[k] <= 0) return std::string("(no python3-torch)");
+      char b[160];
+      std::snprintf(b, sizeof b, "%.1f (%.1f / %.1f / %.1f) %.1fx", py[k], j[k].at("bps_ms").get<double>(),
+                    j[k].at("coarse_ms").get<double>(), j[k].at("refine_ms").get<double>(), py[k] / ours);
+      return std::string(b);
+    };
+    std::printf("| %d | %.2f | %.2f / %.2f / %.2f | %s | %s |\n", round + 1, ours, 1e3 * bps / repeats,
+                1e3 * coarse / repeats, 1e3 * refine / repeats, cell(0).c_str(), cell(1).c_str());
     std::fflush(stdout);
   }
   if (!ratios.empty())
-    std::printf("\nmedian ratio python3-torch / oakink over %zu rounds: %.1fx (one grasp, batch 1, one thread, %d points, %d vertices)\n",
+    std::printf("\nmedian ratio python3-torch (k-d tree) / oakink over %zu rounds: %.1fx (one grasp, batch 1, one thread, %d points, %d vertices)\n",
                 ratios.size(), median(ratios), points, hm.num_vertices());
   return 0;
 }

@@ -33,7 +33,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, '..', 'tests', 'gen'))
 sys.path.insert(0, HERE)
 from make_reference_nets import CoarseNet, RefineNet, crot2rotmat  # noqa: E402
-from gen_peer import PARENTS  # noqa: E402
+from gen_peer import BatchLbs  # noqa: E402
 
 
 def rodrigues(aa):  # (n, 3) -> (n, 3, 3), torch
@@ -44,32 +44,6 @@ def rodrigues(aa):  # (n, 3) -> (n, 3, 3), torch
     K[:, 1, 2], K[:, 2, 0], K[:, 2, 1] = -k[:, 0], -k[:, 1], k[:, 0]
     s, c = th.sin()[:, :, None], th.cos()[:, :, None]
     return torch.eye(3)[None] + s * K + (1 - c) * K @ K
-
-
-class BatchLbs:
-    def __init__(self, V, gen):
-        self.v_template = 0.1 * torch.rand(V, 3, generator=gen)
-        self.posedirs = 1e-3 * torch.randn(15 * 9, V * 3, generator=gen)
-        w = torch.rand(V, 16, generator=gen)
-        self.weights = w / w.sum(1, keepdim=True)
-        self.J = 0.1 * torch.rand(16, 3, generator=gen)
-
-    def __call__(self, R, transl):  # R: B x 16 x 3 x 3
-        B = R.shape[0]
-        pose_feature = (R[:, 1:] - torch.eye(3)).reshape(B, -1)
-        v = self.v_template[None] + (pose_feature @ self.posedirs).reshape(B, -1, 3)
-        rel = self.J.clone()
-        rel[1:] = self.J[1:] - self.J[PARENTS[1:]]
-        T = []
-        for j in range(16):
-            A = torch.cat([torch.cat([R[:, j], rel[j].expand(B, 3)[:, :, None]], 2),
-                           torch.tensor([0., 0, 0, 1]).expand(B, 1, 4)], 1)
-            T.append(A if j == 0 else T[PARENTS[j]] @ A)
-        T = torch.stack(T, 1)  # B x 16 x 4 x 4
-        t = T[:, :, :3, 3] - torch.einsum('bjac,jc->bja', T[:, :, :3, :3], self.J)
-        M = torch.einsum('vj,bjac->bvac', self.weights, T[:, :, :3, :3])
-        tv = torch.einsum('vj,bja->bva', self.weights, t)
-        return torch.einsum('bvac,bvc->bva', M, v) + tv + transl[:, None]
 
 
 def vertex_normals(verts, faces):
