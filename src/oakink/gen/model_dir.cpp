@@ -251,7 +251,7 @@ GenModel load_model(const std::string& dir, const hand::HandModel& hand, std::op
   if (hand.name != info.hand_model || hand.num_vertices() != info.hand_vertices)
     throw InvalidInputError(dir + ": the model was trained with the hand model '" + info.hand_model + "' (" +
                             std::to_string(info.hand_vertices) + " vertices), not '" + hand.name + "' (" +
-                            std::to_string(hand.num_vertices()) + "); pass --model with the hand it was trained on");
+                            std::to_string(hand.num_vertices()) + "); give the hand it was trained with (`--hand`; for left hands keep the right-hand model and sample with `--side left`)");
   const fs::path d(dir);
   const NpyArray b = read_npy((d / "bps_basis.npy").string());
   require_shape(b, {kBpsSize, 3}, (d / "bps_basis.npy").string());
