@@ -14,6 +14,7 @@
 
 #include "commands.hpp"
 #include "oakink/core/errors.hpp"
+#include "oakink/gen/bps.hpp"
 #include "oakink/gen/dataset.hpp"
 #include "oakink/gen/model_dir.hpp"
 #include "oakink/gen/sample.hpp"
@@ -36,7 +37,7 @@ namespace {
 
 struct GenArgs {
   std::string repo = repo::default_repository_dir();
-  std::string category, variant = "graspgen", checkpoint, out, model = "open";
+  std::string category, variant = "graspgen", checkpoint, out, model = "open", bps;
   int epochs = gen::TrainerOptions{}.epochs, batch = gen::TrainerOptions{}.batch_size, threads = 1, kl_warmup = 0;
   int points = gen::DatasetOptions{}.num_points;
   std::vector<double> augment_deg{gen::TrainerOptions{}.augment_coarse_deg, gen::TrainerOptions{}.augment_refine_deg};
@@ -73,6 +74,7 @@ void run_train(const GenArgs& a) {
   const hand::HandModel model = hand::model_from_spec(a.model);
   gen::DatasetOptions dopt;
   dopt.num_points = a.points;
+  if (!a.bps.empty()) dopt.basis = gen::load_bps_basis(a.bps);  // e.g. the reference bps.npz
   const gen::GraspDataset ds = gen::build_grasp_dataset(in.objects, in.grasps, model, dopt);
   const int train = ds.split_summary(gen::Split::Train).grasps;
   if (train < a.batch)
@@ -401,6 +403,7 @@ void add_gen_commands(CLI::App& app) {
   t->add_option("--checkpoint", args.checkpoint, "Checkpoint file (default REPO/models/gen/CATEGORY-VARIANT.ckpt); resumed when it exists");
   t->add_option("--out", args.out, "Model folder to write (default REPO/models/gen/CATEGORY-VARIANT/)");
   t->add_option("--model", args.model, "Hand model: open (default) or a MANO pickle / .oakhand file");
+  t->add_option("--bps", args.bps, "BPS basis: an .npz with key basis (4096 x 3, m), e.g. GrabNet's bps.npz (default oakink's own)");
   t->add_option("--augment-deg", args.augment_deg,
                 "Sigma (degrees) of the random rotation of CoarseNet's and RefineNet's samples (default 60,20; 0,0: none)")
       ->delimiter(',')

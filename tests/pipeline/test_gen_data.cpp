@@ -7,6 +7,8 @@
 #include <string>
 
 #include "oakink/core/errors.hpp"
+#include "gen/gen_fixtures.hpp"
+#include "oakink/gen/bps.hpp"
 #include "oakink/gen/dataset.hpp"
 #include "oakink/hand/layer.hpp"
 #include "oakink/hand/open_hand.hpp"
@@ -169,6 +171,33 @@ TEST(GenCli, TrainsOneEpochThenResumesToTwo) {
   const auto none = oakink::testing::run_oakink("gen train --repo " + dir + " --category mug --epochs 1");
   EXPECT_EQ(none.code, 1);
   EXPECT_NE(none.err.find("no grasp of category 'mug'"), std::string::npos) << none.err;
+}
+
+// --bps: a user's basis file (GrabNet's bps.npz layout: key basis, 4096 x 3) is the one the
+// model is trained with and keeps.
+TEST(GenCli, TrainsWithAGivenBasisFile) {
+  const std::string dir = build(oakink::testing::temp_dir() + "/repo");
+  const geom::MatX3d basis = gen::generate_bps_basis(5, gen::kBpsSize, 0.15);
+  std::vector<float> values;
+  for (Eigen::Index r = 0; r < basis.rows(); ++r)
+    for (int c = 0; c < 3; ++c) values.push_back(float(basis(r, c)));
+  gen::test::Bytes data;
+  gen::test::append_values(data, values);
+  const auto npy = gen::test::npy(gen::test::header("<f4", "(4096, 3)"), data);
+  gen::test::write_file(dir + "/bps.npz", gen::test::zip_stored({{"basis.npy", npy}}));
+  const auto run = oakink::testing::run_oakink("gen train --repo " + dir + " --category can --batch 2 --points 256 "
+                                               "--epochs 1 --json --bps " + dir + "/bps.npz --out " + dir + "/m");
+  ASSERT_EQ(run.code, 0) << run.err;
+  const geom::MatX3d as_read = gen::load_bps_basis(dir + "/bps.npz");
+  const json info = json::parse(oakink::testing::read_text(dir + "/m/model.json"));
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(gen::bps_fingerprint(as_read)));
+  EXPECT_EQ(info["bps"]["fingerprint"], hex);
+  EXPECT_NE(gen::bps_fingerprint(as_read), gen::bps_fingerprint(gen::default_bps_basis()));
+  const auto bad = oakink::testing::run_oakink("gen train --repo " + dir + " --category can --batch 2 --epochs 1 --bps " +
+                                               dir + "/absent.npz");
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.err.find("absent.npz"), std::string::npos) << bad.err;
 }
 
 // --keep-best: the model folder is the epoch with the lowest validation loss (coarse + refine).
