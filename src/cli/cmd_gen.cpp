@@ -46,10 +46,12 @@ struct GenArgs {
 
 GenArgs args;
 
-gen::Variant parse_variant(const std::string& v) {
-  if (v == "graspgen") return gen::Variant::GraspGen;
-  if (v == "intgen") return gen::Variant::IntGen;
-  throw InvalidInputError("--variant: '" + v + "' is not one of graspgen, intgen (HoverGen training is not built yet)");
+// gen::parse_variant, with HoverGen refused: its training is not built.
+gen::Variant trainable_variant(const std::string& v) {
+  const gen::Variant variant = gen::parse_variant(v);
+  if (variant == gen::Variant::HoverGen)
+    throw InvalidInputError("--variant hovergen: HoverGen training is not built yet (graspgen or intgen)");
+  return variant;
 }
 
 std::string model_stem(const std::string& category, const std::string& variant) {
@@ -65,7 +67,7 @@ void run_train(const GenArgs& a) {
   require(a.threads >= 1, "--threads must be at least 1");
   require(a.points >= 1, "--points must be at least 1");
   require(!(a.coarse_only && a.refine_only), "--coarse-only and --refine-only exclude each other");
-  const gen::Variant variant = parse_variant(a.variant);
+  const gen::Variant variant = trainable_variant(a.variant);
   const auto r = repo::Repository::open(a.repo, repo::OpenMode::ReadOnly);
   pipeline::GenDataOptions d;
   d.category = a.category;
@@ -192,8 +194,6 @@ struct SampleArgs {
 
 SampleArgs sample_args;
 
-json number_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
-
 std::vector<double> to_vector(const Eigen::Ref<const Eigen::VectorXd>& v) { return {v.data(), v.data() + v.size()}; }
 
 void run_sample(const SampleArgs& a) {
@@ -259,13 +259,7 @@ void run_sample(const SampleArgs& a) {
                            {"task", gen::variant_name(model.info.variant)}, {"seed", a.seed}, {"sample", i},
                            {"intent", a.intent.empty() ? json(nullptr) : json(a.intent)}}}};
     if (!m.empty()) {
-      const metrics::GraspMetrics& g2 = m[i];
-      e["metrics"] = {{"penetration_depth_cm", g2.penetration_depth_cm},
-                      {"intersection_volume_cm3", g2.intersection_volume_cm3},
-                      {"sim_displacement_cm", number_or_null(g2.sim_displacement_cm)},
-                      {"in_contact", g2.in_contact},
-                      {"inside_vertices", g2.inside_vertices},
-                      {"min_distance_cm", g2.min_distance_cm}};
+      e["metrics"] = grasp_metrics_json(m[i], !a.no_sim);
     }
     list.push_back(std::move(e));
   }

@@ -36,6 +36,20 @@ struct GraspArgs {
 
 json number_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
+}  // namespace
+
+json grasp_metrics_json(const metrics::GraspMetrics& g, bool simulated) {
+  return {{"penetration_depth_cm", g.penetration_depth_cm},
+          {"intersection_volume_cm3", g.intersection_volume_cm3},
+          {"sim_displacement_cm", number_or_null(simulated ? g.sim_displacement_cm : NAN)},
+          {"sim_rotation_deg", number_or_null(simulated ? g.sim_rotation_deg : NAN)},
+          {"in_contact", g.in_contact},
+          {"inside_vertices", g.inside_vertices},
+          {"min_distance_cm", g.min_distance_cm}};
+}
+
+namespace {
+
 void metrics_grasp(const GraspArgs& a) {
   using namespace oakink::metrics;
   if (a.gravity.size() != 3) throw InvalidInputError("--gravity needs three values (m/s^2), e.g. 0,0,-9.8.");
@@ -80,15 +94,10 @@ void metrics_grasp(const GraspArgs& a) {
     json list = json::array();
     for (std::size_t i = 0; i < results.size(); ++i) {
       const GraspMetrics& g = results[i];
-      list.push_back({{"index", i},
-                      {"penetration_depth_cm", g.penetration_depth_cm},
-                      {"intersection_volume_cm3", g.intersection_volume_cm3},
-                      {"sim_displacement_cm", number_or_null(g.sim_displacement_cm)},
-                      {"sim_rotation_deg", number_or_null(o.simulate ? g.sim_rotation_deg : NAN)},
-                      {"in_contact", g.in_contact},
-                      {"inside_vertices", g.inside_vertices},
-                      {"min_distance_cm", g.min_distance_cm},
-                      {"time_ms", g.total_ms}});
+      json e = grasp_metrics_json(g, o.simulate);
+      e["index"] = i;
+      e["time_ms"] = g.total_ms;
+      list.push_back(std::move(e));
     }
     print_line(list.dump(2));
     std::cerr << summary.summary() << "\n";

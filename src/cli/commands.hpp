@@ -4,6 +4,7 @@
 // groups are added in increasing order (so --help lists them in the data's order).
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,16 @@ struct CommandRegistry {
 
 // Prints a JSON value or text to stdout.
 void print_line(const std::string& s);
+
+}  // namespace oakink::cli
+namespace oakink::metrics {
+struct GraspMetrics;
+}
+namespace oakink::cli {
+
+// The fields of one grasp's metrics as `metrics grasp --json` and `gen sample --json` print
+// them (units in the names; the simulation's fields null when it did not run).
+nlohmann::json grasp_metrics_json(const metrics::GraspMetrics& m, bool simulated);
 
 }  // namespace oakink::cli
 

@@ -21,11 +21,17 @@ Eigen::VectorXd nearest_distances(const geom::MatX3d& points, const geom::KdTree
 
 const char* convention_name(TranslConvention c) { return c == TranslConvention::OakInk ? "oakink" : "grabnet"; }
 
+Eigen::Vector3d raw_translation(const hand::HandOutput& posed_at_origin, const HandParams& hand,
+                                TranslConvention convention) {
+  if (convention == TranslConvention::GrabNet) return hand.transl;
+  return hand.transl - posed_at_origin.joints.row(4).transpose();
+}
+
 Eigen::Vector3d raw_translation(const hand::HandLayer& layer, const HandParams& hand, TranslConvention convention) {
   if (convention == TranslConvention::GrabNet) return hand.transl;
   hand::HandOutput out = layer.make_output();
   layer.forward(hand.pose.data(), nullptr, nullptr, out);
-  return hand.transl - out.joints.row(4).transpose();
+  return raw_translation(out, hand, convention);
 }
 
 MeshHandDistances::MeshHandDistances(const hand::HandLayer& layer, const geom::MatX3d& object_points,

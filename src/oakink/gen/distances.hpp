@@ -28,6 +28,8 @@ const char* convention_name(TranslConvention c);  // "grabnet", "oakink"
 // verts = LBS(pose, shape) + raw (as ink::pose_hand and `oakink hand forward` read `tsl`):
 // GrabNet: raw = transl; OakInk: raw = transl - J_4(pose, shape) (the posed middle-finger MCP).
 Eigen::Vector3d raw_translation(const hand::HandLayer& layer, const HandParams& hand, TranslConvention convention);
+// The same from the hand already posed with zero translation (its joints), without posing it again.
+Eigen::Vector3d raw_translation(const hand::HandOutput& posed_at_origin, const HandParams& hand, TranslConvention convention);
 
 // A HandDistanceFn over a hand layer, an object's points and optionally a giver's hand.
 // Copy it into RefineNet::refine as the distance function (it is copyable and holds the trees).

@@ -80,9 +80,10 @@ SampleResult sample_grasps(const GenModel& model, const hand::HandLayer& layer, 
     GeneratedGrasp g;
     g.pose = h.pose;
     g.shape = shape;
-    g.tsl = raw_translation(layer, h, info.convention) + obj.center_m;
-    layer.forward(g.pose, g.shape, g.tsl, out);
+    layer.forward(g.pose, g.shape, Eigen::Vector3d::Zero(), out);  // once: joints and vertices
+    g.tsl = raw_translation(out, h, info.convention) + obj.center_m;
     g.verts = out.verts;
+    g.verts.rowwise() += g.tsl.transpose();
     if (left) {  // back to the caller's left hand and frame
       g.pose = hand::mirror_pose(g.pose);
       g.tsl.x() = -g.tsl.x();
