@@ -213,6 +213,8 @@ TEST(GenCli, KeepBestWritesTheLowestValidationEpoch) {
     const double v = e["coarse_val_total"].get<double>() + e["refine_val_total"].get<double>();
     if (v < lowest) lowest = v, best = e["epoch"].get<int>();
   }
+  // The fixture must have its best epoch before the last, or keeping the last would pass too.
+  ASSERT_LT(best, 4) << "every epoch improved: the test cannot tell --keep-best from the last epoch";
   EXPECT_EQ(j["model_epoch"], best);
   const json info = json::parse(oakink::testing::read_text(j["model_dir"].get<std::string>() + "/model.json"));
   EXPECT_EQ(info["training"]["epochs"], best);
