@@ -1,13 +1,15 @@
-// `oakink gen ...`: the grasp generation networks (GraspGen / IntGen, docs/gen.md). `gen train`
-// trains CoarseNet and RefineNet on a category's grasps in a repository (source and
-// transferred, rejected ones left out), resumable from its checkpoint, and writes a model
-// folder (gen/model_dir.hpp); `gen sample` samples grasps of any mesh with such a model and
-// measures them as `oakink metrics grasp` does.
+// `oakink gen ...`: the grasp generation networks (GraspGen / IntGen / HoverGen, docs/gen.md).
+// `gen train` trains CoarseNet and RefineNet on a category's grasps in a repository (source
+// and transferred, rejected ones left out; HoverGen: its handover pairs), resumable from its
+// checkpoint, and writes a model folder (gen/model_dir.hpp); `gen sample` samples grasps of
+// any mesh with such a model (HoverGen: receivers for a giver's hand) and measures them as
+// `oakink metrics grasp` does.
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -22,6 +24,7 @@
 #include "oakink/geom/io.hpp"
 #include "oakink/hand/layer.hpp"
 #include "oakink/hand/params_json.hpp"
+#include "oakink/ink/handover.hpp"
 #include "oakink/ink/interaction.hpp"
 #include "oakink/metrics/evaluator.hpp"
 #include "oakink/pipeline/gen_data.hpp"
@@ -42,17 +45,10 @@ struct GenArgs {
   int points = gen::DatasetOptions{}.num_points;
   std::vector<double> augment_deg{gen::TrainerOptions{}.augment_coarse_deg, gen::TrainerOptions{}.augment_refine_deg};
   bool no_transferred = false, coarse_only = false, refine_only = false, json = false, keep_best = false;
+  bool augment_given = false;  // --augment-deg on the command line (else the task's default)
 };
 
 GenArgs args;
-
-// gen::parse_variant, with HoverGen refused: its training is not built.
-gen::Variant trainable_variant(const std::string& v) {
-  const gen::Variant variant = gen::parse_variant(v);
-  if (variant == gen::Variant::HoverGen)
-    throw InvalidInputError("--variant hovergen: HoverGen training is not built yet (graspgen or intgen)");
-  return variant;
-}
 
 std::string model_stem(const std::string& category, const std::string& variant) {
   return (category.empty() ? std::string("all") : category) + "-" + variant;
@@ -67,13 +63,16 @@ void run_train(const GenArgs& a) {
   require(a.threads >= 1, "--threads must be at least 1");
   require(a.points >= 1, "--points must be at least 1");
   require(!(a.coarse_only && a.refine_only), "--coarse-only and --refine-only exclude each other");
-  const gen::Variant variant = trainable_variant(a.variant);
+  const gen::Variant variant = gen::parse_variant(a.variant);
   const auto r = repo::Repository::open(a.repo, repo::OpenMode::ReadOnly);
   pipeline::GenDataOptions d;
   d.category = a.category;
   d.transferred = !a.no_transferred;
-  const pipeline::GenDataInputs in = pipeline::gen_dataset_inputs(r, d);
   const hand::HandModel model = hand::model_from_spec(a.model);
+  const hand::HandLayer layer(model);
+  const pipeline::GenDataInputs in = variant == gen::Variant::HoverGen
+                                         ? pipeline::handover_dataset_inputs(r, ink::HandLayers{&layer, nullptr}, d)
+                                         : pipeline::gen_dataset_inputs(r, d);
   gen::DatasetOptions dopt;
   dopt.num_points = a.points;
   if (!a.bps.empty()) dopt.basis = gen::load_bps_basis(a.bps);  // e.g. the reference bps.npz
@@ -88,7 +87,7 @@ void run_train(const GenArgs& a) {
     print_line("split: " + ds.summary());
   }
 
-  gen::TrainerOptions o;
+  gen::TrainerOptions o = variant == gen::Variant::HoverGen ? gen::TrainerOptions::hovergen() : gen::TrainerOptions{};
   o.variant = variant;
   if (variant == gen::Variant::IntGen) o.num_intents = gen::kNumIntents;
   o.epochs = a.epochs;
@@ -96,8 +95,10 @@ void run_train(const GenArgs& a) {
   o.threads = a.threads;
   require(a.augment_deg.size() == 2 && a.augment_deg[0] >= 0 && a.augment_deg[1] >= 0,
           "--augment-deg takes two angles >= 0 (CoarseNet's, RefineNet's), e.g. 60,20 or 0,0");
-  o.augment_coarse_deg = a.augment_deg[0];
-  o.augment_refine_deg = a.augment_deg[1];
+  if (a.augment_given) {
+    o.augment_coarse_deg = a.augment_deg[0];
+    o.augment_refine_deg = a.augment_deg[1];
+  }
   require(a.kl_warmup >= 0, "--kl-warmup-epochs must be 0 or more");
   o.kl_warmup_epochs = a.kl_warmup;
   o.train_coarse = !a.refine_only;
@@ -185,7 +186,7 @@ void run_train(const GenArgs& a) {
 // ----------------------------------------------------------------------------------- gen sample
 
 struct SampleArgs {
-  std::string model_dir, object, intent, out, render, hand = "open", side = "right";
+  std::string model_dir, object, intent, out, render, hand = "open", side = "right", giver;
   int count = 8, refine_iters = -1, points = gen::SampleOptions{}.num_points, threads = 1;
   std::uint64_t seed = 0;
   std::vector<double> gravity{0, 9.8, 0};
@@ -217,9 +218,28 @@ void run_sample(const SampleArgs& a) {
       throw InvalidInputError("--intent: the model in " + a.model_dir + " is " + gen::variant_name(model.info.variant) +
                               ", which takes no intent (train one with --variant intgen)");
     so.intent = pipeline::gen_intent_index(intent);
-    if (so.intent < 0) throw InvalidInputError("--intent receive: receivers come from HoverGen (not built yet)");
+    if (so.intent < 0)
+      throw InvalidInputError("--intent receive: receivers come from a HoverGen model (gen sample --giver P.json)");
   } else if (model.info.variant == gen::Variant::IntGen) {
     throw InvalidInputError("--intent is required: the model is IntGen (use, hold, lift-up or hand-out)");
+  }
+  std::optional<geom::Mesh> giver_mesh;
+  if (model.info.variant == gen::Variant::HoverGen) {
+    if (a.giver.empty())
+      throw InvalidInputError("--giver is required: the model is HoverGen, which samples the receiver for a giver's "
+                              "hand (a JSON file as `oakink hand forward --params` reads, right hand, the mesh's frame)");
+    const std::vector<hand::HandParams> g = hand::read_hand_params(hand_model, a.giver);
+    if (g.size() != 1)
+      throw InvalidInputError("--giver: " + a.giver + " holds " + std::to_string(g.size()) + " hands; give one");
+    so.giver = gen::GiverHand{g[0].pose, g[0].shape, g[0].tsl};
+    hand::HandOutput out = layer.make_output();
+    layer.forward(g[0].pose, g[0].shape, g[0].tsl, out);
+    giver_mesh = geom::Mesh{};
+    giver_mesh->V = out.verts;
+    giver_mesh->F = hand_model.faces;
+  } else if (!a.giver.empty()) {
+    throw InvalidInputError("--giver: the model in " + a.model_dir + " is " + gen::variant_name(model.info.variant) +
+                            "; a giver's hand is HoverGen's input (train one with --task hovergen)");
   }
 
   geom::ReadOptions ro;
@@ -245,6 +265,16 @@ void run_sample(const SampleArgs& a) {
     m = evaluator.evaluate(hands, 0);
     if (!a.json) print_line(metrics::summarize(m).summary());
   }
+  // HoverGen: each receiver against the giver (ink::check_hands_apart, 5 mm clearance).
+  std::vector<ink::HandoverCheck> apart;
+  if (giver_mesh) {
+    int clear = 0;
+    for (const geom::Mesh& h : hands) {
+      apart.push_back(ink::check_hands_apart(*giver_mesh, h));
+      clear += !apart.back().hands_touch;
+    }
+    if (!a.json) print_line(std::to_string(clear) + " of " + std::to_string(hands.size()) + " receivers keep clear of the giver");
+  }
 
   json list = json::array();
   for (std::size_t i = 0; i < r.grasps.size(); ++i) {
@@ -261,6 +291,10 @@ void run_sample(const SampleArgs& a) {
     if (!m.empty()) {
       e["metrics"] = grasp_metrics_json(m[i], !a.no_sim);
     }
+    if (!apart.empty())
+      e["handover"] = {{"hands_touch", apart[i].hands_touch},
+                       {"interpenetrating", apart[i].interpenetrating},
+                       {"min_distance_to_giver_mm", apart[i].min_distance_m * 1e3}};
     list.push_back(std::move(e));
   }
   if (!a.out.empty()) {
@@ -282,7 +316,8 @@ void run_sample(const SampleArgs& a) {
         if (std::isfinite(m[i].sim_displacement_cm)) c << "\nsim " << m[i].sim_displacement_cm << " cm";
         caption = c.str();
       }
-      tiles.push_back(render::hand_object_two_views(object, &hands[i], 256, caption));
+      tiles.push_back(giver_mesh ? render::handover_two_views(object, &*giver_mesh, &hands[i], 256, caption)
+                                 : render::hand_object_two_views(object, &hands[i], 256, caption));
     }
     render::Image grid = render::tile(tiles, std::min<int>(4, int(tiles.size())), render::Color(1, 1, 1), 4);
     grid = render::add_caption(grid, fs::path(a.object).filename().string() + ": " + std::to_string(hands.size()) +
@@ -356,7 +391,7 @@ void run_eval(const EvalArgs& a) {
   o.progress = !a.json;
   for (const std::string& i : a.intents) {
     const int k = pipeline::gen_intent_index(ink::parse_intent(i));
-    if (k < 0) throw InvalidInputError("--intent receive: receivers come from HoverGen (not built yet)");
+    if (k < 0) throw InvalidInputError("--intent receive: a HoverGen model's evaluation samples receivers (no --intent)");
     o.intents.push_back(k);
   }
   const hand::HandModel hand_model = hand::model_from_spec(a.hand);
@@ -384,12 +419,14 @@ void run_eval(const EvalArgs& a) {
 }
 
 void add_gen_commands(CLI::App& app) {
-  auto* g = app.add_subcommand("gen", "Grasp generation networks (GraspGen / IntGen, GrabNet-style): training, sampling, evaluation");
+  auto* g = app.add_subcommand("gen", "Grasp generation networks (GraspGen / IntGen / HoverGen, GrabNet-style): training, sampling, evaluation");
   g->require_subcommand(1);
   auto* t = g->add_subcommand("train", "Train CoarseNet and RefineNet on a category's grasps (resumes from the checkpoint)");
   t->add_option("--repo", args.repo, "Repository folder (default: $OAKINK_REPO, else ./oakink-repo)");
   t->add_option("--category", args.category, "Object category (default: every category, as GraspGen trains)");
-  t->add_option("--variant", args.variant, "graspgen (default) or intgen (the intent as a condition)");
+  t->add_option("--task,--variant", args.variant,
+                "graspgen (default), intgen (the intent as a condition) or hovergen (receivers of handover pairs, "
+                "conditioned on the giver's hand)");
   t->add_option("--epochs", args.epochs, "Epochs in all, including resumed ones (default " + std::to_string(args.epochs) + ")");
   t->add_option("--batch", args.batch, "Batch size (default " + std::to_string(args.batch) + ")");
   t->add_option("--threads", args.threads, "Threads of libtorch (default 1)");
@@ -399,9 +436,11 @@ void add_gen_commands(CLI::App& app) {
   t->add_option("--model", args.model, "Hand model: open (default) or a MANO pickle / .oakhand file");
   t->add_option("--bps", args.bps, "BPS basis: an .npz with key basis (4096 x 3, m), e.g. GrabNet's bps.npz (default oakink's own)");
   t->add_option("--augment-deg", args.augment_deg,
-                "Sigma (degrees) of the random rotation of CoarseNet's and RefineNet's samples (default 60,20; 0,0: none)")
+                "Sigma (degrees) of the random rotation of CoarseNet's and RefineNet's samples (default 60,20; "
+                "hovergen 20,20; 0,0: none)")
       ->delimiter(',')
-      ->expected(2);
+      ->expected(2)
+      ->each([](const std::string&) { args.augment_given = true; });
   t->add_option("--kl-warmup-epochs", args.kl_warmup,
                 "Raise CoarseNet's KL weight from 0 to its value over N epochs (against posterior collapse; default 0, the references)");
   t->add_flag("--keep-best", args.keep_best,
@@ -419,6 +458,8 @@ void add_gen_commands(CLI::App& app) {
   sm->add_option("-n,--count", s.count, "Grasps to sample (default 8)");
   sm->add_option("--seed", s.seed, "Seed of the latent codes and surface samples (default 0)");
   sm->add_option("--intent", s.intent, "IntGen: use, hold, lift-up or hand-out");
+  sm->add_option("--giver", s.giver,
+                 "HoverGen: the giver's right hand (JSON as `hand forward --params` reads: pose 48, shape, tsl; the mesh's frame)");
   sm->add_option("--refine-iters", s.refine_iters, "RefineNet iterations (default: the model's, 3; 0: CoarseNet only)");
   sm->add_option("--points", s.points, "Surface samples of the object (default " + std::to_string(s.points) + ")");
   sm->add_option("--hand", s.hand, "Hand model the network was trained with (default open)");

@@ -223,6 +223,41 @@ TEST(Losses, RefineTermsByHand) {
   EXPECT_NEAR(t.vertex, 0.2784062, 1e-5);
 }
 
+// HoverGen's RefineHandoverNet: h2o weighted by w (not w2), the giver term h2h by w, vertex by
+// w2 with weight 20 (OGG refine_handover_net.py#L215-226). The giver: the ground-truth
+// tetrahedron 10 cm below; the nearest giver vertex of each hand vertex by brute force.
+TEST(Losses, HandoverRefineTermsByHand) {
+  const Expected e = expected();
+  const double f = 0.995;
+  const Eigen::Vector4d w2 = kW.array().pow(0.4);
+  LossInput in = tetra_input();
+  in.mu.resize(0, 0);
+  in.std.resize(0, 0);
+  geom::MatX3d giver = tetrahedron();
+  giver.col(2).array() -= 0.1;
+  in.giver = {giver};
+  auto h2h = [&](const geom::MatX3d& hand) {
+    Eigen::Vector4d d;
+    for (int v = 0; v < 4; ++v) d[v] = (giver.rowwise() - hand.row(v)).rowwise().norm().minCoeff();
+    return d;
+  };
+  const Eigen::Vector4d h2h_gt = h2h(in.gt_verts[0]), h2h_pred = h2h(in.verts[0]);
+  ASSERT_GT((h2h_pred - h2h_gt).cwiseAbs().sum(), 0.01);  // the shift changes them
+  const RefineLossWeights w = RefineLossWeights::handover();
+  const LossTerms t = refine_loss_terms(in, kW, tetrahedron_faces(), w);
+  expect_rel(t.h2o, 35 * f * ((e.h2o - e.h2o_gt).cwiseAbs().cwiseProduct(kW)).sum() / 4, "h2o (w)");
+  expect_rel(t.h2h, 35 * f * ((h2h_pred - h2h_gt).cwiseAbs().cwiseProduct(kW)).sum() / 4, "h2h (w)");
+  expect_rel(t.vertex, 20 * f * (0.03 * w2.sum()) / 12, "vertex (w2)");
+  EXPECT_NEAR(t.edge, 0, 1e-6);
+  expect_rel(t.total, t.h2o + t.h2h + t.vertex + t.edge, "total");
+  // GraspGen's weights ignore a giver; the handover weights need one.
+  EXPECT_EQ(refine_loss_terms(in, kW, tetrahedron_faces()).h2h, 0);
+  in.giver.clear();
+  EXPECT_THROW(refine_loss_terms(in, kW, tetrahedron_faces(), w), InvalidInputError);
+  in.giver = {giver.topRows(3)};
+  EXPECT_THROW(refine_loss_terms(in, kW, tetrahedron_faces(), w), InvalidInputError);
+}
+
 TEST(Losses, TermsAreBatchMeans) {
   // A second sample predicted exactly, with the prior as posterior, adds nothing: every term halves.
   const LossTerms one = coarse_loss_terms(tetra_input(), kW, tetrahedron_faces());

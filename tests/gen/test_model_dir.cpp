@@ -198,7 +198,9 @@ ModelInfo small_info(Variant v, int intents = 0) {
 GenModel small_model(Variant v, int intents, std::uint64_t seed) {
   const ModelInfo info = small_info(v, intents);
   return GenModel{"memory", info, CoarseNet(CoarseNetConfig{v, v == Variant::IntGen ? intents : 2, 1}, seed),
-                  RefineNet(RefineNetConfig{Variant::GraspGen, 3, 1, small_hand().num_vertices()}, seed + 1),
+                  RefineNet(RefineNetConfig{v == Variant::HoverGen ? Variant::HoverGen : Variant::GraspGen, 3, 1,
+                                            small_hand().num_vertices()},
+                            seed + 1),
                   default_bps_basis()};
 }
 
@@ -343,6 +345,42 @@ TEST(Sample, IntentsAreRequiredByIntGenAndRefusedByGraspGen) {
   other.name = "x";
   const hand::HandLayer other_layer(other);
   EXPECT_THROW(sample_grasps(gg, other_layer, test_object(geom::Vec3::Zero()), SampleOptions{}), InvalidInputError);
+}
+
+TEST(Sample, HoverGenSamplesReceiversForTheGiversHand) {
+  const hand::HandLayer layer(small_hand());
+  const GenModel hg = small_model(Variant::HoverGen, 0, 7);
+  const geom::Vec3 offset(0.2, 0.1, -0.1);
+  SampleOptions o;
+  o.count = 2;
+  o.num_points = 200;
+  EXPECT_THROW(sample_grasps(hg, layer, test_object(offset), o), InvalidInputError);  // no giver
+  GiverHand giver;
+  giver.pose[0] = 0.3;
+  giver.pose[10] = 0.2;
+  giver.transl = offset + geom::Vec3(0.0, 0.09, 0.0);
+  o.giver = giver;
+  const SampleResult a = sample_grasps(hg, layer, test_object(offset), o);
+  ASSERT_EQ(a.grasps.size(), 2u);
+  EXPECT_EQ(a.refine.iterations, 3);
+  EXPECT_EQ(sample_grasps(hg, layer, test_object(offset), o).grasps[1].pose, a.grasps[1].pose);  // same seed
+  // The giver is an input of both networks: another giver, other receivers from the same z.
+  GiverHand moved = giver;
+  moved.transl += geom::Vec3(0.0, -0.18, 0.0);
+  o.giver = moved;
+  const SampleResult b = sample_grasps(hg, layer, test_object(offset), o);
+  EXPECT_EQ(a.grasps[0].z, b.grasps[0].z);
+  EXPECT_NE(a.grasps[0].pose, b.grasps[0].pose);
+  // Both move with the object: the same scene shifted gives the same receivers shifted.
+  o.giver = giver;
+  o.giver->transl -= offset;
+  const SampleResult c = sample_grasps(hg, layer, test_object(geom::Vec3::Zero()), o);
+  EXPECT_LE((c.grasps[0].tsl + offset - a.grasps[0].tsl).norm(), 1e-5);
+  // A giver is HoverGen's input only; HoverGen samples right receivers only.
+  const GenModel gg = small_model(Variant::GraspGen, 0, 7);
+  EXPECT_THROW(sample_grasps(gg, layer, test_object(offset), o), InvalidInputError);
+  o.side = hand::Side::Left;
+  EXPECT_THROW(sample_grasps(hg, layer, test_object(offset), o), InvalidInputError);
 }
 
 // Reference networks (PyTorch state dicts with the reference names, written by

@@ -550,3 +550,153 @@ TEST(GenTrainer, IntGenTrainsTheIntentEmbedding) {
 
 }  // namespace
 }  // namespace oakink::gen
+
+// ------------------------------------------------------------------------------ HoverGen
+
+namespace oakink::gen {
+namespace {
+
+// The tiny problem as handovers: every grasp receives from a giver whose hand is the grasp's
+// mirror through the object's centre (another pose, on the far side), so giver and receiver
+// never coincide.
+Problem tiny_handover_problem() {
+  Problem p = tiny_problem();
+  const hand::HandLayer layer(small_hand());
+  hand::HandOutput out = layer.make_output();
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> U(-1, 1);
+  for (DatasetGrasp& g : p.grasps) {
+    const geom::Mesh& mesh = p.objects[std::size_t(g.object)].mesh;
+    const geom::Vec3 c = 0.5 * (mesh.V.colwise().minCoeff() + mesh.V.colwise().maxCoeff()).transpose();
+    layer.forward(g.pose.data(), nullptr, g.transl.data(), out);
+    const geom::Vec3 knuckle = out.joints.row(4).transpose();
+    GiverHand giver;
+    for (int j = 0; j < 3; ++j) giver.pose[j] = 1.2 * U(rng);
+    for (int j = 3; j < 48; ++j) giver.pose[j] = 0.15 * U(rng);
+    layer.forward(giver.pose.data(), nullptr, nullptr, out);
+    giver.transl = 2 * c - knuckle - out.joints.row(4).transpose();  // its knuckle opposite the receiver's
+    g.giver = giver;
+  }
+  return p;
+}
+
+const GraspDataset& tiny_handover_dataset() {
+  static const GraspDataset ds = [] {
+    const Problem p = tiny_handover_problem();
+    return build_grasp_dataset(p.objects, p.grasps, small_hand(), tiny_options());
+  }();
+  return ds;
+}
+
+TrainerOptions tiny_hovergen_options() {
+  TrainerOptions o = TrainerOptions::hovergen();
+  o.batch_size = 4;
+  o.epochs = 1;
+  o.seed = 11;
+  return o;
+}
+
+TEST(GenDataset, GiverHandsAreCarriedRotatedAndMeasured) {
+  const Problem p = tiny_handover_problem();
+  const hand::HandLayer layer(small_hand());
+  for (TranslConvention conv : {TranslConvention::OakInk, TranslConvention::GrabNet}) {
+    DatasetOptions opt = tiny_options();
+    opt.convention = conv;
+    const GraspDataset ds = build_grasp_dataset(p.objects, p.grasps, small_hand(), opt);
+    for (std::size_t g = 0; g < ds.samples.size(); ++g) {
+      const GraspSample& s = ds.samples[g];
+      const GiverHand& in = *p.grasps[g].giver;
+      ASSERT_TRUE(s.has_giver);
+      const geom::Vec3 c = ds.objects[std::size_t(s.object)].center_m;
+      hand::HandOutput posed = layer.make_output();
+      layer.forward(in.pose.data(), nullptr, in.transl.data(), posed);
+      geom::MatX3d v = posed.verts;
+      v.rowwise() -= c.transpose();
+      EXPECT_LT((s.giver_verts - v).cwiseAbs().maxCoeff(), 1e-12);
+      EXPECT_LT((s.giver_rotation - hand::rodrigues(in.pose.head<3>())).norm(), 1e-12);
+      const geom::Vec3 want = conv == TranslConvention::OakInk ? geom::Vec3(posed.joints.row(4).transpose() - c)
+                                                               : geom::Vec3(in.transl - c);
+      EXPECT_LT((s.giver_transl - want).norm(), 1e-12);
+      // h2h: every receiver vertex to its nearest giver vertex (float32 inside).
+      const geom::KdTree giver_tree(s.giver_verts);
+      ASSERT_EQ(s.h2h.size(), s.verts.rows());
+      for (Eigen::Index k = 0; k < s.verts.rows(); ++k) {
+        double sq = 0;
+        giver_tree.nearest(s.verts.row(k).transpose(), &sq);
+        ASSERT_NEAR(s.h2h[k], std::sqrt(sq), 2e-6) << "sample " << g << " vertex " << k;
+      }
+      EXPECT_GT(s.h2h.maxCoeff(), 0.02);  // the giver is on the object's far side
+      // The giver rotates with object and hand: the layer poses the rotated giver's parameters
+      // (under the convention) onto the rotated vertices; h2h is unchanged.
+      const Eigen::Matrix3d R = euler_xyz({0.4, 0.9, -1.3});
+      const RotatedSample r = rotate_sample(ds, int(g), R, false);
+      EXPECT_LT((r.sample.giver_verts - s.giver_verts * R.transpose()).cwiseAbs().maxCoeff(), 1e-12);
+      const MeshHandDistances dist(layer, r.points, conv);
+      HandParams hp;
+      hp.pose = in.pose;
+      hp.pose.head<3>() = hand::axis_angle(r.sample.giver_rotation);
+      hp.transl = r.sample.giver_transl;
+      EXPECT_LT((dist.vertices(hp) - r.sample.giver_verts).cwiseAbs().maxCoeff(), 1e-9) << "sample " << g;
+      EXPECT_EQ(r.sample.h2h, s.h2h);
+    }
+  }
+  EXPECT_FALSE(tiny_dataset().samples[0].has_giver);
+  EXPECT_EQ(tiny_dataset().samples[0].h2h.size(), 0);
+  Problem bad = p;
+  bad.grasps[1].giver->transl[0] = std::nan("");
+  EXPECT_NE(message_of([&] { build_grasp_dataset(bad.objects, bad.grasps, small_hand()); }).find("giver"),
+            std::string::npos);
+}
+
+TEST(GenTrainer, HoverGenTrainsTheHandoverNetworksOnTheGiversHand) {
+  const GraspDataset& ds = tiny_handover_dataset();
+  const TrainerOptions o = tiny_hovergen_options();
+  EXPECT_EQ(o.refine_loss.h2h, 35);
+  EXPECT_EQ(o.refine_loss.vertex, 20);
+  EXPECT_TRUE(o.refine_loss.h2o_raw_weights);
+  Trainer t(ds, small_hand(), o);
+  EXPECT_EQ(t.coarse().config().variant, Variant::HoverGen);
+  EXPECT_EQ(t.refine().config().variant, Variant::HoverGen);
+  const StateDict c0 = t.coarse().state_dict(), r0 = t.refine().state_dict();
+  const TrainReport r = t.train();
+  EXPECT_EQ(r.steps_done, 2);
+  const EpochReport& e = r.history.back();
+  EXPECT_TRUE(std::isfinite(e.coarse_train.total) && std::isfinite(e.refine_train.total));
+  // RefineHandoverNet's loss has the giver term, CoarseHandoverNet's does not.
+  EXPECT_GT(e.refine_train.h2h, 0);
+  EXPECT_EQ(e.coarse_train.h2h, 0);
+  EXPECT_NEAR(e.refine_val.total, e.refine_val.h2o + e.refine_val.h2h + e.refine_val.vertex + e.refine_val.edge,
+              1e-5 * e.refine_val.total);
+  std::string diff;
+  EXPECT_FALSE(same_state(c0, t.coarse().state_dict(), &diff));
+  EXPECT_FALSE(same_state(r0, t.refine().state_dict(), &diff));
+  // The giver is an input: moving every giver changes CoarseHandoverNet's validation loss.
+  GraspDataset moved = ds;
+  for (GraspSample& s : moved.samples) s.giver_transl += Eigen::Vector3d(0.3, -0.2, 0.1);
+  Trainer same(moved, small_hand(), o);
+  same.load_checkpoint([&] {
+    const std::string dir = testing::temp_dir();
+    t.save_checkpoint(dir + "/h.ckpt");
+    return dir + "/h.ckpt";
+  }());
+  EXPECT_NE(same.evaluate_coarse(Split::Val).total, t.evaluate_coarse(Split::Val).total);
+}
+
+TEST(GenTrainer, HoverGenAndItsDataAreRefusedElsewhere) {
+  TrainerOptions o = tiny_hovergen_options();
+  // HoverGen needs givers; the others refuse them; the h2h weight belongs to HoverGen.
+  std::string m = message_of([&] { Trainer(tiny_dataset(), small_hand(), o); });
+  EXPECT_NE(m.find("no giver"), std::string::npos) << m;
+  TrainerOptions g = tiny_trainer_options();
+  m = message_of([&] { Trainer(tiny_handover_dataset(), small_hand(), g); });
+  EXPECT_NE(m.find("has a giver"), std::string::npos) << m;
+  g.refine_loss.h2h = 35;
+  m = message_of([&] { Trainer(tiny_dataset(), small_hand(), g); });
+  EXPECT_NE(m.find("h2h"), std::string::npos) << m;
+  o.refine_loss = RefineLossWeights{};
+  m = message_of([&] { Trainer(tiny_handover_dataset(), small_hand(), o); });
+  EXPECT_NE(m.find("handover()"), std::string::npos) << m;
+}
+
+}  // namespace
+}  // namespace oakink::gen

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -162,9 +163,11 @@ TEST(GenCli, TrainsOneEpochThenResumesToTwo) {
   EXPECT_EQ(j2["history"][0]["coarse_train_total"], j1["history"][0]["coarse_train_total"]);
   fs::remove(ckpt);
 
-  const auto bad = oakink::testing::run_oakink("gen train --repo " + dir + " --category can --variant hovergen");
+  // HoverGen trains on handover pairs; this repository has a receive grasp but no pair.
+  const auto bad = oakink::testing::run_oakink("gen train --repo " + dir + " --category can --task hovergen");
   EXPECT_EQ(bad.code, 1);
-  EXPECT_NE(bad.err.find("hovergen"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("no handover pair of category 'can' to train HoverGen on (it has none)"), std::string::npos)
+      << bad.err;
   const auto big = oakink::testing::run_oakink("gen train --repo " + dir + " --category can --batch 9 --epochs 1");
   EXPECT_EQ(big.code, 1);
   EXPECT_NE(big.err.find("--batch 9 is more than the 8 grasps of the train split"), std::string::npos) << big.err;
@@ -305,6 +308,157 @@ TEST(GenCli, TrainedModelSamplesAndEvaluates) {
     ASSERT_EQ(yj.size(), 2u);
     for (const json& g : yj) EXPECT_GE(g["metrics"]["intersection_volume_cm3"].get<double>(), 0.0);
   }
+}
+
+}  // namespace
+}  // namespace oakink::pipeline
+
+// ------------------------------------------------------------------------------ HoverGen
+
+namespace oakink::pipeline {
+namespace {
+
+// Handovers on g1..g4 (g3 in val): a stored pair on each (giver 12 cm above the object,
+// receiver 12 cm below); Tink's transfers of g1's giver and receiver onto g2 (a pair formed
+// from transfers) and of g1's giver alone onto g4 (no pair); a pair on g4 whose hands
+// coincide (they touch); a pair on g1 whose receiver is rejected.
+std::string build_handovers(const std::string& dir) {
+  auto r = repo::Repository::open(dir, repo::OpenMode::Create);
+  const char* ids[] = {"g1", "g2", "g3", "g4"};
+  for (int i = 0; i < 4; ++i) r.add_object(tink_testing::ellipsoid(ids[i], 0.03 + 0.003 * i, 0.035, 0.05));
+  int n = 0;
+  auto add = [&](const std::string& object, ink::Intent intent, double z, const std::string& source = {}) {
+    ink::Interaction x;
+    x.id = "h" + std::to_string(n++);
+    x.category = tink_testing::kCategory;
+    x.object_id = object;
+    x.intent = intent;
+    x.hand.pose(3 + n % 40) = 0.2;
+    x.hand.tsl = Eigen::Vector3d(0.01 * (n % 3), 0.0, z);
+    x.provenance.kind = source.empty() ? ink::ProvenanceKind::Synthesised : ink::ProvenanceKind::Transferred;
+    x.provenance.source_interaction = source;
+    return r.add_interaction(x);
+  };
+  std::string g1_giver, g1_receiver;
+  for (const char* o : ids) {
+    const std::string g = add(o, ink::Intent::HandOut, 0.12), rc = add(o, ink::Intent::Receive, -0.12);
+    r.add_handover_pair({g, rc});
+    if (std::string(o) == "g1") g1_giver = g, g1_receiver = rc;
+  }
+  add("g2", ink::Intent::HandOut, 0.12, g1_giver);
+  add("g2", ink::Intent::Receive, -0.12, g1_receiver);
+  add("g4", ink::Intent::HandOut, 0.12, g1_giver);
+  {
+    const std::string g = add("g4", ink::Intent::HandOut, 0.0), rc = add("g4", ink::Intent::Receive, 0.0);
+    r.add_handover_pair({g, rc});
+  }
+  {
+    const std::string g = add("g1", ink::Intent::HandOut, 0.12), rc = add("g1", ink::Intent::Receive, -0.12);
+    r.add_handover_pair({g, rc});
+    ink::Review rev;
+    rev.status = ink::ReviewStatus::Rejected;
+    rev.reviewer = "ann";
+    r.set_review(rc, rev);
+  }
+  return dir;
+}
+
+TEST(GenData, HandoverPairsAreStoredOnesAndOnesFormedFromTransfers) {
+  const std::string dir = build_handovers(oakink::testing::temp_dir() + "/repo");
+  const auto r = repo::Repository::open(dir);
+  const hand::HandModel model = hand::open_hand();
+  const hand::HandLayer layer(model);
+  GenDataOptions o;
+  o.category = "can";
+  const GenDataInputs in = handover_dataset_inputs(r, ink::HandLayers{&layer, nullptr}, o);
+  EXPECT_EQ(in.stored_pairs, 4) << in.summary();
+  EXPECT_EQ(in.transferred_pairs, 1) << in.summary();
+  EXPECT_EQ(in.skipped_touching, 1) << in.summary();
+  EXPECT_EQ(in.skipped_rejected, 1) << in.summary();
+  ASSERT_EQ(in.grasps.size(), 5u);
+  ASSERT_EQ(in.objects.size(), 4u);
+  EXPECT_NE(in.summary().find("5 handover pairs (4 stored, 1 from transfers)"), std::string::npos) << in.summary();
+  // Each sample is the receiver's grasp with its giver's hand, on the receiver's object.
+  for (const gen::DatasetGrasp& g : in.grasps) {
+    const ink::Interaction x = r.load_interaction(g.id);
+    EXPECT_EQ(x.intent, ink::Intent::Receive);
+    EXPECT_EQ(in.objects[std::size_t(g.object)].id, x.object_id);
+    EXPECT_EQ(g.transl, x.hand.tsl);
+    ASSERT_TRUE(g.giver.has_value());
+    EXPECT_DOUBLE_EQ(g.giver->transl.z(), 0.12);
+    EXPECT_EQ(g.intent, -1);
+  }
+  const gen::GraspDataset ds = gen::build_grasp_dataset(in.objects, in.grasps, model, {.num_points = 256});
+  EXPECT_TRUE(ds.samples[0].has_giver);
+  o.transferred = false;
+  const GenDataInputs src = handover_dataset_inputs(r, ink::HandLayers{&layer, nullptr}, o);
+  EXPECT_EQ(src.grasps.size(), 4u);
+  EXPECT_EQ(src.transferred_pairs, 0);
+  o.category = "mug";
+  try {
+    handover_dataset_inputs(r, ink::HandLayers{&layer, nullptr}, o);
+    FAIL() << "expected an error";
+  } catch (const InvalidInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("no handover pair of category 'mug'"), std::string::npos) << e.what();
+  }
+}
+
+TEST(GenCli, HoverGenTrainsSamplesReceiversForAGiverAndEvaluates) {
+  const std::string dir = build_handovers(oakink::testing::temp_dir() + "/repo");
+  const std::string model = dir + "/m";
+  const auto train = oakink::testing::run_oakink("gen train --repo " + dir + " --task hovergen --category can --batch 2 "
+                                                 "--points 512 --epochs 1 --json --out " + model);
+  ASSERT_EQ(train.code, 0) << train.err;
+  EXPECT_EQ(json::parse(train.out)["grasps"], 5);
+  const json info = json::parse(oakink::testing::read_text(model + "/model.json"));
+  EXPECT_EQ(info["task"], "hovergen");
+  EXPECT_EQ(info["data"]["train"]["grasps"], 4);
+
+  // The giver of g3's pair, as `hand forward --params` reads it.
+  const auto r = repo::Repository::open(dir);
+  const ink::HandoverPair pair = r.handover_pairs("g3").at(0);
+  const ink::Interaction giver = r.load_interaction(pair.giver);
+  const std::string giver_file = dir + "/giver.json";
+  {
+    json g;
+    g["pose"] = std::vector<double>(giver.hand.pose.data(), giver.hand.pose.data() + 48);
+    g["shape"] = std::vector<double>(giver.hand.shape.data(), giver.hand.shape.data() + 10);
+    g["tsl"] = std::vector<double>(giver.hand.tsl.data(), giver.hand.tsl.data() + 3);
+    std::ofstream(giver_file) << g.dump();
+  }
+  const std::string mesh = dir + "/meshes/g3.ply";
+  const auto s = oakink::testing::run_oakink("gen sample --model " + model + " --object " + mesh + " --giver " +
+                                             giver_file + " -n 2 --no-sim --json --render " + dir + "/s.png");
+  ASSERT_EQ(s.code, 0) << s.err;
+  const json grasps = json::parse(s.out);
+  ASSERT_EQ(grasps.size(), 2u);
+  for (const json& g : grasps) {
+    EXPECT_EQ(g["provenance"]["task"], "HoverGen");
+    EXPECT_TRUE(g["handover"]["hands_touch"].is_boolean());
+    EXPECT_GE(g["handover"]["min_distance_to_giver_mm"].get<double>(), 0.0);
+  }
+  EXPECT_TRUE(fs::exists(dir + "/s.png"));
+  const auto no_giver = oakink::testing::run_oakink("gen sample --model " + model + " --object " + mesh);
+  EXPECT_EQ(no_giver.code, 1);
+  EXPECT_NE(no_giver.err.find("--giver is required"), std::string::npos) << no_giver.err;
+
+  // Evaluation on the val split (g3, one pair): receivers for its giver, the pair's own
+  // receiver, the paper's HoverGen row; with the fraction that keeps clear of the giver.
+  const auto e = oakink::testing::run_oakink("gen eval --model " + model + " --repo " + dir +
+                                             " --split val --samples-per-object 2 --no-sim --json --out " + dir + "/e");
+  ASSERT_EQ(e.code, 0) << e.err;
+  const json ej = json::parse(e.out);
+  EXPECT_EQ(ej["objects"], json::array({"g3"}));
+  ASSERT_GE(ej["rows"].size(), 3u);
+  EXPECT_EQ(ej["rows"][0]["kind"], "generated");
+  EXPECT_EQ(ej["rows"][0]["grasps"], 2);
+  EXPECT_TRUE(ej["rows"][0]["hands_apart_ratio"].is_number());
+  EXPECT_EQ(ej["rows"][1]["kind"], "repository");
+  EXPECT_EQ(ej["rows"][1]["grasps"], 1);
+  EXPECT_DOUBLE_EQ(ej["rows"][1]["hands_apart_ratio"].get<double>(), 1.0);
+  EXPECT_DOUBLE_EQ(ej["rows"][2]["penetration_depth_cm"].get<double>(), 0.62);  // paper Table 6: HoverGen
+  EXPECT_NE(oakink::testing::read_text(dir + "/e/eval.md").find("clear of the giver"), std::string::npos);
+  EXPECT_TRUE(fs::exists(dir + "/e/eval.png"));
 }
 
 }  // namespace

@@ -131,8 +131,15 @@ RotatedSample rotate_sample(const GraspDataset& ds, int index, const Eigen::Matr
   s.verts = in.verts * R.transpose();
   s.global_rotation = R * in.global_rotation;
   s.pose.head<3>() = hand::axis_angle(s.global_rotation);
-  s.transl = ds.convention == TranslConvention::OakInk ? Eigen::Vector3d(R * in.transl)
-                                                       : Eigen::Vector3d(R * (in.root_joint + in.transl) - in.root_joint);
+  auto rotate_transl = [&](const Eigen::Vector3d& t, const Eigen::Vector3d& root) -> Eigen::Vector3d {
+    return ds.convention == TranslConvention::OakInk ? Eigen::Vector3d(R * t) : Eigen::Vector3d(R * (root + t) - root);
+  };
+  s.transl = rotate_transl(in.transl, in.root_joint);
+  if (in.has_giver) {
+    s.giver_verts = in.giver_verts * R.transpose();
+    s.giver_rotation = R * in.giver_rotation;
+    s.giver_transl = rotate_transl(in.giver_transl, in.giver_root_joint);
+  }
   return out;
 }
 
@@ -198,6 +205,11 @@ GraspDataset build_grasp_dataset(const std::vector<DatasetObject>& objects, cons
                               model.name + "' has " + std::to_string(S));
     if (!in.pose.allFinite() || !in.shape.allFinite() || !in.transl.allFinite())
       throw InvalidInputError(where + ": pose, shape or transl holds non-finite values");
+    if (in.giver && in.giver->shape.size() > S)
+      throw InvalidInputError(where + ": the giver's hand has " + std::to_string(in.giver->shape.size()) +
+                              " shape coefficients, the hand model '" + model.name + "' has " + std::to_string(S));
+    if (in.giver && (!in.giver->pose.allFinite() || !in.giver->shape.allFinite() || !in.giver->transl.allFinite()))
+      throw InvalidInputError(where + ": the giver's pose, shape or transl holds non-finite values");
     const ObjectData& od = ds.objects[std::size_t(in.object)];
     GraspSample s;
     s.object = in.object;
@@ -215,6 +227,20 @@ GraspDataset build_grasp_dataset(const std::vector<DatasetObject>& objects, cons
     s.transl = raw;
     if (options.convention == TranslConvention::OakInk) s.transl += out.joints.row(4).transpose();  // OGG: joint 9
     s.root_joint = out.J.row(0).transpose();
+    if (in.giver) {
+      s.has_giver = true;
+      Eigen::VectorXd giver_shape = Eigen::VectorXd::Zero(S);
+      giver_shape.head(in.giver->shape.size()) = in.giver->shape;
+      hand::HandOutput giver = layer.make_output();
+      layer.forward(in.giver->pose.data(), giver_shape.data(), nullptr, giver);
+      const Eigen::Vector3d giver_raw = in.giver->transl - od.center_m;
+      s.giver_verts = giver.verts;
+      s.giver_verts.rowwise() += giver_raw.transpose();
+      s.giver_rotation = hand::rodrigues(in.giver->pose.head<3>());
+      s.giver_transl = giver_raw;
+      if (options.convention == TranslConvention::OakInk) s.giver_transl += giver.joints.row(4).transpose();
+      s.giver_root_joint = giver.J.row(0).transpose();
+    }
     {
       torch::NoGradGuard no_grad;
       const torch::Tensor hv = points_tensor(s.verts);
@@ -222,6 +248,8 @@ GraspDataset build_grasp_dataset(const std::vector<DatasetObject>& objects, cons
           detail::point2point_signed(hv, detail::vertex_normals(hv, ctx.faces), points_tensor(od.points));
       s.h2o = to_vector(d.h2o);
       s.o2h = to_vector(d.o2h);
+      if (s.has_giver)  // OGG: point2point_signed(verts_rhand, alt_verts_rhand)'s hand-side distances
+        s.h2h = to_vector(detail::point2point_signed(hv, torch::zeros_like(hv), points_tensor(s.giver_verts)).h2o);
     }
     const geom::Bvh& surface = surfaces[std::size_t(in.object)];
     s.surface_distance.resize(V);

@@ -37,6 +37,7 @@
 // (split_digest) is the md5 of its sorted "<object id>\t<grasp id>\n" lines, so two runs can
 // tell whether they trained on the same grasps.
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -66,6 +67,14 @@ struct DatasetObject {
   std::string split_key;
 };
 
+// HoverGen: the giver's hand of a handover (OakInk's "alt" hand, OGG oishape.py get_handover),
+// in the same frame, hand model and raw-translation meaning as the grasp that receives from it.
+struct GiverHand {
+  hand::Pose48 pose = hand::Pose48::Zero();  // 48 axis-angle (rad), global first
+  Eigen::VectorXd shape;                     // betas (empty: all 0)
+  Eigen::Vector3d transl = Eigen::Vector3d::Zero();  // m, raw: verts = LBS + transl
+};
+
 // A ground-truth grasp, in the canonical frame of its object.
 struct DatasetGrasp {
   int object = 0;          // index into the objects
@@ -74,6 +83,8 @@ struct DatasetGrasp {
   hand::Pose48 pose = hand::Pose48::Zero();  // 48 axis-angle (rad), global first, mean already added
   Eigen::VectorXd shape;   // betas, up to the model's count (missing ones 0; empty: all 0)
   Eigen::Vector3d transl = Eigen::Vector3d::Zero();  // m, canonical frame, raw: verts = LBS + transl
+  // HoverGen: the hand this grasp receives the object from (the grasp is the receiver's).
+  std::optional<GiverHand> giver;
 };
 
 struct DatasetOptions {
@@ -109,6 +120,14 @@ struct GraspSample {
   Eigen::VectorXd h2o;     // #V (m), hand vertex -> nearest object point, unsigned
   Eigen::VectorXd o2h;     // #N (m), object point -> nearest hand vertex, signed
   Eigen::VectorXd surface_distance;  // #V (m), hand vertex -> object surface, unsigned
+  // HoverGen (DatasetGrasp::giver given): the giver's hand as the networks read it, in the
+  // same centred frame and translation convention as the grasp's own (OGG's alt_* queries).
+  bool has_giver = false;
+  Eigen::Matrix3d giver_rotation = Eigen::Matrix3d::Identity();  // its global rotation
+  Eigen::Vector3d giver_transl = Eigen::Vector3d::Zero();        // m, under the convention (OakInk: its joint 9)
+  Eigen::Vector3d giver_root_joint = Eigen::Vector3d::Zero();    // rest joint 0 of its shaped hand (m)
+  geom::MatX3d giver_verts;  // #V x 3 (m)
+  Eigen::VectorXd h2h;       // #V (m), grasp vertex -> nearest giver vertex, unsigned (OGG h2h_dist_gt)
 };
 
 struct SplitSummary {
@@ -152,8 +171,8 @@ Eigen::Matrix3d euler_xyz(const Eigen::Vector3d& angles);
 // Sample `index` of the dataset with object and hand rotated together by R about the centred
 // object's origin: points R p, their BPS recomputed, vertices R v, global rotation R R_glob
 // (pose[0..2] its axis-angle), translation R t (OakInk convention) or R (J_0 + t) - J_0
-// (GrabNet; J_0 = root_joint), so that the hand layer poses the rotated vertices; h2o, o2h
-// and the surface distances are unchanged (rigid motion). with_bps false: bps left empty
+// (GrabNet; J_0 = root_joint), so that the hand layer poses the rotated vertices; a giver's
+// hand likewise; h2o, o2h, h2h and the surface distances are unchanged (rigid motion). with_bps false: bps left empty
 // (RefineNet does not read it). \pre 0 <= index < #samples, R a rotation
 struct RotatedSample {
   geom::MatX3d points;  // #N x 3
@@ -165,7 +184,7 @@ RotatedSample rotate_sample(const GraspDataset& dataset, int index, const Eigen:
 // Builds the samples: prepares every object that some grasp uses (prepare_object, no rescale),
 // poses the hands with `model`, computes the distances. \pre objects and grasps non-empty;
 // unique non-empty object ids; meshes valid with positive area; each grasp's object index in
-// range, intent in -1..3, shape at most the model's count, finite values; num_points >= 1;
+// range, intent in -1..3, shape at most the model's count, finite values (a giver's too); num_points >= 1;
 // basis empty or 4096 x 3. Violations throw InvalidInputError naming the grasp or object.
 GraspDataset build_grasp_dataset(const std::vector<DatasetObject>& objects, const std::vector<DatasetGrasp>& grasps,
                                  const hand::HandModel& model, const DatasetOptions& options = {});

@@ -11,11 +11,13 @@
 namespace oakink::gen {
 
 LossTerms& LossTerms::operator+=(const LossTerms& o) {
-  kl += o.kl, h2o += o.h2o, o2h += o.o2h, vertex += o.vertex, edge += o.edge, total += o.total;
+  kl += o.kl, h2o += o.h2o, o2h += o.o2h, vertex += o.vertex, edge += o.edge, total += o.total, h2h += o.h2h;
   return *this;
 }
 
-LossTerms LossTerms::operator*(double s) const { return {kl * s, h2o * s, o2h * s, vertex * s, edge * s, total * s}; }
+LossTerms LossTerms::operator*(double s) const {
+  return {kl * s, h2o * s, o2h * s, vertex * s, edge * s, total * s, h2h * s};
+}
 
 std::vector<std::array<int, 2>> hand_edges(const geom::MatX3i& faces) {
   std::vector<std::array<int, 2>> edges;
@@ -159,18 +161,19 @@ LossContext make_loss_context(const Eigen::VectorXd& contact_weights, const std:
 
 LossTerms LossTensorsOut::values() const {
   auto v = [](const torch::Tensor& t) { return t.defined() ? t.item<double>() : 0.0; };
-  return {v(kl), v(h2o), v(o2h), v(vertex), v(edge), v(total)};
+  return {v(kl), v(h2o), v(o2h), v(vertex), v(edge), v(total), v(h2h)};
 }
 
 namespace {
 
 // The terms both networks share, each scaled by its weight and (1 - kl_coef): h2o (weighted
-// by w2), vertex (by wv: w for CoarseNet, w2 for RefineNet) and edge.
+// by wh2o: w2, or w for HoverGen's RefineNet), vertex (by wv: w for CoarseNet, w2 for RefineNet) and edge.
 
 void common_terms(LossTensorsOut& out, const LossTensors& in, const LossContext& ctx, const SignedDistances& sd,
-                  double a_h2o, double a_vertex, double a_edge, double k, const torch::Tensor& wv) {
+                  double a_h2o, double a_vertex, double a_edge, double k, const torch::Tensor& wv,
+                  const torch::Tensor& wh2o) {
   const double f = 1.0 - k;
-  out.h2o = a_h2o * f * ((sd.h2o.abs() - in.gt_h2o.abs()).abs() * per_vertex(ctx.w2)).mean();
+  out.h2o = a_h2o * f * ((sd.h2o.abs() - in.gt_h2o.abs()).abs() * per_vertex(wh2o)).mean();
   out.vertex = a_vertex * f * ((in.gt_verts - in.verts).abs() * wv.reshape({1, -1, 1})).mean();
   out.edge = a_edge * f * (edge_vectors(in.verts, ctx.edges) - edge_vectors(in.gt_verts, ctx.edges)).abs().mean();
 }
@@ -183,7 +186,7 @@ LossTensorsOut coarse_loss(const LossTensors& in, const LossContext& ctx, const 
   // KL(N(mu, std) || N(0, 1)) per latent dimension, summed over z, averaged over the batch.
   out.kl = k * (-torch::log(in.std) + (in.std * in.std + in.mu * in.mu) / 2 - 0.5).sum(1).mean();
   const SignedDistances sd = point2point_signed(in.verts, vertex_normals(in.verts.detach(), ctx.faces), in.object);
-  common_terms(out, in, ctx, sd, w.h2o, w.vertex, w.edge, k, ctx.w);
+  common_terms(out, in, ctx, sd, w.h2o, w.vertex, w.edge, k, ctx.w, ctx.w2);
   torch::Tensor c;
   {
     torch::NoGradGuard no_grad;
@@ -199,8 +202,16 @@ LossTensorsOut coarse_loss(const LossTensors& in, const LossContext& ctx, const 
 LossTensorsOut refine_loss(const LossTensors& in, const LossContext& ctx, const RefineLossWeights& w) {
   LossTensorsOut out;
   const SignedDistances sd = point2point_signed(in.verts, vertex_normals(in.verts.detach(), ctx.faces), in.object);
-  common_terms(out, in, ctx, sd, w.h2o, w.vertex, w.edge, w.kl_coef, ctx.w2);
+  // vertex by w2; h2o by w2 (GraspGen) or w (HoverGen)
+  common_terms(out, in, ctx, sd, w.h2o, w.vertex, w.edge, w.kl_coef, ctx.w2, w.h2o_raw_weights ? ctx.w : ctx.w2);
   out.total = out.h2o + out.vertex + out.edge;
+  if (w.h2h > 0) {
+    if (!in.giver.defined() || !in.gt_h2h.defined())
+      throw InvalidInputError("refine_loss: the h2h term needs the giver's hand and the ground truth's h2h");
+    const torch::Tensor h2h = point2point_signed(in.verts, torch::zeros_like(in.verts), in.giver).h2o;
+    out.h2h = w.h2h * (1.0 - w.kl_coef) * ((h2h - in.gt_h2h).abs() * per_vertex(ctx.w)).mean();
+    out.total = out.total + out.h2h;
+  }
   return out;
 }
 
@@ -263,6 +274,17 @@ std::pair<detail::LossTensors, detail::LossContext> prepare(const LossInput& in,
     t.mu = detail::to_tensor(in.mu);
     t.std = detail::to_tensor(in.std);
   }
+  if (!in.giver.empty()) {
+    if (in.giver.size() != B)
+      throw InvalidInputError(what + ": giver needs one hand per sample (" + std::to_string(B) + "), got " +
+                              std::to_string(in.giver.size()));
+    for (std::size_t b = 0; b < B; ++b)
+      if (in.giver[b].rows() != V || !in.giver[b].allFinite())
+        throw InvalidInputError(what + ": the giver of sample " + std::to_string(b) + " must be " + std::to_string(V) +
+                                " finite vertices, got " + std::to_string(in.giver[b].rows()));
+    t.giver = stack_points(in.giver);
+    t.gt_h2h = detail::point2point_signed(t.gt_verts, torch::zeros_like(t.gt_verts), t.giver).h2o;
+  }
   return {t, ctx};
 }
 
@@ -277,6 +299,8 @@ LossTerms coarse_loss_terms(const LossInput& in, const Eigen::VectorXd& contact_
 
 LossTerms refine_loss_terms(const LossInput& in, const Eigen::VectorXd& contact_weights, const geom::MatX3i& faces,
                             const RefineLossWeights& w) {
+  if (w.h2h > 0 && in.giver.empty())
+    throw InvalidInputError("refine_loss_terms: the h2h weight is set (HoverGen), but no giver hands are given");
   const auto [t, ctx] = prepare(in, contact_weights, faces, false);
   torch::NoGradGuard no_grad;
   return detail::refine_loss(t, ctx, w).values();

@@ -17,6 +17,11 @@
 //   CoarseNet total = KL + h2o + o2h + vertex + edge;  RefineNet total = h2o + vertex + edge
 // where w is the per-vertex contact weight (contact_weights below; GrabNet ships
 // rhand_weight.npy instead) and w2 = w^(1/2.5).
+// HoverGen's RefineHandoverNet (OGG refine_handover_net.py#L195-226, RefineLossWeights::handover):
+//   h2h_v  = |hand vertex v - nearest giver-hand vertex|               (unsigned)
+//   h2h    = a_h2h (1 - k) mean_{b,v} | h2h_v - h2h_gt_v | * w_v
+//   h2o weighted by w (not w2), vertex by w2; total = h2o + h2h + vertex + edge
+// (CoarseHandoverNet's loss is CoarseNet's, OGG coarse_handover_net.py compute_loss).
 #include <array>
 #include <string>
 #include <vector>
@@ -40,12 +45,17 @@ struct CoarseLossWeights {
 struct RefineLossWeights {
   double kl_coef = 0.005;  // only for the (1 - kl_coef) factor (GN keeps it on RefineNet too)
   double h2o = 35, vertex = 35, edge = 30;
+  double h2h = 0;                 // HoverGen's giver-distance term (0: none, GraspGen / IntGen)
+  bool h2o_raw_weights = false;   // h2o weighted by w instead of w2 and vertex by w2 (HoverGen)
   static RefineLossWeights grabnet() { return {0.005, 35, 20, 10}; }
+  // OGG refine_handover_net.py#L215-226: h2o 35 (w), h2h 35 (w), vertex 20 (w2), edge 30.
+  static RefineLossWeights handover() { return {0.005, 35, 20, 30, 35, true}; }
 };
 
 // Weighted terms (each already multiplied by its weight and (1 - kl_coef)); total their sum.
 struct LossTerms {
   double kl = 0, h2o = 0, o2h = 0, vertex = 0, edge = 0, total = 0;
+  double h2h = 0;  // HoverGen's RefineNet only
   LossTerms& operator+=(const LossTerms& o);
   LossTerms operator*(double s) const;
 };
@@ -92,6 +102,7 @@ class ContactCounter {
 // sizes, finite values; for CoarseNet mu and std B x 16, std > 0
 struct LossInput {
   std::vector<geom::MatX3d> verts, gt_verts, object;
+  std::vector<geom::MatX3d> giver;  // V x 3 per sample: the giver's hand (RefineLossWeights::h2h > 0 only)
   RowMatXd mu, std;  // B x 16 (CoarseNet only)
 };
 LossTerms coarse_loss_terms(const LossInput& in, const Eigen::VectorXd& contact_weights, const geom::MatX3i& faces,

@@ -31,7 +31,8 @@ std::string lower_name(Variant v) {
 }
 
 Json terms_json(const LossTerms& t) {
-  return {{"kl", t.kl}, {"h2o", t.h2o}, {"o2h", t.o2h}, {"vertex", t.vertex}, {"edge", t.edge}, {"total", t.total}};
+  return {{"kl", t.kl},         {"h2o", t.h2o},     {"o2h", t.o2h}, {"vertex", t.vertex},
+          {"edge", t.edge},     {"total", t.total}, {"h2h", t.h2h}};
 }
 LossTerms terms_from(const Json& j) {
   LossTerms t;
@@ -41,6 +42,7 @@ LossTerms terms_from(const Json& j) {
   t.vertex = j.at("vertex");
   t.edge = j.at("edge");
   t.total = j.at("total");
+  t.h2h = j.value("h2h", 0.0);  // HoverGen's; absent in models written before it
   return t;
 }
 
@@ -141,8 +143,6 @@ RefineNetConfig refine_config(const ModelInfo& i, int threads) {
 }  // namespace
 
 ModelInfo import_model(const std::string& dir, const hand::HandModel& hand, const ImportOptions& o) {
-  if (o.variant == Variant::HoverGen)
-    throw InvalidInputError("import_model: HoverGen networks are not sampled yet (the giver's hand is not built)");
   require(o.refine_iterations >= 1, "import_model: RefineNet needs at least one iteration");
   require(o.variant != Variant::IntGen || o.num_intents >= 1, "import_model: IntGen needs at least one intent");
   ModelInfo info;

@@ -104,7 +104,7 @@ struct ImportOptions {
 };
 // Loads both files (refusing, with the state dict loader's messages, weights that do not fit
 // the task or the hand's vertex count), writes the folder and returns its description.
-// HoverGen is refused (not sampled yet). Throws InvalidInputError / IOError.
+// Throws InvalidInputError / IOError.
 ModelInfo import_model(const std::string& dir, const hand::HandModel& hand, const ImportOptions& options);
 
 // "graspgen", "intgen", "hovergen" -> Variant; InvalidInputError listing them otherwise.

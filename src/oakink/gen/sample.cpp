@@ -36,8 +36,18 @@ SampleResult sample_grasps(const GenModel& model, const hand::HandLayer& layer, 
   if (layer.num_vertices() != info.hand_vertices || layer.model().name != info.hand_model)
     throw InvalidInputError("sample_grasps: the model was trained with the hand '" + info.hand_model + "' (" +
                             std::to_string(info.hand_vertices) + " vertices), the layer is '" + layer.model().name + "'");
-  if (info.variant == Variant::HoverGen)
-    throw InvalidInputError("sample_grasps: HoverGen samples a receiver for a giver's hand; that is not built yet");
+  if (info.variant == Variant::HoverGen && !o.giver)
+    throw InvalidInputError("sample_grasps: a HoverGen model samples the receiver of a handover: give the giver's hand");
+  if (info.variant != Variant::HoverGen && o.giver)
+    throw InvalidInputError(std::string("sample_grasps: a giver's hand is HoverGen's input; this model is ") +
+                            variant_name(info.variant));
+  if (o.giver && o.side == hand::Side::Left)
+    throw InvalidInputError("sample_grasps: HoverGen samples right-hand receivers only (the networks saw right givers "
+                            "and receivers)");
+  if (o.giver && (o.giver->shape.size() > layer.model().num_shape() || !o.giver->pose.allFinite() ||
+                  !o.giver->shape.allFinite() || !o.giver->transl.allFinite()))
+    throw InvalidInputError("sample_grasps: the giver's hand needs finite values and at most " +
+                            std::to_string(layer.model().num_shape()) + " shape coefficients");
   if (info.variant == Variant::IntGen && (o.intent < 0 || o.intent >= info.num_intents))
     throw InvalidInputError("sample_grasps: an IntGen model needs an intent 0.." + std::to_string(info.num_intents - 1) +
                             " (use, hold, lift-up, hand-out in that order), got " + std::to_string(o.intent));
@@ -65,11 +75,29 @@ SampleResult sample_grasps(const GenModel& model, const hand::HandLayer& layer, 
   }
   Condition cond;
   if (info.variant == Variant::IntGen) cond.intent.assign(std::size_t(B), o.intent);
+  geom::MatX3d giver_verts;  // centred frame
+  if (o.giver) {
+    Eigen::VectorXd shape = Eigen::VectorXd::Zero(layer.model().num_shape());
+    shape.head(o.giver->shape.size()) = o.giver->shape;
+    hand::HandOutput g = layer.make_output();
+    layer.forward(o.giver->pose, shape, Eigen::Vector3d::Zero(), g);
+    const Eigen::Vector3d raw = o.giver->transl - obj.center_m;
+    giver_verts = g.verts;
+    giver_verts.rowwise() += raw.transpose();
+    const Eigen::Vector3d t = info.convention == TranslConvention::OakInk ? Eigen::Vector3d(raw + g.joints.row(4).transpose()) : raw;
+    const Eigen::Matrix3d R = hand::rodrigues(o.giver->pose.head<3>());
+    cond.giver_rotation.resize(B, 9);
+    cond.giver_transl.resize(B, 3);
+    for (int b = 0; b < B; ++b) {
+      for (int k = 0; k < 9; ++k) cond.giver_rotation(b, k) = R(k / 3, k % 3);  // row-major
+      cond.giver_transl.row(b) = t.transpose();
+    }
+  }
   const std::vector<HandParams> coarse = decode_poses(model.coarse.decode(z, bps_rows, cond));
   r.coarse_seconds = since(t1);
 
   const auto t2 = std::chrono::steady_clock::now();
-  const MeshHandDistances distances(layer, obj.points, info.convention);
+  const MeshHandDistances distances(layer, obj.points, info.convention, giver_verts);
   const std::vector<HandParams> refined = model.refine.refine(coarse, distances, &r.refine, o.refine_iterations);
   r.refine_seconds = since(t2);
 

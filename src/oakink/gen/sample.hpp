@@ -6,9 +6,11 @@
 //      samples (2,048, OakInk-Shape's test protocol), their BPS feature over the model's basis;
 //   2. CoarseNet: z ~ N(0, I) (16-D, SplitMix64 + Box-Muller from the seed, so the same seed
 //      gives the same grasps on every run), decoded with the object's BPS (IntGen: and the
-//      intent's embedding) into a hand (6D rotations -> axis-angle, translation);
+//      intent's embedding; HoverGen: and the giver's global rotation and translation, OGG
+//      coarse_handover_net.py sample_poses) into a hand (6D rotations -> axis-angle, translation);
 //   3. RefineNet: `refine_iterations` iterations (default the model's, 3) on the distances from
-//      the hand's vertices to the object's samples (distances.hpp), zero shape as the reference;
+//      the hand's vertices to the object's samples (HoverGen: and to the giver's vertices)
+//      (distances.hpp), zero shape as the reference;
 //   4. back to the caller's frame: the translation under the model's convention turned into the
 //      raw one (verts = LBS(pose, 0) + tsl, raw_translation) and the bounding-box centre added.
 // The grasps come out right hands (the networks are trained on right hands, pipeline/gen_data;
@@ -18,6 +20,9 @@
 #include <cstdint>
 #include <vector>
 
+#include <optional>
+
+#include "oakink/gen/dataset.hpp"
 #include "oakink/gen/model_dir.hpp"
 #include "oakink/hand/layer.hpp"
 
@@ -33,6 +38,10 @@ struct SampleOptions {
   // for the left model hand::mirror_model(right) (pose mirror_pose, tsl (-x, y, z), vertices
   // mirrored); the networks stay right-handed.
   hand::Side side = hand::Side::Right;
+  // HoverGen (required there, refused elsewhere): the giver's right hand in the mesh's frame
+  // (pose, shape, raw tsl as `oakink hand forward` reads them, posed with the sampling layer);
+  // the grasps are the receiver's. Not with side Left (the networks saw right givers only).
+  std::optional<GiverHand> giver;
 };
 
 struct GeneratedGrasp {
@@ -54,7 +63,7 @@ struct SampleResult {
 // \pre the layer is the model's hand (load_model checked the name and vertex count); the mesh
 // valid with positive area; count >= 1; num_points >= 1; IntGen: 0 <= intent < the model's
 // intents (else InvalidInputError naming the intents); GraspGen: intent -1 or ignored;
-// HoverGen: refused (sampling needs the giver's hand: not built).
+// HoverGen: a giver (else InvalidInputError), others none.
 SampleResult sample_grasps(const GenModel& model, const hand::HandLayer& layer, const geom::Mesh& mesh,
                            const SampleOptions& options = {});
 

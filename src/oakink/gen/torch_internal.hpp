@@ -162,6 +162,7 @@ struct LossTensors {
   torch::Tensor object;              // B x N x 3 object points (same frame)
   torch::Tensor gt_h2o, gt_o2h;      // B x V, B x N: point2point_signed of the ground truth
   torch::Tensor mu, std;             // B x 16 (CoarseNet only)
+  torch::Tensor giver, gt_h2h;       // B x V x 3, B x V (HoverGen's RefineNet only)
 };
 struct LossContext {
   torch::Tensor w, w2;   // V contact weights and w^(1/2.5)
@@ -170,7 +171,7 @@ struct LossContext {
 };
 // Terms as tensors (scalars), weights already applied; total = their sum.
 struct LossTensorsOut {
-  torch::Tensor kl, h2o, o2h, vertex, edge, total;
+  torch::Tensor kl, h2o, o2h, vertex, edge, total, h2h;
   LossTerms values() const;
 };
 LossTensorsOut coarse_loss(const LossTensors& in, const LossContext& ctx, const CoarseLossWeights& w);

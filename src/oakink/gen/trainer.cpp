@@ -51,10 +51,11 @@ std::vector<int> shuffled(std::vector<int> v, std::uint64_t seed) {
 }
 
 
-Json terms_json(const LossTerms& t) { return Json::array({t.kl, t.h2o, t.o2h, t.vertex, t.edge, t.total}); }
-LossTerms terms_from_json(const Json& j) {
+Json terms_json(const LossTerms& t) { return Json::array({t.kl, t.h2o, t.o2h, t.vertex, t.edge, t.total, t.h2h}); }
+LossTerms terms_from_json(const Json& j) {  // 6 entries before HoverGen's h2h
   return {j.at(0).get<double>(), j.at(1).get<double>(), j.at(2).get<double>(),
-          j.at(3).get<double>(), j.at(4).get<double>(), j.at(5).get<double>()};
+          j.at(3).get<double>(), j.at(4).get<double>(), j.at(5).get<double>(),
+          j.size() > 6 ? j.at(6).get<double>() : 0.0};
 }
 Json epoch_json(const EpochReport& e) {
   return {{"epoch", e.epoch},
@@ -86,6 +87,7 @@ EpochReport epoch_from_json(const Json& j) {
 // One batch as tensors (float32; intent int64).
 struct Batch {
   torch::Tensor bps, rot, transl, pose, shape, verts, object, h2o, o2h, intent;
+  torch::Tensor giver_rot, giver_transl, giver_verts, h2h;  // HoverGen: B x 9, B x 3, B x V x 3, B x V
 };
 
 // Rotations of the B samples of a step by xyz Euler angles ~ N(0, sigma) each, clamped to
@@ -117,6 +119,13 @@ Batch gather(const GraspDataset& ds, const int* idx, int B, const std::vector<Ei
   b.h2o = torch::empty({B, V}, torch::kFloat32);
   b.o2h = torch::empty({B, N}, torch::kFloat32);
   b.intent = torch::empty({B}, torch::kLong);
+  const bool giver = ds.samples[std::size_t(idx[0])].has_giver;  // all or none (the trainer checks)
+  if (giver) {
+    b.giver_rot = torch::empty({B, 9}, torch::kFloat32);
+    b.giver_transl = torch::empty({B, 3}, torch::kFloat32);
+    b.giver_verts = torch::empty({B, V, 3}, torch::kFloat32);
+    b.h2h = torch::empty({B, V}, torch::kFloat32);
+  }
   float *bps = b.bps.data_ptr<float>(), *rot = b.rot.data_ptr<float>(), *tr = b.transl.data_ptr<float>(),
         *pose = b.pose.data_ptr<float>(), *shape = b.shape.data_ptr<float>(), *verts = b.verts.data_ptr<float>(),
         *obj = b.object.data_ptr<float>(), *h2o = b.h2o.data_ptr<float>(), *o2h = b.o2h.data_ptr<float>();
@@ -147,6 +156,15 @@ Batch gather(const GraspDataset& ds, const int* idx, int B, const std::vector<Ei
     for (std::int64_t j = 0; j < V; ++j) *h2o++ = float(s.h2o[j]);
     for (std::int64_t j = 0; j < N; ++j) *o2h++ = float(s.o2h[j]);
     intent[k] = std::max(0, s.intent);
+    if (giver) {
+      float *grot = b.giver_rot.data_ptr<float>() + 9 * k, *gt = b.giver_transl.data_ptr<float>() + 3 * k,
+            *gv = b.giver_verts.data_ptr<float>() + 3 * V * k, *gh = b.h2h.data_ptr<float>() + V * k;
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) *grot++ = float(s.giver_rotation(r, c));  // row-major, as the hand's
+      for (int c = 0; c < 3; ++c) *gt++ = float(s.giver_transl[c]);
+      for (Eigen::Index j = 0; j < s.giver_verts.size(); ++j) *gv++ = float(s.giver_verts.data()[j]);
+      for (std::int64_t j = 0; j < V; ++j) *gh++ = float(s.h2h[j]);
+    }
   }
   return b;
 }
@@ -189,6 +207,16 @@ TrainerOptions TrainerOptions::grabnet() {
   o.seed = 4815;
   o.refine_loss = RefineLossWeights::grabnet();
   o.augment_coarse_deg = o.augment_refine_deg = 0;  // GN's frames come with their recorded object rotations
+  return o;
+}
+
+TrainerOptions TrainerOptions::hovergen() {
+  TrainerOptions o;
+  o.variant = Variant::HoverGen;
+  o.epochs = 512;  // OGG handover/train_{Coarse,Refine}HandoverNet_OIShape.yml
+  o.lr_milestones = {512};
+  o.refine_loss = RefineLossWeights::handover();
+  o.augment_coarse_deg = o.augment_refine_deg = 20;  // OGG GrabNetTransformHandover RAND_DEG_STD 20
   return o;
 }
 
@@ -237,7 +265,9 @@ struct Trainer::Impl {
         opt(o),
         hand(model),
         coarse(CoarseNetConfig{o.variant, o.num_intents, o.threads}, o.seed),
-        refine(RefineNetConfig{Variant::GraspGen, o.refine_iterations, o.threads, model.num_vertices()}, o.seed + 1) {
+        refine(RefineNetConfig{o.variant == Variant::HoverGen ? Variant::HoverGen : Variant::GraspGen,
+                               o.refine_iterations, o.threads, model.num_vertices()},
+               o.seed + 1) {
     cm = detail::NetworkAccess::module(coarse);
     rm = detail::NetworkAccess::module(refine);
     adam_c = std::make_unique<torch::optim::Adam>(cm->parameters(),
@@ -281,6 +311,8 @@ struct Trainer::Impl {
         {"augment_deg", {o.augment_coarse_deg, o.augment_refine_deg}},
         {"kl_warmup_epochs", o.kl_warmup_epochs},
         {"seed", o.seed}};
+    if (o.variant == Variant::HoverGen)  // only there, so the signatures of earlier runs stay as they were
+      signature["refine_loss_handover"] = {o.refine_loss.h2h, o.refine_loss.h2o_raw_weights};
   }
 
   // Predicted vertices B x V x 3 under the dataset's translation convention.
@@ -291,7 +323,9 @@ struct Trainer::Impl {
   }
 
   torch::Tensor condition(const Batch& b) const {
-    return opt.variant == Variant::IntGen ? cm->intent_embed->weight.index_select(0, b.intent) : torch::Tensor();
+    if (opt.variant == Variant::IntGen) return cm->intent_embed->weight.index_select(0, b.intent);
+    if (opt.variant == Variant::HoverGen) return torch::cat({b.giver_rot, b.giver_transl}, 1);  // OGG alt_* inputs
+    return {};
   }
 
   // kl_scale: the KL warm-up's factor in training (TrainerOptions::kl_warmup_epochs), 1 in validation.
@@ -319,7 +353,8 @@ struct Trainer::Impl {
 
   LossTensorsOut refine_forward(const Batch& b) const {
     const std::int64_t B = b.pose.size(0);
-    torch::Tensor pose6d, transl, h2o;
+    const bool handover = opt.variant == Variant::HoverGen;
+    torch::Tensor pose6d, transl, h2o, h2h;
     {
       // OGG PoseDisturber on the ground truth, then the start state and its distances.
       torch::NoGradGuard no_grad;
@@ -329,11 +364,17 @@ struct Trainer::Impl {
       transl = b.transl + torch::randn_like(b.transl) * float(opt.perturbation.transl_sigma_m);
       const torch::Tensor R0 = detail::rodrigues(aa.reshape({B, 16, 3}));
       pose6d = detail::rotmat_to_6d(R0);
-      h2o = h2o_of(hand_verts(R0, b.shape, transl), b.object);
+      const torch::Tensor v0 = hand_verts(R0, b.shape, transl);
+      h2o = h2o_of(v0, b.object);
+      if (handover) h2h = h2o_of(v0, b.giver_verts);
     }
     for (int it = 0; it < opt.refine_iterations; ++it) {
-      if (it > 0) h2o = h2o_of(hand_verts(detail::rotmat_from_6d(pose6d), b.shape, transl), b.object);
-      std::tie(pose6d, transl) = rm->iterate(h2o, torch::Tensor(), pose6d, transl);
+      if (it > 0) {
+        const torch::Tensor v = hand_verts(detail::rotmat_from_6d(pose6d), b.shape, transl);
+        h2o = h2o_of(v, b.object);
+        if (handover) h2h = h2o_of(v, b.giver_verts);  // OGG refine_handover_net.py#L178-180
+      }
+      std::tie(pose6d, transl) = rm->iterate(h2o, h2h, pose6d, transl);
     }
     detail::LossTensors in;
     in.verts = hand_verts(detail::rotmat_from_6d(pose6d), b.shape, transl);
@@ -341,6 +382,8 @@ struct Trainer::Impl {
     in.object = b.object;
     in.gt_h2o = b.h2o;
     in.gt_o2h = b.o2h;
+    in.giver = b.giver_verts;
+    in.gt_h2h = b.h2h;
     return detail::refine_loss(in, ctx, opt.refine_loss);
   }
 
@@ -408,8 +451,6 @@ Trainer::Trainer(const GraspDataset& dataset, const hand::HandModel& model, cons
   const std::string T = "Trainer: ";
   if (dataset.samples.empty() || dataset.objects.empty())
     throw InvalidInputError(T + "the dataset is empty (no grasps); build it with build_grasp_dataset");
-  if (o.variant == Variant::HoverGen)
-    throw InvalidInputError(T + "training HoverGen (the giver's hand as input) is not built yet; use GraspGen or IntGen");
   hand::validate(model);
   if (model.num_vertices() != dataset.num_vertices)
     throw InvalidInputError(T + "the dataset's hands have " + std::to_string(dataset.num_vertices) +
@@ -475,6 +516,25 @@ Trainer::Trainer(const GraspDataset& dataset, const hand::HandModel& model, cons
   if (val.empty() && (o.schedule == LrSchedule::Plateau || o.early_stop_patience > 0))
     throw InvalidInputError(T + "the plateau schedule and early stopping read the validation loss, but the val split "
                             "is empty; use LrSchedule::MultiStep and early_stop_patience = 0");
+  if (o.variant == Variant::HoverGen && !(o.refine_loss.h2h > 0))
+    throw InvalidInputError(T + "HoverGen trains RefineHandoverNet with its giver-distance term: set refine_loss.h2h > 0 "
+                            "(RefineLossWeights::handover(), or start from TrainerOptions::hovergen())");
+  if (o.variant != Variant::HoverGen && o.refine_loss.h2h != 0)
+    throw InvalidInputError(T + "refine_loss.h2h is HoverGen's (the giver's hand); it must be 0 for " +
+                            variant_name(o.variant));
+  for (std::size_t i = 0; i < dataset.samples.size(); ++i) {
+    const GraspSample& s = dataset.samples[i];
+    if (o.variant == Variant::HoverGen && !s.has_giver)
+      throw InvalidInputError(T + "HoverGen: sample " + std::to_string(i) + " ('" + s.id +
+                              "') has no giver's hand (build the dataset with DatasetGrasp::giver for every grasp)");
+    if (o.variant != Variant::HoverGen && s.has_giver)
+      throw InvalidInputError(T + std::string(variant_name(o.variant)) + ": sample " + std::to_string(i) + " ('" + s.id +
+                              "') has a giver's hand; that is HoverGen's input (train with Variant::HoverGen)");
+    if (s.has_giver && (s.giver_verts.rows() != dataset.num_vertices || s.h2h.size() != dataset.num_vertices))
+      throw InvalidInputError(T + "sample " + std::to_string(i) + " ('" + s.id + "'): the giver's hand has " +
+                              std::to_string(s.giver_verts.rows()) + " vertices and " + std::to_string(s.h2h.size()) +
+                              " h2h distances, the hand model " + std::to_string(dataset.num_vertices));
+  }
   if (o.variant == Variant::IntGen)
     for (const std::vector<int>* idx : {&train, &val})
       for (int i : *idx) {

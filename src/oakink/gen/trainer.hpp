@@ -26,8 +26,14 @@
 //
 //   augmentation OGG's random rotation of object and hand together (sigma 60 deg for
 //               CoarseNet's samples, 20 deg for RefineNet's, grabnet_transform.py#L25, L47-61)
+//   HoverGen     CoarseHandoverNet conditioned on the giver's global rotation and translation
+//               (GraspSample::giver_*), CoarseNet's loss; RefineHandoverNet reads h2h (each
+//               vertex to the nearest giver vertex) beside h2o, recomputed before iterations 2
+//               and 3, with RefineLossWeights::handover() (OGG coarse_handover_net.py,
+//               refine_handover_net.py#L40-226; TrainerOptions::hovergen()); the giver rotates
+//               with object and hand in the augmentation
 // Not reproduced (docs/gen.md section 10): the best-validation snapshot (the final weights are
-// kept), HoverGen; validation samples are not rotated.
+// kept); validation samples are not rotated.
 //
 // Determinism: everything random is a function of (seed, epoch, step): the epoch's order
 // (SplitMix64 Fisher-Yates), the augmentation's angles (SplitMix64, Box-Muller), and torch's
@@ -65,7 +71,7 @@ enum class LrSchedule {
 };
 
 struct TrainerOptions {
-  Variant variant = Variant::GraspGen;  // GraspGen or IntGen (HoverGen: not built yet)
+  Variant variant = Variant::GraspGen;  // HoverGen: start from hovergen() (its loss weights)
   int num_intents = 2;                  // IntGen: rows of intent_embed (dataset intents must be below it)
   int refine_iterations = 3;            // RefineNet n_iters
   bool train_coarse = true, train_refine = true;
@@ -111,6 +117,9 @@ struct TrainerOptions {
   // 500 epochs, seed 4815, RefineNet loss weights 35 / 20 / 10, no augmentation (GN trains on
   // frames that carry their recorded object rotations).
   static TrainerOptions grabnet();
+  // OGG's HoverGen recipe (handover/train_*HandoverNet_OIShape.yml): Variant::HoverGen,
+  // RefineLossWeights::handover(), 512 epochs, augmentation 20 degrees for both networks.
+  static TrainerOptions hovergen();
 };
 
 // The mean weighted losses of an epoch (train: over its steps; validation: over the val split).
@@ -141,7 +150,8 @@ class Trainer {
   // Fresh networks (seeded from options.seed), the contact weights of the train split.
   // `dataset` must outlive the trainer; `model` is the hand model the dataset was built with.
   // \pre the train split holds >= batch_size >= 2 grasps; the model has the dataset's vertex
-  // count; IntGen: every train / val grasp has an intent below num_intents; options in range.
+  // count; IntGen: every train / val grasp has an intent below num_intents; HoverGen: every
+  // sample has a giver (and refine_loss.h2h > 0), other variants none; options in range.
   // Violations throw InvalidInputError saying what to change.
   Trainer(const GraspDataset& dataset, const hand::HandModel& model, const TrainerOptions& options = {});
   ~Trainer();

@@ -19,6 +19,12 @@ int gen_intent_index(ink::Intent intent) {
 }
 
 std::string GenDataInputs::summary() const {
+  if (handovers)
+    return std::to_string(grasps.size()) + " handover pairs (" + std::to_string(stored_pairs) + " stored, " +
+           std::to_string(transferred_pairs) + " from transfers) on " + std::to_string(objects.size()) +
+           " objects; left out: " + std::to_string(skipped_rejected) + " with a rejected hand, " +
+           std::to_string(skipped_left) + " with a left hand, " + std::to_string(skipped_touching) +
+           " whose hands touch" + (skipped_transferred ? ", " + std::to_string(skipped_transferred) + " transferred" : "");
   return std::to_string(grasps.size()) + " grasps (" + std::to_string(source) + " source, " +
          std::to_string(transferred) + " transferred; " + std::to_string(mirrored) + " left hands mirrored) on " +
          std::to_string(objects.size()) + " objects; left out: " +
@@ -73,6 +79,81 @@ GenDataInputs gen_dataset_inputs(const repo::Repository& repo, const GenDataOpti
     in.mirrored += left;
     in.grasps.push_back(std::move(g));
     (x->provenance.kind == ink::ProvenanceKind::Transferred ? in.transferred : in.source)++;
+  }
+  return in;
+}
+
+}  // namespace oakink::pipeline
+
+namespace oakink::pipeline {
+
+GenDataInputs handover_dataset_inputs(const repo::Repository& repo, const ink::HandLayers& layers,
+                                      const GenDataOptions& options) {
+  repo::InteractionQuery q;
+  q.category = options.category;
+  const std::vector<ink::Interaction> found = repo.find_interactions(q);
+  std::map<std::string, const ink::Interaction*> by_id;
+  std::map<std::pair<std::string, std::string>, const ink::Interaction*> transfer_of;  // (source, object)
+  for (const ink::Interaction& x : found) {
+    by_id.emplace(x.id, &x);
+    if (x.provenance.kind == ink::ProvenanceKind::Transferred)
+      transfer_of.emplace(std::make_pair(x.provenance.source_interaction, x.object_id), &x);
+  }
+  GenDataInputs in;
+  in.handovers = true;
+  struct Candidate {
+    const ink::Interaction *giver, *receiver;
+    bool transferred;
+  };
+  std::vector<Candidate> candidates;
+  for (const ink::HandoverPair& p : repo.handover_pairs()) {
+    const auto g = by_id.find(p.giver), r = by_id.find(p.receiver);
+    if (g == by_id.end() || r == by_id.end()) continue;  // another category
+    const bool stored_transfer = g->second->provenance.kind == ink::ProvenanceKind::Transferred;
+    if (stored_transfer && !options.transferred) ++in.skipped_transferred;
+    else candidates.push_back({g->second, r->second, stored_transfer});
+    if (stored_transfer || !options.transferred) continue;
+    for (auto it = transfer_of.lower_bound({p.giver, std::string()}); it != transfer_of.end() && it->first.first == p.giver;
+         ++it) {
+      const auto rt = transfer_of.find({p.receiver, it->first.second});
+      if (rt != transfer_of.end()) candidates.push_back({it->second, rt->second, true});
+    }
+  }
+  std::map<std::string, int> object_index;
+  std::vector<Candidate> kept;
+  for (const Candidate& c : candidates) {
+    const bool rejected = c.giver->review.status == ink::ReviewStatus::Rejected ||
+                          c.receiver->review.status == ink::ReviewStatus::Rejected;
+    if (rejected && !options.include_rejected) ++in.skipped_rejected;
+    else if (c.giver->hand.side != hand::Side::Right || c.receiver->hand.side != hand::Side::Right) ++in.skipped_left;
+    else if (ink::check_handover(layers, *c.giver, *c.receiver).hands_touch) ++in.skipped_touching;
+    else {
+      kept.push_back(c);
+      object_index.emplace(c.receiver->object_id, 0);
+    }
+  }
+  if (kept.empty())
+    throw InvalidInputError("gen data: no handover pair of " +
+                            (options.category.empty() ? std::string("any category") : "category '" + options.category + "'") +
+                            " to train HoverGen on (" +
+                            (candidates.empty() ? std::string("it has none") : in.summary()) +
+                            "); synthesise handovers first (oakink ink synth --intent hand-out)");
+  for (auto& [id, index] : object_index) {  // id order: the same inputs for the same repository
+    index = int(in.objects.size());
+    in.objects.push_back({id, repo.load_object(id).mesh, {}});
+  }
+  for (const Candidate& c : kept) {
+    gen::DatasetGrasp g;
+    g.object = object_index.at(c.receiver->object_id);
+    g.id = c.receiver->id;
+    g.intent = -1;  // receive
+    g.pose = c.receiver->hand.pose;
+    g.shape = c.receiver->hand.shape;
+    g.transl = c.receiver->hand.tsl;
+    g.giver = gen::GiverHand{c.giver->hand.pose, c.giver->hand.shape, c.giver->hand.tsl};
+    in.grasps.push_back(std::move(g));
+    (c.transferred ? in.transferred_pairs : in.stored_pairs)++;
+    (c.transferred ? in.transferred : in.source)++;
   }
   return in;
 }

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "oakink/gen/dataset.hpp"
+#include "oakink/ink/handover.hpp"
 #include "oakink/repo/store.hpp"
 
 namespace oakink::pipeline {
@@ -35,11 +36,30 @@ struct GenDataInputs {
   int source = 0, transferred = 0;          // kept grasps by provenance
   int mirrored = 0;                         // of them, left hands mirrored (GenDataOptions::mirror_left)
   int skipped_rejected = 0, skipped_left = 0, skipped_receive = 0, skipped_transferred = 0;
+  // handover_dataset_inputs only: pairs kept as stored / formed from transfers, pairs whose
+  // hands touch (the handover check), and the pair-level counts of the skips above.
+  int stored_pairs = 0, transferred_pairs = 0, skipped_touching = 0;
+  bool handovers = false;
   std::string summary() const;  // one line: what was kept and what left out, by reason
 };
 
 // \pre the category has at least one kept grasp, else InvalidInputError saying what was found.
 GenDataInputs gen_dataset_inputs(const repo::Repository& repo, const GenDataOptions& options);
+
+// HoverGen's training set (OGG DATA_MODE handover: each sample the receiver's grasp with the
+// giver's hand as its "alt" hand, gen::DatasetGrasp::giver), from the repository's handover
+// pairs of the category:
+//   stored pairs (synthesised or imported, repo::Repository::handover_pairs), and, unless
+//   options.transferred is false, pairs formed from Tink's transfers: when a stored pair's
+//   giver G and receiver R were both transferred onto the same object T, (G -> T, R -> T) is
+//   a pair on T (Tink moves each hand alone; this puts the two back together).
+// A pair is left out when either hand is rejected (unless include_rejected), when either is
+// a left hand (the networks take right givers and receivers; no mirroring here), or when its
+// hands touch by ink::check_handover (transfers can bring them together; the stored pairs
+// were checked when they were made, and are checked again). \pre some pair is kept, else
+// InvalidInputError saying what was found.
+GenDataInputs handover_dataset_inputs(const repo::Repository& repo, const ink::HandLayers& layers,
+                                      const GenDataOptions& options);
 
 // The suffix of a mirrored object's id ("<id>~mirrored"; its mesh is gen::mirror_mesh_x).
 inline constexpr const char* kMirroredSuffix = "~mirrored";

@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -11,6 +13,7 @@
 #include "oakink/core/progress.hpp"
 #include "oakink/gen/sample.hpp"
 #include "oakink/geom/sampling.hpp"
+#include "oakink/ink/handover.hpp"
 #include "oakink/ink/posed_hand.hpp"
 #include "oakink/metrics/diversity.hpp"
 #include "oakink/oak/knowledge.hpp"
@@ -57,6 +60,7 @@ struct Measured {
   std::vector<metrics::GraspMetrics> metrics;
   std::vector<Eigen::Matrix<double, 21, 3>> keypoints;
   int part_hits = 0, part_checked = 0;
+  int apart = 0, apart_checked = 0;  // HoverGen: receivers clear of their giver
 };
 
 GenEvalRow summarise(const std::string& label, const std::string& kind, const Measured& m, bool intent_row) {
@@ -83,6 +87,7 @@ GenEvalRow summarise(const std::string& label, const std::string& kind, const Me
     r.diversity_cluster_size_cm = dr.mean_distance_cm;
   }
   if (intent_row && m.part_checked > 0) r.intent_part_ratio = double(m.part_hits) / m.part_checked;
+  if (m.apart_checked > 0) r.hands_apart_ratio = double(m.apart) / m.apart_checked;
   return r;
 }
 
@@ -117,19 +122,24 @@ std::string num(double v, int digits) {
 }  // namespace
 
 std::string GenEvalReport::markdown() const {
+  const bool handover = model.variant == gen::Variant::HoverGen;
   std::ostringstream s;
   s << "Generator: " << model.summary() << "\n\n";
   s << "Split: " << split << ", " << objects.size() << " objects"
     << (model.category.empty() ? std::string(" (all categories)") : " of category " + model.category) << ".\n\n";
   s << "| grasps | | penetration depth (cm) | intersection volume (cm^3) | sim displacement mean (cm) | std (cm) "
-       "| contact ratio | diversity entropy | cluster size (cm) | touches the intent's part |\n";
-  s << "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
-  for (const GenEvalRow& r : rows)
+       "| contact ratio | diversity entropy | cluster size (cm) | touches the intent's part |"
+    << (handover ? " clear of the giver |" : "") << "\n";
+  s << "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|" << (handover ? "---:|" : "") << "\n";
+  for (const GenEvalRow& r : rows) {
     s << "| " << r.label << " | " << (r.kind == "paper" ? std::string("-") : std::to_string(r.grasps)) << " | "
       << num(r.penetration_depth_cm, 2) << " | " << num(r.intersection_volume_cm3, 2) << " | "
       << num(r.sim_displacement_cm_mean, 2) << " | " << num(r.sim_displacement_cm_std, 2) << " | "
       << num(r.contact_ratio, 2) << " | " << num(r.diversity_entropy, 2) << " | " << num(r.diversity_cluster_size_cm, 2)
-      << " | " << (r.intent_part_ratio < 0 ? std::string("-") : num(100 * r.intent_part_ratio, 0) + " %") << " |\n";
+      << " | " << (r.intent_part_ratio < 0 ? std::string("-") : num(100 * r.intent_part_ratio, 0) + " %") << " |";
+    if (handover) s << " " << (r.hands_apart_ratio < 0 ? std::string("-") : num(100 * r.hands_apart_ratio, 0) + " %") << " |";
+    s << "\n";
+  }
   s << "\nPaper rows are the paper's numbers on OakInk-Shape's test split (MANO hands, 183 objects), typed in for "
        "comparison; the other rows are measured here on this repository's objects.\n";
   return s.str();
@@ -149,7 +159,8 @@ std::string GenEvalReport::json() const {
                   {"contact_ratio", opt(r.contact_ratio)},
                   {"diversity_entropy", opt(r.diversity_entropy)},
                   {"diversity_cluster_size_cm", opt(r.diversity_cluster_size_cm)},
-                  {"intent_part_ratio", opt(r.intent_part_ratio)}});
+                  {"intent_part_ratio", opt(r.intent_part_ratio)},
+                  {"hands_apart_ratio", opt(r.hands_apart_ratio)}});
   return nlohmann::json{{"model", model.summary()},
                         {"task", gen::variant_name(model.variant)},
                         {"category", model.category},
@@ -180,6 +191,21 @@ GenEvalReport evaluate_generator(const gen::GenModel& model, const repo::Reposit
       objects.push_back(repo.load_object(h.id));
   }
   std::sort(objects.begin(), objects.end(), [](const oak::Object& a, const oak::Object& b) { return a.id < b.id; });
+  // HoverGen: the handover pairs (receiver with its giver) by object; objects without one are left out.
+  const bool handover = info.variant == gen::Variant::HoverGen;
+  std::map<std::string, std::vector<gen::DatasetGrasp>> pairs_on;
+  if (handover && !objects.empty()) {
+    GenDataOptions d;
+    d.category = info.category;
+    const GenDataInputs in = handover_dataset_inputs(repo, ink::HandLayers{&layer, nullptr}, d);
+    for (const gen::DatasetGrasp& g : in.grasps) pairs_on[in.objects[std::size_t(g.object)].id].push_back(g);
+    const std::size_t before = objects.size();
+    std::erase_if(objects, [&](const oak::Object& ob) { return !pairs_on.count(ob.id); });
+    if (objects.empty())
+      throw InvalidInputError("gen eval: none of the " + std::to_string(before) + " objects of the " + rep.split +
+                              " split has a handover pair (HoverGen needs a giver's hand to sample a receiver for; " +
+                              in.summary() + "); evaluate another split (--split held-out / val / train)");
+  }
   if (objects.empty())
     throw InvalidInputError("gen eval: none of the " + std::to_string(in_category) + " objects of " +
                             (info.category.empty() ? std::string("the repository") : "category '" + info.category + "'") +
@@ -208,6 +234,12 @@ GenEvalReport evaluate_generator(const gen::GenModel& model, const repo::Reposit
   } else {
     intents = {-1};
   }
+  // What each object is sampled for: (row of `generated`, intent, giver or none).
+  struct Request {
+    std::size_t row = 0;
+    int intent = -1;
+    const gen::DatasetGrasp* pair = nullptr;  // HoverGen: the receiver with its giver
+  };
 
   // The repository's grasps on these objects (the training data's rule).
   repo::InteractionQuery q;
@@ -227,17 +259,44 @@ GenEvalReport evaluate_generator(const gen::GenModel& model, const repo::Reposit
   std::vector<render::Image> rows_img;
   Progress progress("gen eval", objects.size(), o.progress);
   hand::HandOutput out = layer.make_output();
+  // A posed hand of the layer as a mesh (and its 21 keypoints when asked).
+  auto hand_mesh = [&](const hand::Pose48& pose, const Eigen::VectorXd& shape, const Eigen::Vector3d& tsl,
+                       std::vector<Eigen::Matrix<double, 21, 3>>* keypoints = nullptr) {
+    Eigen::VectorXd betas = Eigen::VectorXd::Zero(layer.model().num_shape());
+    betas.head(shape.size()) = shape;
+    hand::HandOutput h = layer.make_output();
+    layer.forward(pose, betas, tsl, h);
+    if (keypoints) keypoints->push_back(h.keypoints);
+    geom::Mesh m;
+    m.V = h.verts;
+    m.F = layer.model().faces;
+    return m;
+  };
   for (std::size_t oi = 0; oi < objects.size(); ++oi) {
     const oak::Object& ob = objects[oi];
     const metrics::GraspEvaluator evaluator(ob.mesh, mo);
     std::vector<oak::IntentSupport> support = oak::intents_of(ob, repo.vocabulary());
     std::vector<render::Image> tiles;
-    for (std::size_t ii = 0; ii < intents.size(); ++ii) {
+    std::vector<Request> requests;
+    if (handover) {
+      const std::vector<gen::DatasetGrasp>& pairs = pairs_on.at(ob.id);
+      for (std::size_t j = 0; j < std::min<std::size_t>(pairs.size(), kHoverGenGiversPerObject); ++j)
+        requests.push_back({0, -1, &pairs[j]});
+    } else {
+      for (std::size_t ii = 0; ii < intents.size(); ++ii) requests.push_back({ii, intents[ii], nullptr});
+    }
+    for (std::size_t ri = 0; ri < requests.size(); ++ri) {
+      const std::size_t ii = requests[ri].row;
       gen::SampleOptions so;
       so.count = o.samples_per_object;
-      so.seed = o.seed + 7919 * oi + 104729 * ii;
+      so.seed = o.seed + 7919 * oi + 104729 * ri;
       so.num_points = o.num_points;
-      so.intent = intents[ii];
+      so.intent = requests[ri].intent;
+      std::optional<geom::Mesh> giver;
+      if (const gen::DatasetGrasp* p = requests[ri].pair) {
+        so.giver = p->giver;
+        giver = hand_mesh(p->giver->pose, p->giver->shape, p->giver->transl);
+      }
       const gen::SampleResult s = gen::sample_grasps(model, layer, ob.mesh, so);
       std::vector<geom::Mesh> hands(s.grasps.size());
       for (std::size_t g = 0; g < s.grasps.size(); ++g) {
@@ -248,8 +307,13 @@ GenEvalReport evaluate_generator(const gen::GenModel& model, const repo::Reposit
       }
       const std::vector<metrics::GraspMetrics> m = evaluator.evaluate(hands, o.threads);
       generated[ii].metrics.insert(generated[ii].metrics.end(), m.begin(), m.end());
-      if (intents[ii] >= 0) {
-        const int part = intent_part(ob, support, intents[ii]);
+      if (giver)
+        for (const geom::Mesh& h : hands) {
+          ++generated[ii].apart_checked;
+          generated[ii].apart += !ink::check_hands_apart(*giver, h).hands_touch;
+        }
+      if (requests[ri].intent >= 0) {
+        const int part = intent_part(ob, support, requests[ri].intent);
         if (part >= 0)
           for (const geom::Mesh& h : hands) {
             const geom::KdTree tree(h.V);
@@ -257,17 +321,33 @@ GenEvalReport evaluate_generator(const gen::GenModel& model, const repo::Reposit
             generated[ii].part_hits += touches_part(ob, part, tree);
           }
       }
-      if (picture && int(oi) < o.picture_objects)
+      if (picture && int(oi) < o.picture_objects && (!giver || ri == 0))
         for (std::size_t g = 0; g < std::min<std::size_t>(2, hands.size()); ++g) {
           std::ostringstream c;
           c.precision(2);
-          c << std::fixed << (intents[ii] >= 0 ? std::string(intent_label(intents[ii])) + " " : std::string("gen "))
+          const int intent = requests[ri].intent;
+          c << std::fixed << (intent >= 0 ? std::string(intent_label(intent)) + " " : std::string(giver ? "receiver " : "gen "))
             << "#" << g << " pen " << m[g].penetration_depth_cm << "\nsim "
             << (std::isfinite(m[g].sim_displacement_cm) ? m[g].sim_displacement_cm : -1.0) << " cm";
-          tiles.push_back(render::hand_object_two_views(ob.mesh, &hands[g], 200, c.str()));
+          tiles.push_back(giver ? render::handover_two_views(ob.mesh, &*giver, &hands[g], 200, c.str())
+                                : render::hand_object_two_views(ob.mesh, &hands[g], 200, c.str()));
         }
     }
-    auto it = repo_grasps.find(ob.id);
+    if (handover) {  // the pairs' own receivers, measured as the generated ones
+      std::vector<geom::Mesh> hands;
+      for (const Request& rq : requests) {
+        const gen::DatasetGrasp& p = *rq.pair;
+        hands.push_back(hand_mesh(p.pose, p.shape, p.transl, &stored.keypoints));
+        const geom::Mesh giver = hand_mesh(p.giver->pose, p.giver->shape, p.giver->transl);
+        ++stored.apart_checked;
+        stored.apart += !ink::check_hands_apart(giver, hands.back()).hands_touch;
+        if (picture && int(oi) < o.picture_objects && &rq == &requests.front())
+          tiles.push_back(render::handover_two_views(ob.mesh, &giver, &hands.back(), 200, "repository pair"));
+      }
+      const std::vector<metrics::GraspMetrics> m = evaluator.evaluate(hands, o.threads);
+      stored.metrics.insert(stored.metrics.end(), m.begin(), m.end());
+    }
+    auto it = handover ? repo_grasps.end() : repo_grasps.find(ob.id);
     if (it != repo_grasps.end()) {
       std::vector<geom::Mesh> hands;
       for (const ink::Interaction& x : it->second) {
@@ -306,7 +386,8 @@ GenEvalReport evaluate_generator(const gen::GenModel& model, const repo::Reposit
     if (intents[ii] >= 0) label += std::string(", ") + intent_label(intents[ii]);
     rep.rows.push_back(summarise(label + ")", "generated", generated[ii], intents[ii] >= 0));
   }
-  rep.rows.push_back(summarise("repository grasps (same objects)", "repository", stored,
+  rep.rows.push_back(summarise(handover ? "repository receivers (the same pairs)" : "repository grasps (same objects)",
+                               "repository", stored,
                                info.variant == gen::Variant::IntGen));
   for (GenEvalRow& r : paper_rows(info.variant)) rep.rows.push_back(std::move(r));
   if (picture && !rows_img.empty()) *picture = render::tile(rows_img, 1, render::Color(1, 1, 1), 8);

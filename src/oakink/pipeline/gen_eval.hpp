@@ -14,6 +14,12 @@
 // IntGen adds the Oak intent rule's check: the fraction of grasps whose hand comes within
 // 5 mm of a vertex of the part the intent acts on (oak::intents_of), for the repository's
 // grasps too (each with its own intent), which calibrates the check.
+// HoverGen samples receivers for the givers of the repository's handover pairs on those objects
+// (handover_dataset_inputs: stored pairs and pairs formed from transfers; objects without a
+// pair are left out), K per giver for up to kHoverGenGiversPerObject givers per object, each
+// receiver measured on the object alone (as the paper measures its HoverGen row) and checked
+// against its giver (ink::check_hands_apart, 5 mm clearance); the repository row holds those
+// pairs' own receivers, measured the same way.
 // Units: as named in every field.
 #include <string>
 #include <vector>
@@ -26,6 +32,8 @@
 #include "oakink/repo/store.hpp"
 
 namespace oakink::pipeline {
+
+constexpr int kHoverGenGiversPerObject = 3;
 
 struct GenEvalOptions {
   std::vector<gen::Split> splits{gen::Split::Test};  // objects of these splits (held-out: val and test)
@@ -49,6 +57,7 @@ struct GenEvalRow {
   double diversity_entropy = -1;      // -1: not computed
   double diversity_cluster_size_cm = -1;
   double intent_part_ratio = -1;      // IntGen evaluations: grasps touching their intent's part; -1 otherwise
+  double hands_apart_ratio = -1;      // HoverGen evaluations: receivers clear of their giver (5 mm); -1 otherwise
 };
 
 struct GenEvalReport {

@@ -51,17 +51,35 @@ Image add_caption(const Image& image, const std::string& caption, const Color& c
 
 const Color kSkin(0.93f, 0.76f, 0.64f);
 
-Image hand_object_view(const geom::Mesh& object, const geom::Mesh* hand, int size, const std::string& caption,
-                       double azimuth_deg, double elevation_deg) {
+const Color kGiverSkin(0.55f, 0.66f, 0.85f);
+
+namespace {
+// The object coloured by part, and hands in their colours, from one orbit view.
+Image hands_object_view(const geom::Mesh& object, const std::vector<std::pair<const geom::Mesh*, Color>>& hands, int size,
+                        const std::string& caption, double azimuth_deg, double elevation_deg) {
   Scene scene;
   scene.add(object, object.labels.empty() ? Coloring::Uniform : Coloring::Label);
-  if (hand) scene.add(*hand, Coloring::Uniform).color = kSkin;
+  for (const auto& [hand, color] : hands)
+    if (hand) scene.add(*hand, Coloring::Uniform).color = color;
   const Intrinsics K = intrinsics_from_fov(size, size, 40.0);
   const Camera cam = orbit_camera(K, bounding_sphere(scene.meshes()), azimuth_deg, elevation_deg);
   RenderOptions ro;
   ro.supersample = 2;
   Image img = render(scene, cam, ro);
   return caption.empty() ? img : add_caption(img, caption, Color(0, 0, 0), Color(1, 1, 1), 1);
+}
+}  // namespace
+
+Image handover_two_views(const geom::Mesh& object, const geom::Mesh* giver, const geom::Mesh* receiver, int size,
+                         const std::string& caption) {
+  const std::vector<std::pair<const geom::Mesh*, Color>> hands{{giver, kGiverSkin}, {receiver, kSkin}};
+  return tile({hands_object_view(object, hands, size, caption, 30, 25), hands_object_view(object, hands, size, "", 210, 25)},
+              1, Color(1, 1, 1), 2);
+}
+
+Image hand_object_view(const geom::Mesh& object, const geom::Mesh* hand, int size, const std::string& caption,
+                       double azimuth_deg, double elevation_deg) {
+  return hands_object_view(object, {{hand, kSkin}}, size, caption, azimuth_deg, elevation_deg);
 }
 
 Image hand_object_two_views(const geom::Mesh& object, const geom::Mesh* hand, int size, const std::string& caption) {

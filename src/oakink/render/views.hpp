@@ -33,4 +33,11 @@ Image hand_object_view(const geom::Mesh& object, const geom::Mesh* hand, int siz
 // shows. The caption goes under the first.
 Image hand_object_two_views(const geom::Mesh& object, const geom::Mesh* hand, int size, const std::string& caption = "");
 
+// The colour of the giver's hand in pictures of handovers (the receiver's is kSkin).
+extern const Color kGiverSkin;
+// A handover in two views as hand_object_two_views: the object, the giver's hand in
+// kGiverSkin and the receiver's in kSkin (either may be null).
+Image handover_two_views(const geom::Mesh& object, const geom::Mesh* giver, const geom::Mesh* receiver, int size,
+                         const std::string& caption = "");
+
 }  // namespace oakink::render
