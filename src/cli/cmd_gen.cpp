@@ -16,6 +16,7 @@
 
 #include "commands.hpp"
 #include "oakink/core/errors.hpp"
+#include "oakink/core/md5.hpp"
 #include "oakink/gen/bps.hpp"
 #include "oakink/gen/dataset.hpp"
 #include "oakink/gen/model_dir.hpp"
@@ -29,6 +30,7 @@
 #include "oakink/metrics/evaluator.hpp"
 #include "oakink/pipeline/gen_data.hpp"
 #include "oakink/pipeline/gen_eval.hpp"
+#include "oakink/pipeline/metrics_batch.hpp"
 #include "oakink/render/render.hpp"
 #include "oakink/repo/store.hpp"
 
@@ -187,6 +189,8 @@ void run_train(const GenArgs& a) {
 
 struct SampleArgs {
   std::string model_dir, object, intent, out, render, hand = "open", side = "right", giver;
+  std::string repo, object_id;  // the object from a repository (and --store: the grasps into it)
+  bool store = false;
   int count = 8, refine_iters = -1, points = gen::SampleOptions{}.num_points, threads = 1;
   std::uint64_t seed = 0;
   std::vector<double> gravity{0, 9.8, 0};
@@ -201,7 +205,11 @@ void run_sample(const SampleArgs& a) {
   require(a.count >= 1, "-n must be at least 1");
   require(a.refine_iters >= -1, "--refine-iters must be 0 or more");
   require(a.threads >= 1, "--threads must be at least 1");
-  if (!fs::exists(a.object)) throw IOError("--object: " + a.object + " does not exist");
+  if (a.object.empty() == a.object_id.empty())
+    throw InvalidInputError("give the object either as a mesh (--object MESH) or as a repository object (--object-id ID)");
+  if (!a.object.empty() && !fs::exists(a.object)) throw IOError("--object: " + a.object + " does not exist");
+  if (a.store && a.object_id.empty())
+    throw InvalidInputError("--store needs the repository object the grasps are on (--object-id ID, --repo R)");
   const hand::HandModel hand_model = hand::model_from_spec(a.hand);
   const gen::GenModel model = gen::load_model(a.model_dir, hand_model, std::nullopt, a.threads);
   const hand::HandLayer layer(hand_model);
@@ -242,9 +250,21 @@ void run_sample(const SampleArgs& a) {
                             "; a giver's hand is HoverGen's input (train one with --task hovergen)");
   }
 
-  geom::ReadOptions ro;
-  ro.weld = true;  // scans split vertices at texture seams
-  const geom::Mesh object = geom::read_mesh(a.object, ro);
+  std::optional<repo::Repository> store;
+  std::string category;
+  geom::Mesh object;
+  if (!a.object_id.empty()) {
+    const std::string dir = a.repo.empty() ? repo::default_repository_dir() : a.repo;
+    store.emplace(repo::Repository::open(dir, a.store ? repo::OpenMode::ReadWrite : repo::OpenMode::ReadOnly));
+    const oak::Object o = store->load_object(a.object_id);
+    object = o.mesh;
+    category = o.category;
+  } else {
+    geom::ReadOptions ro;
+    ro.weld = true;  // scans split vertices at texture seams
+    object = geom::read_mesh(a.object, ro);
+  }
+  const std::string object_name = a.object_id.empty() ? fs::path(a.object).filename().string() : a.object_id;
   const gen::SampleResult r = gen::sample_grasps(model, layer, object, so);
   if (!a.json) print_line(r.summary());
 
@@ -257,10 +277,14 @@ void run_sample(const SampleArgs& a) {
   }
   std::vector<metrics::GraspMetrics> m;
   if (!a.no_metrics) {
-    metrics::MetricsOptions mo;
+    // A repository object is measured as the repository measures its grasps (z up); a mesh
+    // file as `metrics grasp` measures it (--gravity).
+    metrics::MetricsOptions mo = store ? pipeline::repository_metrics_options() : metrics::MetricsOptions{};
     mo.simulate = !a.no_sim;
-    if (a.gravity.size() != 3) throw InvalidInputError("--gravity needs three values (m/s^2), e.g. 0,0,-9.8");
-    mo.simulation.gravity = geom::Vec3(a.gravity[0], a.gravity[1], a.gravity[2]);
+    if (!store) {
+      if (a.gravity.size() != 3) throw InvalidInputError("--gravity needs three values (m/s^2), e.g. 0,0,-9.8");
+      mo.simulation.gravity = geom::Vec3(a.gravity[0], a.gravity[1], a.gravity[2]);
+    }
     const metrics::GraspEvaluator evaluator(object, mo);
     m = evaluator.evaluate(hands, 0);
     if (!a.json) print_line(metrics::summarize(m).summary());
@@ -297,6 +321,49 @@ void run_sample(const SampleArgs& a) {
                        {"min_distance_to_giver_mm", apart[i].min_distance_m * 1e3}};
     list.push_back(std::move(e));
   }
+  if (a.store) {
+    // Provenance generated: the model folder (and the md5 of its model.json, which names the
+    // weights' training run), task, seed, sample index; ids from those, so a rerun adds nothing.
+    std::ifstream model_json(fs::path(a.model_dir) / "model.json", std::ios::binary);
+    const std::string model_md5 = md5_hex(std::string(std::istreambuf_iterator<char>(model_json), {}));
+    const ink::Intent intent = model.info.variant == gen::Variant::HoverGen ? ink::Intent::Receive
+                               : a.intent.empty()                           ? ink::Intent::Hold
+                                                                             : ink::parse_intent(a.intent);
+    int added = 0, existing = 0;
+    repo::Transaction t(*store);
+    for (std::size_t i = 0; i < r.grasps.size(); ++i) {
+      const gen::GeneratedGrasp& g = r.grasps[i];
+      ink::Interaction x;
+      x.id = "gen/" + a.object_id + "/" + model_md5.substr(0, 10) + "/" + std::to_string(a.seed) + "-" + std::to_string(i);
+      if (store->find_interaction(x.id)) {
+        ++existing;
+        continue;
+      }
+      x.category = category;
+      x.object_id = a.object_id;
+      x.intent = intent;
+      x.hand.side = so.side;
+      x.hand.pose = g.pose;
+      x.hand.shape.head(g.shape.size()) = g.shape;
+      x.hand.tsl = g.tsl;
+      x.provenance.kind = ink::ProvenanceKind::Generated;
+      x.provenance.settings = list[i]["provenance"];
+      x.provenance.settings.erase("kind");
+      x.provenance.settings["model_json_md5"] = model_md5;
+      if (!m.empty()) {
+        x.quality = pipeline::to_quality(m[i]);
+        x.quality->computed_at = repo::utc_now();
+        x.quality->method = pipeline::metrics_method(pipeline::repository_metrics_options(), hand_model.name);
+      }
+      t.add_interaction(x);
+      list[i]["id"] = x.id;
+      ++added;
+    }
+    t.commit();
+    if (!a.json)
+      print_line("stored " + std::to_string(added) + " generated grasps in the repository" +
+                 (existing ? " (" + std::to_string(existing) + " were there already)" : std::string()));
+  }
   if (!a.out.empty()) {
     fs::create_directories(a.out);
     std::ofstream(fs::path(a.out) / "grasps.json") << list.dump(2) << "\n";
@@ -320,7 +387,7 @@ void run_sample(const SampleArgs& a) {
                                  : render::hand_object_two_views(object, &hands[i], 256, caption));
     }
     render::Image grid = render::tile(tiles, std::min<int>(4, int(tiles.size())), render::Color(1, 1, 1), 4);
-    grid = render::add_caption(grid, fs::path(a.object).filename().string() + ": " + std::to_string(hands.size()) +
+    grid = render::add_caption(grid, object_name + ": " + std::to_string(hands.size()) +
                                          " grasps of " + gen::variant_name(model.info.variant) +
                                          (a.intent.empty() ? std::string() : " (" + a.intent + ")") + ", seed " +
                                          std::to_string(a.seed));
@@ -454,7 +521,12 @@ void add_gen_commands(CLI::App& app) {
   SampleArgs& s = sample_args;
   auto* sm = g->add_subcommand("sample", "Sample grasps of any mesh with a trained model (right or left hands, the mesh's frame)");
   sm->add_option("--model", s.model_dir, "Model folder written by `gen train`")->required();
-  sm->add_option("--object", s.object, "Object mesh (OBJ or PLY, metres; open scans are made watertight for the metrics)")->required();
+  sm->add_option("--object", s.object, "Object mesh (OBJ or PLY, metres; open scans are made watertight for the metrics)");
+  sm->add_option("--object-id", s.object_id, "Or a repository object (with --repo), measured as the repository measures its grasps");
+  sm->add_option("--repo", s.repo, "Repository of --object-id (default: $OAKINK_REPO, else ./oakink-repo)");
+  sm->add_flag("--store", s.store,
+               "Store the grasps on --object-id with provenance generated (model, seed, sample; GraspGen's as hold, "
+               "HoverGen's as receive); a rerun adds nothing");
   sm->add_option("-n,--count", s.count, "Grasps to sample (default 8)");
   sm->add_option("--seed", s.seed, "Seed of the latent codes and surface samples (default 0)");
   sm->add_option("--intent", s.intent, "IntGen: use, hold, lift-up or hand-out");

@@ -279,6 +279,40 @@ TEST(GenCli, TrainedModelSamplesAndEvaluates) {
   EXPECT_EQ(intent.code, 1);
   EXPECT_NE(intent.err.find("takes no intent"), std::string::npos) << intent.err;
 
+  // Sampled on a repository object and stored with provenance generated; a rerun adds
+  // nothing; training leaves them out.
+  const std::string store = "gen sample --model " + model + " --repo " + dir + " --object-id g3 -n 2 --seed 4 --no-sim --store";
+  const auto st = oakink::testing::run_oakink(store);
+  ASSERT_EQ(st.code, 0) << st.err;
+  EXPECT_NE(st.out.find("stored 2 generated grasps"), std::string::npos) << st.out;
+  {
+    const auto r = repo::Repository::open(dir);
+    repo::InteractionQuery q;
+    q.provenance = "generated";
+    const auto stored = r.find_interactions(q);
+    ASSERT_EQ(stored.size(), 2u);
+    EXPECT_EQ(stored[0].object_id, "g3");
+    EXPECT_EQ(stored[0].intent, ink::Intent::Hold);  // GraspGen's grasps take no intent
+    EXPECT_EQ(stored[0].provenance.settings["task"], "GraspGen");
+    EXPECT_EQ(stored[0].provenance.settings["seed"], 4);
+    EXPECT_EQ(stored[1].provenance.settings["sample"], 1);
+    ASSERT_TRUE(stored[0].quality.has_value());
+    EXPECT_NE(stored[0].quality->find("penetration_depth"), nullptr);
+    GenDataOptions o;
+    o.category = "can";
+    EXPECT_EQ(gen_dataset_inputs(r, o).skipped_generated, 2);
+  }
+  const auto again = oakink::testing::run_oakink(store);
+  ASSERT_EQ(again.code, 0) << again.err;
+  EXPECT_NE(again.out.find("stored 0 generated grasps in the repository (2 were there already)"), std::string::npos)
+      << again.out;
+  const auto no_object = oakink::testing::run_oakink("gen sample --model " + model + " --store --object " + mesh);
+  EXPECT_EQ(no_object.code, 1);
+  EXPECT_NE(no_object.err.find("--store needs the repository object"), std::string::npos) << no_object.err;
+  const auto both = oakink::testing::run_oakink("gen sample --model " + model + " --object " + mesh + " --object-id g3");
+  EXPECT_EQ(both.code, 1);
+  EXPECT_NE(both.err.find("either as a mesh"), std::string::npos) << both.err;
+
   // Evaluation on the val split (g3): the generated row, the repository's two grasps on g3
   // (use, hold; the receive left out), the paper's rows.
   const auto e = oakink::testing::run_oakink("gen eval --model " + model + " --repo " + dir +

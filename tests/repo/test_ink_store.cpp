@@ -74,6 +74,65 @@ TEST(InkStore, MigratesAnOakOnlyStoreKeepingItsObjects) {
   EXPECT_EQ(r.count_interactions(), 1u);
 }
 
+// Migration 4 rebuilds the interactions table (the provenance 'generated'): every row and
+// everything that references one (contacts, handover pairs, mapped contacts, votes) survives,
+// foreign keys are enforced again afterwards, and a generated interaction stores.
+TEST(InkStore, MigrationFourRebuildsInteractionsKeepingWhatReferencesThem) {
+  const std::string dir = oakink::testing::temp_dir() + "/repo";
+  const std::vector<repo::Migration> three(repo::schema_migrations().begin(), repo::schema_migrations().begin() + 3);
+  ink::Interaction generated = grasp("gen/m0/0", "m0");
+  generated.provenance.kind = ink::ProvenanceKind::Generated;
+  generated.provenance.settings = {{"model", "/models/all-graspgen"}, {"task", "graspgen"}, {"seed", 3}, {"sample", 0}};
+  ink::ContactMap map;
+  map.region = {-1, 0, 3, 16, -1, -1, 5, 5};
+  map.contactness = {0, 0.5, 1.0 / 3.0, 1, 0, 0, 0.25, 0.125};
+  repo::MappedContact mc;
+  mc.method = "icp+nn";
+  mc.points = oakink::geom::MatX3d::Constant(1, 3, 0.01);
+  mc.region = {3};
+  mc.contactness = {0.5};
+  {
+    auto r = repo::Repository::open(dir, repo::OpenMode::Create, three);
+    r.add_object(box("b0"));
+    r.add_object(box("m0", "mug"));
+    ASSERT_EQ(r.schema_version(), 3);
+    r.add_interaction(grasp("give", "m0", ink::Intent::HandOut));
+    r.add_interaction(grasp("recv", "m0", ink::Intent::Receive));
+    r.add_interaction(grasp("g0", "b0"));
+    r.add_handover_pair({"give", "recv"});
+    r.store_contact("g0", map, "tink");
+    r.store_mapped_contact("g0", mc);
+    r.add_review_vote({"g0", "ann", true, "", "2026-12-15T10:00:00Z"});
+    EXPECT_THROW(r.add_interaction(generated), oakink::ConsistencyError);  // version 3's CHECK
+  }
+  auto r = repo::Repository::open(dir, repo::OpenMode::ReadWrite);
+  EXPECT_EQ(r.schema_version(), 4);
+  EXPECT_EQ(r.count_interactions(), 3u);
+  EXPECT_EQ(r.load_interaction("g0"), [&] {
+    ink::Interaction g = grasp("g0", "b0");
+    g.category = "box";
+    return g;
+  }());
+  EXPECT_EQ(r.handover_pairs(), (std::vector<ink::HandoverPair>{{"give", "recv"}}));
+  ASSERT_TRUE(r.find_contact("g0").has_value());
+  EXPECT_EQ(r.find_contact("g0")->map.region, map.region);
+  ASSERT_TRUE(r.find_mapped_contact("g0").has_value());
+  EXPECT_EQ(r.review_votes("g0").size(), 1u);
+  // Foreign keys hold again: a contact or a pair of an unknown interaction is refused.
+  EXPECT_THROW(r.store_contact("nope", map), oakink::ConsistencyError);
+  EXPECT_THROW(r.add_handover_pair({"give", "absent"}), oakink::ConsistencyError);
+  r.add_interaction(generated);
+  generated.category = "mug";
+  EXPECT_EQ(r.load_interaction("gen/m0/0"), generated);
+  repo::InteractionQuery q;
+  q.provenance = "generated";
+  EXPECT_EQ(r.find_interactions(q).size(), 1u);
+  // A generated interaction names its model and seed.
+  ink::Interaction bare = grasp("gen/m0/1", "m0");
+  bare.provenance.kind = ink::ProvenanceKind::Generated;
+  EXPECT_THROW(r.add_interaction(bare), oakink::InvalidInputError);
+}
+
 TEST(InkStore, RoundTripsEveryField) {
   auto r = make_repo(oakink::testing::temp_dir() + "/repo");
   ink::Interaction x = grasp("mug/m0/g1", "m0", ink::Intent::Use);

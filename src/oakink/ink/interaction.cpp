@@ -135,6 +135,7 @@ std::string provenance_name(ProvenanceKind kind) {
     case ProvenanceKind::Synthesised: return "synthesised";
     case ProvenanceKind::Transferred: return "transferred";
     case ProvenanceKind::Imported: return "imported";
+    case ProvenanceKind::Generated: return "generated";
   }
   return "recorded";
 }
@@ -145,8 +146,9 @@ ProvenanceKind parse_provenance(std::string_view name) {
   if (n == "synthesised" || n == "synthesized") return ProvenanceKind::Synthesised;
   if (n == "transferred") return ProvenanceKind::Transferred;
   if (n == "imported") return ProvenanceKind::Imported;
+  if (n == "generated") return ProvenanceKind::Generated;
   throw InvalidInputError("unknown provenance '" + std::string(name) +
-                          "' (expected recorded, synthesised, transferred or imported)");
+                          "' (expected recorded, synthesised, transferred, imported or generated)");
 }
 
 std::string review_status_name(ReviewStatus status) {
@@ -207,6 +209,10 @@ void validate(const Interaction& i) {
     require(!i.provenance.source_interaction.empty(), where + ": transferred without a source interaction");
   if (i.provenance.kind == ProvenanceKind::Imported)
     require(!i.provenance.path.empty(), where + ": imported without a path");
+  if (i.provenance.kind == ProvenanceKind::Generated)
+    require(i.provenance.settings.is_object() && i.provenance.settings.contains("model") &&
+                i.provenance.settings.contains("seed"),
+            where + ": generated without the model and seed in its provenance settings");
 }
 
 std::vector<HandoverPair> find_handover_pairs(const std::vector<Interaction>& interactions) {

@@ -40,8 +40,9 @@ struct HandParams {
   bool operator==(const HandParams&) const = default;
 };
 
-// Where an interaction came from.
-enum class ProvenanceKind { Recorded, Synthesised, Transferred, Imported };
+// Where an interaction came from. Generated: sampled by a trained generation network (`oakink
+// gen sample --store`); its settings name the model folder, task, seed and sample index.
+enum class ProvenanceKind { Recorded, Synthesised, Transferred, Imported, Generated };
 std::string provenance_name(ProvenanceKind kind);  // "recorded", "synthesised", ...
 ProvenanceKind parse_provenance(std::string_view name);
 

@@ -29,7 +29,8 @@ std::string GenDataInputs::summary() const {
          std::to_string(transferred) + " transferred; " + std::to_string(mirrored) + " left hands mirrored) on " +
          std::to_string(objects.size()) + " objects; left out: " +
          std::to_string(skipped_rejected) + " rejected, " + std::to_string(skipped_left) + " left hands, " +
-         std::to_string(skipped_receive) + " receive, " + std::to_string(skipped_transferred) + " transferred";
+         std::to_string(skipped_receive) + " receive, " + std::to_string(skipped_transferred) + " transferred" +
+         (skipped_generated ? ", " + std::to_string(skipped_generated) + " generated" : "");
 }
 
 GenDataInputs gen_dataset_inputs(const repo::Repository& repo, const GenDataOptions& options) {
@@ -41,7 +42,8 @@ GenDataInputs gen_dataset_inputs(const repo::Repository& repo, const GenDataOpti
   std::vector<const ink::Interaction*> kept;
   for (const ink::Interaction& x : found) {
     const bool is_transferred = x.provenance.kind == ink::ProvenanceKind::Transferred;
-    if (is_transferred && !options.transferred) ++in.skipped_transferred;
+    if (x.provenance.kind == ink::ProvenanceKind::Generated) ++in.skipped_generated;
+    else if (is_transferred && !options.transferred) ++in.skipped_transferred;
     else if (x.review.status == ink::ReviewStatus::Rejected && !options.include_rejected) ++in.skipped_rejected;
     else if (x.hand.side != hand::Side::Right && !options.mirror_left) ++in.skipped_left;
     else if (x.intent == ink::Intent::Receive) ++in.skipped_receive;
@@ -109,6 +111,11 @@ GenDataInputs handover_dataset_inputs(const repo::Repository& repo, const ink::H
   for (const ink::HandoverPair& p : repo.handover_pairs()) {
     const auto g = by_id.find(p.giver), r = by_id.find(p.receiver);
     if (g == by_id.end() || r == by_id.end()) continue;  // another category
+    if (g->second->provenance.kind == ink::ProvenanceKind::Generated ||
+        r->second->provenance.kind == ink::ProvenanceKind::Generated) {
+      ++in.skipped_generated;
+      continue;
+    }
     const bool stored_transfer = g->second->provenance.kind == ink::ProvenanceKind::Transferred;
     if (stored_transfer && !options.transferred) ++in.skipped_transferred;
     else candidates.push_back({g->second, r->second, stored_transfer});

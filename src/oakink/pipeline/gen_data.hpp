@@ -5,7 +5,7 @@
 //
 // Which grasps (GENERATION.md section 2: OakInk trains on OakInk-Shape, recorded + transferred
 // grasps of the right hand): the interactions of the category (left hands mirrored, below), source grasps
-// (recorded, synthesised, imported) and, unless turned off, transferred ones; rejected ones
+// (recorded, synthesised, imported; never generated ones) and, unless turned off, transferred ones; rejected ones
 // (by the filter or a reviewer) are left out unless asked for; receive grasps are left out
 // (they are HoverGen's, not IntGen's: the intents are use, hold, lift-up and hand-out ->
 // 0..3, gen::kNumIntents). Hands are in the object's canonical frame (m), as stored.
@@ -36,6 +36,7 @@ struct GenDataInputs {
   int source = 0, transferred = 0;          // kept grasps by provenance
   int mirrored = 0;                         // of them, left hands mirrored (GenDataOptions::mirror_left)
   int skipped_rejected = 0, skipped_left = 0, skipped_receive = 0, skipped_transferred = 0;
+  int skipped_generated = 0;     // a network's own samples (provenance generated) are never trained on
   // handover_dataset_inputs only: pairs kept as stored / formed from transfers, pairs whose
   // hands touch (the handover check), and the pair-level counts of the skips above.
   int stored_pairs = 0, transferred_pairs = 0, skipped_touching = 0;

@@ -247,7 +247,7 @@ GenEvalReport evaluate_generator(const gen::GenModel& model, const repo::Reposit
   std::map<std::string, std::vector<ink::Interaction>> repo_grasps;
   for (ink::Interaction& x : repo.find_interactions(q)) {
     if (x.review.status == ink::ReviewStatus::Rejected || x.hand.side != hand::Side::Right ||
-        x.intent == ink::Intent::Receive)
+        x.intent == ink::Intent::Receive || x.provenance.kind == ink::ProvenanceKind::Generated)
       continue;
     repo_grasps[x.object_id].push_back(std::move(x));
   }

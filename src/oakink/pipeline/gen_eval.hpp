@@ -8,7 +8,7 @@
 // displacement mean and std (cm), contact ratio; diversity as metrics::grasp_diversity
 // (k-means over the 21 keypoints, entropy and mean distance to the centre, cm) with
 // min(20, #grasps / 2) clusters. Beside them: the same metrics of the repository's own grasps
-// on those objects (right hands, not rejected, receive left out: the training data's rule),
+// on those objects (right hands, not rejected, receive and generated ones left out: the training data's rule),
 // and the paper's rows (typed in from its Table 6 and Table 3, labelled as the paper's; they
 // are on OakInk-Shape's 183 test objects with MANO, not on this repository).
 // IntGen adds the Oak intent rule's check: the fraction of grasps whose hand comes within

@@ -300,11 +300,13 @@ TinkRunReport run_tink(repo::Repository& repo, const TinkRunOptions& options) {
   const learn::DeepSdf model = load_category_model(repo, category);
   TinkRunReport report;
 
-  // Sources: every non-transferred, non-rejected interaction of the category (or the given ones).
+  // Sources: every non-transferred, non-generated, non-rejected interaction of the category
+  // (or the given ones).
   std::vector<ink::Interaction> sources;
   if (options.sources.empty()) {
     for (ink::Interaction& x : repo.find_interactions(interactions_of(category)))
-      if (x.provenance.kind != ink::ProvenanceKind::Transferred && x.review.status != ink::ReviewStatus::Rejected)
+      if (x.provenance.kind != ink::ProvenanceKind::Transferred && x.provenance.kind != ink::ProvenanceKind::Generated &&
+          x.review.status != ink::ReviewStatus::Rejected)
         sources.push_back(std::move(x));
   } else {
     for (const std::string& id : options.sources) {

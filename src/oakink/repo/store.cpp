@@ -168,6 +168,40 @@ CREATE TABLE review_votes (
   PRIMARY KEY (interaction_id, reviewer)
 );
 )SQL"},
+      {4, "gen: the provenance 'generated' (interactions rebuilt with the wider CHECK)", R"SQL(
+-- SQLite's twelve-step table rebuild (sqlite.org/lang_altertable.html#otheralter), run with
+-- foreign keys off so that dropping the old table cascades nowhere; the other tables'
+-- REFERENCES interactions (id) clauses name the new table once it is renamed.
+CREATE TABLE interactions_v4 (
+  id                 TEXT PRIMARY KEY,
+  object_id          TEXT NOT NULL REFERENCES objects (id),
+  hand_side          TEXT NOT NULL CHECK (hand_side IN ('right', 'left')),
+  hand_params        BLOB NOT NULL CHECK (length(hand_params) = 488),
+  object_pose        BLOB NOT NULL CHECK (length(object_pose) = 128),
+  intent             TEXT NOT NULL CHECK (intent IN ('use', 'hold', 'lift-up', 'hand-out', 'receive')),
+  subject_id         TEXT NOT NULL DEFAULT '',
+  grasp_id           TEXT NOT NULL DEFAULT '',
+  provenance         TEXT NOT NULL CHECK (provenance IN ('recorded', 'synthesised', 'transferred', 'imported',
+                                                        'generated')),
+  source_interaction TEXT NOT NULL DEFAULT '',
+  provenance_path    TEXT NOT NULL DEFAULT '',
+  source_sequence    TEXT NOT NULL DEFAULT '',
+  settings           TEXT NOT NULL DEFAULT '{}',
+  metrics            TEXT,
+  review_status      TEXT NOT NULL DEFAULT 'pending' CHECK (review_status IN ('pending', 'accepted', 'rejected')),
+  reviewer           TEXT NOT NULL DEFAULT '',
+  reviewed_at        TEXT NOT NULL DEFAULT '',
+  review_comment     TEXT NOT NULL DEFAULT '',
+  user               TEXT NOT NULL DEFAULT '',
+  created_at         TEXT NOT NULL
+);
+INSERT INTO interactions_v4 SELECT * FROM interactions;
+DROP TABLE interactions;
+ALTER TABLE interactions_v4 RENAME TO interactions;
+CREATE INDEX interactions_by_object ON interactions (object_id);
+CREATE INDEX interactions_by_intent ON interactions (intent);
+CREATE INDEX interactions_by_provenance ON interactions (provenance);
+)SQL", true},
   };
   return m;
 }
@@ -334,6 +368,14 @@ struct Repository::Impl {
   void migrate(bool fresh, const std::vector<Migration>& migrations) {
     for (const auto& m : migrations) {
       if (m.version <= version) continue;
+      if (m.foreign_keys_off) exec(db, "PRAGMA foreign_keys = OFF", where);  // a no-op inside a transaction
+      struct KeysBackOn {
+        sqlite3* db;
+        bool on;
+        ~KeysBackOn() {
+          if (on) sqlite3_exec(db, "PRAGMA foreign_keys = ON", nullptr, nullptr, nullptr);
+        }
+      } keys_back_on{db, m.foreign_keys_off};
       exec(db, "BEGIN IMMEDIATE", where);
       try {
         // Another writer may have migrated between our version check and the lock.
@@ -343,6 +385,12 @@ struct Repository::Impl {
           continue;
         }
         exec(db, m.sql, where + ", migration " + std::to_string(m.version) + " (" + m.name + ")");
+        if (m.foreign_keys_off) {
+          Stmt check(db, "PRAGMA foreign_key_check", where);
+          if (check.step())
+            throw ConsistencyError(where + ", migration " + std::to_string(m.version) +
+                                   ": a foreign key no longer holds (table " + check.text(0) + "); nothing was changed");
+        }
         Stmt info(db, "INSERT OR REPLACE INTO repository_info (key, value) VALUES (?, ?)", where);
         info.bind(1, "migration." + std::to_string(m.version)).bind(2, m.name + " (applied " + utc_now() + ")").run();
         if (fresh && m.version == 1) {

@@ -29,11 +29,17 @@ inline constexpr int kApplicationId = 0x4F414B4E;
 // released migration never changes. Each runs in its own transaction together with the
 // PRAGMA user_version bump, so a failing migration leaves the store at the version before.
 // Version 2 adds the Ink tables (interactions, contacts, handover_pairs), referencing
-// objects(id); version 3 Tink's (mapped_contacts, review_votes); docs/ink.md describes them.
+// objects(id); version 3 Tink's (mapped_contacts, review_votes); version 4 the provenance
+// 'generated' (the interactions table rebuilt: SQLite cannot alter a CHECK constraint);
+// docs/ink.md describes them.
 struct Migration {
   int version = 0;
   std::string name;  // one line, recorded in repository_info as "migration.<version>"
   std::string sql;   // one or more statements
+  // Run with foreign key enforcement off (SQLite's procedure for rebuilding a referenced
+  // table: dropping it with enforcement on would cascade into the tables that reference it);
+  // PRAGMA foreign_key_check must find nothing before the commit.
+  bool foreign_keys_off = false;
 };
 // The migrations this build applies, versions 1, 2, ... in order.
 const std::vector<Migration>& schema_migrations();
