@@ -27,6 +27,7 @@
 #include "oakink/hand/params_json.hpp"
 #include "oakink/ink/handover.hpp"
 #include "oakink/ink/interaction.hpp"
+#include "oakink/ink/synthesis.hpp"
 #include "oakink/metrics/evaluator.hpp"
 #include "oakink/pipeline/gen_data.hpp"
 #include "oakink/pipeline/gen_eval.hpp"
@@ -191,6 +192,7 @@ struct SampleArgs {
   std::string model_dir, object, intent, out, render, hand = "open", side = "right", giver;
   std::string repo, object_id;  // the object from a repository (and --store: the grasps into it)
   bool store = false;
+  int fit_iters = 0;            // test-time fit (repository objects: they carry the Oak parts)
   int count = 8, refine_iters = -1, points = gen::SampleOptions{}.num_points, threads = 1;
   std::uint64_t seed = 0;
   std::vector<double> gravity{0, 9.8, 0};
@@ -253,20 +255,55 @@ void run_sample(const SampleArgs& a) {
   std::optional<repo::Repository> store;
   std::string category;
   geom::Mesh object;
+  oak::Object labelled;  // the repository object (parts for the fit)
+  require(a.fit_iters >= 0, "--fit-iters must be 0 (no fit) or more");
+  if (a.fit_iters > 0 && a.object_id.empty())
+    throw InvalidInputError("--fit-iters: the fit aims at the Oak parts of a repository object; give --object-id (and --repo)");
   if (!a.object_id.empty()) {
     const std::string dir = a.repo.empty() ? repo::default_repository_dir() : a.repo;
     store.emplace(repo::Repository::open(dir, a.store ? repo::OpenMode::ReadWrite : repo::OpenMode::ReadOnly));
-    const oak::Object o = store->load_object(a.object_id);
-    object = o.mesh;
-    category = o.category;
+    labelled = store->load_object(a.object_id);
+    object = labelled.mesh;
+    category = labelled.category;
   } else {
     geom::ReadOptions ro;
     ro.weld = true;  // scans split vertices at texture seams
     object = geom::read_mesh(a.object, ro);
   }
   const std::string object_name = a.object_id.empty() ? fs::path(a.object).filename().string() : a.object_id;
-  const gen::SampleResult r = gen::sample_grasps(model, layer, object, so);
+  gen::SampleResult r = gen::sample_grasps(model, layer, object, so);
   if (!a.json) print_line(r.summary());
+  if (a.fit_iters > 0) {
+    // The test-time fit (docs/gen.md section 15): each grasp refined by the synthesis energy
+    // towards the Oak targets of its intent (GraspGen's: hold; HoverGen's: receive, clear of the giver).
+    ink::SynthesisOptions fo;
+    fo.iterations = a.fit_iters;
+    fo.candidates = 1;
+    const hand::HandModel side_model = so.side == hand::Side::Left ? hand::mirror_model(hand_model) : hand_model;
+    const hand::HandLayer side_layer(side_model);
+    const ink::GraspSynthesizer fitter(side_layer, labelled, fo);
+    const ink::Intent intent = model.info.variant == gen::Variant::HoverGen ? ink::Intent::Receive
+                               : a.intent.empty()                           ? ink::Intent::Hold
+                                                                             : ink::parse_intent(a.intent);
+    std::optional<ink::SynthesisObstacle> obstacle;
+    if (giver_mesh) obstacle = ink::SynthesisObstacle{*giver_mesh, 0.01, 4.0};
+    hand::HandOutput fitted = side_layer.make_output();
+    for (gen::GeneratedGrasp& g : r.grasps) {
+      ink::HandParams h;
+      h.side = so.side;
+      h.pose = g.pose;
+      h.shape.head(std::min<Eigen::Index>(10, g.shape.size())) = g.shape.head(std::min<Eigen::Index>(10, g.shape.size()));
+      h.tsl = g.tsl;
+      const ink::HandParams f = fitter.refine(intent, h, obstacle ? &*obstacle : nullptr).interaction.hand;
+      g.pose = f.pose;
+      g.shape.head(std::min<Eigen::Index>(10, g.shape.size())) = f.shape.head(std::min<Eigen::Index>(10, g.shape.size()));
+      g.tsl = f.tsl;
+      side_layer.forward(g.pose, g.shape, g.tsl, fitted);
+      g.verts = fitted.verts;
+    }
+    if (!a.json) print_line("fitted " + std::to_string(r.grasps.size()) + " grasps (up to " + std::to_string(a.fit_iters) +
+                            " iterations each)");
+  }
 
   // Left hands are posed by the mirrored model (faces flipped), as the repository poses them.
   const geom::MatX3i faces = so.side == hand::Side::Left ? hand::mirror_model(hand_model).faces : hand_model.faces;
@@ -311,7 +348,8 @@ void run_sample(const SampleArgs& a) {
            {"side", a.side},
            {"provenance", {{"kind", "generated"}, {"model", fs::absolute(a.model_dir).lexically_normal().string()},
                            {"task", gen::variant_name(model.info.variant)}, {"seed", a.seed}, {"sample", i},
-                           {"intent", a.intent.empty() ? json(nullptr) : json(a.intent)}}}};
+                           {"intent", a.intent.empty() ? json(nullptr) : json(a.intent)},
+                           {"fit_iterations", a.fit_iters}}}};
     if (!m.empty()) {
       e["metrics"] = grasp_metrics_json(m[i], !a.no_sim);
     }
@@ -435,7 +473,7 @@ void run_import(const ImportArgs& a) {
 struct EvalArgs {
   std::string model_dir, repo = repo::default_repository_dir(), split = "test", out, hand = "open";
   std::vector<std::string> intents;
-  int samples = 5, threads = 1, pictures = 6;
+  int samples = 5, threads = 1, pictures = 6, fit_iters = 0;
   std::uint64_t seed = 0;
   bool no_sim = false, json = false;
 };
@@ -455,6 +493,8 @@ void run_eval(const EvalArgs& a) {
   o.seed = a.seed;
   o.simulate = !a.no_sim;
   o.picture_objects = a.out.empty() ? 0 : a.pictures;
+  require(a.fit_iters >= 0, "--fit-iters must be 0 (no fit) or more");
+  o.fit_iterations = a.fit_iters;
   o.progress = !a.json;
   for (const std::string& i : a.intents) {
     const int k = pipeline::gen_intent_index(ink::parse_intent(i));
@@ -524,6 +564,9 @@ void add_gen_commands(CLI::App& app) {
   sm->add_option("--object", s.object, "Object mesh (OBJ or PLY, metres; open scans are made watertight for the metrics)");
   sm->add_option("--object-id", s.object_id, "Or a repository object (with --repo), measured as the repository measures its grasps");
   sm->add_option("--repo", s.repo, "Repository of --object-id (default: $OAKINK_REPO, else ./oakink-repo)");
+  sm->add_option("--fit-iters", s.fit_iters,
+                 "Refine each grasp by the synthesis energy towards the intent's Oak targets (up to N iterations; "
+                 "needs --object-id; default 0: the network's grasps as they are)");
   sm->add_flag("--store", s.store,
                "Store the grasps on --object-id with provenance generated (model, seed, sample; GraspGen's as hold, "
                "HoverGen's as receive); a rerun adds nothing");
@@ -573,6 +616,9 @@ void add_gen_commands(CLI::App& app) {
   ev->add_option("--threads", e.threads, "Threads of libtorch (default 1)");
   ev->add_option("--out", e.out, "Folder for eval.md, eval.json and the picture grid eval.png");
   ev->add_option("--picture-objects", e.pictures, "Objects in the picture grid (default 6)");
+  ev->add_option("--fit-iters", e.fit_iters,
+                 "Also measure the grasps after a test-time fit: the synthesis energy towards the intent's Oak "
+                 "targets, up to N Levenberg-Marquardt iterations (default 0: no fit; e.g. 40)");
   ev->add_flag("--no-sim", e.no_sim, "Skip the simulation");
   ev->add_flag("--json", e.json, "Print the rows as JSON");
   ev->callback([] { run_eval(eval_args); });

@@ -279,3 +279,30 @@ TEST(Synthesis, AnObstacleHandIsKeptAtItsClearance) {
   bad.clearance_m = 0;
   EXPECT_THROW(synth.synthesise_one(Intent::Receive, 0, &bad), InvalidInputError);
 }
+
+// refine(): the optimisation from a given hand. A synthesised hold grasp moved 2 cm away from
+// the can and its fingers opened comes back into contact without penetrating; the energy
+// falls; a hand already fitted stays close to where it was.
+TEST(Synthesis, RefineBringsADisplacedGraspBackIntoContact) {
+  const GraspSynthesizer synth(right_layer(), can(), fast_options(11, 1));
+  const SynthesisResult good = synth.synthesise(Intent::Hold).at(0);
+  ASSERT_TRUE(good.report.success) << good.report.failure;
+  HandParams start = good.interaction.hand;
+  const Eigen::Vector3d away = -good.report.approach * 0.02;  // back along the approach
+  start.tsl += away;
+  for (int i = 3; i < 48; ++i) start.pose[i] *= 0.5;
+  const SynthesisResult r = synth.refine(Intent::Hold, start);
+  SCOPED_TRACE(r.report.failure);
+  EXPECT_LT(r.report.after.total(), r.report.before.total());
+  EXPECT_LT(r.report.mean_target_distance_mm, 6.0);
+  EXPECT_LE(r.report.penetration_depth_mm, 3.0);
+  EXPECT_GE(r.report.contact_regions.size(), 4u);
+  EXPECT_EQ(r.interaction.provenance.settings.at("refined_from_start"), true);
+  // From the fitted grasp itself: little to do (it may slide a few mm along the surface).
+  const SynthesisResult again = synth.refine(Intent::Hold, good.interaction.hand);
+  EXPECT_LE(again.report.after.total(), again.report.before.total());
+  EXPECT_LT((again.interaction.hand.tsl - good.interaction.hand.tsl).norm(), 0.01);
+  HandParams left = start;
+  left.side = hand::Side::Left;
+  EXPECT_THROW(synth.refine(Intent::Hold, left), InvalidInputError);
+}

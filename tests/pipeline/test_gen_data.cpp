@@ -313,6 +313,19 @@ TEST(GenCli, TrainedModelSamplesAndEvaluates) {
   EXPECT_EQ(both.code, 1);
   EXPECT_NE(both.err.find("either as a mesh"), std::string::npos) << both.err;
 
+  // The test-time fit on a repository object (its Oak parts give the targets): the grasps
+  // come back in contact; a bare mesh has no parts to aim at.
+  const auto fit = oakink::testing::run_oakink("gen sample --model " + model + " --repo " + dir +
+                                               " --object-id g3 -n 2 --fit-iters 20 --no-sim --json");
+  ASSERT_EQ(fit.code, 0) << fit.err;
+  for (const json& g : json::parse(fit.out)) {
+    EXPECT_EQ(g["provenance"]["fit_iterations"], 20);
+    EXPECT_LT(g["metrics"]["min_distance_cm"].get<double>(), 0.5);
+  }
+  const auto fit_mesh = oakink::testing::run_oakink("gen sample --model " + model + " --object " + mesh + " --fit-iters 5");
+  EXPECT_EQ(fit_mesh.code, 1);
+  EXPECT_NE(fit_mesh.err.find("--object-id"), std::string::npos) << fit_mesh.err;
+
   // Evaluation on the val split (g3): the generated row, the repository's two grasps on g3
   // (use, hold; the receive left out), the paper's rows.
   const auto e = oakink::testing::run_oakink("gen eval --model " + model + " --repo " + dir +
@@ -329,6 +342,13 @@ TEST(GenCli, TrainedModelSamplesAndEvaluates) {
   EXPECT_DOUBLE_EQ(ej["rows"][2]["penetration_depth_cm"].get<double>(), 0.67);
   EXPECT_TRUE(fs::exists(dir + "/e/eval.md"));
   EXPECT_TRUE(fs::exists(dir + "/e/eval.png"));
+  const auto ef = oakink::testing::run_oakink("gen eval --model " + model + " --repo " + dir +
+                                              " --split val --samples-per-object 2 --fit-iters 10 --no-sim --json");
+  ASSERT_EQ(ef.code, 0) << ef.err;
+  const json efj = json::parse(ef.out);
+  EXPECT_EQ(efj["rows"][1]["kind"], "generated+fit");
+  EXPECT_EQ(efj["rows"][1]["grasps"], 2);
+  EXPECT_EQ(efj["rows"][1]["contact_ratio"], 1.0);  // the fit brings every hand onto the object
   const auto none = oakink::testing::run_oakink("gen eval --model " + model + " --repo " + dir + " --split test");
   EXPECT_EQ(none.code, 1);
   EXPECT_NE(none.err.find("falls in the test split"), std::string::npos) << none.err;

@@ -402,7 +402,8 @@ SynthesisResult GraspSynthesizer::synthesise_one(Intent intent, int k, const Syn
   return std::move(*best);
 }
 
-SynthesisResult GraspSynthesizer::optimise(Intent intent, int k, int candidate, const SynthesisObstacle* obstacle) const {
+SynthesisResult GraspSynthesizer::optimise(Intent intent, int k, int candidate, const SynthesisObstacle* obstacle,
+                                           const HandParams* start) const {
   const GraspTargets targets = grasp_targets(object_, intent);
   const auto& model = layer_.model();
   const int S = layer_.num_shape();
@@ -500,15 +501,34 @@ SynthesisResult GraspSynthesizer::optimise(Intent intent, int k, int candidate, 
                    .next()};
   hand::HandOutput out = layer_.make_output(true);
   hand::HandOutput probe = layer_.make_output(false);
-  require(k >= 0 && k < o.num_grasps, "synthesise_one: grasp index out of range");
+  require(start || (k >= 0 && k < o.num_grasps), "synthesise_one: grasp index out of range");
   {
     const auto t0 = std::chrono::steady_clock::now();
+    Eigen::VectorXd x = Eigen::VectorXd::Zero(P);
+    Eigen::Vector3d d;
+    double anc[96];
+    if (start) {
+      // From the given hand: the finger prior holds it to its own pose; the approach is from
+      // its palm towards the grip centre.
+      x.head<48>() = start->pose;
+      for (int i = 0; i < std::min(10, S); ++i) x[48 + i] = start->shape[i];
+      x.tail<3>() = start->tsl;
+      prob.prior = start->pose;
+      layer_.forward(x.data(), x.data() + 48, x.data() + 48 + S, probe);
+      hand::anchor_positions(model, probe.verts.data(), anc);
+      Eigen::Vector3d palm = Eigen::Vector3d::Zero();
+      int np = 0;
+      for (int a = 0; a < hand::kNumAnchors; ++a)
+        if (hand::anchor_region(a) >= 15) palm += Eigen::Vector3d(anc[3 * a], anc[3 * a + 1], anc[3 * a + 2]), ++np;
+      d = centre - palm / np;
+      d = d.norm() > 1e-9 ? Eigen::Vector3d(d.normalized()) : Eigen::Vector3d::UnitZ();
+    } else {
     const double slot = spanv / o.num_grasps;
     const double theta = (offset ? -spanv / 2 + slot * (k + 0.5) : slot * k) + (rng.uniform() - 0.5) * 0.6 * slot;
     const double tilt = (rng.uniform() * 2 - 1) * o.max_tilt_deg * kDeg;
     const bool flip = vertical ? axis.z() < 0 : rng.uniform() < 0.5;
     const Eigen::Vector3d radial = std::cos(theta) * e1 + std::sin(theta) * e2;
-    Eigen::Vector3d d = -(std::cos(tilt) * radial + std::sin(tilt) * axis).normalized();
+    d = -(std::cos(tilt) * radial + std::sin(tilt) * axis).normalized();
     // Intents that share a part differ in where and from where the hand takes it (objects
     // are z-up): lift-up from above, hand-out low on the part from slightly below (leaving
     // the top and the functional part free for the receiver), hold from the side.
@@ -534,12 +554,10 @@ SynthesisResult GraspSynthesizer::optimise(Intent intent, int k, int candidate, 
     R.col(2) = thumb;
     R.col(0) = R.col(1).cross(R.col(2));
     if (model.side == hand::Side::Left) R.col(0) = -R.col(0), R.col(2) = -R.col(2);
-    Eigen::VectorXd x = Eigen::VectorXd::Zero(P);
     x.head<48>() = impl_->flex;
     x.head<3>() = hand::axis_angle(R);
     // Palm centre on the grip centre, then back off along the approach until clear.
     layer_.forward(x.data(), x.data() + 48, x.data() + 48 + S, probe);
-    double anc[96];
     hand::anchor_positions(model, probe.verts.data(), anc);
     Eigen::Vector3d palm = Eigen::Vector3d::Zero();
     int np = 0;
@@ -566,6 +584,7 @@ SynthesisResult GraspSynthesizer::optimise(Intent intent, int k, int candidate, 
       if (mind > 0.002 && (!obstacle_bvh || obstacle_distance(probe) > obstacle->clearance_m)) break;
       x.tail<3>() -= 0.003 * d;
     }
+    }  // start
     // Levenberg-Marquardt.
     Eigen::MatrixXd H;
     Eigen::VectorXd g;
@@ -674,6 +693,17 @@ SynthesisResult GraspSynthesizer::optimise(Intent intent, int k, int candidate, 
     res.report = std::move(rep);
     return res;
   }
+}
+
+SynthesisResult GraspSynthesizer::refine(Intent intent, const HandParams& start, const SynthesisObstacle* obstacle) const {
+  require(start.side == layer_.model().side, "GraspSynthesizer::refine: the start is a " +
+                                                 std::string(start.side == hand::Side::Left ? "left" : "right") +
+                                                 " hand, the synthesiser's layer is not");
+  require(start.pose.allFinite() && start.shape.allFinite() && start.tsl.allFinite(),
+          "GraspSynthesizer::refine: the start has non-finite parameters");
+  SynthesisResult r = optimise(intent, 0, 0, obstacle, &start);
+  r.interaction.provenance.settings["refined_from_start"] = true;
+  return r;
 }
 
 std::vector<SynthesisResult> GraspSynthesizer::synthesise(Intent intent, const SynthesisObstacle* obstacle) const {

@@ -143,13 +143,20 @@ class GraspSynthesizer {
   SynthesisResult synthesise_one(Intent intent, int k, const SynthesisObstacle* obstacle = nullptr) const;
   // Same, from a parsed intent name; throws InvalidInputError for an unknown one.
   std::vector<SynthesisResult> synthesise(const std::string& intent) const;
+  // Step 3 alone from a given hand (e.g. a generated grasp, a rough annotation): the same
+  // energy and checks, the finger prior towards the start's own pose instead of the flex, no
+  // candidates; the result's id and provenance are the synthesiser's (the caller renames).
+  // \pre start on the layer's side, finite
+  SynthesisResult refine(Intent intent, const HandParams& start, const SynthesisObstacle* obstacle = nullptr) const;
 
   const geom::SdfGrid& sdf() const;
   const SynthesisOptions& options() const { return options_; }
 
  private:
   // One start of grasp k (candidate c), optimised and checked; no ranking.
-  SynthesisResult optimise(Intent intent, int k, int candidate, const SynthesisObstacle* obstacle) const;
+  // start: optimised from that hand instead (refine).
+  SynthesisResult optimise(Intent intent, int k, int candidate, const SynthesisObstacle* obstacle,
+                           const HandParams* start = nullptr) const;
   const metrics::GraspEvaluator& evaluator() const;
   struct Impl;
   const hand::HandLayer& layer_;

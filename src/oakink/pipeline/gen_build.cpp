@@ -101,6 +101,7 @@ RepoGeneratorReport build_repository_generator(const repo::Repository& repo, con
   GenEvalOptions eo;
   eo.splits = {gen::Split::Val, gen::Split::Test};
   eo.samples_per_object = o.samples_per_object;
+  eo.fit_iterations = o.fit_iterations;
   eo.threads = o.metric_threads;
   eo.progress = o.progress;
   render::Image grid;

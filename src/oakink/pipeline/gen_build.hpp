@@ -22,6 +22,7 @@ struct RepoGeneratorOptions {
   int batch = 32;                 // capped at the train split's size
   int points = 2048;              // surface points per object in training
   int samples_per_object = 5;     // in the evaluation
+  int fit_iterations = 40;        // the evaluation's test-time fit row (GenEvalOptions::fit_iterations; 0: none)
   int threads = 1;                // libtorch's (1: deterministic)
   int metric_threads = 0;         // the evaluation's metrics (0: all cores)
   std::string model = "open";     // hand model spec

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <map>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
@@ -15,6 +16,7 @@
 #include "oakink/geom/sampling.hpp"
 #include "oakink/ink/handover.hpp"
 #include "oakink/ink/posed_hand.hpp"
+#include "oakink/ink/synthesis.hpp"
 #include "oakink/metrics/diversity.hpp"
 #include "oakink/oak/knowledge.hpp"
 #include "oakink/pipeline/gen_data.hpp"
@@ -25,6 +27,11 @@ namespace oakink::pipeline {
 namespace {
 
 constexpr double kPartContactM = 0.005;
+
+ink::Intent ink_intent(int i) {
+  static const ink::Intent intents[] = {ink::Intent::Use, ink::Intent::Hold, ink::Intent::LiftUp, ink::Intent::HandOut};
+  return intents[std::clamp(i, 0, 3)];
+}
 
 const char* intent_label(int i) {
   static const char* names[] = {"use", "hold", "lift-up", "hand-out"};
@@ -254,7 +261,7 @@ GenEvalReport evaluate_generator(const gen::GenModel& model, const repo::Reposit
 
   metrics::MetricsOptions mo = repository_metrics_options();
   mo.simulate = o.simulate;
-  std::vector<Measured> generated(intents.size());
+  std::vector<Measured> generated(intents.size()), fitted(intents.size());
   Measured stored;
   std::vector<render::Image> rows_img;
   Progress progress("gen eval", objects.size(), o.progress);
@@ -277,6 +284,13 @@ GenEvalReport evaluate_generator(const gen::GenModel& model, const repo::Reposit
     const metrics::GraspEvaluator evaluator(ob.mesh, mo);
     std::vector<oak::IntentSupport> support = oak::intents_of(ob, repo.vocabulary());
     std::vector<render::Image> tiles;
+    std::unique_ptr<ink::GraspSynthesizer> synthesiser;
+    if (o.fit_iterations > 0) {
+      ink::SynthesisOptions so;
+      so.iterations = o.fit_iterations;
+      so.candidates = 1;
+      synthesiser = std::make_unique<ink::GraspSynthesizer>(layer, ob, so);
+    }
     std::vector<Request> requests;
     if (handover) {
       const std::vector<gen::DatasetGrasp>& pairs = pairs_on.at(ob.id);
@@ -298,28 +312,50 @@ GenEvalReport evaluate_generator(const gen::GenModel& model, const repo::Reposit
         giver = hand_mesh(p->giver->pose, p->giver->shape, p->giver->transl);
       }
       const gen::SampleResult s = gen::sample_grasps(model, layer, ob.mesh, so);
-      std::vector<geom::Mesh> hands(s.grasps.size());
-      for (std::size_t g = 0; g < s.grasps.size(); ++g) {
-        hands[g].V = s.grasps[g].verts;
-        hands[g].F = layer.model().faces;
-        layer.forward(s.grasps[g].pose, s.grasps[g].shape, s.grasps[g].tsl, out);
-        generated[ii].keypoints.push_back(out.keypoints);
-      }
-      const std::vector<metrics::GraspMetrics> m = evaluator.evaluate(hands, o.threads);
-      generated[ii].metrics.insert(generated[ii].metrics.end(), m.begin(), m.end());
-      if (giver)
-        for (const geom::Mesh& h : hands) {
-          ++generated[ii].apart_checked;
-          generated[ii].apart += !ink::check_hands_apart(*giver, h).hands_touch;
-        }
-      if (requests[ri].intent >= 0) {
-        const int part = intent_part(ob, support, requests[ri].intent);
-        if (part >= 0)
+      // The hands measured into `into`: metrics, keypoints, the giver check, the intent's part.
+      auto measure = [&](const std::vector<ink::HandParams>& params, Measured& into, std::vector<geom::Mesh>& hands) {
+        hands.clear();
+        for (const ink::HandParams& h : params) hands.push_back(hand_mesh(h.pose, h.shape, h.tsl, &into.keypoints));
+        std::vector<metrics::GraspMetrics> m = evaluator.evaluate(hands, o.threads);
+        into.metrics.insert(into.metrics.end(), m.begin(), m.end());
+        if (giver)
           for (const geom::Mesh& h : hands) {
-            const geom::KdTree tree(h.V);
-            ++generated[ii].part_checked;
-            generated[ii].part_hits += touches_part(ob, part, tree);
+            ++into.apart_checked;
+            into.apart += !ink::check_hands_apart(*giver, h).hands_touch;
           }
+        if (requests[ri].intent >= 0) {
+          const int part = intent_part(ob, support, requests[ri].intent);
+          if (part >= 0)
+            for (const geom::Mesh& h : hands) {
+              ++into.part_checked;
+              into.part_hits += touches_part(ob, part, geom::KdTree(h.V));
+            }
+        }
+        return m;
+      };
+      std::vector<ink::HandParams> params;
+      for (const gen::GeneratedGrasp& g : s.grasps) {
+        ink::HandParams h;
+        h.pose = g.pose;
+        h.shape.head(std::min<Eigen::Index>(10, g.shape.size())) = g.shape.head(std::min<Eigen::Index>(10, g.shape.size()));
+        h.tsl = g.tsl;
+        params.push_back(h);
+      }
+      std::vector<geom::Mesh> hands, fitted_hands;
+      const std::vector<metrics::GraspMetrics> m = measure(params, generated[ii], hands);
+      std::vector<metrics::GraspMetrics> fm;
+      if (synthesiser) {
+        // The test-time fit: each generated hand refined by the synthesis energy towards the
+        // Oak targets of its intent (GraspGen: hold; HoverGen: receive, clear of the giver).
+        const ink::Intent intent = requests[ri].intent >= 0 ? ink_intent(requests[ri].intent)
+                                   : handover                 ? ink::Intent::Receive
+                                                              : ink::Intent::Hold;
+        std::optional<ink::SynthesisObstacle> obstacle;
+        if (giver) obstacle = ink::SynthesisObstacle{*giver, 0.01, 4.0};
+        std::vector<ink::HandParams> refined;
+        for (const ink::HandParams& h : params)
+          refined.push_back(synthesiser->refine(intent, h, obstacle ? &*obstacle : nullptr).interaction.hand);
+        fm = measure(refined, fitted[ii], fitted_hands);
       }
       if (picture && int(oi) < o.picture_objects && (!giver || ri == 0))
         for (std::size_t g = 0; g < std::min<std::size_t>(2, hands.size()); ++g) {
@@ -331,6 +367,14 @@ GenEvalReport evaluate_generator(const gen::GenModel& model, const repo::Reposit
             << (std::isfinite(m[g].sim_displacement_cm) ? m[g].sim_displacement_cm : -1.0) << " cm";
           tiles.push_back(giver ? render::handover_two_views(ob.mesh, &*giver, &hands[g], 200, c.str())
                                 : render::hand_object_two_views(ob.mesh, &hands[g], 200, c.str()));
+          if (g < fitted_hands.size()) {
+            std::ostringstream f;
+            f.precision(2);
+            f << std::fixed << "#" << g << " fitted, pen " << fm[g].penetration_depth_cm << "\nsim "
+              << (std::isfinite(fm[g].sim_displacement_cm) ? fm[g].sim_displacement_cm : -1.0) << " cm";
+            tiles.push_back(giver ? render::handover_two_views(ob.mesh, &*giver, &fitted_hands[g], 200, f.str())
+                                  : render::hand_object_two_views(ob.mesh, &fitted_hands[g], 200, f.str()));
+          }
         }
     }
     if (handover) {  // the pairs' own receivers, measured as the generated ones
@@ -385,6 +429,8 @@ GenEvalReport evaluate_generator(const gen::GenModel& model, const repo::Reposit
     std::string label = std::string("generated (") + gen::variant_name(info.variant);
     if (intents[ii] >= 0) label += std::string(", ") + intent_label(intents[ii]);
     rep.rows.push_back(summarise(label + ")", "generated", generated[ii], intents[ii] >= 0));
+    if (o.fit_iterations > 0)
+      rep.rows.push_back(summarise(label + ") + test-time fit", "generated+fit", fitted[ii], intents[ii] >= 0));
   }
   rep.rows.push_back(summarise(handover ? "repository receivers (the same pairs)" : "repository grasps (same objects)",
                                "repository", stored,

@@ -45,11 +45,16 @@ struct GenEvalOptions {
   std::vector<int> intents;         // IntGen: intents to evaluate (0 use ...); empty: those of the category's grasps
   int picture_objects = 6;          // objects in the picture grid (0: no picture)
   bool progress = true;             // a line every few seconds on stderr
+  // Test-time fit (not in the references): > 0 adds, for every generated row, a row of the
+  // same grasps refined by ink::GraspSynthesizer::refine (the synthesis energy towards the Oak
+  // targets of the intent, this many Levenberg-Marquardt iterations at most; GraspGen's as
+  // hold, HoverGen's as receive, kept clear of the giver). 0: none.
+  int fit_iterations = 0;
 };
 
 struct GenEvalRow {
   std::string label;        // e.g. "generated (IntGen, use)", "repository grasps", "paper Table 6: GrabNet"
-  std::string kind;         // "generated", "repository", "paper"
+  std::string kind;         // "generated", "generated+fit", "repository", "paper"
   int grasps = 0;
   double penetration_depth_cm = 0, intersection_volume_cm3 = 0;
   double sim_displacement_cm_mean = 0, sim_displacement_cm_std = 0;

@@ -515,7 +515,10 @@ void section_generation(ReportContext& ctx) {
                 "train split above in a few minutes of CPU time. At this size CoarseNet's posterior collapses to "
                 "the prior, so the samples of an object are nearly the same grasp (the cluster size column), "
                 "and many miss or cut into the object. `oakink gen train --epochs N` trains longer; docs/gen.md "
-                "section 14 has the measurements.");
+                "section 14 has the measurements. The row \"+ test-time fit\" is not the network alone: each "
+                "sampled hand refined by the synthesis energy (contact with the Oak targets of hold, no "
+                "penetration, joint limits; docs/gen.md section 15), so the network gives the start and the fit "
+                "does the holding.");
   Table t;
   t.header = {"grasps", "n", "penetration depth (cm)", "intersection volume (cm^3)", "sim displacement mean (cm)",
               "std (cm)", "contact ratio", "diversity entropy", "cluster size (cm)"};
