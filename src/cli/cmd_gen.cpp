@@ -22,7 +22,9 @@
 #include "oakink/gen/model_dir.hpp"
 #include "oakink/gen/sample.hpp"
 #include "oakink/gen/trainer.hpp"
+#include "oakink/geom/checks.hpp"
 #include "oakink/geom/io.hpp"
+#include "oakink/geom/watertight.hpp"
 #include "oakink/hand/layer.hpp"
 #include "oakink/hand/params_json.hpp"
 #include "oakink/ink/handover.hpp"
@@ -203,6 +205,8 @@ SampleArgs sample_args;
 
 std::vector<double> to_vector(const Eigen::Ref<const Eigen::VectorXd>& v) { return {v.data(), v.data() + v.size()}; }
 
+std::string object_name_of(const std::string& path) { return fs::path(path).stem().string(); }
+
 void run_sample(const SampleArgs& a) {
   require(a.count >= 1, "-n must be at least 1");
   require(a.refine_iters >= -1, "--refine-iters must be 0 or more");
@@ -257,8 +261,6 @@ void run_sample(const SampleArgs& a) {
   geom::Mesh object;
   oak::Object labelled;  // the repository object (parts for the fit)
   require(a.fit_iters >= 0, "--fit-iters must be 0 (no fit) or more");
-  if (a.fit_iters > 0 && a.object_id.empty())
-    throw InvalidInputError("--fit-iters: the fit aims at the Oak parts of a repository object; give --object-id (and --repo)");
   if (!a.object_id.empty()) {
     const std::string dir = a.repo.empty() ? repo::default_repository_dir() : a.repo;
     store.emplace(repo::Repository::open(dir, a.store ? repo::OpenMode::ReadWrite : repo::OpenMode::ReadOnly));
@@ -269,6 +271,17 @@ void run_sample(const SampleArgs& a) {
     geom::ReadOptions ro;
     ro.weld = true;  // scans split vertices at texture seams
     object = geom::read_mesh(a.object, ro);
+    if (a.fit_iters > 0) {
+      // A mesh without Oak parts: the whole (closed) object is the part to hold, so the fit
+      // aims every hand region at its surface. Scans are closed first, as the metrics do.
+      const geom::TopologyReport topology = geom::check_topology(object);
+      labelled.id = object_name_of(a.object);
+      labelled.mesh = topology.watertight && topology.oriented ? object : geom::make_watertight(object);
+      labelled.mesh.labels.assign(std::size_t(labelled.mesh.num_vertices()), 0);
+      oak::Part whole{"whole object", {}, {"held_by_hand"}, labelled.mesh.num_vertices()};
+      for (int v = 0; v < labelled.mesh.num_vertices(); ++v) whole.vertices.push_back(v);
+      labelled.parts = {whole};
+    }
   }
   const std::string object_name = a.object_id.empty() ? fs::path(a.object).filename().string() : a.object_id;
   gen::SampleResult r = gen::sample_grasps(model, layer, object, so);
@@ -565,8 +578,8 @@ void add_gen_commands(CLI::App& app) {
   sm->add_option("--object-id", s.object_id, "Or a repository object (with --repo), measured as the repository measures its grasps");
   sm->add_option("--repo", s.repo, "Repository of --object-id (default: $OAKINK_REPO, else ./oakink-repo)");
   sm->add_option("--fit-iters", s.fit_iters,
-                 "Refine each grasp by the synthesis energy towards the intent's Oak targets (up to N iterations; "
-                 "needs --object-id; default 0: the network's grasps as they are)");
+                 "Refine each grasp by the synthesis energy towards the intent's Oak targets (a mesh file: its whole "
+                 "surface; up to N iterations; default 0: the network's grasps as they are)");
   sm->add_flag("--store", s.store,
                "Store the grasps on --object-id with provenance generated (model, seed, sample; GraspGen's as hold, "
                "HoverGen's as receive); a rerun adds nothing");

@@ -314,7 +314,7 @@ TEST(GenCli, TrainedModelSamplesAndEvaluates) {
   EXPECT_NE(both.err.find("either as a mesh"), std::string::npos) << both.err;
 
   // The test-time fit on a repository object (its Oak parts give the targets): the grasps
-  // come back in contact; a bare mesh has no parts to aim at.
+  // come back in contact.
   const auto fit = oakink::testing::run_oakink("gen sample --model " + model + " --repo " + dir +
                                                " --object-id g3 -n 2 --fit-iters 20 --no-sim --json");
   ASSERT_EQ(fit.code, 0) << fit.err;
@@ -322,9 +322,11 @@ TEST(GenCli, TrainedModelSamplesAndEvaluates) {
     EXPECT_EQ(g["provenance"]["fit_iterations"], 20);
     EXPECT_LT(g["metrics"]["min_distance_cm"].get<double>(), 0.5);
   }
-  const auto fit_mesh = oakink::testing::run_oakink("gen sample --model " + model + " --object " + mesh + " --fit-iters 5");
-  EXPECT_EQ(fit_mesh.code, 1);
-  EXPECT_NE(fit_mesh.err.find("--object-id"), std::string::npos) << fit_mesh.err;
+  // A mesh file: the whole surface is the part to hold.
+  const auto fit_mesh = oakink::testing::run_oakink("gen sample --model " + model + " --object " + mesh +
+                                                    " -n 2 --fit-iters 20 --no-sim --json");
+  ASSERT_EQ(fit_mesh.code, 0) << fit_mesh.err;
+  for (const json& g : json::parse(fit_mesh.out)) EXPECT_LT(g["metrics"]["min_distance_cm"].get<double>(), 0.5);
 
   // Evaluation on the val split (g3): the generated row, the repository's two grasps on g3
   // (use, hold; the receive left out), the paper's rows.
