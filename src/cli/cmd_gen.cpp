@@ -198,7 +198,7 @@ struct SampleArgs {
   int count = 8, refine_iters = -1, points = gen::SampleOptions{}.num_points, threads = 1;
   std::uint64_t seed = 0;
   std::vector<double> gravity{0, 9.8, 0};
-  bool json = false, no_sim = false, no_metrics = false;
+  bool json = false, no_sim = false, no_metrics = false, numpy_z = false;
 };
 
 SampleArgs sample_args;
@@ -224,6 +224,7 @@ void run_sample(const SampleArgs& a) {
   so.seed = a.seed;
   so.num_points = a.points;
   so.refine_iterations = a.refine_iters;
+  so.numpy_z = a.numpy_z;
   if (a.side != "right" && a.side != "left") throw InvalidInputError("--side must be right or left, not '" + a.side + "'");
   so.side = a.side == "left" ? hand::Side::Left : hand::Side::Right;
   if (!a.intent.empty()) {
@@ -585,6 +586,9 @@ void add_gen_commands(CLI::App& app) {
                "HoverGen's as receive); a rerun adds nothing");
   sm->add_option("-n,--count", s.count, "Grasps to sample (default 8)");
   sm->add_option("--seed", s.seed, "Seed of the latent codes and surface samples (default 0)");
+  sm->add_flag("--numpy-z", s.numpy_z,
+               "Latent codes as numpy draws them: np.random.seed(SEED); np.random.normal(0, 1, (N, 16)) (OakInk's and "
+               "GrabNet's sampling)");
   sm->add_option("--intent", s.intent, "IntGen: use, hold, lift-up or hand-out");
   sm->add_option("--giver", s.giver,
                  "HoverGen: the giver's right hand (JSON as `hand forward --params` reads: pose 48, shape, tsl; the mesh's frame)");

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <sstream>
 #include <nlohmann/json.hpp>
 
 #include "gen_fixtures.hpp"
@@ -19,6 +20,7 @@
 #include "oakink/gen/dataset.hpp"
 #include "oakink/gen/model_dir.hpp"
 #include "oakink/gen/npy.hpp"
+#include "oakink/gen/random.hpp"
 #include "oakink/gen/sample.hpp"
 #include "oakink/gen/state_dict.hpp"
 #include "oakink/gen/zip.hpp"
@@ -381,6 +383,43 @@ TEST(Sample, HoverGenSamplesReceiversForTheGiversHand) {
   EXPECT_THROW(sample_grasps(gg, layer, test_object(offset), o), InvalidInputError);
   o.side = hand::Side::Left;
   EXPECT_THROW(sample_grasps(hg, layer, test_object(offset), o), InvalidInputError);
+}
+
+// numpy's legacy stream: np.random.seed(s); np.random.normal(0, 1, (3, 16)) printed by numpy
+// itself, against NumpyRandomState; and sample_grasps' latent codes under numpy_z.
+TEST(Sample, NumpyZIsNumpysLegacyNormalStream) {
+  const auto py = test::find_python("import numpy");
+  if (!py) GTEST_SKIP() << "python3 with numpy not found (python3-numpy)";
+  TempDir t("numpy");
+  for (std::uint32_t seed : {0u, 23u, 4294967295u}) {
+    const std::string out = t / ("z" + std::to_string(seed) + ".txt");
+    const std::string cmd = "'" + *py + "' -c 'import numpy as np; np.random.seed(" + std::to_string(seed) +
+                            "); print(\" \".join(repr(float(v)) for v in np.random.normal(0.0, 1.0, size=(3, 16)).ravel()))' >'" +
+                            out + "'";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    std::istringstream in(oakink::testing::read_text(out));
+    NumpyRandomState numpy(seed);
+    for (int k = 0; k < 48; ++k) {
+      double want = 0;
+      ASSERT_TRUE(in >> want) << "value " << k;
+      ASSERT_NEAR(numpy.gauss(), want, 1e-12) << "seed " << seed << " value " << k;
+    }
+    if (seed != 23u) continue;
+    // The same codes as the latent samples of 3 grasps.
+    const GenModel m = small_model(Variant::GraspGen, 0, 7);
+    const hand::HandLayer layer(small_hand());
+    SampleOptions o;
+    o.count = 3;
+    o.num_points = 200;
+    o.seed = seed;
+    o.numpy_z = true;
+    const SampleResult r = sample_grasps(m, layer, test_object(geom::Vec3::Zero()), o);
+    NumpyRandomState again(seed);
+    for (const GeneratedGrasp& g : r.grasps)
+      for (int k = 0; k < 16; ++k) ASSERT_EQ(g.z[k], again.gauss());
+    o.seed = std::uint64_t(1) << 33;
+    EXPECT_THROW(sample_grasps(m, layer, test_object(geom::Vec3::Zero()), o), InvalidInputError);
+  }
 }
 
 // Reference networks (PyTorch state dicts with the reference names, written by

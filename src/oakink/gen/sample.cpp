@@ -68,9 +68,12 @@ SampleResult sample_grasps(const GenModel& model, const hand::HandLayer& layer, 
   const auto t1 = std::chrono::steady_clock::now();
   const int B = o.count;
   RowMatXd z(B, kLatentSize), bps_rows(B, kBpsSize);
+  if (o.numpy_z && o.seed > 0xffffffffULL)
+    throw InvalidInputError("sample_grasps: numpy's np.random.seed takes seeds below 2^32, got " + std::to_string(o.seed));
   std::uint64_t x = o.seed ^ 0x7a5eed5eedULL;
-  for (int b = 0; b < B; ++b) {
-    for (int k = 0; k < kLatentSize; ++k) z(b, k) = standard_normal(x);
+  NumpyRandomState numpy(std::uint32_t(o.seed & 0xffffffffULL));
+  for (int b = 0; b < B; ++b) {  // row-major, as numpy fills a (B, 16) array
+    for (int k = 0; k < kLatentSize; ++k) z(b, k) = o.numpy_z ? numpy.gauss() : standard_normal(x);
     bps_rows.row(b) = bps.transpose();
   }
   Condition cond;

@@ -5,7 +5,7 @@
 //   1. the object: its mesh centred on its bounding box, `num_points` area-uniform surface
 //      samples (2,048, OakInk-Shape's test protocol), their BPS feature over the model's basis;
 //   2. CoarseNet: z ~ N(0, I) (16-D, SplitMix64 + Box-Muller from the seed, so the same seed
-//      gives the same grasps on every run), decoded with the object's BPS (IntGen: and the
+//      gives the same grasps on every run; or numpy's legacy stream, SampleOptions::numpy_z), decoded with the object's BPS (IntGen: and the
 //      intent's embedding; HoverGen: and the giver's global rotation and translation, OGG
 //      coarse_handover_net.py sample_poses) into a hand (6D rotations -> axis-angle, translation);
 //   3. RefineNet: `refine_iterations` iterations (default the model's, 3) on the distances from
@@ -38,6 +38,10 @@ struct SampleOptions {
   // for the left model hand::mirror_model(right) (pose mirror_pose, tsl (-x, y, z), vertices
   // mirrored); the networks stay right-handed.
   hand::Side side = hand::Side::Right;
+  // Where z comes from: SplitMix64 + Box-Muller (the default, random.hpp), or numpy's legacy
+  // generator (np.random.seed(seed); np.random.normal(0, 1, (count, 16)), OGG's and GrabNet's
+  // sampling: NumpyRandomState; the seed must fit 32 bits).
+  bool numpy_z = false;
   // HoverGen (required there, refused elsewhere): the giver's right hand in the mesh's frame
   // (pose, shape, raw tsl as `oakink hand forward` reads them, posed with the sampling layer);
   // the grasps are the receiver's. Not with side Left (the networks saw right givers only).
