@@ -4,11 +4,16 @@
 #include <dlfcn.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cstdint>
 
 namespace oakink::learn::torch_support {
 
 void set_threads(int threads) {
+  // Only when it changes: both calls cost more than a small network's forward pass (the
+  // sampling benchmark, bench_gen, measured it), and nothing else in the process sets them.
+  static std::atomic<int> current{0};
+  if (current.exchange(threads) == threads && at::get_num_threads() == threads) return;
   at::set_num_threads(threads);
   using SetThreads = void (*)(int);
   if (auto* f = reinterpret_cast<SetThreads>(::dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) f(threads);
