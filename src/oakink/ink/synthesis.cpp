@@ -507,6 +507,16 @@ SynthesisResult GraspSynthesizer::optimise(Intent intent, int k, int candidate, 
     Eigen::VectorXd x = Eigen::VectorXd::Zero(P);
     Eigen::Vector3d d;
     double anc[96];
+    // The palm's centre (the mean of its anchors) of the hand x, posed into `probe`.
+    auto palm_centre = [&] {
+      layer_.forward(x.data(), x.data() + 48, x.data() + 48 + S, probe);
+      hand::anchor_positions(model, probe.verts.data(), anc);
+      Eigen::Vector3d palm = Eigen::Vector3d::Zero();
+      int np = 0;
+      for (int a = 0; a < hand::kNumAnchors; ++a)
+        if (hand::anchor_region(a) >= 15) palm += Eigen::Vector3d(anc[3 * a], anc[3 * a + 1], anc[3 * a + 2]), ++np;
+      return Eigen::Vector3d(palm / np);
+    };
     if (start) {
       // From the given hand: the finger prior holds it to its own pose; the approach is from
       // its palm towards the grip centre.
@@ -514,77 +524,65 @@ SynthesisResult GraspSynthesizer::optimise(Intent intent, int k, int candidate, 
       for (int i = 0; i < std::min(10, S); ++i) x[48 + i] = start->shape[i];
       x.tail<3>() = start->tsl;
       prob.prior = start->pose;
-      layer_.forward(x.data(), x.data() + 48, x.data() + 48 + S, probe);
-      hand::anchor_positions(model, probe.verts.data(), anc);
-      Eigen::Vector3d palm = Eigen::Vector3d::Zero();
-      int np = 0;
-      for (int a = 0; a < hand::kNumAnchors; ++a)
-        if (hand::anchor_region(a) >= 15) palm += Eigen::Vector3d(anc[3 * a], anc[3 * a + 1], anc[3 * a + 2]), ++np;
-      d = centre - palm / np;
+      d = centre - palm_centre();
       d = d.norm() > 1e-9 ? Eigen::Vector3d(d.normalized()) : Eigen::Vector3d::UnitZ();
     } else {
-    const double slot = spanv / o.num_grasps;
-    const double theta = (offset ? -spanv / 2 + slot * (k + 0.5) : slot * k) + (rng.uniform() - 0.5) * 0.6 * slot;
-    const double tilt = (rng.uniform() * 2 - 1) * o.max_tilt_deg * kDeg;
-    const bool flip = vertical ? axis.z() < 0 : rng.uniform() < 0.5;
-    const Eigen::Vector3d radial = std::cos(theta) * e1 + std::sin(theta) * e2;
-    d = -(std::cos(tilt) * radial + std::sin(tilt) * axis).normalized();
-    // Intents that share a part differ in where and from where the hand takes it (objects
-    // are z-up): lift-up from above, hand-out low on the part from slightly below (leaving
-    // the top and the functional part free for the receiver), hold from the side.
-    const double bias = intent == Intent::LiftUp ? 35 * kDeg : intent == Intent::HandOut ? -10 * kDeg : 0.0;
-    if (bias != 0 && std::abs(d.z()) < 0.9) {
-      const Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
-      const Eigen::Vector3d level = (d - d.dot(up) * up).normalized();
-      d = (std::cos(bias) * level - std::sin(bias) * up).normalized();
-    }
-    Eigen::Vector3d thumb = (flip ? -axis : axis);
-    if (blade_thumb.squaredNorm() > 0) {
-      // Fingers (R x = -d x thumb) along the edge direction: d = edge x thumb, rolled by up
-      // to +-25 deg about the handle over the K grasps.
-      const Eigen::Vector3d d0 = blade_edge.cross(blade_thumb);
-      const double roll = (o.num_grasps > 1 ? -25 + 50.0 * k / (o.num_grasps - 1) : 0) * kDeg + 0.3 * tilt;
-      d = std::cos(roll) * d0 + std::sin(roll) * blade_thumb.cross(d0);
-      thumb = blade_thumb;
-    }
-    thumb = (thumb - thumb.dot(d) * d).normalized();
-    // Rest hand: palm normal -y, thumb side +z. R y = -d, R z = thumb, R x = R y x R z.
-    Eigen::Matrix3d R;
-    R.col(1) = -d;
-    R.col(2) = thumb;
-    R.col(0) = R.col(1).cross(R.col(2));
-    if (model.side == hand::Side::Left) R.col(0) = -R.col(0), R.col(2) = -R.col(2);
-    x.head<48>() = impl_->flex;
-    x.head<3>() = hand::axis_angle(R);
-    // Palm centre on the grip centre, then back off along the approach until clear.
-    layer_.forward(x.data(), x.data() + 48, x.data() + 48 + S, probe);
-    hand::anchor_positions(model, probe.verts.data(), anc);
-    Eigen::Vector3d palm = Eigen::Vector3d::Zero();
-    int np = 0;
-    for (int a = 0; a < hand::kNumAnchors; ++a)
-      if (hand::anchor_region(a) >= 15) palm += Eigen::Vector3d(anc[3 * a], anc[3 * a + 1], anc[3 * a + 2]), ++np;
-    palm /= np;
-    // Along a vertical part: lift-up grips its upper half, hand-out its lower half.
-    Eigen::Vector3d target_centre = centre;
-    if (vertical && actuated < 0 && (intent == Intent::LiftUp || intent == Intent::HandOut)) {
-      const Eigen::Vector3d up = axis.z() >= 0 ? axis : Eigen::Vector3d(-axis);
-      double lo = 1e9, hi = -1e9;
-      for (int i : grip_ids) {
-        const double t = (object_.mesh.vertex(i) - centre).dot(up);
-        lo = std::min(lo, t), hi = std::max(hi, t);
+      const double slot = spanv / o.num_grasps;
+      const double theta = (offset ? -spanv / 2 + slot * (k + 0.5) : slot * k) + (rng.uniform() - 0.5) * 0.6 * slot;
+      const double tilt = (rng.uniform() * 2 - 1) * o.max_tilt_deg * kDeg;
+      const bool flip = vertical ? axis.z() < 0 : rng.uniform() < 0.5;
+      const Eigen::Vector3d radial = std::cos(theta) * e1 + std::sin(theta) * e2;
+      d = -(std::cos(tilt) * radial + std::sin(tilt) * axis).normalized();
+      // Intents that share a part differ in where and from where the hand takes it (objects
+      // are z-up): lift-up from above, hand-out low on the part from slightly below (leaving
+      // the top and the functional part free for the receiver), hold from the side.
+      const double bias = intent == Intent::LiftUp ? 35 * kDeg : intent == Intent::HandOut ? -10 * kDeg : 0.0;
+      if (bias != 0 && std::abs(d.z()) < 0.9) {
+        const Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
+        const Eigen::Vector3d level = (d - d.dot(up) * up).normalized();
+        d = (std::cos(bias) * level - std::sin(bias) * up).normalized();
       }
-      target_centre += (intent == Intent::LiftUp ? 0.25 * hi : 0.25 * lo) * up;
+      Eigen::Vector3d thumb = (flip ? -axis : axis);
+      if (blade_thumb.squaredNorm() > 0) {
+        // Fingers (R x = -d x thumb) along the edge direction: d = edge x thumb, rolled by up
+        // to +-25 deg about the handle over the K grasps.
+        const Eigen::Vector3d d0 = blade_edge.cross(blade_thumb);
+        const double roll = (o.num_grasps > 1 ? -25 + 50.0 * k / (o.num_grasps - 1) : 0) * kDeg + 0.3 * tilt;
+        d = std::cos(roll) * d0 + std::sin(roll) * blade_thumb.cross(d0);
+        thumb = blade_thumb;
+      }
+      thumb = (thumb - thumb.dot(d) * d).normalized();
+      // Rest hand: palm normal -y, thumb side +z. R y = -d, R z = thumb, R x = R y x R z.
+      Eigen::Matrix3d R;
+      R.col(1) = -d;
+      R.col(2) = thumb;
+      R.col(0) = R.col(1).cross(R.col(2));
+      if (model.side == hand::Side::Left) R.col(0) = -R.col(0), R.col(2) = -R.col(2);
+      x.head<48>() = impl_->flex;
+      x.head<3>() = hand::axis_angle(R);
+      // Palm centre on the grip centre, then back off along the approach until clear.
+      const Eigen::Vector3d palm = palm_centre();
+      // Along a vertical part: lift-up grips its upper half, hand-out its lower half.
+      Eigen::Vector3d target_centre = centre;
+      if (vertical && actuated < 0 && (intent == Intent::LiftUp || intent == Intent::HandOut)) {
+        const Eigen::Vector3d up = axis.z() >= 0 ? axis : Eigen::Vector3d(-axis);
+        double lo = 1e9, hi = -1e9;
+        for (int i : grip_ids) {
+          const double t = (object_.mesh.vertex(i) - centre).dot(up);
+          lo = std::min(lo, t), hi = std::max(hi, t);
+        }
+        target_centre += (intent == Intent::LiftUp ? 0.25 * hi : 0.25 * lo) * up;
+      }
+      x.tail<3>() = target_centre - palm;
+      for (int step = 0; step < 200; ++step) {
+        layer_.forward(x.data(), x.data() + 48, x.data() + 48 + S, probe);
+        double mind = 1e9;
+        for (int v = 0; v < probe.verts.rows(); ++v)
+          mind = std::min(mind, impl_->grid.value(probe.verts.row(v).transpose()));
+        if (mind > 0.002 && (!obstacle_bvh || obstacle_distance(probe) > obstacle->clearance_m)) break;
+        x.tail<3>() -= 0.003 * d;
+      }
     }
-    x.tail<3>() = target_centre - palm;
-    for (int step = 0; step < 200; ++step) {
-      layer_.forward(x.data(), x.data() + 48, x.data() + 48 + S, probe);
-      double mind = 1e9;
-      for (int v = 0; v < probe.verts.rows(); ++v)
-        mind = std::min(mind, impl_->grid.value(probe.verts.row(v).transpose()));
-      if (mind > 0.002 && (!obstacle_bvh || obstacle_distance(probe) > obstacle->clearance_m)) break;
-      x.tail<3>() -= 0.003 * d;
-    }
-    }  // start
     // Levenberg-Marquardt.
     Eigen::MatrixXd H;
     Eigen::VectorXd g;
