@@ -51,6 +51,7 @@ struct GenArgs {
   std::vector<double> augment_deg{gen::TrainerOptions{}.augment_coarse_deg, gen::TrainerOptions{}.augment_refine_deg};
   bool no_transferred = false, coarse_only = false, refine_only = false, json = false, keep_best = false;
   bool augment_given = false;  // --augment-deg on the command line (else the task's default)
+  std::vector<double> perturb;  // RefineNet's training perturbation (m, rad, rad); empty: OGG's
 };
 
 GenArgs args;
@@ -103,6 +104,11 @@ void run_train(const GenArgs& a) {
   if (a.augment_given) {
     o.augment_coarse_deg = a.augment_deg[0];
     o.augment_refine_deg = a.augment_deg[1];
+  }
+  if (!a.perturb.empty()) {
+    require(a.perturb.size() == 3 && a.perturb[0] >= 0 && a.perturb[1] >= 0 && a.perturb[2] >= 0,
+            "--perturb takes three standard deviations >= 0: translation (m), root and finger axis-angle (rad)");
+    o.perturbation = {a.perturb[0], a.perturb[1], a.perturb[2]};
   }
   require(a.kl_warmup >= 0, "--kl-warmup-epochs must be 0 or more");
   o.kl_warmup_epochs = a.kl_warmup;
@@ -564,6 +570,11 @@ void add_gen_commands(CLI::App& app) {
       ->each([](const std::string&) { args.augment_given = true; });
   t->add_option("--kl-warmup-epochs", args.kl_warmup,
                 "Raise CoarseNet's KL weight from 0 to its value over N epochs (against posterior collapse; default 0, the references)");
+  t->add_option("--perturb", args.perturb,
+                "RefineNet's training perturbation of the ground truth: translation (m), root and finger axis-angle "
+                "(rad) standard deviations (default OGG's 0.02,0.004,0.2)")
+      ->delimiter(',')
+      ->expected(3);
   t->add_flag("--keep-best", args.keep_best,
               "Write the model of the epoch with the lowest validation loss (GrabNet's snapshot), not the last one");
   t->add_flag("--no-transferred", args.no_transferred, "Source grasps only (no Tink transfers)");
