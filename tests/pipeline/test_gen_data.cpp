@@ -168,6 +168,15 @@ TEST(GenCli, TrainsOneEpochThenResumesToTwo) {
   EXPECT_EQ(bad.code, 1);
   EXPECT_NE(bad.err.find("no handover pair of category 'can' to train HoverGen on (it has none)"), std::string::npos)
       << bad.err;
+  // --perturb: RefineNet's training perturbation, recorded with the run in the model folder.
+  const auto pert = oakink::testing::run_oakink(args + " --epochs 1 --perturb 0.05,0.1,0.3 --out " + dir + "/p --checkpoint " +
+                                                dir + "/p.ckpt");
+  ASSERT_EQ(pert.code, 0) << pert.err;
+  const json pj = json::parse(oakink::testing::read_text(dir + "/p/model.json"));
+  EXPECT_EQ(pj["training"]["signature"]["perturbation"], json::array({0.05, 0.1, 0.3})) << pj["training"].dump();
+  const auto neg = oakink::testing::run_oakink(args + " --epochs 1 --perturb=-0.01,0,0");
+  EXPECT_EQ(neg.code, 1);
+  EXPECT_NE(neg.err.find("--perturb takes three standard deviations >= 0"), std::string::npos) << neg.err;
   const auto big = oakink::testing::run_oakink("gen train --repo " + dir + " --category can --batch 9 --epochs 1");
   EXPECT_EQ(big.code, 1);
   EXPECT_NE(big.err.find("--batch 9 is more than the 8 grasps of the train split"), std::string::npos) << big.err;
