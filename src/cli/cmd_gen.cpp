@@ -624,7 +624,7 @@ void add_gen_commands(CLI::App& app) {
   ip->add_option("--refine", im.refine, "RefineNet state dict")->required();
   ip->add_option("--hand", im.hand, "The hand they were trained with (MANO_RIGHT.pkl for the released ones; default open)");
   ip->add_option("--bps", im.bps, "The basis they read: the reference bps.npz (key basis); default oakink's own");
-  ip->add_option("--task", im.task, "graspgen (default) or intgen");
+  ip->add_option("--task", im.task, "graspgen (default), intgen or hovergen");
   ip->add_option("--intents", im.intents, "IntGen: rows of intent_embed (default 2, OakInk's shipped config)");
   ip->add_option("--iterations", im.iterations, "RefineNet iterations (default 3)");
   ip->add_option("--convention", im.convention, "Translation: grabnet (after skinning, default) or oakink (joint 9)");

@@ -465,6 +465,21 @@ TEST(ImportModel, ReferenceStateDictsBecomeAModelFolderThatSamples) {
   }
   o.variant = Variant::IntGen;  // a GraspGen CoarseNet is not an IntGen one
   EXPECT_THROW(import_model(t / "bad2", mano_hand, o), Error);
+  // HoverGen's networks import, load and sample receivers for a giver.
+  ImportOptions h;
+  h.variant = Variant::HoverGen;
+  h.coarse_path = t / "coarse_handover.pt";
+  h.refine_path = t / "refine_handover.pt";
+  h.convention = TranslConvention::OakInk;
+  EXPECT_EQ(import_model(t / "h", mano_hand, h).variant, Variant::HoverGen);
+  const GenModel hm = load_model(t / "h", mano_hand, Variant::HoverGen);
+  so.giver = GiverHand{};
+  so.giver->transl = geom::Vec3(0.1, 0.1, 0);
+  const SampleResult hr = sample_grasps(hm, layer, test_object(geom::Vec3(0.1, 0, 0)), so);
+  ASSERT_EQ(hr.grasps.size(), 2u);
+  EXPECT_TRUE(hr.grasps[1].verts.allFinite());
+  h.refine_path = t / "refine_grasp.pt";  // GraspGen's RefineNet lacks the h2h inputs
+  EXPECT_THROW(import_model(t / "bad3", mano_hand, h), Error);
 }
 
 }  // namespace
