@@ -52,6 +52,7 @@ struct GenArgs {
   bool no_transferred = false, coarse_only = false, refine_only = false, json = false, keep_best = false;
   bool augment_given = false;  // --augment-deg on the command line (else the task's default)
   std::vector<double> perturb;  // RefineNet's training perturbation (m, rad, rad); empty: OGG's
+  double refine_from_coarse = 0;  // TrainerOptions::refine_from_coarse
 };
 
 GenArgs args;
@@ -110,6 +111,8 @@ void run_train(const GenArgs& a) {
             "--perturb takes three standard deviations >= 0: translation (m), root and finger axis-angle (rad)");
     o.perturbation = {a.perturb[0], a.perturb[1], a.perturb[2]};
   }
+  require(a.refine_from_coarse >= 0 && a.refine_from_coarse <= 1, "--refine-from-coarse takes a fraction in [0, 1]");
+  o.refine_from_coarse = a.refine_from_coarse;
   require(a.kl_warmup >= 0, "--kl-warmup-epochs must be 0 or more");
   o.kl_warmup_epochs = a.kl_warmup;
   o.train_coarse = !a.refine_only;
@@ -575,6 +578,9 @@ void add_gen_commands(CLI::App& app) {
                 "(rad) standard deviations (default OGG's 0.02,0.004,0.2)")
       ->delimiter(',')
       ->expected(3);
+  t->add_option("--refine-from-coarse", args.refine_from_coarse,
+                "Fraction of each RefineNet batch that starts from CoarseNet's own samples instead of the perturbed "
+                "ground truth (default 0, the references; e.g. 0.5)");
   t->add_flag("--keep-best", args.keep_best,
               "Write the model of the epoch with the lowest validation loss (GrabNet's snapshot), not the last one");
   t->add_flag("--no-transferred", args.no_transferred, "Source grasps only (no Tink transfers)");

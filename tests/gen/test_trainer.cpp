@@ -700,3 +700,33 @@ TEST(GenTrainer, HoverGenAndItsDataAreRefusedElsewhere) {
 
 }  // namespace
 }  // namespace oakink::gen
+
+namespace oakink::gen {
+namespace {
+
+// refine_from_coarse: RefineNet's starts from CoarseNet's samples change what RefineNet learns,
+// leave CoarseNet untouched (its decode runs in eval mode: no BatchNorm statistics move), are
+// part of the run's signature, and work with the augmentation (the BPS of rotated samples).
+TEST(GenTrainer, RefineNetCanStartFromCoarseNetsSamples) {
+  const GraspDataset& ds = tiny_dataset();
+  TrainerOptions o = tiny_trainer_options();
+  o.epochs = 1;
+  o.train_coarse = false;
+  Trainer plain(ds, small_hand(), o);
+  plain.train();
+  o.refine_from_coarse = 1;
+  Trainer from_coarse(ds, small_hand(), o);
+  const StateDict coarse_before = from_coarse.coarse().state_dict();
+  const TrainReport r = from_coarse.train();
+  EXPECT_TRUE(std::isfinite(r.history.back().refine_train.total));
+  std::string diff;
+  EXPECT_TRUE(same_state(coarse_before, from_coarse.coarse().state_dict(), &diff)) << diff;
+  EXPECT_FALSE(same_state(plain.refine().state_dict(), from_coarse.refine().state_dict(), &diff));
+  EXPECT_NE(from_coarse.signature().find("refine_from_coarse"), std::string::npos);
+  EXPECT_EQ(plain.signature().find("refine_from_coarse"), std::string::npos);  // earlier runs' signatures stay
+  o.refine_from_coarse = 1.5;
+  EXPECT_NE(message_of([&] { Trainer(ds, small_hand(), o); }).find("refine_from_coarse"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace oakink::gen

@@ -311,6 +311,7 @@ struct Trainer::Impl {
         {"augment_deg", {o.augment_coarse_deg, o.augment_refine_deg}},
         {"kl_warmup_epochs", o.kl_warmup_epochs},
         {"seed", o.seed}};
+    if (o.refine_from_coarse > 0) signature["refine_from_coarse"] = o.refine_from_coarse;  // as below
     if (o.variant == Variant::HoverGen)  // only there, so the signatures of earlier runs stay as they were
       signature["refine_loss_handover"] = {o.refine_loss.h2h, o.refine_loss.h2o_raw_weights};
   }
@@ -362,8 +363,20 @@ struct Trainer::Impl {
       sigma.narrow(1, 0, 3).fill_(float(opt.perturbation.root_sigma_rad));
       const torch::Tensor aa = b.pose + torch::randn_like(b.pose) * sigma;
       transl = b.transl + torch::randn_like(b.transl) * float(opt.perturbation.transl_sigma_m);
-      const torch::Tensor R0 = detail::rodrigues(aa.reshape({B, 16, 3}));
+      torch::Tensor R0 = detail::rodrigues(aa.reshape({B, 16, 3}));
       pose6d = detail::rotmat_to_6d(R0);
+      const std::int64_t from_coarse = std::llround(opt.refine_from_coarse * double(B));
+      if (from_coarse > 0) {
+        // CoarseNet's samples for the first samples' objects, as sampling makes them.
+        const bool was_training = cm->is_training();
+        cm->eval();
+        const torch::Tensor cond = condition(b).defined() ? condition(b).narrow(0, 0, from_coarse) : torch::Tensor();
+        const auto [p6, t] = cm->decode(torch::randn({from_coarse, kLatentSize}), b.bps.narrow(0, 0, from_coarse), cond);
+        cm->train(was_training);
+        pose6d = torch::cat({p6, pose6d.narrow(0, from_coarse, B - from_coarse)}, 0);
+        transl = torch::cat({t, transl.narrow(0, from_coarse, B - from_coarse)}, 0);
+        R0 = detail::rotmat_from_6d(pose6d);
+      }
       const torch::Tensor v0 = hand_verts(R0, b.shape, transl);
       h2o = h2o_of(v0, b.object);
       if (handover) h2h = h2o_of(v0, b.giver_verts);
@@ -488,6 +501,7 @@ Trainer::Trainer(const GraspDataset& dataset, const hand::HandModel& model, cons
   }
   require(o.batch_size >= 2, T + "batch_size must be >= 2 (BatchNorm needs two samples in training)");
   require(o.kl_warmup_epochs >= 0, T + "kl_warmup_epochs must be >= 0 (0: off)");
+  require(o.refine_from_coarse >= 0 && o.refine_from_coarse <= 1, T + "refine_from_coarse must be in [0, 1]");
   require(o.epochs >= 0, T + "epochs must be >= 0");
   require(std::isfinite(o.lr) && o.lr > 0, T + "lr must be > 0");
   require(std::isfinite(o.weight_decay) && o.weight_decay >= 0, T + "weight_decay must be >= 0");
@@ -764,7 +778,7 @@ TrainReport Trainer::train(const std::function<bool(const EpochReport&)>& on_epo
                             ? gather(*m.ds, batch_idx, o.batch_size,
                                      augment_rotations(stream_seed(o.seed, 5, std::uint64_t(global)), o.batch_size,
                                                        o.augment_refine_deg),
-                                     false)
+                                     o.refine_from_coarse > 0)  // CoarseNet's starts read the BPS
                             : plain;
         if (!update(m.refine_forward(b), *m.adam_r, er.refine_train, "RefineNet")) break;
       }

@@ -91,6 +91,13 @@ struct TrainerOptions {
   CoarseLossWeights coarse_loss{};
   RefineLossWeights refine_loss{};      // OakInk's 35 / 35 / 30 (GrabNet: RefineLossWeights::grabnet())
   Perturbation perturbation{};
+  // RefineNet's start from CoarseNet's own samples (not in the references): this fraction of
+  // each RefineNet batch (the first round(f B) samples) starts from CoarseNet's decode of
+  // z ~ N(0, I) for the sample's object (eval mode, no gradient), as at sampling time, instead
+  // of the perturbed ground truth; the target stays the ground truth. Against RefineNet's
+  // extrapolation from CoarseNet's hands, which lie outside the perturbation it learnt from
+  // (docs/gen.md section 16). 0: off (the references).
+  double refine_from_coarse = 0;
   // OGG's augmentation (grabnet_transform.py#L25, L47-61): every sample of every step rotated
   // with its object about the object's centre by xyz Euler angles ~ N(0, sigma) each, clamped
   // to +-min(180, 3 sigma) degrees (rotate_sample, euler_xyz); 0: none.
