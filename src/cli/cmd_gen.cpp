@@ -53,6 +53,7 @@ struct GenArgs {
   bool augment_given = false;  // --augment-deg on the command line (else the task's default)
   std::vector<double> perturb;  // RefineNet's training perturbation (m, rad, rad); empty: OGG's
   double refine_from_coarse = 0;  // TrainerOptions::refine_from_coarse
+  bool reference_init = false;  // RefineNet's heads as PyTorch initialises them (else zero: zero_init_refine_heads)
 };
 
 GenArgs args;
@@ -113,6 +114,7 @@ void run_train(const GenArgs& a) {
   }
   require(a.refine_from_coarse >= 0 && a.refine_from_coarse <= 1, "--refine-from-coarse takes a fraction in [0, 1]");
   o.refine_from_coarse = a.refine_from_coarse;
+  o.zero_init_refine_heads = !a.reference_init;
   require(a.kl_warmup >= 0, "--kl-warmup-epochs must be 0 or more");
   o.kl_warmup_epochs = a.kl_warmup;
   o.train_coarse = !a.refine_only;
@@ -581,6 +583,9 @@ void add_gen_commands(CLI::App& app) {
   t->add_option("--refine-from-coarse", args.refine_from_coarse,
                 "Fraction of each RefineNet batch that starts from CoarseNet's own samples instead of the perturbed "
                 "ground truth (default 0, the references; e.g. 0.5)");
+  t->add_flag("--reference-init", args.reference_init,
+              "Initialise RefineNet's correction heads as the references (PyTorch's default); without it they start "
+              "at zero, so an untrained RefineNet leaves the hand alone (docs/gen.md section 16)");
   t->add_flag("--keep-best", args.keep_best,
               "Write the model of the epoch with the lowest validation loss (GrabNet's snapshot), not the last one");
   t->add_flag("--no-transferred", args.no_transferred, "Source grasps only (no Tink transfers)");

@@ -730,3 +730,35 @@ TEST(GenTrainer, RefineNetCanStartFromCoarseNetsSamples) {
 
 }  // namespace
 }  // namespace oakink::gen
+
+namespace oakink::gen {
+namespace {
+
+// zero_init_refine_heads: a fresh RefineNet with zero correction heads is the identity (the
+// start comes back, through the 6D round trip), and it is part of the run's signature.
+TEST(GenTrainer, ZeroInitialisedRefineHeadsLeaveTheHandAlone) {
+  const GraspDataset& ds = tiny_dataset();
+  TrainerOptions o = tiny_trainer_options();
+  o.zero_init_refine_heads = true;
+  const Trainer t(ds, small_hand(), o);
+  const StateDict sd = t.refine().state_dict();
+  for (const char* k : {"out_p.weight", "out_p.bias", "out_t.weight", "out_t.bias"})
+    for (double v : sd.at(k).values) ASSERT_EQ(v, 0.0) << k;
+  EXPECT_NE(t.signature().find("zero_init_refine_heads"), std::string::npos);
+  const hand::HandLayer layer(small_hand());
+  const ObjectData& od = ds.objects[0];
+  const MeshHandDistances dist(layer, od.points, TranslConvention::OakInk);
+  HandParams start;
+  start.pose = ds.samples[0].pose;
+  start.transl = ds.samples[0].transl;
+  const std::vector<HandParams> out = t.refine().refine({start}, dist);
+  EXPECT_LT((out[0].transl - start.transl).norm(), 1e-6);
+  EXPECT_LT((out[0].pose - start.pose).cwiseAbs().maxCoeff(), 1e-5);
+  // The references' initialisation moves it.
+  o.zero_init_refine_heads = false;
+  const Trainer r(ds, small_hand(), o);
+  EXPECT_GT((r.refine().refine({start}, dist)[0].transl - start.transl).norm(), 1e-3);
+}
+
+}  // namespace
+}  // namespace oakink::gen

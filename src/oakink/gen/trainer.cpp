@@ -270,6 +270,13 @@ struct Trainer::Impl {
                o.seed + 1) {
     cm = detail::NetworkAccess::module(coarse);
     rm = detail::NetworkAccess::module(refine);
+    if (o.zero_init_refine_heads) {
+      torch::NoGradGuard no_grad;
+      for (torch::nn::Linear* head : {&rm->out_p, &rm->out_t}) {
+        (*head)->weight.zero_();
+        (*head)->bias.zero_();
+      }
+    }
     adam_c = std::make_unique<torch::optim::Adam>(cm->parameters(),
                                                   torch::optim::AdamOptions(o.lr).weight_decay(o.weight_decay));
     adam_r = std::make_unique<torch::optim::Adam>(rm->parameters(),
@@ -312,6 +319,7 @@ struct Trainer::Impl {
         {"kl_warmup_epochs", o.kl_warmup_epochs},
         {"seed", o.seed}};
     if (o.refine_from_coarse > 0) signature["refine_from_coarse"] = o.refine_from_coarse;  // as below
+    if (o.zero_init_refine_heads) signature["zero_init_refine_heads"] = true;
     if (o.variant == Variant::HoverGen)  // only there, so the signatures of earlier runs stay as they were
       signature["refine_loss_handover"] = {o.refine_loss.h2h, o.refine_loss.h2o_raw_weights};
   }

@@ -98,6 +98,12 @@ struct TrainerOptions {
   // extrapolation from CoarseNet's hands, which lie outside the perturbation it learnt from
   // (docs/gen.md section 16). 0: off (the references).
   double refine_from_coarse = 0;
+  // RefineNet's correction heads (out_p, out_t) start at zero (not in the references, which
+  // keep PyTorch's default initialisation): an untrained RefineNet then leaves the hand where
+  // it is, and training starts from "change nothing" instead of from random corrections of
+  // tens of centimetres, which ~150 steps (a small repository) do not unlearn
+  // (docs/gen.md section 16). false: the references' initialisation.
+  bool zero_init_refine_heads = false;
   // OGG's augmentation (grabnet_transform.py#L25, L47-61): every sample of every step rotated
   // with its object about the object's centre by xyz Euler angles ~ N(0, sigma) each, clamped
   // to +-min(180, 3 sigma) degrees (rotate_sample, euler_xyz); 0: none.

@@ -67,6 +67,7 @@ RepoGeneratorReport build_repository_generator(const repo::Repository& repo, con
   t.epochs = o.epochs;
   t.batch_size = std::min(o.batch, train);
   t.threads = o.threads;
+  t.zero_init_refine_heads = true;  // docs/gen.md section 16: with PyTorch's init RefineNet throws the hands away
   t.checkpoint_path = (fs::path(repo.root()) / "models" / "gen" / "all-graspgen.ckpt").string();
   t.checkpoint_every = 5;  // 235 MB a checkpoint: every epoch would cost a second of a 3 s epoch
   fs::create_directories(fs::path(t.checkpoint_path).parent_path());
