@@ -514,11 +514,12 @@ void section_generation(ReportContext& ctx) {
                 "from 30,394 grasps over 268 epochs (about 31,600 steps per network), this generator from the "
                 "train split above in a few minutes of CPU time. At this size CoarseNet's posterior collapses to "
                 "the prior, so the samples of an object are nearly the same grasp (the cluster size column), "
-                "and many miss or cut into the object. `oakink gen train --epochs N` trains longer; docs/gen.md "
+                "and they cut into the object (RefineNet's correction heads start at zero, docs/gen.md "
+                "section 16; with PyTorch's initialisation it throws the hands away at this size). "
+                "`oakink gen train --epochs N` trains longer; docs/gen.md "
                 "section 14 has the measurements. The row \"+ test-time fit\" is not the network alone: each "
                 "sampled hand refined by the synthesis energy (contact with the Oak targets of hold, no "
-                "penetration, joint limits; docs/gen.md section 15), so the network gives the start and the fit "
-                "does the holding.");
+                "penetration, joint limits; docs/gen.md section 16).");
   Table t;
   t.header = {"grasps", "n", "penetration depth (cm)", "intersection volume (cm^3)", "sim displacement mean (cm)",
               "std (cm)", "contact ratio", "diversity entropy", "cluster size (cm)"};
