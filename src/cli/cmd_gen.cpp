@@ -33,6 +33,7 @@
 #include "oakink/metrics/evaluator.hpp"
 #include "oakink/pipeline/gen_data.hpp"
 #include "oakink/pipeline/gen_eval.hpp"
+#include "oakink/pipeline/gen_fit.hpp"
 #include "oakink/pipeline/metrics_batch.hpp"
 #include "oakink/render/render.hpp"
 #include "oakink/repo/store.hpp"
@@ -299,27 +300,22 @@ void run_sample(const SampleArgs& a) {
   gen::SampleResult r = gen::sample_grasps(model, layer, object, so);
   if (!a.json) print_line(r.summary());
   if (a.fit_iters > 0) {
-    // The test-time fit (docs/gen.md section 15): each grasp refined by the synthesis energy
-    // towards the Oak targets of its intent (GraspGen's: hold; HoverGen's: receive, clear of the giver).
+    // The test-time fit (pipeline/gen_fit.hpp, docs/gen.md section 16).
     ink::SynthesisOptions fo;
     fo.iterations = a.fit_iters;
     fo.candidates = 1;
     const hand::HandModel side_model = so.side == hand::Side::Left ? hand::mirror_model(hand_model) : hand_model;
     const hand::HandLayer side_layer(side_model);
     const ink::GraspSynthesizer fitter(side_layer, labelled, fo);
-    const ink::Intent intent = model.info.variant == gen::Variant::HoverGen ? ink::Intent::Receive
-                               : a.intent.empty()                           ? ink::Intent::Hold
-                                                                             : ink::parse_intent(a.intent);
-    std::optional<ink::SynthesisObstacle> obstacle;
-    if (giver_mesh) obstacle = ink::SynthesisObstacle{*giver_mesh, 0.01, 4.0};
+    std::vector<ink::HandParams> start;
+    for (const gen::GeneratedGrasp& g : r.grasps) start.push_back(pipeline::generated_hand(g, so.side));
+    const std::vector<ink::HandParams> refined =
+        pipeline::fit_generated(fitter, pipeline::generated_intent(model.info.variant, so.intent), start,
+                                giver_mesh ? &*giver_mesh : nullptr);
     hand::HandOutput fitted = side_layer.make_output();
-    for (gen::GeneratedGrasp& g : r.grasps) {
-      ink::HandParams h;
-      h.side = so.side;
-      h.pose = g.pose;
-      h.shape.head(std::min<Eigen::Index>(10, g.shape.size())) = g.shape.head(std::min<Eigen::Index>(10, g.shape.size()));
-      h.tsl = g.tsl;
-      const ink::HandParams f = fitter.refine(intent, h, obstacle ? &*obstacle : nullptr).interaction.hand;
+    for (std::size_t i = 0; i < r.grasps.size(); ++i) {
+      gen::GeneratedGrasp& g = r.grasps[i];
+      const ink::HandParams& f = refined[i];
       g.pose = f.pose;
       g.shape.head(std::min<Eigen::Index>(10, g.shape.size())) = f.shape.head(std::min<Eigen::Index>(10, g.shape.size()));
       g.tsl = f.tsl;
@@ -389,9 +385,7 @@ void run_sample(const SampleArgs& a) {
     // weights' training run), task, seed, sample index; ids from those, so a rerun adds nothing.
     std::ifstream model_json(fs::path(a.model_dir) / "model.json", std::ios::binary);
     const std::string model_md5 = md5_hex(std::string(std::istreambuf_iterator<char>(model_json), {}));
-    const ink::Intent intent = model.info.variant == gen::Variant::HoverGen ? ink::Intent::Receive
-                               : a.intent.empty()                           ? ink::Intent::Hold
-                                                                             : ink::parse_intent(a.intent);
+    const ink::Intent intent = pipeline::generated_intent(model.info.variant, so.intent);
     int added = 0, existing = 0;
     repo::Transaction t(*store);
     for (std::size_t i = 0; i < r.grasps.size(); ++i) {
@@ -405,10 +399,7 @@ void run_sample(const SampleArgs& a) {
       x.category = category;
       x.object_id = a.object_id;
       x.intent = intent;
-      x.hand.side = so.side;
-      x.hand.pose = g.pose;
-      x.hand.shape.head(g.shape.size()) = g.shape;
-      x.hand.tsl = g.tsl;
+      x.hand = pipeline::generated_hand(g, so.side);
       x.provenance.kind = ink::ProvenanceKind::Generated;
       x.provenance.settings = list[i]["provenance"];
       x.provenance.settings.erase("kind");

@@ -14,6 +14,7 @@
 #include "oakink/hand/layer.hpp"
 #include "oakink/hand/open_hand.hpp"
 #include "oakink/pipeline/gen_data.hpp"
+#include "oakink/pipeline/gen_fit.hpp"
 #include "oakink/repo/store.hpp"
 #include "testing/testing.hpp"
 #include "tink_testing.hpp"
@@ -132,6 +133,22 @@ TEST(GenData, KeepsTheRightHandGraspsOfTheCategory) {
   }
   EXPECT_EQ(gen_intent_index(ink::Intent::HandOut), 3);
   EXPECT_EQ(gen_intent_index(ink::Intent::Receive), -1);
+  for (ink::Intent i : {ink::Intent::Use, ink::Intent::Hold, ink::Intent::LiftUp, ink::Intent::HandOut})
+    EXPECT_EQ(gen_intent(gen_intent_index(i)), i);
+  EXPECT_THROW(gen_intent(4), InvalidInputError);
+  // What generated grasps stand for (gen_fit.hpp), and their hands.
+  EXPECT_EQ(generated_intent(gen::Variant::GraspGen), ink::Intent::Hold);
+  EXPECT_EQ(generated_intent(gen::Variant::IntGen, 0), ink::Intent::Use);
+  EXPECT_EQ(generated_intent(gen::Variant::HoverGen, -1), ink::Intent::Receive);
+  gen::GeneratedGrasp g;
+  g.pose[5] = 0.3;
+  g.shape = Eigen::VectorXd::LinSpaced(10, 0.1, 1.0);
+  g.tsl = Eigen::Vector3d(0.1, 0.2, 0.3);
+  const ink::HandParams h = generated_hand(g, hand::Side::Left);
+  EXPECT_EQ(h.side, hand::Side::Left);
+  EXPECT_EQ(h.pose, g.pose);
+  EXPECT_EQ(Eigen::VectorXd(h.shape), g.shape);
+  EXPECT_EQ(h.tsl, g.tsl);
 }
 
 TEST(GenCli, TrainsOneEpochThenResumesToTwo) {
@@ -453,7 +470,9 @@ TEST(GenData, HandoverPairsAreStoredOnesAndOnesFormedFromTransfers) {
     EXPECT_DOUBLE_EQ(g.giver->transl.z(), 0.12);
     EXPECT_EQ(g.intent, -1);
   }
-  const gen::GraspDataset ds = gen::build_grasp_dataset(in.objects, in.grasps, model, {.num_points = 256});
+  gen::DatasetOptions dopt;
+  dopt.num_points = 256;
+  const gen::GraspDataset ds = gen::build_grasp_dataset(in.objects, in.grasps, model, dopt);
   EXPECT_TRUE(ds.samples[0].has_giver);
   o.transferred = false;
   const GenDataInputs src = handover_dataset_inputs(r, ink::HandLayers{&layer, nullptr}, o);

@@ -18,6 +18,12 @@ int gen_intent_index(ink::Intent intent) {
   return -1;
 }
 
+ink::Intent gen_intent(int index) {
+  static const ink::Intent intents[] = {ink::Intent::Use, ink::Intent::Hold, ink::Intent::LiftUp, ink::Intent::HandOut};
+  require(index >= 0 && index <= 3, "gen_intent: intent index " + std::to_string(index) + " is not 0..3");
+  return intents[index];
+}
+
 std::string GenDataInputs::summary() const {
   if (handovers)
     return std::to_string(grasps.size()) + " handover pairs (" + std::to_string(stored_pairs) + " stored, " +

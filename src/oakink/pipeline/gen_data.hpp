@@ -67,5 +67,7 @@ inline constexpr const char* kMirroredSuffix = "~mirrored";
 
 // The intent index of gen::DatasetGrasp (use 0, hold 1, lift-up 2, hand-out 3), -1 for receive.
 int gen_intent_index(ink::Intent intent);
+// Its inverse: 0 use, 1 hold, 2 lift-up, 3 hand-out. \pre 0 <= index <= 3 (InvalidInputError)
+ink::Intent gen_intent(int index);
 
 }  // namespace oakink::pipeline

@@ -20,6 +20,7 @@
 #include "oakink/metrics/diversity.hpp"
 #include "oakink/oak/knowledge.hpp"
 #include "oakink/pipeline/gen_data.hpp"
+#include "oakink/pipeline/gen_fit.hpp"
 #include "oakink/pipeline/metrics_batch.hpp"
 #include "oakink/render/render.hpp"
 
@@ -27,11 +28,6 @@ namespace oakink::pipeline {
 namespace {
 
 constexpr double kPartContactM = 0.005;
-
-ink::Intent ink_intent(int i) {
-  static const ink::Intent intents[] = {ink::Intent::Use, ink::Intent::Hold, ink::Intent::LiftUp, ink::Intent::HandOut};
-  return intents[std::clamp(i, 0, 3)];
-}
 
 const char* intent_label(int i) {
   static const char* names[] = {"use", "hold", "lift-up", "hand-out"};
@@ -266,16 +262,21 @@ GenEvalReport evaluate_generator(const gen::GenModel& model, const repo::Reposit
   std::vector<render::Image> rows_img;
   Progress progress("gen eval", objects.size(), o.progress);
   hand::HandOutput out = layer.make_output();
-  // A posed hand of the layer as a mesh (and its 21 keypoints when asked).
-  auto hand_mesh = [&](const hand::Pose48& pose, const Eigen::VectorXd& shape, const Eigen::Vector3d& tsl,
-                       std::vector<Eigen::Matrix<double, 21, 3>>* keypoints = nullptr) {
-    Eigen::VectorXd betas = Eigen::VectorXd::Zero(layer.model().num_shape());
-    betas.head(shape.size()) = shape;
-    hand::HandOutput h = layer.make_output();
-    layer.forward(pose, betas, tsl, h);
-    if (keypoints) keypoints->push_back(h.keypoints);
+  // A dataset hand (a pair's receiver or giver) as the repository poses it.
+  auto right_hand = [](const hand::Pose48& pose, const Eigen::VectorXd& shape, const Eigen::Vector3d& tsl) {
+    ink::HandParams h;
+    h.pose = pose;
+    const Eigen::Index n = std::min<Eigen::Index>(h.shape.size(), shape.size());
+    h.shape.head(n) = shape.head(n);
+    h.tsl = tsl;
+    return h;
+  };
+  // The hand as a mesh, its 21 keypoints added to `keypoints`.
+  auto measured_mesh = [&](const ink::HandParams& h, std::vector<Eigen::Matrix<double, 21, 3>>& keypoints) {
+    ink::pose_hand(layer, h, out);
+    keypoints.push_back(out.keypoints);
     geom::Mesh m;
-    m.V = h.verts;
+    m.V = out.verts;
     m.F = layer.model().faces;
     return m;
   };
@@ -309,13 +310,13 @@ GenEvalReport evaluate_generator(const gen::GenModel& model, const repo::Reposit
       std::optional<geom::Mesh> giver;
       if (const gen::DatasetGrasp* p = requests[ri].pair) {
         so.giver = p->giver;
-        giver = hand_mesh(p->giver->pose, p->giver->shape, p->giver->transl);
+        giver = ink::hand_mesh(layer, right_hand(p->giver->pose, p->giver->shape, p->giver->transl));
       }
       const gen::SampleResult s = gen::sample_grasps(model, layer, ob.mesh, so);
       // The hands measured into `into`: metrics, keypoints, the giver check, the intent's part.
       auto measure = [&](const std::vector<ink::HandParams>& params, Measured& into, std::vector<geom::Mesh>& hands) {
         hands.clear();
-        for (const ink::HandParams& h : params) hands.push_back(hand_mesh(h.pose, h.shape, h.tsl, &into.keypoints));
+        for (const ink::HandParams& h : params) hands.push_back(measured_mesh(h, into.keypoints));
         std::vector<metrics::GraspMetrics> m = evaluator.evaluate(hands, o.threads);
         into.metrics.insert(into.metrics.end(), m.begin(), m.end());
         if (giver)
@@ -334,27 +335,15 @@ GenEvalReport evaluate_generator(const gen::GenModel& model, const repo::Reposit
         return m;
       };
       std::vector<ink::HandParams> params;
-      for (const gen::GeneratedGrasp& g : s.grasps) {
-        ink::HandParams h;
-        h.pose = g.pose;
-        h.shape.head(std::min<Eigen::Index>(10, g.shape.size())) = g.shape.head(std::min<Eigen::Index>(10, g.shape.size()));
-        h.tsl = g.tsl;
-        params.push_back(h);
-      }
+      for (const gen::GeneratedGrasp& g : s.grasps) params.push_back(generated_hand(g));
       std::vector<geom::Mesh> hands, fitted_hands;
       const std::vector<metrics::GraspMetrics> m = measure(params, generated[ii], hands);
       std::vector<metrics::GraspMetrics> fm;
       if (synthesiser) {
-        // The test-time fit: each generated hand refined by the synthesis energy towards the
-        // Oak targets of its intent (GraspGen: hold; HoverGen: receive, clear of the giver).
-        const ink::Intent intent = requests[ri].intent >= 0 ? ink_intent(requests[ri].intent)
-                                   : handover                 ? ink::Intent::Receive
-                                                              : ink::Intent::Hold;
-        std::optional<ink::SynthesisObstacle> obstacle;
-        if (giver) obstacle = ink::SynthesisObstacle{*giver, 0.01, 4.0};
-        std::vector<ink::HandParams> refined;
-        for (const ink::HandParams& h : params)
-          refined.push_back(synthesiser->refine(intent, h, obstacle ? &*obstacle : nullptr).interaction.hand);
+        // The test-time fit (gen_fit.hpp): towards the Oak targets of the grasp's intent.
+        const std::vector<ink::HandParams> refined =
+            fit_generated(*synthesiser, generated_intent(info.variant, requests[ri].intent), params,
+                          giver ? &*giver : nullptr);
         fm = measure(refined, fitted[ii], fitted_hands);
       }
       if (picture && int(oi) < o.picture_objects && (!giver || ri == 0))
@@ -381,8 +370,8 @@ GenEvalReport evaluate_generator(const gen::GenModel& model, const repo::Reposit
       std::vector<geom::Mesh> hands;
       for (const Request& rq : requests) {
         const gen::DatasetGrasp& p = *rq.pair;
-        hands.push_back(hand_mesh(p.pose, p.shape, p.transl, &stored.keypoints));
-        const geom::Mesh giver = hand_mesh(p.giver->pose, p.giver->shape, p.giver->transl);
+        hands.push_back(measured_mesh(right_hand(p.pose, p.shape, p.transl), stored.keypoints));
+        const geom::Mesh giver = ink::hand_mesh(layer, right_hand(p.giver->pose, p.giver->shape, p.giver->transl));
         ++stored.apart_checked;
         stored.apart += !ink::check_hands_apart(giver, hands.back()).hands_touch;
         if (picture && int(oi) < o.picture_objects && &rq == &requests.front())
