@@ -68,7 +68,7 @@ int train_benchmark(int batch, int steps, int points, int rounds, const std::str
   for (int k = 0; int(objects.size()) < 8; ++k) {
     const std::string id = "bench-mug-" + std::to_string(k);
     if (gen::object_split(id) != gen::Split::Train) continue;
-    objects.push_back({id, oak::generate_object("mug", oak::instance_seed(0, "mug", k)).mesh});
+    objects.push_back({id, oak::generate_object("mug", oak::instance_seed(0, "mug", k)).mesh, {}});
   }
   hand::HandOutput out = layer.make_output();
   for (int o = 0; o < 8; ++o)
