@@ -5,7 +5,7 @@ set -euo pipefail
 PKGS=(
   build-essential cmake pkg-config git
   libeigen3-dev          # dense linear algebra everywhere (meshes, hand layer, solvers)
-  libceres-dev           # nonlinear least squares (Tink pose refinement, annotation fitting)
+  libyaml-cpp-dev        # OpenCV-style YAML of EasyMocap camera files (annotate)
   libbullet-dev          # rigid-body simulation (simulation displacement metric)
   libsqlite3-dev         # the knowledge repository store
   nlohmann-json3-dev     # JSON input/output

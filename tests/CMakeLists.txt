@@ -12,7 +12,7 @@ target_compile_definitions(oakink_testing PRIVATE
 add_dependencies(oakink_testing oakink)
 
 # One test program per module folder: tests/<module>/*.cpp -> test_<module>.
-foreach(module core geom render hand oak repo ink metrics learn tink gen pipeline fit)
+foreach(module core geom render hand oak repo ink metrics learn tink annotate gen pipeline fit)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp)
   if(sources AND TARGET oakink_${module})
     add_executable(test_${module} ${sources})
@@ -34,7 +34,7 @@ if(sources)
   gtest_discover_tests(test_cli DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endif()
 if(OAKINK_TEST_MARGINS)
-  foreach(module core geom render hand oak repo ink metrics learn tink gen pipeline fit cli)
+  foreach(module core geom render hand oak repo ink metrics learn tink annotate gen pipeline fit cli)
     if(TARGET test_${module})
       target_compile_options(test_${module} PRIVATE -include ${CMAKE_CURRENT_SOURCE_DIR}/testing/margins.hpp)
     endif()

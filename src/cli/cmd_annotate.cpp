@@ -1,0 +1,569 @@
+// `oakink capture simulate`, `oakink annotate fit`, `oakink annotate eval` and `oakink
+// annotate store`: the annotation pipeline of a multi-view capture (docs/annotate.md).
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "oakink/annotate/evaluate.hpp"
+#include "oakink/annotate/fit.hpp"
+#include "oakink/annotate/io.hpp"
+#include "oakink/annotate/layout.hpp"
+#include "oakink/annotate/mocap.hpp"
+#include "oakink/annotate/overlay.hpp"
+#include "oakink/annotate/results.hpp"
+#include "oakink/annotate/silhouette.hpp"
+#include "oakink/annotate/simulate.hpp"
+#include "oakink/core/errors.hpp"
+#include "oakink/core/progress.hpp"
+#include "oakink/ink/posed_hand.hpp"
+#include "oakink/render/image.hpp"
+#include "oakink/render/views.hpp"
+#include "oakink/repo/store.hpp"
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+namespace oakink::cli {
+namespace {
+
+using namespace oakink::annotate;
+
+// ---- capture simulate ----
+struct SimulateArgs {
+  std::string repo, out, model = "open";
+  int sequences = 4;
+  SimulateOptions o;
+  bool no_progress = false;
+};
+
+void capture_simulate(SimulateArgs& a) {
+  const repo::Repository r = repo::Repository::open(a.repo);
+  // Accepted-or-pending right-hand grasps that are not halves of a handover, one object at a
+  // time (round robin over objects, so N sequences cover N objects when there are).
+  std::map<std::string, std::vector<ink::Interaction>> by_object;
+  for (auto& x : r.find_interactions()) {
+    if (x.review.status == ink::ReviewStatus::Rejected || x.hand.side != hand::Side::Right) continue;
+    if (x.intent == ink::Intent::HandOut || x.intent == ink::Intent::Receive) continue;
+    if (x.provenance.kind == ink::ProvenanceKind::Generated) continue;
+    by_object[x.object_id].push_back(std::move(x));
+  }
+  if (by_object.empty()) throw InvalidInputError(a.repo + ": no accepted right-hand grasp to animate");
+  std::vector<SimGrasp> grasps;
+  for (std::size_t round = 0; int(grasps.size()) < a.sequences; ++round) {
+    bool any = false;
+    for (auto& [id, xs] : by_object) {
+      if (round >= xs.size() || int(grasps.size()) >= a.sequences) continue;
+      any = true;
+      const ink::Interaction& x = xs[round];
+      SimGrasp g;
+      g.interaction_id = x.id;
+      g.object_id = x.object_id;
+      g.category = x.category;
+      g.intent = x.intent;
+      char subject[16];
+      std::snprintf(subject, sizeof subject, "%04d", int(grasps.size()) + 1);
+      g.subject = subject;
+      g.object = r.load_object(x.object_id).mesh;
+      g.hand = x.hand;
+      grasps.push_back(std::move(g));
+    }
+    if (!any) break;
+  }
+  const ink::OwnedHandLayers layers = ink::hand_layers_from_spec(a.model);
+  a.o.hand_model = a.model;
+  Progress progress("capture simulate", grasps.size(), !a.no_progress);
+  const auto seqs = simulate_capture(*layers.right, grasps, a.out, a.o, [&](int, int) { progress.advance(); });
+  progress.finish();
+  std::cout << "simulated " << seqs.size() << " sequences x " << a.o.frames << " frames x 4 views into " << a.out
+            << " (noise " << a.o.noise_px << " px, outliers " << a.o.outliers * 100 << " %)\n";
+}
+
+// ---- annotate fit ----
+struct FitArgs {
+  std::string capture, cameras, keypoints, masks, object, object_poses, markers, mocap, mocap_to_world, out;
+  std::string side = "right", model = "open", temporal = "second-difference", solver = "lm", format = "auto";
+  std::string sequence_id, timestamp = "1970-01-01-00-00-00";
+  bool no_silhouette = false, no_penetration = false, triangulate_only = false, no_layout = false, no_progress = false;
+  int threads = 0;
+  double fps = 30;
+};
+
+KeypointFormat parse_format(const std::string& s) {
+  if (s == "auto") return KeypointFormat::Auto;
+  if (s == "openpose") return KeypointFormat::OpenPose;
+  if (s == "coco-wholebody" || s == "coco") return KeypointFormat::CocoWholeBody;
+  if (s == "plain") return KeypointFormat::Plain;
+  throw InvalidInputError("--keypoint-format must be auto, openpose, coco-wholebody or plain, not '" + s + "'");
+}
+
+// Everything one sequence's fit reads, loaded and checked before anything is written.
+struct LoadedSequence {
+  std::string name;
+  FitInput input;
+  std::optional<ObjectModel> object;
+  std::vector<ObjectPoseFrame> object_poses;
+  std::string poses_from;
+};
+
+LoadedSequence load_sequence(const FitArgs& a, hand::Side side) {
+  LoadedSequence s;
+  s.name = a.sequence_id.empty() ? fs::path(fs::absolute(a.keypoints)).parent_path().filename().string() : a.sequence_id;
+  s.input.cameras = read_cameras(a.cameras);
+  std::vector<std::string> names;
+  for (const auto& c : s.input.cameras) names.push_back(c.name);
+  s.input.keypoints = read_keypoint_folders(a.keypoints, names, side, parse_format(a.format));
+  const int F = int(s.input.keypoints.frames.size());
+  if (F == 0) throw InvalidInputError(a.keypoints + ": no keypoint files (expected <camera>/<frame>.json)");
+  for (int f = 0; f < F; ++f) {
+    bool any = false;
+    for (const auto& v : s.input.keypoints.views[f]) any = any || v.any();
+    if (!any) std::cerr << "annotate fit: frame " << s.input.keypoints.frames[f] << " has no labelled view\n";
+  }
+  if (!a.masks.empty()) {
+    if (!fs::is_directory(a.masks)) throw IOError(a.masks + ": the masks folder does not exist");
+    s.input.masks.resize(F);
+    for (int f = 0; f < F; ++f)
+      for (const auto& cam : s.input.cameras) {
+        const render::Image m = read_mask(a.masks, cam, s.input.keypoints.frames[f]);
+        s.input.masks[f].push_back(m.empty() ? DistanceField() : outside_distance(m));
+      }
+  }
+  if (!a.object.empty()) {
+    s.object = load_object_model(a.object);
+    if (!a.object_poses.empty()) {
+      s.object_poses = read_object_poses_json(a.object_poses);
+      s.poses_from = "given";
+    } else {
+      if (a.markers.empty() || a.mocap.empty() || a.mocap_to_world.empty())
+        throw InvalidInputError("--object needs --object-poses, or --markers, --mocap and --mocap-to-world");
+      const MarkerSet markers = read_markers_json(a.markers);
+      const MocapRecording rec = read_mocap_csv(a.mocap);
+      s.object_poses = object_poses_from_mocap(markers, rec, read_mocap_to_world(a.mocap_to_world));
+      s.poses_from = "mocap";
+    }
+    if (int(s.object_poses.size()) != F)
+      throw InvalidInputError((a.object_poses.empty() ? a.mocap : a.object_poses) + ": " +
+                              std::to_string(s.object_poses.size()) + " object poses for " + std::to_string(F) +
+                              " keypoint frames (one per frame, in file-name order)");
+    for (const auto& p : s.object_poses) s.input.T_world_object.push_back(p.T_world_object);
+    s.input.object_sdf = s.object->sdf.get();
+  }
+  return s;
+}
+
+// The fit of one sequence into `out` (fit.json and the OakInk-Image layout).
+json fit_one(const FitArgs& a, const hand::HandLayer& layer, LoadedSequence& s, const std::string& out) {
+  FitOptions o;
+  o.temporal = parse_temporal(a.temporal);
+  if (a.solver == "adam") o.solver = Solver::Adam;
+  else if (a.solver != "lm") throw InvalidInputError("--solver must be lm or adam, not '" + a.solver + "'");
+  o.use_silhouette = !a.no_silhouette;
+  o.use_penetration = !a.no_penetration;
+  o.threads = a.threads;
+  o.fps = a.fps;
+  FitWriteInfo info;
+  info.sequence = s.name;
+  info.hand_model = a.model;
+  info.solver = a.solver;
+  info.temporal = a.temporal;
+  info.fps = a.fps;
+  info.object_path = a.object;
+  info.object_poses_from = s.poses_from;
+  info.object_poses = s.object_poses;
+  fs::create_directories(out);
+  if (a.triangulate_only) {
+    std::vector<TriangulatedHand> tri;
+    for (const auto& v : s.input.keypoints.views) tri.push_back(triangulate_hand(s.input.cameras, v, o.triangulate));
+    write_triangulation_json(out + "/fit.json", s.input.keypoints.frames, tri, info);
+    return {{"sequence", s.name}, {"frames", tri.size()}, {"solver", "triangulation"}};
+  }
+  const SequenceFit fit = fit_sequence(layer, s.input, o);
+  write_fit_json(out + "/fit.json", fit, s.input.cameras, info);
+  if (!a.no_layout) {
+    // OakInk-Image layout: one sample per frame and camera (cam_id = index of the camera).
+    geom::AABB box;
+    if (s.object)
+      for (int v = 0; v < s.object->mesh.num_vertices(); ++v) box.extend(s.object->mesh.vertex(v));
+    for (std::size_t f = 0; f < fit.frames.size(); ++f) {
+      const FrameFit& fr = fit.frames[f];
+      for (std::size_t c = 0; c < s.input.cameras.size(); ++c) {
+        const CaptureCamera& cam = s.input.cameras[c];
+        ImageSampleAnno an;
+        an.info = {s.name, a.timestamp, 0, int(f), int(c)};
+        an.K = cam.K;
+        an.T_cam_world = cam.T_cam_world();
+        an.joints_cam = (fr.joints * cam.R.transpose()).rowwise() + cam.T.transpose();
+        an.verts_cam = (fr.verts * cam.R.transpose()).rowwise() + cam.T.transpose();
+        an.hand_pose_quat = pose_quaternions(fr.pose);
+        for (int i = 0; i < std::min<int>(10, int(fit.shape.size())); ++i) an.hand_shape(i) = fit.shape(i);
+        an.hand_tsl = fr.tsl;
+        if (s.object) {
+          an.T_world_object = s.object_poses[f].T_world_object;
+          an.object_aabb_center = box.center();
+        }
+        write_image_anno(out + "/oakink_image/anno", an);
+      }
+    }
+  }
+  int flagged = 0;
+  double repj = 0;
+  for (const auto& f : fit.frames) {
+    flagged += !f.converged || f.too_few_views || f.interpolated;
+    repj += f.terms.repj_px;
+  }
+  return {{"sequence", s.name},
+          {"frames", fit.frames.size()},
+          {"flagged_frames", flagged},
+          {"mean_reprojection_px", repj / double(fit.frames.size())},
+          {"seconds", fit.times.total_s},
+          {"frames_per_second", double(fit.frames.size()) / std::max(fit.times.total_s, 1e-9)}};
+}
+
+// --capture SEQ fills the inputs from a simulator's sequence folder (cameras one level up).
+FitArgs with_capture(FitArgs a, const std::string& seq) {
+  a.keypoints = seq + "/keypoints";
+  if (a.cameras.empty()) a.cameras = (fs::path(seq).parent_path() / "cameras").string();
+  if (a.masks.empty() && fs::is_directory(seq + "/masks")) a.masks = seq + "/masks";
+  if (a.object.empty() && fs::exists(seq + "/object.obj")) {
+    a.object = seq + "/object.obj";
+    a.markers = seq + "/markers.json";
+    a.mocap = seq + "/mocap.csv";
+    a.mocap_to_world = seq + "/mocap_calibration.json";
+  }
+  a.sequence_id = fs::path(seq).filename().string();
+  return a;
+}
+
+void annotate_fit(const FitArgs& a) {
+  if (a.out.empty()) throw InvalidInputError("annotate fit needs --out DIR");
+  const hand::Side side = a.side == "left" ? hand::Side::Left : hand::Side::Right;
+  if (a.side != "left" && a.side != "right") throw InvalidInputError("--side must be right or left, not '" + a.side + "'");
+  const ink::OwnedHandLayers layers = ink::hand_layers_from_spec(a.model);
+  const hand::HandLayer& layer = side == hand::Side::Right ? *layers.right : *layers.left;
+  // A simulator root (sequences.json) fits every sequence into OUT/<sequence>/.
+  std::vector<std::pair<FitArgs, std::string>> jobs;
+  if (!a.capture.empty()) {
+    if (fs::exists(a.capture + "/sequences.json")) {
+      std::ifstream in(a.capture + "/sequences.json");
+      const json list = json::parse(in);
+      for (const auto& s : list.at("sequences")) {
+        const std::string name = s.at("sequence").get<std::string>();
+        jobs.emplace_back(with_capture(a, a.capture + "/" + name), a.out + "/" + name);
+      }
+    } else {
+      jobs.emplace_back(with_capture(a, a.capture), a.out);
+    }
+  } else {
+    if (a.cameras.empty() || a.keypoints.empty()) throw InvalidInputError("annotate fit needs --cameras and --keypoints (or --capture)");
+    jobs.emplace_back(a, a.out);
+  }
+  // Read and check every input before writing anything.
+  std::vector<LoadedSequence> loaded;
+  for (const auto& [args, out] : jobs) loaded.push_back(load_sequence(args, side));
+  Progress progress("annotate fit", jobs.size(), !a.no_progress);
+  json results = json::array();
+  for (std::size_t i = 0; i < jobs.size(); ++i) {
+    results.push_back(fit_one(jobs[i].first, layer, loaded[i], jobs[i].second));
+    progress.advance(1, loaded[i].name);
+  }
+  progress.finish();
+  for (const auto& r : results) {
+    if (r.contains("frames_per_second"))
+      std::printf("%s: %d frames, %d flagged, reprojection %.2f px, %.2f s (%.1f frames/s)\n",
+                  r["sequence"].get<std::string>().c_str(), r["frames"].get<int>(), r["flagged_frames"].get<int>(),
+                  r["mean_reprojection_px"].get<double>(), r["seconds"].get<double>(),
+                  r["frames_per_second"].get<double>());
+    else
+      std::printf("%s: %d frames triangulated\n", r["sequence"].get<std::string>().c_str(), r["frames"].get<int>());
+  }
+  std::printf("wrote %s\n", a.out.c_str());
+}
+
+// ---- annotate eval ----
+struct EvalArgs {
+  std::string truth, fit, pictures;
+  bool json = false;
+};
+
+json num(double v) { return std::isfinite(v) ? json(std::round(v * 1e4) / 1e4) : json(nullptr); }
+
+json score_json(const FrameScore& s) {
+  return {{"frame", s.frame},
+          {"mpjpe_mm", num(s.mpjpe_mm)},
+          {"mpjpe_wrist_relative_mm", num(s.mpjpe_rel_mm)},
+          {"pa_mpjpe_mm", num(s.pa_mpjpe_mm)},
+          {"mpvpe_mm", num(s.mpvpe_mm)},
+          {"mpvpe_wrist_relative_mm", num(s.mpvpe_rel_mm)},
+          {"penetration_mm", num(s.penetration_mm)},
+          {"truth_penetration_mm", num(s.truth_penetration_mm)},
+          {"contact_iou", num(s.contact_iou)},
+          {"object_translation_mm", num(s.object_t_mm)},
+          {"object_rotation_deg", num(s.object_r_deg)},
+          {"flagged", s.flagged}};
+}
+
+void picture(const hand::HandLayer&, const std::string& seq_dir, const SimulatedSequence& truth, const FitRecord& fit,
+             const std::string& path) {
+  const std::vector<CaptureCamera> cams = read_cameras((fs::path(seq_dir).parent_path() / "cameras").string());
+  std::vector<std::string> names;
+  for (const auto& c : cams) names.push_back(c.name);
+  const KeypointFrames kp = read_keypoint_folders(seq_dir + "/keypoints", names, truth.side == "left" ? hand::Side::Left : hand::Side::Right);
+  const int f = int(std::lround(0.62 * (truth.frames.size() - 1)));  // holding the object
+  std::vector<render::Image> views;
+  for (std::size_t c = 0; c < cams.size(); ++c) {
+    const std::string frame = truth.frames[f].frame;
+    render::Image base;
+    const std::string img = seq_dir + "/images/" + cams[c].name + "/" + frame + ".png";
+    if (fs::exists(img))
+      base = render::read_png(img, 3);
+    else if (fs::exists(seq_dir + "/masks/" + cams[c].name + "/" + frame + ".png"))
+      base = render::read_png(seq_dir + "/masks/" + cams[c].name + "/" + frame + ".png", 1);
+    OverlayLayers L;
+    L.truth = &truth.frames[f].joints;
+    L.fit = &fit.frames[f].joints;
+    if (fit.frames[f].has_hand) L.fit_verts = &fit.frames[f].verts;
+    const auto it = std::find(kp.frames.begin(), kp.frames.end(), frame);
+    if (it != kp.frames.end()) L.labels = &kp.views[it - kp.frames.begin()][c];
+    const render::Image full = overlay_view(cams[c], base, L);
+    // The whole view and a zoom on the hand (the truth's joints, 60 px around).
+    Eigen::Vector2d lo(1e9, 1e9), hi(-1e9, -1e9);
+    for (int j = 0; j < 21; ++j) {
+      const Eigen::Vector2d uv = cams[c].project(truth.frames[f].joints.row(j).transpose());
+      lo = lo.cwiseMin(uv), hi = hi.cwiseMax(uv);
+    }
+    const double half = std::max(0.5 * (hi - lo).maxCoeff() + 60, 60.0);
+    views.push_back(render::add_caption(full, cams[c].name + " frame " + frame));
+    views.push_back(render::add_caption(crop_zoom(full, 0.5 * (lo + hi), half, full.width, full.height), "zoom"));
+  }
+  render::Image sheet = render::tile(views, 4, render::Color(1, 1, 1), 4);
+  sheet = render::add_caption(sheet, truth.name + ": green = truth, red = fit (pink dots: its vertices), blue = 2D labels "
+                                     "(paler = lower confidence)");
+  render::write_png(path, sheet);
+}
+
+void annotate_eval(const EvalArgs& a) {
+  std::vector<std::pair<std::string, std::string>> pairs;  // (sequence folder, fit.json)
+  if (fs::exists(a.truth + "/sequences.json")) {
+    std::ifstream in(a.truth + "/sequences.json");
+    const json list = json::parse(in);
+    for (const auto& s : list.at("sequences")) {
+      const std::string name = s.at("sequence").get<std::string>();
+      pairs.emplace_back(a.truth + "/" + name, a.fit + "/" + name + "/fit.json");
+    }
+  } else {
+    pairs.emplace_back(a.truth, a.fit + "/fit.json");
+  }
+  EvalReport report;
+  std::map<std::string, ink::OwnedHandLayers> layers;
+  for (const auto& [seq_dir, fit_path] : pairs) {
+    const SimulatedSequence truth = read_truth(seq_dir);
+    const FitRecord fit = read_fit_json(fit_path);
+    if (!layers.count(truth.hand_model)) layers.emplace(truth.hand_model, ink::hand_layers_from_spec(truth.hand_model));
+    const hand::HandLayer& layer = truth.side == "left" ? *layers.at(truth.hand_model).left : *layers.at(truth.hand_model).right;
+    std::optional<ObjectModel> object;
+    if (fs::exists(seq_dir + "/object.obj")) object = load_object_model(seq_dir + "/object.obj");
+    report.sequences.push_back(score_sequence(layer, truth, fit, object ? &*object : nullptr));
+    if (!a.pictures.empty()) {
+      fs::create_directories(a.pictures);
+      picture(layer, seq_dir, truth, fit, a.pictures + "/" + truth.name + ".png");
+    }
+  }
+  summarise(report);
+  if (a.json) {
+    json j;
+    json seqs = json::array();
+    for (const auto& s : report.sequences) {
+      json frames = json::array();
+      for (const auto& f : s.frames) frames.push_back(score_json(f));
+      seqs.push_back({{"sequence", s.sequence},
+                      {"mean", score_json(s.mean)},
+                      {"jitter_fit_m_s2", num(s.jitter_fit)},
+                      {"jitter_truth_m_s2", num(s.jitter_truth)},
+                      {"flagged_frames", s.flagged},
+                      {"fit_seconds", s.fit_seconds},
+                      {"frames", frames}});
+    }
+    j["sequences"] = seqs;
+    j["overall"] = score_json(report.overall.mean);
+    j["overall"]["jitter_fit_m_s2"] = num(report.overall.jitter_fit);
+    j["overall"]["jitter_truth_m_s2"] = num(report.overall.jitter_truth);
+    j["overall"]["flagged_frames"] = report.overall.flagged;
+    j["overall"]["fit_seconds"] = report.overall.fit_seconds;
+    std::cout << j.dump(1) << "\n";
+    return;
+  }
+  auto cell = [](double v) {
+    char b[32];
+    if (std::isfinite(v)) std::snprintf(b, sizeof b, "%7.2f", v);
+    else std::snprintf(b, sizeof b, "%7s", "-");
+    return std::string(b);
+  };
+  std::printf("%-32s %7s %7s %7s %7s %7s %7s %7s %7s %7s %7s %7s\n", "sequence", "MPJPE", "rel", "PA", "MPVPE", "rel",
+              "pen", "IoU", "obj mm", "obj deg", "jitter", "truth");
+  auto row = [&](const SequenceScore& s) {
+    const FrameScore& m = s.mean;
+    std::printf("%-32s %s %s %s %s %s %s %s %s %s %s %s\n", s.sequence.substr(0, 32).c_str(), cell(m.mpjpe_mm).c_str(),
+                cell(m.mpjpe_rel_mm).c_str(), cell(m.pa_mpjpe_mm).c_str(), cell(m.mpvpe_mm).c_str(),
+                cell(m.mpvpe_rel_mm).c_str(), cell(m.penetration_mm).c_str(), cell(m.contact_iou).c_str(),
+                cell(m.object_t_mm).c_str(), cell(m.object_r_deg).c_str(), cell(s.jitter_fit).c_str(),
+                cell(s.jitter_truth).c_str());
+  };
+  for (const auto& s : report.sequences) row(s);
+  row(report.overall);
+  std::printf("(mm; IoU of contact vertices; jitter = mean joint acceleration, m/s^2; %d flagged frames)\n",
+              report.overall.flagged);
+}
+
+// ---- annotate store ----
+struct StoreArgs {
+  std::string fit, repo, object_id, intent = "hold", subject, frame = "auto", model;
+};
+
+void annotate_store(const StoreArgs& a) {
+  const FitRecord fit = read_fit_json(a.fit + (fs::is_directory(a.fit) ? "/fit.json" : ""));
+  repo::Repository r = repo::Repository::open(a.repo, repo::OpenMode::ReadWrite);
+  const oak::Object object = r.load_object(a.object_id);
+  const ink::Intent intent = ink::parse_intent(a.intent);
+  // The frame: given, or the converged frame whose hand is nearest the object (most vertices
+  // within 5 mm), earliest on ties.
+  int pick = -1;
+  if (a.frame != "auto") {
+    for (std::size_t f = 0; f < fit.frames.size(); ++f)
+      if (fit.frames[f].frame == a.frame) pick = int(f);
+    if (pick < 0) throw InvalidInputError(a.fit + ": no frame '" + a.frame + "'");
+  } else {
+    const geom::SignedDistance sd(object.mesh);
+    int best = -1;
+    for (std::size_t f = 0; f < fit.frames.size(); ++f) {
+      const FitFrameRecord& fr = fit.frames[f];
+      if (!fr.has_hand || fr.too_few_views || fr.interpolated || !fr.T_world_object) continue;
+      const Eigen::Matrix4d T_ow = fr.T_world_object->inverse();
+      int near = 0;
+      for (int v = 0; v < fr.verts.rows(); v += 3)
+        near += sd(Vec3(T_ow.topLeftCorner<3, 3>() * fr.verts.row(v).transpose() + T_ow.topRightCorner<3, 1>())) < 0.005;
+      if (near > best) best = near, pick = int(f);
+    }
+    if (pick < 0) throw InvalidInputError(a.fit + ": no fitted frame with an object pose to store");
+  }
+  const FitFrameRecord& fr = fit.frames[pick];
+  if (!fr.T_world_object) throw InvalidInputError(a.fit + ": frame " + fr.frame + " has no object pose");
+  const ink::OwnedHandLayers layers = ink::hand_layers_from_spec(a.model.empty() ? fit.hand_model : a.model);
+  const hand::HandLayer& layer = fit.side == "left" ? *layers.left : *layers.right;
+  ink::Interaction x;
+  x.object_id = a.object_id;
+  x.category = object.category;
+  x.intent = intent;
+  x.subject_id = a.subject;
+  x.hand.side = fit.side == "left" ? hand::Side::Left : hand::Side::Right;
+  hand::Pose48 pose_o;
+  Vec3 tsl_o;
+  hand_to_world(layer, fr.T_world_object->inverse(), fr.pose, fit.shape, fr.tsl, pose_o, tsl_o);
+  x.hand.pose = pose_o;
+  for (int i = 0; i < std::min<int>(10, int(fit.shape.size())); ++i) x.hand.shape(i) = fit.shape(i);
+  x.hand.tsl = tsl_o;
+  x.object_pose = *fr.T_world_object;
+  x.provenance.kind = ink::ProvenanceKind::Recorded;
+  x.provenance.source_sequence = fit.sequence;
+  x.provenance.settings = {{"sequence", fit.sequence},
+                           {"frame", fr.frame},
+                           {"subject", a.subject},
+                           {"intent", ink::intent_name(intent)},
+                           {"fit", {{"reprojection_px", fr.terms.repj_px},
+                                    {"silhouette_px", fr.terms.sh_px},
+                                    {"penetration_mm", fr.terms.intp_mm},
+                                    {"anatomy_deg", fr.terms.anat_deg},
+                                    {"converged", fr.converged}}}};
+  x.id = "rec/" + a.object_id + "/" + fit.sequence + "/" + fr.frame;
+  if (r.contains_interaction(x.id)) {
+    std::printf("%s is already in %s\n", x.id.c_str(), a.repo.c_str());
+    return;
+  }
+  r.add_interaction(x);
+  std::printf("stored %s (frame %s, reprojection %.2f px)\n", x.id.c_str(), fr.frame.c_str(), fr.terms.repj_px);
+}
+
+void add_annotate_commands(CLI::App& app) {
+  static SimulateArgs sa;
+  auto* capture = app.add_subcommand("capture", "Synthetic multi-view captures with ground truth (docs/annotate.md)");
+  capture->require_subcommand(1);
+  auto* sim = capture->add_subcommand("simulate", "Sequences of a hand approaching, grasping and lifting a repository's "
+                                                  "objects, as 4 calibrated views with labels, masks and MoCap");
+  sim->add_option("--repo", sa.repo, "Repository whose grasps are animated")->required();
+  sim->add_option("--out", sa.out, "Output folder")->required();
+  sim->add_option("--sequences", sa.sequences, "Number of sequences (one grasp each)")->capture_default_str();
+  sim->add_option("--frames", sa.o.frames, "Frames per sequence (30 per second)")->capture_default_str();
+  sim->add_option("--noise-px", sa.o.noise_px, "Gaussian noise of the 2D labels (px)")->capture_default_str();
+  sim->add_option("--outliers", sa.o.outliers, "Fraction of gross outliers among the labels")->capture_default_str();
+  sim->add_option("--missing-view", sa.o.missing_view, "Probability that a view has no label file in a frame")
+      ->capture_default_str();
+  sim->add_option("--seed", sa.o.seed, "Random seed")->capture_default_str();
+  sim->add_flag("--images", sa.o.images, "Colour images too (images/<camera>/<frame>.png)");
+  sim->add_option("--model", sa.model, "Hand model (MANO pickle, .oakhand or 'open')")->capture_default_str();
+  sim->add_option("--threads", sa.o.threads, "Worker threads (0: all cores)")->capture_default_str();
+  sim->add_flag("--no-progress", sa.no_progress, "No progress output");
+  sim->callback([] { capture_simulate(sa); });
+
+  auto* annotate = app.add_subcommand("annotate", "Fit MANO hands to multi-view captures and score the fits");
+  annotate->require_subcommand(1);
+  static FitArgs fa;
+  auto* fit = annotate->add_subcommand("fit", "Multi-view MANO fit of a sequence: keypoints (+ masks, object) -> fit.json "
+                                              "and the OakInk-Image annotation layout");
+  fit->add_option("--capture", fa.capture, "A simulated capture: a sequence folder, or the root with sequences.json "
+                                           "(fills the options below)");
+  fit->add_option("--cameras", fa.cameras, "intri.yml + extri.yml (EasyMocap), or cameras.json (folder or file)");
+  fit->add_option("--keypoints", fa.keypoints, "Folder with one folder per camera, one JSON per frame");
+  fit->add_option("--keypoint-format", fa.format, "auto, openpose, coco-wholebody or plain")->capture_default_str();
+  fit->add_option("--masks", fa.masks, "Folder with one folder per camera, <frame>.png (hand + object foreground)");
+  fit->add_option("--object", fa.object, "Object mesh (mesh frame, metres)");
+  fit->add_option("--object-poses", fa.object_poses, "Object pose per frame (JSON, T_world_object)");
+  fit->add_option("--markers", fa.markers, "Marker positions on the object (markers.json)");
+  fit->add_option("--mocap", fa.mocap, "Marker observations (CSV: frame,marker,x,y,z or Motive's export)");
+  fit->add_option("--mocap-to-world", fa.mocap_to_world, "MoCap-to-world transform, or a calibration recording (pairs)");
+  fit->add_option("--side", fa.side, "right or left")->capture_default_str();
+  fit->add_option("--model", fa.model, "Hand model (MANO pickle, .oakhand or 'open')")->capture_default_str();
+  fit->add_option("--temporal", fa.temporal, "second-difference, rts or none")->capture_default_str();
+  fit->add_option("--solver", fa.solver, "lm (Levenberg-Marquardt) or adam (the POEM-style reference, 300 iterations)")
+      ->capture_default_str();
+  fit->add_flag("--no-silhouette", fa.no_silhouette, "Leave out the silhouette term");
+  fit->add_flag("--no-penetration", fa.no_penetration, "Leave out the penetration term");
+  fit->add_flag("--triangulate-only", fa.triangulate_only, "Only triangulate the joints (a baseline)");
+  fit->add_flag("--no-layout", fa.no_layout, "Do not write the OakInk-Image annotation layout");
+  fit->add_option("--sequence-id", fa.sequence_id, "Sequence id of the layout (default: the capture folder's name)");
+  fit->add_option("--timestamp", fa.timestamp, "Timestamp part of the layout's sample ids")->capture_default_str();
+  fit->add_option("--fps", fa.fps, "Frame rate")->capture_default_str();
+  fit->add_option("--threads", fa.threads, "Worker threads (0: all cores)")->capture_default_str();
+  fit->add_option("--out", fa.out, "Output folder")->required();
+  fit->add_flag("--no-progress", fa.no_progress, "No progress output");
+  fit->callback([] { annotate_fit(fa); });
+
+  static EvalArgs ea;
+  auto* ev = annotate->add_subcommand("eval", "Score fits against a simulated capture's ground truth");
+  ev->add_option("--truth", ea.truth, "Simulated capture (root or sequence folder)")->required();
+  ev->add_option("--fit", ea.fit, "Output folder of annotate fit")->required();
+  ev->add_option("--pictures", ea.pictures, "Write one picture per sequence (views with truth, fit and labels)");
+  ev->add_flag("--json", ea.json, "Print JSON (per frame and per sequence)");
+  ev->callback([] { annotate_eval(ea); });
+
+  static StoreArgs st;
+  auto* store = annotate->add_subcommand("store", "Store a fitted frame into a repository as a recorded interaction");
+  store->add_option("--fit", st.fit, "fit.json or its folder")->required();
+  store->add_option("--repo", st.repo, "Repository")->required();
+  store->add_option("--object-id", st.object_id, "The repository object that was captured")->required();
+  store->add_option("--intent", st.intent, "use, hold, lift-up, hand-out or receive")->capture_default_str();
+  store->add_option("--subject", st.subject, "Subject id");
+  store->add_option("--frame", st.frame, "Frame to store, or auto (the one nearest the object)")->capture_default_str();
+  store->add_option("--model", st.model, "Hand model (default: the fit's)");
+  store->callback([] { annotate_store(st); });
+}
+
+}  // namespace
+
+OAKINK_REGISTER_COMMANDS(80, add_annotate_commands);
+
+}  // namespace oakink::cli
