@@ -19,6 +19,7 @@
 #include "oakink/annotate/results.hpp"
 #include "oakink/annotate/silhouette.hpp"
 #include "oakink/annotate/simulate.hpp"
+#include "oakink/annotate/temporal.hpp"
 #include "oakink/core/errors.hpp"
 #include "oakink/core/progress.hpp"
 #include "oakink/ink/posed_hand.hpp"
@@ -89,7 +90,7 @@ struct FitArgs {
   std::string capture, cameras, keypoints, masks, object, object_poses, markers, mocap, mocap_to_world, out;
   std::string side = "right", model = "open", temporal = "second-difference", solver = "lm", format = "auto";
   std::string sequence_id, timestamp = "1970-01-01-00-00-00";
-  bool no_silhouette = false, no_penetration = false, triangulate_only = false, no_layout = false, no_progress = false;
+  bool no_silhouette = false, no_penetration = false, no_object_smoothing = false, triangulate_only = false, no_layout = false, no_progress = false;
   int threads = 0;
   double fps = 30;
 };
@@ -146,6 +147,10 @@ LoadedSequence load_sequence(const FitArgs& a, hand::Side side) {
       const MocapRecording rec = read_mocap_csv(a.mocap);
       s.object_poses = object_poses_from_mocap(markers, rec, read_mocap_to_world(a.mocap_to_world));
       s.poses_from = "mocap";
+      if (!a.no_object_smoothing) {
+        smooth_object_poses(s.object_poses, a.fps);
+        s.poses_from = "mocap, RTS-smoothed";
+      }
     }
     if (int(s.object_poses.size()) != F)
       throw InvalidInputError((a.object_poses.empty() ? a.mocap : a.object_poses) + ": " +
@@ -532,6 +537,8 @@ void add_annotate_commands(CLI::App& app) {
       ->capture_default_str();
   fit->add_flag("--no-silhouette", fa.no_silhouette, "Leave out the silhouette term");
   fit->add_flag("--no-penetration", fa.no_penetration, "Leave out the penetration term");
+  fit->add_flag("--no-object-smoothing", fa.no_object_smoothing, "Use the per-frame MoCap object poses as they are "
+                                                                 "(default: RTS-smoothed over the sequence)");
   fit->add_flag("--triangulate-only", fa.triangulate_only, "Only triangulate the joints (a baseline)");
   fit->add_flag("--no-layout", fa.no_layout, "Do not write the OakInk-Image annotation layout");
   fit->add_option("--sequence-id", fa.sequence_id, "Sequence id of the layout (default: the capture folder's name)");

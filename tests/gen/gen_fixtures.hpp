@@ -12,6 +12,8 @@
 #include <utility>
 #include <vector>
 
+#include "testing/testing.hpp"
+
 namespace oakink::gen::test {
 
 using Bytes = std::vector<std::uint8_t>;
@@ -83,17 +85,6 @@ inline void write_file(const std::string& path, const Bytes& b) {
   std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(b.data()), std::streamsize(b.size()));
 }
 
-// A python3 for which `python -c CHECK` succeeds (env OAKINK_PYTHON, /usr/bin/python3, python3).
-inline std::optional<std::string> find_python(const std::string& check) {
-  std::vector<std::string> candidates;
-  if (const char* env = std::getenv("OAKINK_PYTHON")) candidates.push_back(env);
-  candidates.push_back("/usr/bin/python3");
-  candidates.push_back("python3");
-  for (const auto& c : candidates) {
-    const std::string cmd = "'" + c + "' -c '" + check + "' >/dev/null 2>&1";
-    if (std::system(cmd.c_str()) == 0) return c;
-  }
-  return std::nullopt;
-}
+using oakink::testing::find_python;
 
 }  // namespace oakink::gen::test

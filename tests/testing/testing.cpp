@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
+#include <vector>
 #include <filesystem>
 #include <unistd.h>
 
@@ -67,6 +68,22 @@ CliRun run_oakink(const std::string& args, const std::string& cwd, const std::st
   r.err = read_text(err);
   fs::remove_all(capture);
   return r;
+}
+
+}  // namespace oakink::testing
+
+namespace oakink::testing {
+
+std::optional<std::string> find_python(const std::string& check) {
+  std::vector<std::string> candidates;
+  if (const char* env = std::getenv("OAKINK_PYTHON")) candidates.push_back(env);
+  candidates.push_back("/usr/bin/python3");
+  candidates.push_back("python3");
+  for (const auto& c : candidates) {
+    const std::string cmd = "'" + c + "' -c '" + check + "' >/dev/null 2>&1";
+    if (std::system(cmd.c_str()) == 0) return c;
+  }
+  return std::nullopt;
 }
 
 }  // namespace oakink::testing

@@ -16,6 +16,10 @@ std::optional<std::string> ycb_scan(const std::string& file);
 // The whole content of a file ("" when it cannot be read).
 std::string read_text(const std::string& path);
 
+// A python3 for which `python -c CHECK` succeeds ($OAKINK_PYTHON, /usr/bin/python3 (Debian's,
+// with python3-numpy and python3-torch), then python3 on the PATH); nullopt when none does.
+std::optional<std::string> find_python(const std::string& check);
+
 // What one run of the `oakink` program gave.
 struct CliRun {
   int code = -1;  // exit status; -1 when it did not exit normally

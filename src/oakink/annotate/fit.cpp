@@ -8,6 +8,7 @@
 #include <numeric>
 
 #include "oakink/annotate/mocap.hpp"
+#include "oakink/annotate/temporal.hpp"
 #include "oakink/core/errors.hpp"
 #include "oakink/core/parallel.hpp"
 
@@ -475,41 +476,6 @@ const std::vector<std::pair<int, int>>& keypoint_bones() {
     return b;
   }();
   return bones;
-}
-
-void rts_smooth(std::vector<double>& x, double dt, double meas, double accel) {
-  const int n = int(x.size());
-  if (n < 3) return;
-  Eigen::Matrix2d Fm;
-  Fm << 1, dt, 0, 1;
-  const double q = accel * accel;
-  Eigen::Matrix2d Q;
-  Q << q * dt * dt * dt * dt / 4, q * dt * dt * dt / 2, q * dt * dt * dt / 2, q * dt * dt;
-  const double Rm = meas * meas;
-  std::vector<Eigen::Vector2d> xf(n), xp(n);
-  std::vector<Eigen::Matrix2d> Pf(n), Pp(n);
-  Eigen::Vector2d s(x[0], 0);
-  Eigen::Matrix2d P;
-  P << Rm, 0, 0, 1e2;
-  for (int k = 0; k < n; ++k) {
-    if (k > 0) {
-      s = Fm * s;
-      P = Fm * P * Fm.transpose() + Q;
-    }
-    xp[k] = s, Pp[k] = P;
-    const double S = P(0, 0) + Rm;
-    const Eigen::Vector2d K = P.col(0) / S;
-    s += K * (x[k] - s(0));
-    P = (Eigen::Matrix2d::Identity() - K * Eigen::RowVector2d(1, 0)) * P;
-    xf[k] = s, Pf[k] = P;
-  }
-  Eigen::Vector2d xs = xf[n - 1];
-  x[n - 1] = xs(0);
-  for (int k = n - 2; k >= 0; --k) {
-    const Eigen::Matrix2d C = Pf[k] * Fm.transpose() * Pp[k + 1].inverse();
-    xs = xf[k] + C * (xs - xp[k + 1]);
-    x[k] = xs(0);
-  }
 }
 
 SequenceFit fit_sequence(const hand::HandLayer& layer, const FitInput& in, const FitOptions& o) {

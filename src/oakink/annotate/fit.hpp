@@ -123,8 +123,4 @@ SequenceFit fit_sequence(const hand::HandLayer& layer, const FitInput& input, co
 // The 20 bones of the 21-keypoint tree: (parent, child) in the OpenPose order.
 const std::vector<std::pair<int, int>>& keypoint_bones();
 
-// Scalar Rauch-Tung-Striebel smoother (constant-velocity model, white acceleration of
-// standard deviation accel, measurement noise meas), in place on x[0..n).
-void rts_smooth(std::vector<double>& x, double dt, double meas, double accel);
-
 }  // namespace oakink::annotate

@@ -58,7 +58,7 @@ void put_array(hand::pickle::Writer& w, const M& m) {
 
 template <class M>
 void write_array_pickle(const std::string& path, const M& m) {
-  hand::pickle::Writer w(2);
+  hand::pickle::Writer w(3);
   put_array(w, m);
   std::ofstream out(path, std::ios::binary);
   if (!out) throw IOError(path + ": cannot write");
@@ -106,7 +106,7 @@ void write_image_anno(const std::string& dir, const ImageSampleAnno& s) {
   write_array_pickle(dir + "/hand_v/" + stem + ".pkl", s.verts_cam);
   write_array_pickle(dir + "/obj_transf/" + stem + ".pkl", object_transform(s, true));
   {
-    hand::pickle::Writer w(2);
+    hand::pickle::Writer w(3);
     w.empty_dict();
     w.put();
     w.mark();

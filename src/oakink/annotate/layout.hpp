@@ -12,7 +12,7 @@
 //                                 "obj_anno" 4 x 4 T_w_o}
 //   anno_json/<stem>.json         every field above in one JSON file (the twin)
 // stem = "__".join([seq_id/timestamp, sbj_flag, frame, cam_id]).replace("/", "__").
-// The pickles hold numpy float64 arrays (protocol 2; the released general_info holds torch
+// The pickles hold numpy float64 arrays (protocol 3; the released general_info holds torch
 // tensors: call torch.from_numpy where oikit expects tensors).
 #include <Eigen/Dense>
 #include <array>

@@ -63,16 +63,17 @@ std::string safe_name(std::string s) {
   return s;
 }
 
-// Resamples a pinhole rendering into the distorted camera: each output pixel looks up the
-// pinhole pixel its undistorted ray falls on (nearest). Pixels outside stay `fill`.
-template <class Pix>
-void distort_lookup(const CaptureCamera& cam, const Pix& pix) {
+// For each pixel of the distorted camera, the pinhole pixel its undistorted ray falls on
+// (nearest; -1 outside): rendering is pinhole, so the pictures are resampled through it.
+std::vector<int> distortion_map(const CaptureCamera& cam) {
+  std::vector<int> map(std::size_t(cam.width) * cam.height, -1);
   for (int v = 0; v < cam.height; ++v)
     for (int u = 0; u < cam.width; ++u) {
       const Vec2 p = cam.undistort(Vec2(u, v));
       const int x = int(std::lround(p.x())), y = int(std::lround(p.y()));
-      if (x >= 0 && y >= 0 && x < cam.width && y < cam.height) pix(u, v, x, y);
+      if (x >= 0 && y >= 0 && x < cam.width && y < cam.height) map[std::size_t(v) * cam.width + u] = y * cam.width + x;
     }
+  return map;
 }
 
 }  // namespace
@@ -227,8 +228,9 @@ MarkerSet place_markers(const geom::Mesh& object, int n) {
   return m;
 }
 
-void write_sequence(const hand::HandLayer& layer, const std::vector<CaptureCamera>& cams, const SimulatedSequence& s,
-                    const std::string& dir, const SimulateOptions& o, std::uint64_t seed) {
+void write_sequence(const hand::HandLayer& layer, const std::vector<CaptureCamera>& cams,
+                    const std::vector<std::vector<int>>& maps, const SimulatedSequence& s, const std::string& dir,
+                    const SimulateOptions& o, std::uint64_t seed) {
   const std::string side = layer.model().side == hand::Side::Right ? "right" : "left";
   fs::create_directories(dir);
   geom::write_obj(dir + "/object.obj", s.grasp.object);
@@ -284,22 +286,22 @@ void write_sequence(const hand::HandLayer& layer, const std::vector<CaptureCamer
     render::Scene scene;
     scene.add(object, render::Coloring::Auto);
     scene.add(hand_mesh, render::Coloring::Uniform).color = render::kSkin;
-    for (const CaptureCamera& cam : cams) {
+    for (std::size_t ci = 0; ci < cams.size(); ++ci) {
+      const CaptureCamera& cam = cams[ci];
+      const std::vector<int>& map = maps[ci];
       const render::Camera rc = cam.render_camera();
       const render::GeometryBuffers gb = render::render_geometry(scene, rc);
       render::Image mask(cam.width, cam.height, 1, 0);
-      distort_lookup(cam, [&](int u, int v, int x, int y) {
-        if (gb.object[std::size_t(y) * gb.width + x] >= 0) mask.data[std::size_t(v) * cam.width + u] = 255;
-      });
+      for (std::size_t i = 0; i < map.size(); ++i)
+        if (map[i] >= 0 && gb.object[map[i]] >= 0) mask.data[i] = 255;
       render::write_png(dir + "/masks/" + cam.name + "/" + tf.frame + ".png", mask);
       if (o.images) {
         render::RenderOptions ro;
         ro.background = render::Color(0.55f, 0.5f, 0.45f);
         const render::Image pin = render::render(scene, rc, ro);
         render::Image img = render::Image::filled(cam.width, cam.height, ro.background);
-        distort_lookup(cam, [&](int u, int v, int x, int y) {
-          std::copy_n(pin.pixel(x, y), 3, img.pixel(u, v));
-        });
+        for (std::size_t i = 0; i < map.size(); ++i)
+          if (map[i] >= 0) std::copy_n(pin.data.data() + 3 * std::size_t(map[i]), 3, img.data.data() + 3 * i);
         render::write_png(dir + "/images/" + cam.name + "/" + tf.frame + ".png", img);
       }
       if (u01(r) < o.missing_view) continue;  // no label file for this view
@@ -355,6 +357,8 @@ std::vector<SimulatedSequence> simulate_capture(const hand::HandLayer& layer, co
   fs::create_directories(dir + "/cameras");
   write_easymocap_cameras(dir + "/cameras", cams);
   write_cameras_json(dir + "/cameras/cameras.json", cams);
+  std::vector<std::vector<int>> maps(cams.size());
+  parallel_for(int(cams.size()), o.threads, [&](int c, int) { maps[c] = distortion_map(cams[c]); });
   std::vector<SimulatedSequence> seqs;
   json list = json::array();
   for (std::size_t i = 0; i < grasps.size(); ++i) {
@@ -365,7 +369,7 @@ std::vector<SimulatedSequence> simulate_capture(const hand::HandLayer& layer, co
     for (int k = 1; std::any_of(seqs.begin(), seqs.end(), [&](const auto& q) { return q.name == name; }); ++k)
       name = s.name + "_" + std::to_string(k);
     s.name = name;
-    write_sequence(layer, cams, s, dir + "/" + s.name, o, seed);
+    write_sequence(layer, cams, maps, s, dir + "/" + s.name, o, seed);
     list.push_back({{"sequence", s.name}, {"interaction_id", s.grasp.interaction_id}, {"frames", s.frames.size()}});
     seqs.push_back(std::move(s));
     if (progress) progress(int(i + 1), int(grasps.size()));
