@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "oakink/annotate/capture.hpp"
 #include "oakink/annotate/evaluate.hpp"
 #include "oakink/annotate/fit.hpp"
 #include "oakink/annotate/io.hpp"
@@ -17,9 +18,7 @@
 #include "oakink/annotate/mocap.hpp"
 #include "oakink/annotate/overlay.hpp"
 #include "oakink/annotate/results.hpp"
-#include "oakink/annotate/silhouette.hpp"
 #include "oakink/annotate/simulate.hpp"
-#include "oakink/annotate/temporal.hpp"
 #include "oakink/core/errors.hpp"
 #include "oakink/core/progress.hpp"
 #include "oakink/ink/posed_hand.hpp"
@@ -45,37 +44,7 @@ struct SimulateArgs {
 
 void capture_simulate(SimulateArgs& a) {
   const repo::Repository r = repo::Repository::open(a.repo);
-  // Accepted-or-pending right-hand grasps that are not halves of a handover, one object at a
-  // time (round robin over objects, so N sequences cover N objects when there are).
-  std::map<std::string, std::vector<ink::Interaction>> by_object;
-  for (auto& x : r.find_interactions()) {
-    if (x.review.status == ink::ReviewStatus::Rejected || x.hand.side != hand::Side::Right) continue;
-    if (x.intent == ink::Intent::HandOut || x.intent == ink::Intent::Receive) continue;
-    if (x.provenance.kind == ink::ProvenanceKind::Generated) continue;
-    by_object[x.object_id].push_back(std::move(x));
-  }
-  if (by_object.empty()) throw InvalidInputError(a.repo + ": no accepted right-hand grasp to animate");
-  std::vector<SimGrasp> grasps;
-  for (std::size_t round = 0; int(grasps.size()) < a.sequences; ++round) {
-    bool any = false;
-    for (auto& [id, xs] : by_object) {
-      if (round >= xs.size() || int(grasps.size()) >= a.sequences) continue;
-      any = true;
-      const ink::Interaction& x = xs[round];
-      SimGrasp g;
-      g.interaction_id = x.id;
-      g.object_id = x.object_id;
-      g.category = x.category;
-      g.intent = x.intent;
-      char subject[16];
-      std::snprintf(subject, sizeof subject, "%04d", int(grasps.size()) + 1);
-      g.subject = subject;
-      g.object = r.load_object(x.object_id).mesh;
-      g.hand = x.hand;
-      grasps.push_back(std::move(g));
-    }
-    if (!any) break;
-  }
+  const std::vector<SimGrasp> grasps = grasps_for_simulation(r, a.sequences);
   const ink::OwnedHandLayers layers = ink::hand_layers_from_spec(a.model);
   a.o.hand_model = a.model;
   Progress progress("capture simulate", grasps.size(), !a.no_progress);
@@ -103,67 +72,26 @@ KeypointFormat parse_format(const std::string& s) {
   throw InvalidInputError("--keypoint-format must be auto, openpose, coco-wholebody or plain, not '" + s + "'");
 }
 
-// Everything one sequence's fit reads, loaded and checked before anything is written.
-struct LoadedSequence {
-  std::string name;
-  FitInput input;
-  std::optional<ObjectModel> object;
-  std::vector<ObjectPoseFrame> object_poses;
-  std::string poses_from;
-};
-
-LoadedSequence load_sequence(const FitArgs& a, hand::Side side) {
-  LoadedSequence s;
-  s.name = a.sequence_id.empty() ? fs::path(fs::absolute(a.keypoints)).parent_path().filename().string() : a.sequence_id;
-  s.input.cameras = read_cameras(a.cameras);
-  std::vector<std::string> names;
-  for (const auto& c : s.input.cameras) names.push_back(c.name);
-  s.input.keypoints = read_keypoint_folders(a.keypoints, names, side, parse_format(a.format));
-  const int F = int(s.input.keypoints.frames.size());
-  if (F == 0) throw InvalidInputError(a.keypoints + ": no keypoint files (expected <camera>/<frame>.json)");
-  for (int f = 0; f < F; ++f) {
-    bool any = false;
-    for (const auto& v : s.input.keypoints.views[f]) any = any || v.any();
-    if (!any) std::cerr << "annotate fit: frame " << s.input.keypoints.frames[f] << " has no labelled view\n";
-  }
-  if (!a.masks.empty()) {
-    if (!fs::is_directory(a.masks)) throw IOError(a.masks + ": the masks folder does not exist");
-    s.input.masks.resize(F);
-    for (int f = 0; f < F; ++f)
-      for (const auto& cam : s.input.cameras) {
-        const render::Image m = read_mask(a.masks, cam, s.input.keypoints.frames[f]);
-        s.input.masks[f].push_back(m.empty() ? DistanceField() : outside_distance(m));
-      }
-  }
-  if (!a.object.empty()) {
-    s.object = load_object_model(a.object);
-    if (!a.object_poses.empty()) {
-      s.object_poses = read_object_poses_json(a.object_poses);
-      s.poses_from = "given";
-    } else {
-      if (a.markers.empty() || a.mocap.empty() || a.mocap_to_world.empty())
-        throw InvalidInputError("--object needs --object-poses, or --markers, --mocap and --mocap-to-world");
-      const MarkerSet markers = read_markers_json(a.markers);
-      const MocapRecording rec = read_mocap_csv(a.mocap);
-      s.object_poses = object_poses_from_mocap(markers, rec, read_mocap_to_world(a.mocap_to_world));
-      s.poses_from = "mocap";
-      if (!a.no_object_smoothing) {
-        smooth_object_poses(s.object_poses, a.fps);
-        s.poses_from = "mocap, RTS-smoothed";
-      }
-    }
-    if (int(s.object_poses.size()) != F)
-      throw InvalidInputError((a.object_poses.empty() ? a.mocap : a.object_poses) + ": " +
-                              std::to_string(s.object_poses.size()) + " object poses for " + std::to_string(F) +
-                              " keypoint frames (one per frame, in file-name order)");
-    for (const auto& p : s.object_poses) s.input.T_world_object.push_back(p.T_world_object);
-    s.input.object_sdf = s.object->sdf.get();
-  }
-  return s;
+CaptureFiles files_of(const FitArgs& a, hand::Side side) {
+  CaptureFiles c;
+  c.name = a.sequence_id;
+  c.cameras = a.cameras;
+  c.keypoints = a.keypoints;
+  c.masks = a.masks;
+  c.object = a.object;
+  c.object_poses = a.object_poses;
+  c.markers = a.markers;
+  c.mocap = a.mocap;
+  c.mocap_to_world = a.mocap_to_world;
+  c.format = parse_format(a.format);
+  c.side = side;
+  c.smooth_object = !a.no_object_smoothing;
+  c.fps = a.fps;
+  return c;
 }
 
 // The fit of one sequence into `out` (fit.json and the OakInk-Image layout).
-json fit_one(const FitArgs& a, const hand::HandLayer& layer, LoadedSequence& s, const std::string& out) {
+json fit_one(const FitArgs& a, const hand::HandLayer& layer, LoadedCapture& s, const std::string& out) {
   FitOptions o;
   o.temporal = parse_temporal(a.temporal);
   if (a.solver == "adam") o.solver = Solver::Adam;
@@ -230,18 +158,19 @@ json fit_one(const FitArgs& a, const hand::HandLayer& layer, LoadedSequence& s, 
           {"frames_per_second", double(fit.frames.size()) / std::max(fit.times.total_s, 1e-9)}};
 }
 
-// --capture SEQ fills the inputs from a simulator's sequence folder (cameras one level up).
+// --capture SEQ fills the inputs from a simulator's sequence folder.
 FitArgs with_capture(FitArgs a, const std::string& seq) {
-  a.keypoints = seq + "/keypoints";
-  if (a.cameras.empty()) a.cameras = (fs::path(seq).parent_path() / "cameras").string();
-  if (a.masks.empty() && fs::is_directory(seq + "/masks")) a.masks = seq + "/masks";
-  if (a.object.empty() && fs::exists(seq + "/object.obj")) {
-    a.object = seq + "/object.obj";
-    a.markers = seq + "/markers.json";
-    a.mocap = seq + "/mocap.csv";
-    a.mocap_to_world = seq + "/mocap_calibration.json";
+  const CaptureFiles c = capture_files(seq);
+  a.keypoints = c.keypoints;
+  if (a.cameras.empty()) a.cameras = c.cameras;
+  if (a.masks.empty()) a.masks = c.masks;
+  if (a.object.empty() && !c.object.empty()) {
+    a.object = c.object;
+    a.markers = c.markers;
+    a.mocap = c.mocap;
+    a.mocap_to_world = c.mocap_to_world;
   }
-  a.sequence_id = fs::path(seq).filename().string();
+  a.sequence_id = c.name;
   return a;
 }
 
@@ -269,8 +198,8 @@ void annotate_fit(const FitArgs& a) {
     jobs.emplace_back(a, a.out);
   }
   // Read and check every input before writing anything.
-  std::vector<LoadedSequence> loaded;
-  for (const auto& [args, out] : jobs) loaded.push_back(load_sequence(args, side));
+  std::vector<LoadedCapture> loaded;
+  for (const auto& [args, out] : jobs) loaded.push_back(load_capture(files_of(args, side)));
   Progress progress("annotate fit", jobs.size(), !a.no_progress);
   json results = json::array();
   for (std::size_t i = 0; i < jobs.size(); ++i) {

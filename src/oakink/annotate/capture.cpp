@@ -1,0 +1,108 @@
+// Loading a capture's files for the fit, and picking a repository's grasps to simulate.
+#include "oakink/annotate/capture.hpp"
+
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <map>
+
+#include "oakink/annotate/silhouette.hpp"
+#include "oakink/annotate/temporal.hpp"
+#include "oakink/core/errors.hpp"
+
+namespace oakink::annotate {
+namespace fs = std::filesystem;
+
+CaptureFiles capture_files(const std::string& seq) {
+  CaptureFiles c;
+  c.name = fs::path(seq).filename().string();
+  c.keypoints = seq + "/keypoints";
+  c.cameras = (fs::path(seq).parent_path() / "cameras").string();
+  if (fs::is_directory(seq + "/masks")) c.masks = seq + "/masks";
+  if (fs::exists(seq + "/object.obj")) {
+    c.object = seq + "/object.obj";
+    c.markers = seq + "/markers.json";
+    c.mocap = seq + "/mocap.csv";
+    c.mocap_to_world = seq + "/mocap_calibration.json";
+  }
+  return c;
+}
+
+LoadedCapture load_capture(const CaptureFiles& a) {
+  LoadedCapture s;
+  s.name = a.name.empty() ? fs::path(fs::absolute(a.keypoints)).parent_path().filename().string() : a.name;
+  s.input.cameras = read_cameras(a.cameras);
+  std::vector<std::string> names;
+  for (const auto& c : s.input.cameras) names.push_back(c.name);
+  s.input.keypoints = read_keypoint_folders(a.keypoints, names, a.side, a.format);
+  const int F = int(s.input.keypoints.frames.size());
+  if (F == 0) throw InvalidInputError(a.keypoints + ": no keypoint files (expected <camera>/<frame>.json)");
+  if (!a.masks.empty()) {
+    if (!fs::is_directory(a.masks)) throw IOError(a.masks + ": the masks folder does not exist");
+    s.input.masks.resize(F);
+    for (int f = 0; f < F; ++f)
+      for (const auto& cam : s.input.cameras) {
+        const render::Image m = read_mask(a.masks, cam, s.input.keypoints.frames[f]);
+        s.input.masks[f].push_back(m.empty() ? DistanceField() : outside_distance(m));
+      }
+  }
+  if (!a.object.empty()) {
+    s.object = load_object_model(a.object);
+    if (!a.object_poses.empty()) {
+      s.object_poses = read_object_poses_json(a.object_poses);
+      s.poses_from = "given";
+    } else {
+      if (a.markers.empty() || a.mocap.empty() || a.mocap_to_world.empty())
+        throw InvalidInputError("an object needs its poses (--object-poses), or --markers, --mocap and --mocap-to-world");
+      s.object_poses = object_poses_from_mocap(read_markers_json(a.markers), read_mocap_csv(a.mocap),
+                                               read_mocap_to_world(a.mocap_to_world));
+      s.poses_from = "mocap";
+      if (a.smooth_object) {
+        smooth_object_poses(s.object_poses, a.fps);
+        s.poses_from = "mocap, RTS-smoothed";
+      }
+    }
+    if (int(s.object_poses.size()) != F)
+      throw InvalidInputError((a.object_poses.empty() ? a.mocap : a.object_poses) + ": " +
+                              std::to_string(s.object_poses.size()) + " object poses for " + std::to_string(F) +
+                              " keypoint frames (one per frame, in file-name order)");
+    for (const auto& p : s.object_poses) s.input.T_world_object.push_back(p.T_world_object);
+    s.input.object_sdf = s.object->sdf.get();
+  }
+  return s;
+}
+
+std::vector<SimGrasp> grasps_for_simulation(const repo::Repository& r, int n) {
+  std::map<std::string, std::vector<ink::Interaction>> by_object;
+  for (auto& x : r.find_interactions()) {
+    if (x.review.status == ink::ReviewStatus::Rejected || x.hand.side != hand::Side::Right) continue;
+    if (x.intent == ink::Intent::HandOut || x.intent == ink::Intent::Receive) continue;
+    if (x.provenance.kind == ink::ProvenanceKind::Generated) continue;
+    by_object[x.object_id].push_back(std::move(x));
+  }
+  if (by_object.empty()) throw InvalidInputError(r.root() + ": no accepted right-hand grasp to animate");
+  std::vector<SimGrasp> grasps;
+  for (std::size_t round = 0; int(grasps.size()) < n; ++round) {
+    bool any = false;
+    for (auto& [id, xs] : by_object) {
+      if (round >= xs.size() || int(grasps.size()) >= n) continue;
+      any = true;
+      const ink::Interaction& x = xs[round];
+      SimGrasp g;
+      g.interaction_id = x.id;
+      g.object_id = x.object_id;
+      g.category = x.category;
+      g.intent = x.intent;
+      char subject[16];
+      std::snprintf(subject, sizeof subject, "%04d", int(grasps.size()) + 1);
+      g.subject = subject;
+      g.object = r.load_object(x.object_id).mesh;
+      g.hand = x.hand;
+      grasps.push_back(std::move(g));
+    }
+    if (!any) break;
+  }
+  return grasps;
+}
+
+}  // namespace oakink::annotate

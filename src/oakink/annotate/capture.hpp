@@ -1,0 +1,46 @@
+#pragma once
+// One capture sequence's files, read and checked together before anything is fitted or
+// written (the inputs of `annotate fit`, docs/annotate.md section 1), and the grasps of a
+// repository that the simulator animates.
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "oakink/annotate/fit.hpp"
+#include "oakink/annotate/io.hpp"
+#include "oakink/annotate/mocap.hpp"
+#include "oakink/annotate/results.hpp"
+#include "oakink/annotate/simulate.hpp"
+#include "oakink/repo/store.hpp"
+
+namespace oakink::annotate {
+
+struct CaptureFiles {
+  std::string name;            // sequence id (default: the keypoint folder's parent's name)
+  std::string cameras, keypoints, masks, object, object_poses, markers, mocap, mocap_to_world;
+  KeypointFormat format = KeypointFormat::Auto;
+  hand::Side side = hand::Side::Right;
+  bool smooth_object = true;   // RTS-smooth the MoCap object poses
+  double fps = 30;
+};
+
+// The files of a simulator's sequence folder (cameras one level up, masks and object when present).
+CaptureFiles capture_files(const std::string& seq_dir);
+
+struct LoadedCapture {
+  std::string name;
+  FitInput input;                          // cameras, keypoints, mask fields, object SDF + poses
+  std::optional<ObjectModel> object;
+  std::vector<ObjectPoseFrame> object_poses;
+  std::string poses_from;                  // "", "given", "mocap", "mocap, RTS-smoothed"
+};
+// Reads and validates everything (throws naming the file and the field); input.object_sdf
+// points into the returned object, so keep the LoadedCapture alive while fitting.
+LoadedCapture load_capture(const CaptureFiles& files);
+
+// Up to n right-hand grasps of a repository for the simulator: not rejected, not a half of a
+// handover, not generated; one object after another (round robin), so n sequences cover n
+// objects when the repository has them. Subjects are numbered 0001, 0002, ...
+std::vector<SimGrasp> grasps_for_simulation(const repo::Repository& repo, int n);
+
+}  // namespace oakink::annotate
