@@ -11,7 +11,9 @@
 //   adam-300      the POEM protocol: the same per-frame energy, Adam, 300 iterations per frame
 // Speed: frames per second of each fit over all sequences on the threads given.
 //   bench_annotate --repo R [--sequences 4] [--frames 45] [--threads 2] [--work DIR] [--quick]
-// --quick: one noise level (2 px, 5 %), no ablation except triangulation and adam.
+//                  [--levels 2:5,10:15]
+// --quick: one noise level (2 px, 5 %), no ablation except triangulation and adam; --levels:
+// these (noise px : outlier %) levels only (the ablations run at 2:5).
 #include <unistd.h>
 
 #include <cmath>
@@ -110,6 +112,7 @@ int main(int argc, char** argv) try {
   std::string repo_dir, work;
   int sequences = 4, frames = 45, threads = 2;
   bool quick = false;
+  std::string levels_arg;  // "2:5,10:15" = (noise px : outlier %) pairs
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
@@ -122,6 +125,7 @@ int main(int argc, char** argv) try {
     else if (a == "--threads") threads = std::stoi(next());
     else if (a == "--work") work = next();
     else if (a == "--quick") quick = true;
+    else if (a == "--levels") levels_arg = next();
     else throw InvalidInputError("unknown argument " + a);
   }
   if (repo_dir.empty()) throw InvalidInputError("bench_annotate needs --repo R (e.g. the default `oakink build-repo`)");
@@ -156,7 +160,13 @@ int main(int argc, char** argv) try {
     double noise, outliers;
   };
   std::vector<Level> levels;
-  if (quick) levels = {{2, 0.05}};
+  if (!levels_arg.empty()) {
+    for (const std::string& l : bench::split_commas(levels_arg)) {
+      const auto colon = l.find(':');
+      if (colon == std::string::npos) throw InvalidInputError("--levels takes noise:outlier% pairs, e.g. 2:5,10:15");
+      levels.push_back({std::stod(l.substr(0, colon)), std::stod(l.substr(colon + 1)) / 100});
+    }
+  } else if (quick) levels = {{2, 0.05}};
   else
     for (double o : {0.0, 0.05, 0.15})
       for (double n : {0.0, 2.0, 5.0, 10.0}) levels.push_back({n, o});

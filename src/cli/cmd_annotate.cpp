@@ -60,7 +60,7 @@ struct FitArgs {
   std::string side = "right", model = "open", temporal = "second-difference", solver = "lm", format = "auto";
   std::string sequence_id, timestamp = "1970-01-01-00-00-00";
   bool no_silhouette = false, no_penetration = false, no_object_smoothing = false, triangulate_only = false, no_layout = false, no_progress = false;
-  int threads = 0;
+  int threads = 0, person = -1;
   double fps = 30;
 };
 
@@ -84,6 +84,7 @@ CaptureFiles files_of(const FitArgs& a, hand::Side side) {
   c.mocap = a.mocap;
   c.mocap_to_world = a.mocap_to_world;
   c.format = parse_format(a.format);
+  c.person = a.person;
   c.side = side;
   c.smooth_object = !a.no_object_smoothing;
   c.fps = a.fps;
@@ -356,7 +357,7 @@ void annotate_eval(const EvalArgs& a) {
 
 // ---- annotate store ----
 struct StoreArgs {
-  std::string fit, repo, object_id, intent = "hold", subject, frame = "auto", model;
+  std::string fit, repo, object_id, intent = "hold", subject, frame = "auto", model, pair_with;
 };
 
 void annotate_store(const StoreArgs& a) {
@@ -418,8 +419,24 @@ void annotate_store(const StoreArgs& a) {
     std::printf("%s is already in %s\n", x.id.c_str(), a.repo.c_str());
     return;
   }
-  r.add_interaction(x);
-  std::printf("stored %s (frame %s, reprojection %.2f px)\n", x.id.c_str(), fr.frame.c_str(), fr.terms.repj_px);
+  // A handover half is paired with the other hand's interaction (stored before it).
+  std::optional<ink::HandoverPair> pair;
+  if (!a.pair_with.empty()) {
+    const ink::Interaction other = r.load_interaction(a.pair_with);
+    const bool giver = intent == ink::Intent::HandOut, receiver = intent == ink::Intent::Receive;
+    if (!(giver && other.intent == ink::Intent::Receive) && !(receiver && other.intent == ink::Intent::HandOut))
+      throw InvalidInputError("--pair-with pairs a hand-out with a receive: " + a.pair_with + " is " +
+                              ink::intent_name(other.intent) + ", this one " + ink::intent_name(intent));
+    if (other.object_id != a.object_id)
+      throw InvalidInputError("--pair-with: " + a.pair_with + " is on object " + other.object_id + ", not " + a.object_id);
+    pair = giver ? ink::HandoverPair{x.id, other.id} : ink::HandoverPair{other.id, x.id};
+  }
+  repo::Transaction tx(r);
+  tx.add_interaction(x);
+  if (pair) tx.add_handover_pair(*pair);
+  tx.commit();
+  std::printf("stored %s (frame %s, reprojection %.2f px)%s\n", x.id.c_str(), fr.frame.c_str(), fr.terms.repj_px,
+              pair ? (", paired with " + a.pair_with).c_str() : "");
 }
 
 void add_annotate_commands(CLI::App& app) {
@@ -460,6 +477,8 @@ void add_annotate_commands(CLI::App& app) {
   fit->add_option("--mocap", fa.mocap, "Marker observations (CSV: frame,marker,x,y,z or Motive's export)");
   fit->add_option("--mocap-to-world", fa.mocap_to_world, "MoCap-to-world transform, or a calibration recording (pairs)");
   fit->add_option("--side", fa.side, "right or left")->capture_default_str();
+  fit->add_option("--person", fa.person, "Which person's hand in the keypoint files (0, 1, ...; a handover's giver "
+                                         "and receiver are fitted one at a time); default: the first that has it");
   fit->add_option("--model", fa.model, "Hand model (MANO pickle, .oakhand or 'open')")->capture_default_str();
   fit->add_option("--temporal", fa.temporal, "second-difference, rts or none")->capture_default_str();
   fit->add_option("--solver", fa.solver, "lm (Levenberg-Marquardt) or adam (the POEM-style reference, 300 iterations)")
@@ -495,6 +514,7 @@ void add_annotate_commands(CLI::App& app) {
   store->add_option("--subject", st.subject, "Subject id");
   store->add_option("--frame", st.frame, "Frame to store, or auto (the one nearest the object)")->capture_default_str();
   store->add_option("--model", st.model, "Hand model (default: the fit's)");
+  store->add_option("--pair-with", st.pair_with, "The other hand of a handover (an interaction id): hand-out with receive");
   store->callback([] { annotate_store(st); });
 }
 

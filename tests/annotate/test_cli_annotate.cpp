@@ -120,6 +120,24 @@ TEST(AnnotateCli, SimulateFitEvalStore) {
                    " --object-id box-1 --intent hold --subject 0001 --frame 000011");
   ASSERT_EQ(run.code, 0) << run.err;
   EXPECT_NE(run.out.find("already"), std::string::npos) << run.out;
+
+  // A handover's two halves, paired (here two frames of one fit stand for the two hands).
+  run = run_oakink("annotate store --fit " + fit + "/" + c.seq + " --repo " + c.repo +
+                   " --object-id box-1 --intent hand-out --subject 0002 --frame 000009");
+  ASSERT_EQ(run.code, 0) << run.err;
+  const std::string giver = "rec/box-1/" + c.seq + "/000009";
+  run = run_oakink("annotate store --fit " + fit + "/" + c.seq + " --repo " + c.repo +
+                   " --object-id box-1 --intent hold --subject 0003 --frame 000010 --pair-with " + giver);
+  EXPECT_EQ(run.code, 1);
+  EXPECT_NE(run.err.find("pairs a hand-out with a receive"), std::string::npos) << run.err;
+  run = run_oakink("annotate store --fit " + fit + "/" + c.seq + " --repo " + c.repo +
+                   " --object-id box-1 --intent receive --subject 0003 --frame 000010 --pair-with " + giver);
+  ASSERT_EQ(run.code, 0) << run.err;
+  EXPECT_NE(run.out.find("paired with " + giver), std::string::npos) << run.out;
+  const auto pairs = oakink::repo::Repository::open(c.repo).handover_pairs("box-1");
+  ASSERT_EQ(pairs.size(), 1u);
+  EXPECT_EQ(pairs[0].giver, giver);
+  EXPECT_EQ(pairs[0].receiver, "rec/box-1/" + c.seq + "/000010");
 }
 
 TEST(AnnotateCli, TriangulationBaselineAndAdamReference) {

@@ -228,6 +228,27 @@ TEST(Fit, NoisyLabelsWithOutliersStayWithinFiveMillimetres) {
   EXPECT_LT(mpjpe_mm(fit_sequence(open_layer(), s.input, adam), s), 8.0);
 }
 
+TEST(Fit, LeftHandsWithTheMirroredModel) {
+  const hand::HandLayer left(hand::mirror_model(hand::open_hand()));
+  const auto cams = capture_rig(4);
+  FitInput in;
+  in.cameras = cams;
+  std::mt19937 rng(2);
+  std::vector<hand::Mat21x3> truth;
+  hand::HandOutput out = left.make_output();
+  for (int f = 0; f < 5; ++f) {
+    const hand::Pose48 p = hand::mirror_pose(grasp_pose()) * (0.5 + 0.1 * f);
+    const Vec3 tsl(-0.02 * f, 0.03, 0.1);
+    left.forward(p.data(), nullptr, tsl.data(), out);
+    truth.push_back(out.keypoints);
+    in.keypoints.frames.push_back(std::to_string(f));
+    in.keypoints.views.push_back(labels(cams, truth.back(), 0, rng));
+  }
+  const SequenceFit fit = fit_sequence(left, in);
+  EXPECT_EQ(fit.side, "left");
+  for (int f = 0; f < 5; ++f) EXPECT_LT((fit.frames[f].joints - truth[f]).rowwise().norm().mean(), 1e-3) << f;
+}
+
 TEST(Fit, FramesWithTooFewViewsAreInterpolatedAndFlagged) {
   Sequence s = make_sequence(0, 6, false);
   for (int c = 1; c < 4; ++c) s.input.keypoints.views[2][c] = HandKeypoints();

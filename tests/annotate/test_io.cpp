@@ -400,3 +400,26 @@ TEST(Masks, ReadBinaryAbsentAndWrongSize) {
   EXPECT_THAT(error_of<oakink::InvalidInputError>([&] { read_mask(dir, cam, "000003"); }),
               AllOf(HasSubstr("000003.png"), HasSubstr("4x3"), HasSubstr("camera '01' is 8x3")));
 }
+
+namespace {
+
+TEST(Keypoints, PersonPicksOneOfTwoPeople) {
+  // A handover: two people, both with right hands; --person picks one.
+  const std::string path = oakink::testing::temp_dir() + "/two.json";
+  std::string a = "[", b = "[";
+  for (int k = 0; k < 21; ++k) {
+    if (k) a += ", ", b += ", ";
+    a += std::to_string(10 + k) + ", 5, 0.9";
+    b += std::to_string(400 + k) + ", 7, 0.8";
+  }
+  a += "]", b += "]";
+  std::ofstream(path) << "{\"people\": [{\"hand_right_keypoints_2d\": " << a << "}, {\"hand_right_keypoints_2d\": " << b
+                      << "}]}";
+  using oakink::annotate::read_keypoints_file;
+  EXPECT_EQ(read_keypoints_file(path, oakink::hand::Side::Right).uvc(0, 0), 10);
+  EXPECT_EQ(read_keypoints_file(path, oakink::hand::Side::Right, oakink::annotate::KeypointFormat::Auto, 0).uvc(0, 0), 10);
+  EXPECT_EQ(read_keypoints_file(path, oakink::hand::Side::Right, oakink::annotate::KeypointFormat::Auto, 1).uvc(3, 0), 403);
+  EXPECT_FALSE(read_keypoints_file(path, oakink::hand::Side::Right, oakink::annotate::KeypointFormat::Auto, 2).any());
+}
+
+}  // namespace

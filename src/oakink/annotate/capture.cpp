@@ -34,7 +34,7 @@ LoadedCapture load_capture(const CaptureFiles& a) {
   s.input.cameras = read_cameras(a.cameras);
   std::vector<std::string> names;
   for (const auto& c : s.input.cameras) names.push_back(c.name);
-  s.input.keypoints = read_keypoint_folders(a.keypoints, names, a.side, a.format);
+  s.input.keypoints = read_keypoint_folders(a.keypoints, names, a.side, a.format, a.person);
   const int F = int(s.input.keypoints.frames.size());
   if (F == 0) throw InvalidInputError(a.keypoints + ": no keypoint files (expected <camera>/<frame>.json)");
   if (!a.masks.empty()) {

@@ -20,6 +20,7 @@ struct CaptureFiles {
   std::string cameras, keypoints, masks, object, object_poses, markers, mocap, mocap_to_world;
   KeypointFormat format = KeypointFormat::Auto;
   hand::Side side = hand::Side::Right;
+  int person = -1;             // which person's hand in the keypoint files (-1: the first that has it)
   bool smooth_object = true;   // RTS-smooth the MoCap object poses
   double fps = 30;
 };

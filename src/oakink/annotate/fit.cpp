@@ -51,6 +51,9 @@ struct Context {
   int S = 0;
   std::vector<int> sil_vertices;
   std::vector<Eigen::Matrix4d> T_object_world;  // per frame
+  // The labels' noise (px per coordinate, >= 1) and the robust scale (px): measured on the
+  // initialisation when options.adaptive_noise, else 1 and options.robust_px.
+  double label_sigma_px = 1, robust_px = 10;
 };
 
 // One frame's energy. Modes: k3d (against triangulated joints) or the full energy.
@@ -79,14 +82,17 @@ double evaluate(const FrameProblem& pr, const hand::Pose48& pose, const Vec3& ts
     for (int j = 0; j < 21; ++j) {
       const double c = pr.tri->conf(j);
       if (c <= 0) continue;
+      // Plain least squares: a robust kernel here would freeze the fingers of the flat
+      // initial hand, whose joints start centimetres away (measured: 2.7 -> 3.7 mm MPJPE).
       const double s = std::sqrt(c) / o.sigma_k3d_m;
       const Vec3 e = s * (out.keypoints.row(j) - pr.tri->X.row(j)).transpose();
       E += e.squaredNorm();
       if (lsq) lsq->add((s * frame_block(out.d_keypoints, j, S)).eval(), e);
     }
   } else {
-    // E_repj: Geman-McClure on the pixel error, weighted by confidence.
-    const double s2 = o.robust_px * o.robust_px;
+    // E_repj: Geman-McClure on the pixel error in units of the labels' noise, weighted by
+    // confidence.
+    const double ip = 1.0 / cx.label_sigma_px, s2 = (cx.robust_px * ip) * (cx.robust_px * ip);
     double err_sum = 0;
     int err_n = 0;
     const auto& views = cx.in.keypoints.views[pr.f];
@@ -99,14 +105,14 @@ double evaluate(const FrameProblem& pr, const hand::Pose48& pose, const Vec3& ts
         if (Xc.z() < 1e-3) continue;
         Eigen::Matrix<double, 2, 3> Jp;
         const Vec2 uv = cam.project_camera(Xc, lsq ? &Jp : nullptr);
-        const Vec2 e = uv - views[c].uvc.row(j).head<2>().transpose();
+        const Vec2 e = ip * (uv - views[c].uvc.row(j).head<2>().transpose());
         const double sq = e.squaredNorm();
         E += conf * s2 * sq / (s2 + sq);
-        err_sum += std::sqrt(sq);
+        err_sum += std::sqrt(sq) * cx.label_sigma_px;
         ++err_n;
         if (lsq) {
           const double w = std::sqrt(conf) * s2 / (s2 + sq);  // sqrt(conf * rho'(sq))
-          const Eigen::Matrix<double, 2, kP> J = w * (Jp * cam.R * frame_block(out.d_keypoints, j, S));
+          const Eigen::Matrix<double, 2, kP> J = (w * ip) * (Jp * cam.R * frame_block(out.d_keypoints, j, S));
           lsq->add(J, (w * e).eval());
         }
       }
@@ -390,7 +396,7 @@ Eigen::VectorXd refine_shape(const Context& cx, const std::vector<FrameFit>& fit
     std::vector<Eigen::MatrixXd> A(W, Eigen::MatrixXd::Zero(S, S));
     std::vector<Eigen::VectorXd> g(W, Eigen::VectorXd::Zero(S));
     std::vector<double> e(W, 0.0);
-    const double s2 = o.robust_px * o.robust_px;
+    const double ip = 1.0 / cx.label_sigma_px, s2 = (cx.robust_px * ip) * (cx.robust_px * ip);
     parallel_for(F, o.threads, [&](int f, int w) {
       if (!ok[f]) return;
       hand::HandOutput& out = outs[w];
@@ -406,12 +412,12 @@ Eigen::VectorXd refine_shape(const Context& cx, const std::vector<FrameFit>& fit
           const Vec3 Xc = cam.to_camera(out.keypoints.row(j).transpose());
           if (Xc.z() < 1e-3) continue;
           Eigen::Matrix<double, 2, 3> Jp;
-          const Vec2 ev = cam.project_camera(Xc, &Jp) - views[c].uvc.row(j).head<2>().transpose();
+          const Vec2 ev = ip * (cam.project_camera(Xc, &Jp) - views[c].uvc.row(j).head<2>().transpose());
           const double sq = ev.squaredNorm();
           e[w] += conf * s2 * sq / (s2 + sq);
           if (JtJ) {
             const double wt = std::sqrt(conf) * s2 / (s2 + sq);
-            const Eigen::MatrixXd J = wt * (Jp * cam.R * out.d_keypoints.block(3 * j, 48, 3, S));
+            const Eigen::MatrixXd J = (wt * ip) * (Jp * cam.R * out.d_keypoints.block(3 * j, 48, 3, S));
             A[w].noalias() += J.transpose() * J;
             g[w].noalias() += J.transpose() * (wt * ev);
           }
@@ -493,7 +499,7 @@ SequenceFit fit_sequence(const hand::HandLayer& layer, const FitInput& in, const
           "annotate fit: the object needs one pose per frame (" + std::to_string(in.T_world_object.size()) + " for " +
               std::to_string(F) + " frames)");
 
-  Context cx{layer, in, o, hand::Anatomy(layer.model()), layer.num_shape(), {}, {}};
+  Context cx{layer, in, o, hand::Anatomy(layer.model()), layer.num_shape(), {}, {}, 1.0, o.robust_px};
   for (int v = 0; v < layer.num_vertices(); v += std::max(1, o.silhouette_stride)) cx.sil_vertices.push_back(v);
   for (const auto& T : in.T_world_object) cx.T_object_world.push_back(T.inverse());
 
@@ -550,6 +556,30 @@ SequenceFit fit_sequence(const hand::HandLayer& layer, const FitInput& in, const
       solve_lm(problem(f, true), fr.pose, fr.tsl, o.iters_init, outs[w]);
     });
   }
+  // The labels' noise from the initialisation's reprojection errors: their median is
+  // 1.1774 sigma for Gaussian noise of sigma per coordinate (Rayleigh).
+  if (o.adaptive_noise) {
+    std::vector<double> errs;
+    hand::HandOutput& out = outs[0];
+    for (int f = 0; f < F; ++f) {
+      if (!ok[f]) continue;
+      layer.forward(result.frames[f].pose.data(), shape.data(), result.frames[f].tsl.data(), out);
+      for (std::size_t c = 0; c < in.cameras.size(); ++c)
+        for (int j = 0; j < 21; ++j) {
+          const auto& k = in.keypoints.views[f][c];
+          if (k.uvc(j, 2) < o.triangulate.min_conf || k.uvc(j, 2) <= 0) continue;
+          const Vec3 Xc = in.cameras[c].to_camera(out.keypoints.row(j).transpose());
+          if (Xc.z() > 1e-3) errs.push_back((in.cameras[c].project_camera(Xc) - k.uvc.row(j).head<2>().transpose()).norm());
+        }
+    }
+    if (!errs.empty()) {
+      std::nth_element(errs.begin(), errs.begin() + errs.size() / 2, errs.end());
+      cx.label_sigma_px = std::max(1.0, errs[errs.size() / 2] / 1.1774);
+      cx.robust_px = std::max(o.robust_px, 3 * cx.label_sigma_px);
+    }
+  }
+  result.label_sigma_px = cx.label_sigma_px;
+  result.robust_px = cx.robust_px;
   result.times.init_s = seconds_since(t);
 
   // Per frame, the full energy.
@@ -601,6 +631,11 @@ SequenceFit fit_sequence(const hand::HandLayer& layer, const FitInput& in, const
         }
         int b = a;
         while (b < F && ok[b]) ++b;
+        // The root rotation relative to the run's first frame (axis-angle near pi flips).
+        const Eigen::Matrix3d R0 = hand::rodrigues(result.frames[a].pose.head<3>());
+        for (int f = a; f < b; ++f)
+          result.frames[f].pose.head<3>() =
+              hand::axis_angle(R0.transpose() * hand::rodrigues(result.frames[f].pose.head<3>()));
         for (int p = 0; p < kP; ++p) {
           std::vector<double> x;
           for (int f = a; f < b; ++f) x.push_back(p < 48 ? result.frames[f].pose(p) : result.frames[f].tsl(p - 48));
@@ -610,6 +645,8 @@ SequenceFit fit_sequence(const hand::HandLayer& layer, const FitInput& in, const
             rts_smooth(x, 1.0 / o.fps, o.rts_tsl_m, o.rts_accel_tsl);
           for (int f = a; f < b; ++f) (p < 48 ? result.frames[f].pose(p) : result.frames[f].tsl(p - 48)) = x[f - a];
         }
+        for (int f = a; f < b; ++f)
+          result.frames[f].pose.head<3>() = hand::axis_angle(R0 * hand::rodrigues(result.frames[f].pose.head<3>()));
         a = b;
       }
     }

@@ -49,7 +49,12 @@ struct FitOptions {
   int min_views = 2;            // a frame needs this many views with >= 6 keypoints
   int min_joints = 8;           // ... and this many triangulated joints
   // Residual scales (each term is a sum of squared residual / scale).
-  double robust_px = 10;        // Geman-McClure scale of the reprojection error (px)
+  double robust_px = 10;        // Geman-McClure scale of the reprojection error (px), at least
+  // Measure the labels' noise on the initialisation (median reprojection error / 1.1774 for
+  // Gaussian noise): reprojection errors are then counted in units of it (when above 1 px)
+  // and the robust scale is at least 3 of them, so priors and temporal terms keep their
+  // weight against noisy labels.
+  bool adaptive_noise = false;
   double sigma_k3d_m = 0.005;   // initialisation against the triangulated joints (m)
   double sigma_sh_px = 3;       // silhouette distance (px)
   double silhouette_cap_px = 40;  // distances beyond are clamped (no pull from far away)
@@ -104,6 +109,8 @@ struct SequenceFit {
   std::vector<FrameFit> frames;
   FitTimes times;
   std::string side;              // "right" or "left"
+  double label_sigma_px = 1;     // the labels' noise the fit measured (px per coordinate; 1 = at most 1)
+  double robust_px = 10;         // the Geman-McClure scale it used (px)
 };
 
 // What the fit reads. Frames are keypoints.frames; masks[frame][camera] (empty fields = no

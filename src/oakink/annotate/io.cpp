@@ -296,11 +296,17 @@ HandKeypoints hand_field(const json& v, const std::string& what) {
 
 const char* side_name(hand::Side side) { return side == hand::Side::Right ? "right" : "left"; }
 
-// The first candidate that has the hand (some confidence > 0); every one is checked.
+// The first candidate that has the hand (some confidence > 0), or candidate `person` when
+// it is >= 0 (a handover: two people in the file); every one is checked.
 struct FirstHand {
+  int person = -1;
   HandKeypoints found;
-  void offer(const HandKeypoints& h) {
-    if (!found.any() && h.any()) found = h;
+  void offer(std::size_t i, const HandKeypoints& h) {
+    if (person >= 0) {
+      if (int(i) == person) found = h;
+    } else if (!found.any() && h.any()) {
+      found = h;
+    }
   }
 };
 
@@ -310,13 +316,13 @@ const json& list_field(const json& j, const char* key, const std::string& path) 
   return j.at(key);
 }
 
-HandKeypoints read_openpose(const json& j, const std::string& path, hand::Side side) {
+HandKeypoints read_openpose(const json& j, const std::string& path, hand::Side side, int person) {
   const json& people = list_field(j, "people", path);
   const std::string key = std::string("hand_") + side_name(side) + "_keypoints_2d";
-  FirstHand first;
+  FirstHand first{person, {}};
   for (std::size_t i = 0; i < people.size(); ++i)
     if (people[i].is_object() && people[i].contains(key))
-      first.offer(hand_field(people[i].at(key), path + ": people[" + std::to_string(i) + "]." + key));
+      first.offer(i, hand_field(people[i].at(key), path + ": people[" + std::to_string(i) + "]." + key));
   return first.found;
 }
 
@@ -343,29 +349,29 @@ HandKeypoints coco_instance(const json& a, const std::string& where, hand::Side 
   return hand_from_values(values, side == hand::Side::Right ? 112 : 91, where + ".keypoints");
 }
 
-HandKeypoints read_coco(const json& j, const std::string& path, hand::Side side) {
+HandKeypoints read_coco(const json& j, const std::string& path, hand::Side side, int person) {
   for (const char* key : {"annotations", "instance_info"}) {
     if (!j.contains(key)) continue;
     const json& list = list_field(j, key, path);
-    FirstHand first;
+    FirstHand first{person, {}};
     for (std::size_t i = 0; i < list.size(); ++i)
-      first.offer(coco_instance(list[i], path + ": " + key + "[" + std::to_string(i) + "]", side));
+      first.offer(i, coco_instance(list[i], path + ": " + key + "[" + std::to_string(i) + "]", side));
     return first.found;
   }
   if (!j.is_object()) throw InvalidInputError(path + ": expected a JSON object (COCO-WholeBody).");
   return coco_instance(j, path + ":", side);
 }
 
-HandKeypoints read_plain(const json& j, const std::string& path, hand::Side side) {
+HandKeypoints read_plain(const json& j, const std::string& path, hand::Side side, int person) {
   if (!j.is_object()) throw InvalidInputError(path + ": expected a JSON object.");
   const std::string name = side_name(side);
   if (j.contains("annots")) {  // EasyMocap's annots/<cam>/<frame>.json
     const json& annots = list_field(j, "annots", path);
     const std::string key = side == hand::Side::Right ? "handr2d" : "handl2d";
-    FirstHand first;
+    FirstHand first{person, {}};
     for (std::size_t i = 0; i < annots.size(); ++i)
       if (annots[i].is_object() && annots[i].contains(key))
-        first.offer(hand_field(annots[i].at(key), path + ": annots[" + std::to_string(i) + "]." + key));
+        first.offer(i, hand_field(annots[i].at(key), path + ": annots[" + std::to_string(i) + "]." + key));
     return first.found;
   }
   if (j.contains("side")) {
@@ -575,7 +581,7 @@ std::vector<CaptureCamera> read_cameras(const std::string& path, Eigen::Vector2i
 
 // ---- 2D hand keypoints ----
 
-HandKeypoints read_keypoints_file(const std::string& path, hand::Side side, KeypointFormat format) {
+HandKeypoints read_keypoints_file(const std::string& path, hand::Side side, KeypointFormat format, int person) {
   const json j = parse_json(path);
   if (format == KeypointFormat::Auto) {
     if (!j.is_object())
@@ -594,18 +600,18 @@ HandKeypoints read_keypoints_file(const std::string& path, hand::Side side, Keyp
   }
   switch (format) {
     case KeypointFormat::OpenPose:
-      return read_openpose(j, path, side);
+      return read_openpose(j, path, side, person);
     case KeypointFormat::CocoWholeBody:
-      return read_coco(j, path, side);
+      return read_coco(j, path, side, person);
     case KeypointFormat::Plain:
     case KeypointFormat::Auto:
       break;
   }
-  return read_plain(j, path, side);
+  return read_plain(j, path, side, person);
 }
 
 KeypointFrames read_keypoint_folders(const std::string& dir, const std::vector<std::string>& camera_names,
-                                     hand::Side side, KeypointFormat format) {
+                                     hand::Side side, KeypointFormat format, int person) {
   if (camera_names.empty()) throw InvalidInputError(dir + ": no cameras given for the keypoint folders.");
   if (!fs::is_directory(dir)) throw IOError(dir + ": the keypoint folder does not exist.");
   KeypointFrames out;
@@ -629,7 +635,7 @@ KeypointFrames read_keypoint_folders(const std::string& dir, const std::vector<s
     for (std::size_t c = 0; c < camera_names.size(); ++c)
       if (stems[c].count(out.frames[f]))
         out.views[f][c] =
-            read_keypoints_file((fs::path(dir) / camera_names[c] / (out.frames[f] + ".json")).string(), side, format);
+            read_keypoints_file((fs::path(dir) / camera_names[c] / (out.frames[f] + ".json")).string(), side, format, person);
   return out;
 }
 

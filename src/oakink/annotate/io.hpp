@@ -59,12 +59,15 @@ enum class KeypointFormat {
   Plain,          // {"right": [[x, y, c] x 21], "left": ...} or {"side": "right", "keypoints": [[x, y, c] x 21]},
                   // or EasyMocap's {"annots": [{"handr2d": [[x, y, c] x 21], "handl2d": ...}]}
 };
-// The hand of `side` in one file (the first person that has it). A file without that hand
-// gives all confidences 0 (so does null or [] in its field). Hands are 63 numbers flat or 21
+// The hand of `side` in one file: the first person (OpenPose `people`, COCO instances,
+// EasyMocap `annots`) that has it, or person number `person` when >= 0 (the giver and the
+// receiver of a handover are two people). A file without that hand gives all confidences 0
+// (so does null or [] in its field). Hands are 63 numbers flat or 21
 // rows of 3. Throws naming the file and field for a wrong length, NaN (Python's bare NaN
 // token is accepted by the parser and reported in its field), a negative confidence or an
 // unknown layout.
-HandKeypoints read_keypoints_file(const std::string& path, hand::Side side, KeypointFormat format = KeypointFormat::Auto);
+HandKeypoints read_keypoints_file(const std::string& path, hand::Side side, KeypointFormat format = KeypointFormat::Auto,
+                                  int person = -1);
 
 // The keypoints of a sequence: `dir/<camera>/<frame>.json`, frames = the union of the file
 // stems over the cameras in file-name order, digit runs compared as numbers ("9" before "10",
@@ -77,7 +80,7 @@ struct KeypointFrames {
   std::vector<std::vector<HandKeypoints>> views;  // [frame][camera]
 };
 KeypointFrames read_keypoint_folders(const std::string& dir, const std::vector<std::string>& camera_names,
-                                     hand::Side side, KeypointFormat format = KeypointFormat::Auto);
+                                     hand::Side side, KeypointFormat format = KeypointFormat::Auto, int person = -1);
 // OpenPose JSON with one person; a null hand writes 63 zeros.
 void write_openpose_json(const std::string& path, const HandKeypoints* right, const HandKeypoints* left);
 
