@@ -115,6 +115,15 @@ TEST(Triangulate, ExactWithoutNoiseAndRejectsAnOutlierView) {
   EXPECT_EQ(t.dropped, 1);
   EXPECT_EQ(t.views(8), 3);
   EXPECT_LT((t.X.row(8) - J.row(8)).norm(), 1e-9);
+  // Two outliers among four views (joint 5 in views 1 and 3): the consensus keeps the two
+  // views that agree.
+  views[2].uvc(8, 0) -= 40;
+  views[1].uvc.row(5).head<2>() += Eigen::RowVector2d(35, -20);
+  views[3].uvc.row(5).head<2>() += Eigen::RowVector2d(-30, 45);
+  t = triangulate_hand(cams, views);
+  EXPECT_EQ(t.views(5), 2);
+  EXPECT_EQ(t.dropped, 2);
+  EXPECT_LT((t.X.row(5) - J.row(5)).norm(), 1e-9);
   // Below the confidence threshold a view does not count; one view is not enough.
   for (int c = 1; c < 4; ++c) views[c].uvc(3, 2) = 0.1;
   t = triangulate_hand(cams, views);

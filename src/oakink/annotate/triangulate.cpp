@@ -2,6 +2,7 @@
 #include "oakink/annotate/triangulate.hpp"
 
 #include <Eigen/SVD>
+#include <limits>
 
 #include "oakink/core/errors.hpp"
 
@@ -32,6 +33,39 @@ TriangulatedHand triangulate_hand(const std::vector<CaptureCamera>& cameras, con
     for (int c = 0; c < C; ++c) {
       const double conf = views[c].uvc(j, 2);
       if (conf >= options.min_conf && conf > 0 && views[c].uvc.row(j).allFinite()) used.push_back(c);
+    }
+    // Consensus first (3 or more views, MSAC): of the points triangulated from each pair of
+    // views, the one with the smallest truncated cost sum min(e, t)^2 over the views (t =
+    // consensus_px) picks the views to keep (those within t). Two outliers among four views
+    // cannot then outvote two inliers through the joint DLT.
+    if (used.size() >= 3 && options.consensus_px > 0) {
+      std::vector<int> best;
+      double best_cost = std::numeric_limits<double>::infinity();
+      const double t = options.consensus_px;
+      for (std::size_t a = 0; a < used.size(); ++a)
+        for (std::size_t b = a + 1; b < used.size(); ++b) {
+          const int ca = used[a], cb = used[b];
+          const Vec3 X = triangulate_point(
+              {Pall[ca], Pall[cb]},
+              {cameras[ca].undistort(views[ca].uvc.row(j).head<2>().transpose()),
+               cameras[cb].undistort(views[cb].uvc.row(j).head<2>().transpose())},
+              {views[ca].uvc(j, 2), views[cb].uvc(j, 2)});
+          std::vector<int> in;
+          double cost = 0;
+          for (int c : used) {
+            const Vec3 Xc = cameras[c].to_camera(X);
+            const double e = Xc.z() > 1e-6
+                                 ? (cameras[c].project_camera(Xc) - views[c].uvc.row(j).head<2>().transpose()).norm()
+                                 : std::numeric_limits<double>::infinity();
+            cost += std::min(e, t) * std::min(e, t);
+            if (e <= t) in.push_back(c);
+          }
+          if (cost < best_cost) best = in, best_cost = cost;
+        }
+      if (best.size() >= 2) {
+        out.dropped += int(used.size() - best.size());
+        used = best;
+      }
     }
     while (int(used.size()) >= std::max(2, options.min_views)) {
       std::vector<Eigen::Matrix<double, 3, 4>> P;

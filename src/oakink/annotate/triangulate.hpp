@@ -5,7 +5,9 @@
 // joint's worst view reprojects further than max_reproj_px and more than min_views remain,
 // that view is dropped and the joint triangulated again (EasyMocap drops every view beyond
 // 50 px once; dropping the worst one at a time also removes an outlier that drags the
-// first solution towards itself).
+// first solution towards itself). With 3 or more views a consensus step comes first: the
+// pair of views whose point the other views agree with best (truncated reprojection cost)
+// picks the views to keep (EasyMocap's iterative triangulator tries subsets of views too).
 #include <Eigen/Dense>
 #include <vector>
 
@@ -18,6 +20,7 @@ struct TriangulateOptions {
   double min_conf = 0.3;        // confidences below are treated as 0 (EasyMocap's --thres2d)
   int min_views = 2;            // a joint needs this many views
   double max_reproj_px = 20;    // views reprojecting further are dropped, worst first (px)
+  double consensus_px = 15;     // inlier threshold of the consensus step (px; 0: no consensus)
 };
 
 struct TriangulatedHand {
