@@ -3,7 +3,7 @@
 // and outlier levels, fitted by the full fit and its ablations, all scored against the truth
 // in the same run:
 //   full          LM, all terms, second-difference temporal term (the default)
-//   rts           LM, all terms, the RTS smoother after per-frame fits instead
+//   rts           LM, all terms, the RTS smoother after the per-frame fits instead
 //   per-frame     LM, all terms, no temporal stage
 //   no E_sh       the default without the silhouette term
 //   no E_intp     the default without the penetration term
@@ -172,6 +172,7 @@ int main(int argc, char** argv) try {
       for (double n : {0.0, 2.0, 5.0, 10.0}) levels.push_back({n, o});
 
   std::vector<Row> rows;
+  std::vector<double> load_fps;  // reading keypoints, masks (PNG + distance transform), MoCap
   for (const Level& L : levels) {
     char name[64];
     std::snprintf(name, sizeof name, "%.0f px, %.0f %%", L.noise, 100 * L.outliers);
@@ -185,7 +186,16 @@ int main(int argc, char** argv) try {
     const std::vector<SimulatedSequence> truth = simulate_capture(layer, grasps, dir, so);
     const double sim_s = bench::since(t0);
     std::vector<LoadedCapture> loaded;
-    for (const auto& s : truth) loaded.push_back(load_capture(capture_files(dir + "/" + s.name)));
+    const auto t1 = bench::Clock::now();
+    for (const auto& s : truth) {
+      CaptureFiles files = capture_files(dir + "/" + s.name);
+      files.threads = threads;
+      loaded.push_back(load_capture(files));
+    }
+    const double load_s = bench::since(t1);
+    int load_frames = 0;
+    for (const auto& l : loaded) load_frames += int(l.input.keypoints.frames.size());
+    load_fps.push_back(load_frames / load_s);
     // The ablations at the level the goals are stated for; the full fit and the baselines at every level.
     const bool ablate = L.noise == 2 && L.outliers == 0.05;
     for (const Variant& v : variants) {
@@ -218,6 +228,10 @@ int main(int argc, char** argv) try {
     }
   std::printf("\nfull fit %.1f frames/s vs adam-300 %.1f frames/s: %.1fx (same frames, same energy, %d threads)\n", full,
               adam, full / adam, threads);
+  double lf = 0;
+  for (double x : load_fps) lf += x / double(load_fps.size());
+  std::printf("reading the files (keypoints, 4 masks per frame with their distance transforms, MoCap): %.1f frames/s; "
+              "full fit including it: %.1f frames/s\n", lf, 1.0 / (1.0 / full + 1.0 / lf));
   std::printf("truth penetration of the animated grasps: %s mm (the repository's grasps themselves)\n",
               cell(rows.empty() ? NAN : rows[0].mean.truth_penetration_mm).c_str());
   return 0;

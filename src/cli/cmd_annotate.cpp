@@ -88,6 +88,7 @@ CaptureFiles files_of(const FitArgs& a, hand::Side side) {
   c.side = side;
   c.smooth_object = !a.no_object_smoothing;
   c.fps = a.fps;
+  c.threads = a.threads;
   return c;
 }
 
@@ -480,7 +481,7 @@ void add_annotate_commands(CLI::App& app) {
   fit->add_option("--person", fa.person, "Which person's hand in the keypoint files (0, 1, ...; a handover's giver "
                                          "and receiver are fitted one at a time); default: the first that has it");
   fit->add_option("--model", fa.model, "Hand model (MANO pickle, .oakhand or 'open')")->capture_default_str();
-  fit->add_option("--temporal", fa.temporal, "second-difference, rts or none")->capture_default_str();
+  fit->add_option("--temporal", fa.temporal, "second-difference, rts (Rauch-Tung-Striebel smoother) or none")->capture_default_str();
   fit->add_option("--solver", fa.solver, "lm (Levenberg-Marquardt) or adam (the POEM-style reference, 300 iterations)")
       ->capture_default_str();
   fit->add_flag("--no-silhouette", fa.no_silhouette, "Leave out the silhouette term");

@@ -9,37 +9,22 @@
 
 #include "oakink/annotate/io.hpp"
 #include "oakink/core/errors.hpp"
+#include "annotate_testing.hpp"
 #include "testing/testing.hpp"
 
 using namespace oakink::annotate;
 using ::testing::AllOf;
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
+using annotate_testing::error_of;
+using annotate_testing::fixture;
+using annotate_testing::write_text;
 
 namespace {
 
-std::string fixture(const std::string& name) {
-  return oakink::testing::source_dir() + "/tests/annotate/fixtures/" + name;
-}
 std::string easymocap(const std::string& name) { return fixture("easymocap/" + name); }
 
-// what() of the exception of type E that f throws; a note when it throws nothing or another type.
-template <class E, class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const E& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    return std::string("[another exception type] ") + e.what();
-  }
-  return "[no exception]";
-}
 
-void write_text(const std::string& path, const std::string& text) {
-  fs::create_directories(fs::path(path).parent_path());
-  std::ofstream(path, std::ios::binary) << text;
-}
 
 double max_abs(const Eigen::MatrixXd& a) { return a.cwiseAbs().maxCoeff(); }
 

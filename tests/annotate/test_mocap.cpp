@@ -11,32 +11,18 @@
 
 #include "oakink/annotate/mocap.hpp"
 #include "oakink/core/errors.hpp"
+#include "annotate_testing.hpp"
 #include "testing/testing.hpp"
 
 using namespace oakink::annotate;
 using ::testing::AllOf;
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
+using annotate_testing::error_of;
+using annotate_testing::fixture;
+using annotate_testing::write_text;
 
 namespace {
-
-std::string fixture(const std::string& name) {
-  return oakink::testing::source_dir() + "/tests/annotate/fixtures/" + name;
-}
-
-template <class E, class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const E& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    return std::string("[another exception type] ") + e.what();
-  }
-  return "[no exception]";
-}
-
-void write_text(const std::string& path, const std::string& text) { std::ofstream(path, std::ios::binary) << text; }
 
 // SplitMix64 uniforms in [-1, 1): the same draws on every standard library.
 struct Draws {

@@ -9,6 +9,7 @@
 #include "oakink/annotate/silhouette.hpp"
 #include "oakink/annotate/temporal.hpp"
 #include "oakink/core/errors.hpp"
+#include "oakink/core/parallel.hpp"
 
 namespace oakink::annotate {
 namespace fs = std::filesystem;
@@ -39,12 +40,14 @@ LoadedCapture load_capture(const CaptureFiles& a) {
   if (F == 0) throw InvalidInputError(a.keypoints + ": no keypoint files (expected <camera>/<frame>.json)");
   if (!a.masks.empty()) {
     if (!fs::is_directory(a.masks)) throw IOError(a.masks + ": the masks folder does not exist");
-    s.input.masks.resize(F);
-    for (int f = 0; f < F; ++f)
-      for (const auto& cam : s.input.cameras) {
-        const render::Image m = read_mask(a.masks, cam, s.input.keypoints.frames[f]);
-        s.input.masks[f].push_back(m.empty() ? DistanceField() : outside_distance(m));
+    // PNG decoding and the distance transforms, frames over the threads.
+    s.input.masks.assign(F, std::vector<DistanceField>(s.input.cameras.size()));
+    parallel_for(F, a.threads, [&](int f, int) {
+      for (std::size_t c = 0; c < s.input.cameras.size(); ++c) {
+        const render::Image m = read_mask(a.masks, s.input.cameras[c], s.input.keypoints.frames[f]);
+        if (!m.empty()) s.input.masks[f][c] = outside_distance(m);
       }
+    });
   }
   if (!a.object.empty()) {
     s.object = load_object_model(a.object);
@@ -73,21 +76,35 @@ LoadedCapture load_capture(const CaptureFiles& a) {
 }
 
 std::vector<SimGrasp> grasps_for_simulation(const repo::Repository& r, int n) {
-  std::map<std::string, std::vector<ink::Interaction>> by_object;
+  // category -> object -> its grasps (sorted by id, so the choice is deterministic).
+  std::map<std::string, std::map<std::string, std::vector<ink::Interaction>>> by_category;
   for (auto& x : r.find_interactions()) {
     if (x.review.status == ink::ReviewStatus::Rejected || x.hand.side != hand::Side::Right) continue;
     if (x.intent == ink::Intent::HandOut || x.intent == ink::Intent::Receive) continue;
     if (x.provenance.kind == ink::ProvenanceKind::Generated) continue;
-    by_object[x.object_id].push_back(std::move(x));
+    by_category[x.category][x.object_id].push_back(std::move(x));
   }
-  if (by_object.empty()) throw InvalidInputError(r.root() + ": no accepted right-hand grasp to animate");
+  if (by_category.empty()) throw InvalidInputError(r.root() + ": no accepted right-hand grasp to animate");
+  // Round robin: one grasp per category in turn, each category cycling through its objects,
+  // each object through its grasps.
+  std::vector<std::vector<const ink::Interaction*>> queues;
+  for (const auto& [category, objects] : by_category) {
+    std::vector<const ink::Interaction*> q;
+    for (std::size_t round = 0;; ++round) {
+      bool any = false;
+      for (const auto& [id, xs] : objects)
+        if (round < xs.size()) q.push_back(&xs[round]), any = true;
+      if (!any) break;
+    }
+    queues.push_back(std::move(q));
+  }
   std::vector<SimGrasp> grasps;
   for (std::size_t round = 0; int(grasps.size()) < n; ++round) {
     bool any = false;
-    for (auto& [id, xs] : by_object) {
-      if (round >= xs.size() || int(grasps.size()) >= n) continue;
+    for (const auto& q : queues) {
+      if (round >= q.size() || int(grasps.size()) >= n) continue;
       any = true;
-      const ink::Interaction& x = xs[round];
+      const ink::Interaction& x = *q[round];
       SimGrasp g;
       g.interaction_id = x.id;
       g.object_id = x.object_id;

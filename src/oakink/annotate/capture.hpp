@@ -23,6 +23,7 @@ struct CaptureFiles {
   int person = -1;             // which person's hand in the keypoint files (-1: the first that has it)
   bool smooth_object = true;   // RTS-smooth the MoCap object poses
   double fps = 30;
+  int threads = 0;             // for reading the masks (0: all cores)
 };
 
 // The files of a simulator's sequence folder (cameras one level up, masks and object when present).
@@ -40,8 +41,9 @@ struct LoadedCapture {
 LoadedCapture load_capture(const CaptureFiles& files);
 
 // Up to n right-hand grasps of a repository for the simulator: not rejected, not a half of a
-// handover, not generated; one object after another (round robin), so n sequences cover n
-// objects when the repository has them. Subjects are numbered 0001, 0002, ...
+// handover, not generated; one category after another (round robin), each category cycling
+// through its objects, so n sequences cover n categories (then objects) when the repository
+// has them. Subjects are numbered 0001, 0002, ...
 std::vector<SimGrasp> grasps_for_simulation(const repo::Repository& repo, int n);
 
 }  // namespace oakink::annotate

@@ -315,6 +315,33 @@ void init_root(const Context& cx, const TriangulatedHand& tri, const hand::Mat21
   (void)cx;
 }
 
+// Levenberg-Marquardt over the shape alone: energy(beta, JtJ, Jtr) gives the energy and,
+// when JtJ is not null, the normal equations.
+template <class Energy>
+Eigen::VectorXd solve_shape_lm(const Energy& energy, Eigen::VectorXd beta, int max_iters, double rel_tol) {
+  Eigen::MatrixXd JtJ;
+  Eigen::VectorXd Jtr;
+  double E = energy(beta, &JtJ, &Jtr), lambda = 1e-3;
+  for (int it = 0; it < max_iters; ++it) {
+    Eigen::MatrixXd A = JtJ;
+    A.diagonal() += lambda * JtJ.diagonal();
+    const Eigen::VectorXd nb = beta - A.ldlt().solve(Jtr);
+    Eigen::MatrixXd J2;
+    Eigen::VectorXd g2;
+    const double En = energy(nb, &J2, &g2);
+    if (En < E) {
+      const double rel = (E - En) / std::max(E, 1e-12);
+      beta = nb, E = En, JtJ = J2, Jtr = g2;
+      lambda = std::max(lambda / 3, 1e-7);
+      if (rel < rel_tol) break;
+    } else {
+      lambda *= 4;
+      if (lambda > 1e8) break;
+    }
+  }
+  return beta;
+}
+
 // Shape from the median bone lengths of the triangulated joints over the sequence.
 Eigen::VectorXd shape_from_bones(const Context& cx, const std::vector<TriangulatedHand>& tri, const std::vector<char>& ok) {
   const int S = cx.S;
@@ -360,27 +387,7 @@ Eigen::VectorXd shape_from_bones(const Context& cx, const std::vector<Triangulat
     }
     return E;
   };
-  Eigen::MatrixXd JtJ;
-  Eigen::VectorXd Jtr;
-  double E = energy(beta, &JtJ, &Jtr), lambda = 1e-3;
-  for (int it = 0; it < 20; ++it) {
-    Eigen::MatrixXd A = JtJ;
-    A.diagonal() += lambda * JtJ.diagonal();
-    const Eigen::VectorXd nb = beta - A.ldlt().solve(Jtr);
-    Eigen::MatrixXd J2;
-    Eigen::VectorXd g2;
-    const double En = energy(nb, &J2, &g2);
-    if (En < E) {
-      const double rel = (E - En) / std::max(E, 1e-12);
-      beta = nb, E = En, JtJ = J2, Jtr = g2;
-      lambda = std::max(lambda / 3, 1e-7);
-      if (rel < 1e-7) break;
-    } else {
-      lambda *= 4;
-      if (lambda > 1e8) break;
-    }
-  }
-  return beta;
+  return solve_shape_lm(energy, beta, 20, 1e-7);
 }
 
 // The shape jointly over the frames: reprojection (IRLS) with the poses fixed.
@@ -433,27 +440,7 @@ Eigen::VectorXd refine_shape(const Context& cx, const std::vector<FrameFit>& fit
     }
     return E;
   };
-  Eigen::MatrixXd JtJ;
-  Eigen::VectorXd Jtr;
-  double E = energy(beta, &JtJ, &Jtr), lambda = 1e-3;
-  for (int it = 0; it < o.iters_shape; ++it) {
-    Eigen::MatrixXd A = JtJ;
-    A.diagonal() += lambda * JtJ.diagonal();
-    const Eigen::VectorXd nb = beta - A.ldlt().solve(Jtr);
-    Eigen::MatrixXd J2;
-    Eigen::VectorXd g2;
-    const double En = energy(nb, &J2, &g2);
-    if (En < E) {
-      const double rel = (E - En) / std::max(E, 1e-12);
-      beta = nb, E = En, JtJ = J2, Jtr = g2;
-      lambda = std::max(lambda / 3, 1e-7);
-      if (rel < 1e-6) break;
-    } else {
-      lambda *= 4;
-      if (lambda > 1e8) break;
-    }
-  }
-  return beta;
+  return solve_shape_lm(energy, beta, o.iters_shape, 1e-6);
 }
 
 }  // namespace

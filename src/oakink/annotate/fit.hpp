@@ -14,8 +14,9 @@
 //   5. the shape again, jointly over all frames (reprojection with the poses fixed);
 //   6. temporal: sweeps of step 4 with a second-difference term on the 21 joints
 //        E_smooth sum_joints (|J_t - (J_t-1 + J_t+1) / 2| / sigma_smooth)^2
-//      (neighbours fixed within a sweep), or a Rauch-Tung-Striebel smoother over pose and
-//      wrist after step 5 (the paper's post-processing), or none;
+//      (neighbours fixed within a sweep; the default), or a Rauch-Tung-Striebel smoother
+//      over pose and wrist after step 5 (the paper's post-processing: as accurate on the
+//      benchmark's 45-frame sequences, smoother, but it lags behind fast motion), or none;
 //   7. frames with too few views are interpolated from their neighbours and flagged.
 // The reference solver (Solver::Adam) minimises the same per-frame energy with Adam for 300
 // iterations per frame (the POEM protocol, lr 1e-2, gradient clipped at 0.1, plateau halving),
@@ -41,7 +42,7 @@ Temporal parse_temporal(const std::string& name);
 
 struct FitOptions {
   Solver solver = Solver::LevenbergMarquardt;
-  Temporal temporal = Temporal::SecondDifference;
+  Temporal temporal = Temporal::SecondDifference;  // robust to fast motion, unlike Rts (docs/annotate.md)
   bool use_silhouette = true;   // E_sh (when masks are given)
   bool use_penetration = true;  // E_intp (when an object is given)
   int threads = 0;              // 0 = all hardware threads
