@@ -140,12 +140,18 @@ TEST(DistanceField, ExactEuclideanAgainstBruteForce) {
     fg.emplace_back(u, v);
   }
   const DistanceField d = outside_distance(mask);
+  // A window of margin 5: exact within 5 px of the foreground, 5 beyond.
+  const DistanceField win = outside_distance(mask, 5);
   for (int v = 0; v < 23; ++v)
     for (int u = 0; u < 37; ++u) {
       double best = 1e9;
       for (const auto& p : fg) best = std::min(best, std::hypot(double(p.x() - u), double(p.y() - v)));
-      EXPECT_NEAR(d.d[std::size_t(v) * 37 + u], best, 1e-4) << u << "," << v;
+      EXPECT_NEAR(d.at(u, v), best, 1e-4) << u << "," << v;
+      EXPECT_NEAR(win.at(u, v), std::min(best, 5.0), 1e-4) << u << "," << v;
     }
+  EXPECT_LT(win.d.size(), d.d.size());
+  const DistanceField none = outside_distance(render::Image(20, 10, 1, 0), 7);
+  EXPECT_EQ(none.at(3, 4), 7);
   // Bilinear sample: exact on pixel centres, gradient of a ramp, clamped beyond the cap.
   Vec2 g;
   EXPECT_NEAR(d.sample(Vec2(fg[0].x(), fg[0].y()), &g, 100), 0, 1e-6);

@@ -45,7 +45,7 @@ LoadedCapture load_capture(const CaptureFiles& a) {
     parallel_for(F, a.threads, [&](int f, int) {
       for (std::size_t c = 0; c < s.input.cameras.size(); ++c) {
         const render::Image m = read_mask(a.masks, s.input.cameras[c], s.input.keypoints.frames[f]);
-        if (!m.empty()) s.input.masks[f][c] = outside_distance(m);
+        if (!m.empty()) s.input.masks[f][c] = outside_distance(m, a.mask_margin_px);
       }
     });
   }

@@ -24,6 +24,7 @@ struct CaptureFiles {
   bool smooth_object = true;   // RTS-smooth the MoCap object poses
   double fps = 30;
   int threads = 0;             // for reading the masks (0: all cores)
+  double mask_margin_px = 41;  // mask distance fields kept this far around the foreground (>= the fit's cap)
 };
 
 // The files of a simulator's sequence folder (cameras one level up, masks and object when present).

@@ -81,7 +81,7 @@ ObjectModel load_object_model(const std::string& path) {
     m.made_watertight = true;
   }
   const geom::SignedDistance sd(closed);
-  m.sdf = std::make_shared<geom::SdfGrid>(sd, geom::bounding_box(closed), 0.002, 0.03);
+  m.sdf = std::make_shared<geom::SdfGrid>(sd, geom::bounding_box(closed), 0.002, 0.015);
   return m;
 }
 

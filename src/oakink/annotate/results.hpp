@@ -18,7 +18,8 @@
 namespace oakink::annotate {
 
 // An object for the fit and its evaluation: the mesh as read (mesh frame, metres), the
-// closed copy the SDF is sampled from, and the SDF grid (2 mm, 3 cm of padding).
+// closed copy the SDF is sampled from, and the SDF grid (2 mm, 1.5 cm of padding; beyond it
+// the grid extends by the distance to its box).
 struct ObjectModel {
   std::string path;
   geom::Mesh mesh;
