@@ -56,6 +56,11 @@ foreach(module core geom render hand oak repo metrics ink learn tink annotate ge
   endif()
 endforeach()
 add_subdirectory(src/cli)
+# The Python module (pybind11), when pybind11 and the Python headers are installed.
+option(OAKINK_BUILD_PYTHON "Build the Python module oakink (needs pybind11)" ON)
+if(OAKINK_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 
 if(OAKINK_BUILD_TESTS)
   enable_testing()

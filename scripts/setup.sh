@@ -19,6 +19,8 @@ PKGS=(
   libbenchmark-dev       # benchmarks
   python3 python3-numpy python3-scipy  # only to generate pickle test fixtures
   python3-torch          # only in tests: the PyTorch reference forward pass of the gen networks
+  pybind11-dev python3-pybind11 python3-dev  # the Python module oakink (python/)
+  python3-pytest         # the Python module's tests
 )
 missing=()
 for p in "${PKGS[@]}"; do

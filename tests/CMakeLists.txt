@@ -33,6 +33,13 @@ if(sources)
   target_link_libraries(test_cli PRIVATE oakink_all oakink_testing GTest::gtest_main oakink_warnings)
   gtest_discover_tests(test_cli DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endif()
+# The Python module's tests (pytest, Debian python3-pytest), with the module built.
+if(OAKINK_PYTHON_BUILT)
+  add_test(NAME python_pytest
+           COMMAND ${OAKINK_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python_pytest PROPERTIES TIMEOUT 600
+                       ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;OAKINK_EXE=$<TARGET_FILE:oakink>")
+endif()
 if(OAKINK_TEST_MARGINS)
   foreach(module core geom render hand oak repo ink metrics learn tink annotate gen pipeline fit cli)
     if(TARGET test_${module})

@@ -1,0 +1,16 @@
+"""oakink: hand-object interaction knowledge (the OakInk paper, CVPR 2022) from a C++ engine.
+
+Submodules:
+    oakink.hand   hand models (MANO pickles through a safe reader, or the open hand) and the
+                  batched hand layer, numpy in and out
+    oakink.torch  the hand layer as a torch.autograd.Function with analytic Jacobians
+                  (imported on demand: needs PyTorch)
+
+Units: metres and radians; errors are oakink.IOError (an OSError), oakink.InvalidInputError
+(a ValueError), oakink.SecurityError and oakink.ConsistencyError, with the C++ messages.
+"""
+from ._oakink import (ConsistencyError, Error, InvalidInputError, IOError,  # noqa: F401
+                      SecurityError, __version__)
+from . import hand  # noqa: F401
+
+__all__ = ["hand", "Error", "IOError", "InvalidInputError", "SecurityError", "ConsistencyError", "__version__"]

@@ -1,0 +1,117 @@
+"""The hand layer inside PyTorch: ManoLayer, a torch.nn.Module whose backward pass uses the
+C++ layer's analytic Jacobians (checked with torch.autograd.gradcheck in tests/python).
+
+    layer = oakink.torch.ManoLayer("open", rot_mode="axisang", center_idx=None)
+    out = layer(pose, betas, tsl)        # tensors (B, 48), (B, 10), (B, 3); out.verts, out.joints
+
+Same meaning as manotorch's ManoLayer output (verts, joints in the OpenPose order, anchors,
+center_joint). CPU tensors, float32 or float64 (the layer computes in float64). The rotation
+modes and PCA are converted in torch (so they differentiate too) before the 48-value layer.
+"""
+from typing import NamedTuple, Optional, Union
+
+import torch
+
+from . import _oakink
+from .hand import HandModel, as_model
+
+_core = _oakink.hand
+
+
+class ManoOutput(NamedTuple):
+    verts: torch.Tensor
+    joints: torch.Tensor
+    anchors: Optional[torch.Tensor]
+    center_joint: Optional[torch.Tensor]
+
+
+class HandLayerFunction(torch.autograd.Function):
+    """(pose48 (B, 48), shape (B, S), tsl (B, 3)) -> (verts (B, V, 3), joints (B, 21, 3))."""
+
+    @staticmethod
+    def forward(ctx, model: HandModel, threads: int, pose48, shape, tsl):
+        def np64(t):
+            return t.detach().to("cpu", torch.float64).contiguous().numpy()
+        verts, joints, _, dv, dj = _core.forward(model, np64(pose48), np64(shape), np64(tsl), True, threads)
+        ctx.save_for_backward(torch.from_numpy(dv), torch.from_numpy(dj))
+        ctx.S = shape.shape[1]
+        ctx.dtypes = (pose48.dtype, shape.dtype, tsl.dtype)
+        return torch.from_numpy(verts).to(pose48.dtype), torch.from_numpy(joints).to(pose48.dtype)
+
+    @staticmethod
+    def backward(ctx, grad_verts, grad_joints):
+        dv, dj = ctx.saved_tensors
+        B = dv.shape[0]
+        g = torch.zeros(B, dv.shape[2], dtype=torch.float64)
+        if grad_verts is not None:
+            g += torch.einsum("bk,bkp->bp", grad_verts.reshape(B, -1).to(torch.float64), dv)
+        if grad_joints is not None:
+            g += torch.einsum("bk,bkp->bp", grad_joints.reshape(B, -1).to(torch.float64), dj)
+        S = ctx.S
+        tp, ts, tt = ctx.dtypes
+        return None, None, g[:, :48].to(tp), g[:, 48:48 + S].to(ts), g[:, 48 + S:].to(tt)
+
+
+def quat_to_axis_angle(q: torch.Tensor) -> torch.Tensor:
+    """Axis-angle (..., 3) of quaternions (..., 4), w x y z (normalised first); differentiable."""
+    q = q / q.norm(dim=-1, keepdim=True)
+    w, v = q[..., :1], q[..., 1:]
+    s = v.norm(dim=-1, keepdim=True)
+    safe = torch.where(s > 1e-8, s, torch.ones_like(s))
+    angle = 2 * torch.atan2(s, w)
+    return torch.where(s > 1e-8, v * angle / safe, 2 * v / w)
+
+
+class ManoLayer(torch.nn.Module):
+    """The hand layer as a module (arguments as oakink.hand.HandLayer)."""
+
+    def __init__(self, model: Union[str, HandModel] = "open", rot_mode: str = "axisang", use_pca: bool = False,
+                 ncomps: int = 45, flat_hand_mean: bool = True, center_idx: Optional[int] = None, threads: int = 0):
+        super().__init__()
+        if rot_mode not in ("axisang", "quat"):
+            raise _oakink.InvalidInputError(f"rot_mode must be 'axisang' or 'quat', not {rot_mode!r}")
+        if use_pca and rot_mode != "axisang":
+            raise _oakink.InvalidInputError("use_pca needs rot_mode='axisang'")
+        self.model = as_model(model)
+        self.rot_mode, self.use_pca, self.ncomps = rot_mode, use_pca, ncomps
+        self.flat_hand_mean, self.center_idx, self.threads = flat_hand_mean, center_idx, threads
+        self.register_buffer("components", torch.from_numpy(self.model.hands_components[:ncomps].copy()))
+        self.register_buffer("mean", torch.from_numpy(self.model.hands_mean.copy()))
+        self.register_buffer("anchor_ids", torch.from_numpy(self.model.anchor_vertices.astype("int64")))
+        self.register_buffer("anchor_w", torch.from_numpy(self.model.anchor_weights.copy()))
+
+    def pose48(self, pose: torch.Tensor) -> torch.Tensor:
+        if self.rot_mode == "quat":
+            return quat_to_axis_angle(pose.reshape(-1, 16, 4)).reshape(-1, 48)
+        dim = 3 + self.ncomps if self.use_pca else 48
+        if pose.dim() != 2 or pose.shape[1] != dim:
+            raise _oakink.InvalidInputError(f"pose must have shape (B, {dim}), not {tuple(pose.shape)}")
+        if self.use_pca:
+            pose = torch.cat([pose[:, :3], pose[:, 3:] @ self.components.to(pose.dtype)], dim=1)
+        if not self.flat_hand_mean:
+            pose = torch.cat([pose[:, :3], pose[:, 3:] + self.mean.to(pose.dtype)], dim=1)
+        return pose
+
+    def forward(self, pose_coeffs: torch.Tensor, betas: Optional[torch.Tensor] = None,
+                tsl: Optional[torch.Tensor] = None) -> ManoOutput:
+        p = self.pose48(pose_coeffs)
+        B = p.shape[0]
+        if betas is None:
+            betas = p.new_zeros(B, self.model.num_shape)
+        zero_tsl = p.new_zeros(B, 3)
+        verts, joints = HandLayerFunction.apply(self.model, self.threads, p, betas, zero_tsl)
+        anchors = None
+        if self.model.has_anchors:
+            v = verts[:, self.anchor_ids]  # (B, 32, 3, 3)
+            w = self.anchor_w.to(verts.dtype)
+            anchors = v[:, :, 0] + w[:, 0:1] * (v[:, :, 1] - v[:, :, 0]) + w[:, 1:2] * (v[:, :, 2] - v[:, :, 0])
+        center = None
+        if self.center_idx is not None:
+            center = joints[:, self.center_idx:self.center_idx + 1]
+            verts, joints = verts - center, joints - center
+            anchors = None if anchors is None else anchors - center
+        if tsl is not None:
+            t = tsl.reshape(B, 1, 3)
+            verts, joints = verts + t, joints + t
+            anchors = None if anchors is None else anchors + t
+        return ManoOutput(verts, joints, anchors, center)

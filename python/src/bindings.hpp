@@ -1,0 +1,9 @@
+#pragma once
+// One function per submodule of `oakink._oakink`.
+#include <pybind11/pybind11.h>
+
+namespace oakink::python {
+
+void bind_hand(pybind11::module_ m);
+
+}  // namespace oakink::python

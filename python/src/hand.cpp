@@ -1,0 +1,179 @@
+// oakink._oakink.hand: hand models and the batched hand layer with its analytic Jacobians.
+// Arrays cross as numpy float64, C order (other dtypes and layouts are converted); batch work
+// runs on all cores with the GIL released. The Python side (python/oakink/hand.py) adds
+// the rotation modes, PCA, float32 and centring on top.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <memory>
+#include <string>
+
+#include "bindings.hpp"
+#include "oakink/core/errors.hpp"
+#include "oakink/hand/layer.hpp"
+#include "oakink/hand/params_json.hpp"
+#include "oakink/hand/regions.hpp"
+
+namespace py = pybind11;
+
+namespace oakink::python {
+namespace {
+
+using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+// A numpy copy of a row-major Eigen matrix.
+template <class M>
+py::array_t<double> to_numpy(const M& m) {
+  py::array_t<double> a({py::ssize_t(m.rows()), py::ssize_t(m.cols())});
+  auto r = a.mutable_unchecked<2>();
+  for (py::ssize_t i = 0; i < m.rows(); ++i)
+    for (py::ssize_t j = 0; j < m.cols(); ++j) r(i, j) = m(i, j);
+  return a;
+}
+
+// Checks a (B, n) array (a 1-D (n,) one is a batch of 1) and returns B.
+py::ssize_t batch_of(const Array& a, py::ssize_t n, const char* name) {
+  if (a.ndim() == 1 && a.shape(0) == n) return 1;
+  if (a.ndim() == 2 && a.shape(1) == n) return a.shape(0);
+  std::string got = "(";
+  for (py::ssize_t d = 0; d < a.ndim(); ++d) got += (d ? ", " : "") + std::to_string(a.shape(d));
+  throw InvalidInputError(std::string(name) + " must have shape (B, " + std::to_string(n) + ") or (" +
+                          std::to_string(n) + ",), not " + got + ")");
+}
+
+struct PyHandModel {
+  std::shared_ptr<const hand::HandLayer> layer;
+};
+
+PyHandModel load(const std::string& spec) {
+  return {std::make_shared<const hand::HandLayer>(hand::model_from_spec(spec))};
+}
+
+// forward(pose48 (B, 48), shape (B, S) | None, tsl (B, 3) | None, jacobians, threads) ->
+// (verts (B, V, 3), joints (B, 21, 3), anchors (B, 32, 3) | None, d_verts (B, 3V, P) | None,
+// d_joints (B, 63, P) | None), P = 48 + S + 3 columns [pose | shape | tsl].
+py::tuple forward(const PyHandModel& m, const Array& pose, const std::optional<Array>& shape,
+                  const std::optional<Array>& tsl, bool jacobians, int threads) {
+  const hand::HandLayer& L = *m.layer;
+  const py::ssize_t B = batch_of(pose, 48, "pose");
+  const int S = L.num_shape(), V = L.num_vertices(), P = L.num_params();
+  if (shape && batch_of(*shape, S, "shape") != B)
+    throw InvalidInputError("shape has " + std::to_string(shape->ndim() == 1 ? 1 : shape->shape(0)) +
+                            " rows for a batch of " + std::to_string(B) + " poses");
+  if (tsl && batch_of(*tsl, 3, "tsl") != B)
+    throw InvalidInputError("tsl has " + std::to_string(tsl->ndim() == 1 ? 1 : tsl->shape(0)) + " rows for a batch of " +
+                            std::to_string(B) + " poses");
+  const bool anchors = L.model().anchor_vertices.size() == std::size_t(hand::kNumAnchors);
+  py::array_t<double> verts({B, py::ssize_t(V), py::ssize_t(3)}), joints({B, py::ssize_t(21), py::ssize_t(3)});
+  py::array_t<double> anc, dv, dj;
+  if (anchors) anc = py::array_t<double>({B, py::ssize_t(hand::kNumAnchors), py::ssize_t(3)});
+  if (jacobians) {
+    dv = py::array_t<double>({B, py::ssize_t(3 * V), py::ssize_t(P)});
+    dj = py::array_t<double>({B, py::ssize_t(63), py::ssize_t(P)});
+  }
+  const double* pp = pose.data();
+  const double* sp = shape ? shape->data() : nullptr;
+  const double* tp = tsl ? tsl->data() : nullptr;
+  double* vo = verts.mutable_data();
+  double* jo = joints.mutable_data();
+  double* ao = anchors ? anc.mutable_data() : nullptr;
+  double* dvo = jacobians ? dv.mutable_data() : nullptr;
+  double* djo = jacobians ? dj.mutable_data() : nullptr;
+  {
+    py::gil_scoped_release release;
+    std::vector<hand::HandOutput> outs;
+    hand::BatchOptions bo;
+    bo.jacobians = jacobians;
+    bo.threads = threads;
+    // In chunks, so the outputs (and their Jacobians) of a large batch are not all held twice.
+    const int chunk = jacobians ? 64 : 1024;
+    for (py::ssize_t b0 = 0; b0 < B; b0 += chunk) {
+      const int n = int(std::min<py::ssize_t>(chunk, B - b0));
+      L.forward_batch(n, pp + 48 * b0, sp ? sp + S * b0 : nullptr, tp ? tp + 3 * b0 : nullptr, outs, bo);
+      for (int i = 0; i < n; ++i) {
+        const hand::HandOutput& o = outs[i];
+        const py::ssize_t b = b0 + i;
+        std::copy_n(o.verts.data(), 3 * V, vo + b * 3 * V);
+        std::copy_n(o.keypoints.data(), 63, jo + b * 63);
+        if (ao) hand::anchor_positions(L.model(), o.verts.data(), ao + b * 3 * hand::kNumAnchors);
+        if (jacobians) {
+          std::copy_n(o.d_verts.data(), std::size_t(3) * V * P, dvo + b * 3 * V * P);
+          std::copy_n(o.d_keypoints.data(), std::size_t(63) * P, djo + b * 63 * P);
+        }
+      }
+    }
+  }
+  return py::make_tuple(verts, joints, anchors ? py::object(anc) : py::none(), jacobians ? py::object(dv) : py::none(),
+                        jacobians ? py::object(dj) : py::none());
+}
+
+}  // namespace
+
+void bind_hand(py::module_ m) {
+  py::class_<PyHandModel>(m, "HandModel", "A MANO-layout hand model (metres), prepared for the layer")
+      .def_property_readonly("name", [](const PyHandModel& h) { return h.layer->model().name; })
+      .def_property_readonly("side", [](const PyHandModel& h) {
+        return std::string(h.layer->model().side == hand::Side::Right ? "right" : "left");
+      })
+      .def_property_readonly("num_vertices", [](const PyHandModel& h) { return h.layer->num_vertices(); })
+      .def_property_readonly("num_shape", [](const PyHandModel& h) { return h.layer->num_shape(); },
+                             "Number of shape coefficients (betas)")
+      .def_property_readonly("faces",
+                             [](const PyHandModel& h) {
+                               const auto& F = h.layer->model().faces;
+                               py::array_t<int> a({py::ssize_t(F.rows()), py::ssize_t(3)});
+                               std::copy_n(F.data(), F.size(), a.mutable_data());
+                               return a;
+                             },
+                             "Triangles (F, 3) int32, outward")
+      .def_property_readonly("v_template", [](const PyHandModel& h) { return to_numpy(h.layer->model().v_template); },
+                             "Rest vertices (V, 3), m")
+      .def_property_readonly("hands_components",
+                             [](const PyHandModel& h) { return to_numpy(h.layer->model().hands_components); },
+                             "Pose PCA basis (C, 45), rows = components")
+      .def_property_readonly("hands_mean",
+                             [](const PyHandModel& h) {
+                               const Eigen::VectorXd& v = h.layer->model().hands_mean;
+                               py::array_t<double> a(py::ssize_t(v.size()));
+                               std::copy_n(v.data(), v.size(), a.mutable_data());
+                               return a;
+                             },
+                             "Mean pose of joints 1..15 (45,), axis-angle, rad")
+      .def_property_readonly("has_anchors", [](const PyHandModel& h) {
+        return h.layer->model().anchor_vertices.size() == std::size_t(hand::kNumAnchors);
+      })
+      .def_property_readonly("anchor_vertices",
+                             [](const PyHandModel& h) {
+                               const auto& a = h.layer->model().anchor_vertices;
+                               py::array_t<int> out({py::ssize_t(a.size()), py::ssize_t(3)});
+                               for (std::size_t i = 0; i < a.size(); ++i)
+                                 for (int k = 0; k < 3; ++k) out.mutable_at(i, k) = a[i][k];
+                               return out;
+                             },
+                             "Anchors (32, 3): three vertex ids each (a = v0 + w1 (v1 - v0) + w2 (v2 - v0))")
+      .def_property_readonly("anchor_weights",
+                             [](const PyHandModel& h) {
+                               const auto& a = h.layer->model().anchor_weights;
+                               py::array_t<double> out({py::ssize_t(a.size()), py::ssize_t(2)});
+                               for (std::size_t i = 0; i < a.size(); ++i)
+                                 for (int k = 0; k < 2; ++k) out.mutable_at(i, k) = a[i][k];
+                               return out;
+                             },
+                             "Anchor weights (32, 2): w1, w2")
+      .def("__repr__", [](const PyHandModel& h) {
+        return "<oakink.hand.HandModel " + h.layer->model().name + ", " + std::to_string(h.layer->num_vertices()) +
+               " vertices>";
+      });
+  m.def("load_model", &load, py::arg("spec"),
+        "Load a hand model: 'open' / 'open-left' (the embedded open hand), a MANO_RIGHT.pkl / "
+        "MANO_LEFT.pkl (read by the safe pickle reader, no chumpy), or an .oakhand file.");
+  m.def("forward", &forward, py::arg("model"), py::arg("pose"), py::arg("shape") = py::none(),
+        py::arg("tsl") = py::none(), py::arg("jacobians") = false, py::arg("threads") = 0,
+        "The layer on a batch: pose (B, 48) axis-angle as the layer runs it (rad), shape (B, S), "
+        "tsl (B, 3) (m). Returns (verts (B, V, 3), joints (B, 21, 3) OpenPose order, anchors "
+        "(B, 32, 3) or None, d_verts (B, 3V, P) or None, d_joints (B, 63, P) or None), metres; "
+        "Jacobian columns [pose 48 | shape S | tsl 3]. Releases the GIL; threads 0 = all cores.");
+}
+
+}  // namespace oakink::python

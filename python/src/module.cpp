@@ -1,0 +1,23 @@
+// The extension module `oakink._oakink`: the typed errors as Python exceptions and the
+// submodules (hand.cpp, ...). The Python package (python/oakink/) re-exports them.
+#include <pybind11/pybind11.h>
+
+#include "bindings.hpp"
+#include "oakink/core/errors.hpp"
+#include "oakink/core/version.hpp"
+
+namespace py = pybind11;
+
+PYBIND11_MODULE(_oakink, m) {
+  m.doc() = "oakink: hand-object interaction knowledge (C++ engine), compiled part";
+  m.attr("__version__") = oakink::kVersion;
+  // oakink::IOError -> oakink.IOError (an OSError), InvalidInputError -> a ValueError, the
+  // others RuntimeErrors; the messages are the C++ ones.
+  // pybind11 tries the translators last registered first: the base class goes first.
+  py::register_exception<oakink::Error>(m, "Error", PyExc_RuntimeError);
+  py::register_exception<oakink::IOError>(m, "IOError", PyExc_OSError);
+  py::register_exception<oakink::InvalidInputError>(m, "InvalidInputError", PyExc_ValueError);
+  py::register_exception<oakink::SecurityError>(m, "SecurityError", PyExc_RuntimeError);
+  py::register_exception<oakink::ConsistencyError>(m, "ConsistencyError", PyExc_RuntimeError);
+  oakink::python::bind_hand(m.def_submodule("hand", "MANO-layout hand models and the hand layer"));
+}
