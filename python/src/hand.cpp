@@ -140,6 +140,20 @@ void bind_hand(py::module_ m) {
                                return a;
                              },
                              "Mean pose of joints 1..15 (45,), axis-angle, rad")
+      .def_property_readonly("shapedirs", [](const PyHandModel& h) { return to_numpy(h.layer->model().shapedirs); },
+                             "Shape blend shapes (3V, S), row 3 v + c")
+      .def_property_readonly("posedirs", [](const PyHandModel& h) { return to_numpy(h.layer->model().posedirs); },
+                             "Pose blend shapes (3V, 135), row 3 v + c, column 9 (j - 1) + 3 r + c' of (R_j - I)")
+      .def_property_readonly("J_regressor", [](const PyHandModel& h) { return to_numpy(h.layer->model().J_regressor); },
+                             "Joint regressor (16, V)")
+      .def_property_readonly("weights", [](const PyHandModel& h) { return to_numpy(h.layer->model().weights); },
+                             "Skinning weights (V, 16)")
+      .def_property_readonly("parents", [](const PyHandModel& h) { return h.layer->model().parents; },
+                             "Parent of each of the 16 joints (-1 for the root)")
+      .def_property_readonly("tip_vertex_ids", [](const PyHandModel& h) {
+        const auto& t = h.layer->model().tip_vertex_ids;
+        return std::vector<int>(t.begin(), t.end());
+      }, "Fingertip vertices: thumb, index, middle, ring, little")
       .def_property_readonly("has_anchors", [](const PyHandModel& h) {
         return h.layer->model().anchor_vertices.size() == std::size_t(hand::kNumAnchors);
       })
