@@ -8,12 +8,18 @@ Both peers are checked against oakink's output first (max vertex difference prin
   PYTHONPATH=build/python /usr/bin/python3 bench/bench_python_hand.py [--model open] [--repeat 20]
 """
 import argparse
+import os
 import time
 
-import numpy as np
+# One thread everywhere (the peers' BLAS too: a multi-threaded OpenBLAS spinning on a loaded
+# machine made single timings swing by 10x).
+for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(var, "1")
 
-import oakink
-from oakink import hand
+import numpy as np  # noqa: E402
+
+import oakink  # noqa: E402
+from oakink import hand  # noqa: E402
 
 KP = [0, 13, 14, 15, 16, 1, 2, 3, 17, 4, 5, 6, 18, 10, 11, 12, 19, 7, 8, 9, 20]
 

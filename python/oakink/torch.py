@@ -26,28 +26,32 @@ class ManoOutput(NamedTuple):
 
 
 class HandLayerFunction(torch.autograd.Function):
-    """(pose48 (B, 48), shape (B, S), tsl (B, 3)) -> (verts (B, V, 3), joints (B, 21, 3))."""
+    """(pose48 (B, 48), shape (B, S), tsl (B, 3)) -> (verts (B, V, 3), joints (B, 21, 3)).
+
+    The forward pass runs without Jacobians; the backward pass is one call of the C++ layer
+    that forms the Jacobians and contracts them with the output gradients in place."""
 
     @staticmethod
     def forward(ctx, model: HandModel, threads: int, pose48, shape, tsl):
-        def np64(t):
-            return t.detach().to("cpu", torch.float64).contiguous().numpy()
-        verts, joints, _, dv, dj = _core.forward(model, np64(pose48), np64(shape), np64(tsl), True, threads)
-        ctx.save_for_backward(torch.from_numpy(dv), torch.from_numpy(dj))
-        ctx.S = shape.shape[1]
+        inputs = [t.detach().to("cpu", torch.float64).contiguous() for t in (pose48, shape, tsl)]
+        verts, joints, _, _, _ = _core.forward(model, *[t.numpy() for t in inputs], False, threads)
+        ctx.save_for_backward(*inputs)
+        ctx.model, ctx.threads = model, threads
         ctx.dtypes = (pose48.dtype, shape.dtype, tsl.dtype)
         return torch.from_numpy(verts).to(pose48.dtype), torch.from_numpy(joints).to(pose48.dtype)
 
     @staticmethod
     def backward(ctx, grad_verts, grad_joints):
-        dv, dj = ctx.saved_tensors
-        B = dv.shape[0]
-        g = torch.zeros(B, dv.shape[2], dtype=torch.float64)
-        if grad_verts is not None:
-            g += torch.einsum("bk,bkp->bp", grad_verts.reshape(B, -1).to(torch.float64), dv)
-        if grad_joints is not None:
-            g += torch.einsum("bk,bkp->bp", grad_joints.reshape(B, -1).to(torch.float64), dj)
-        S = ctx.S
+        pose48, shape, tsl = ctx.saved_tensors
+        B, S = pose48.shape[0], shape.shape[1]
+        V = ctx.model.num_vertices
+
+        def np64(g, n):
+            if g is None:
+                return torch.zeros(B, n, 3, dtype=torch.float64).numpy()
+            return g.detach().to("cpu", torch.float64).contiguous().numpy()
+        g = torch.from_numpy(_core.vjp(ctx.model, pose48.numpy(), shape.numpy(), tsl.numpy(), np64(grad_verts, V),
+                                       np64(grad_joints, 21), ctx.threads))
         tp, ts, tt = ctx.dtypes
         return None, None, g[:, :48].to(tp), g[:, 48:48 + S].to(ts), g[:, 48 + S:].to(tt)
 

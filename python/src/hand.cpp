@@ -108,6 +108,41 @@ py::tuple forward(const PyHandModel& m, const Array& pose, const std::optional<A
                         jacobians ? py::object(dj) : py::none());
 }
 
+// vjp(pose48 (B, 48), shape (B, S), tsl (B, 3), grad_verts (B, V, 3), grad_joints (B, 21, 3))
+// -> (B, P): the gradient of sum(grad_verts * verts) + sum(grad_joints * joints) with respect
+// to [pose | shape | tsl], the Jacobians contracted in place (never copied out).
+py::array_t<double> vjp(const PyHandModel& m, const Array& pose, const Array& shape, const Array& tsl,
+                        const Array& grad_verts, const Array& grad_joints, int threads) {
+  const hand::HandLayer& L = *m.layer;
+  const py::ssize_t B = batch_of(pose, 48, "pose");
+  const int S = L.num_shape(), V = L.num_vertices(), P = L.num_params();
+  if (batch_of(shape, S, "shape") != B || batch_of(tsl, 3, "tsl") != B)
+    throw InvalidInputError("vjp: shape and tsl need one row per pose");
+  if (grad_verts.size() != B * 3 * V || grad_joints.size() != B * 63)
+    throw InvalidInputError("vjp: grad_verts must be (B, V, 3) and grad_joints (B, 21, 3)");
+  py::array_t<double> out({B, py::ssize_t(P)});
+  const double *pp = pose.data(), *sp = shape.data(), *tp = tsl.data(), *gv = grad_verts.data(), *gj = grad_joints.data();
+  double* o = out.mutable_data();
+  {
+    py::gil_scoped_release release;
+    std::vector<hand::HandOutput> outs;
+    hand::BatchOptions bo;
+    bo.jacobians = true;
+    bo.threads = threads;
+    for (py::ssize_t b0 = 0; b0 < B; b0 += 64) {
+      const int n = int(std::min<py::ssize_t>(64, B - b0));
+      L.forward_batch(n, pp + 48 * b0, sp + S * b0, tp + 3 * b0, outs, bo);
+      for (int i = 0; i < n; ++i) {
+        const py::ssize_t b = b0 + i;
+        Eigen::Map<Eigen::RowVectorXd> g(o + b * P, P);
+        g = Eigen::Map<const Eigen::RowVectorXd>(gv + b * 3 * V, 3 * V) * outs[i].d_verts +
+            Eigen::Map<const Eigen::RowVectorXd>(gj + b * 63, 63) * outs[i].d_keypoints;
+      }
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 void bind_hand(py::module_ m) {
@@ -188,6 +223,11 @@ void bind_hand(py::module_ m) {
         "tsl (B, 3) (m). Returns (verts (B, V, 3), joints (B, 21, 3) OpenPose order, anchors "
         "(B, 32, 3) or None, d_verts (B, 3V, P) or None, d_joints (B, 63, P) or None), metres; "
         "Jacobian columns [pose 48 | shape S | tsl 3]. Releases the GIL; threads 0 = all cores.");
+  m.def("vjp", &vjp, py::arg("model"), py::arg("pose"), py::arg("shape"), py::arg("tsl"), py::arg("grad_verts"),
+        py::arg("grad_joints"), py::arg("threads") = 0,
+        "Vector-Jacobian product of the layer: (B, P) gradient of sum(grad_verts * verts) + "
+        "sum(grad_joints * joints) with respect to [pose 48 | shape S | tsl 3] (the backward pass of "
+        "oakink.torch). Releases the GIL.");
 }
 
 }  // namespace oakink::python
