@@ -1,6 +1,7 @@
 """oakink: hand-object interaction knowledge (the OakInk paper, CVPR 2022) from a C++ engine.
 
 Submodules:
+    oakink.geom   meshes as (V, F) arrays: reading, signed distance, closest points, watertight
     oakink.hand   hand models (MANO pickles through a safe reader, or the open hand) and the
                   batched hand layer, numpy in and out
     oakink.torch  the hand layer as a torch.autograd.Function with analytic Jacobians
@@ -11,6 +12,6 @@ Units: metres and radians; errors are oakink.IOError (an OSError), oakink.Invali
 """
 from ._oakink import (ConsistencyError, Error, InvalidInputError, IOError,  # noqa: F401
                       SecurityError, __version__)
-from . import hand  # noqa: F401
+from . import geom, hand  # noqa: F401
 
-__all__ = ["hand", "Error", "IOError", "InvalidInputError", "SecurityError", "ConsistencyError", "__version__"]
+__all__ = ["geom", "hand", "Error", "IOError", "InvalidInputError", "SecurityError", "ConsistencyError", "__version__"]
