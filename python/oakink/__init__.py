@@ -4,6 +4,7 @@ Submodules:
     oakink.geom   meshes as (V, F) arrays: reading, signed distance, closest points, watertight
     oakink.hand   hand models (MANO pickles through a safe reader, or the open hand) and the
                   batched hand layer, numpy in and out
+    oakink.metrics grasp metrics (penetration, intersection volume, simulation, contact)
     oakink.torch  the hand layer as a torch.autograd.Function with analytic Jacobians
                   (imported on demand: needs PyTorch)
 
@@ -12,6 +13,6 @@ Units: metres and radians; errors are oakink.IOError (an OSError), oakink.Invali
 """
 from ._oakink import (ConsistencyError, Error, InvalidInputError, IOError,  # noqa: F401
                       SecurityError, __version__)
-from . import geom, hand  # noqa: F401
+from . import geom, hand, metrics  # noqa: F401
 
-__all__ = ["geom", "hand", "Error", "IOError", "InvalidInputError", "SecurityError", "ConsistencyError", "__version__"]
+__all__ = ["geom", "hand", "metrics", "Error", "IOError", "InvalidInputError", "SecurityError", "ConsistencyError", "__version__"]
