@@ -15,10 +15,11 @@ if(NOT pybind11_FOUND OR NOT Python3_FOUND)
 endif()
 # The libraries the extension links are compiled position-independent (static libraries
 # inside a shared object).
-set_target_properties(oakink_core oakink_geom oakink_hand oakink_metrics PROPERTIES POSITION_INDEPENDENT_CODE ON)
+set_target_properties(oakink_core oakink_geom oakink_render oakink_hand oakink_metrics oakink_oak oakink_ink oakink_repo
+                      PROPERTIES POSITION_INDEPENDENT_CODE ON)
 file(GLOB PY_EXT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 pybind11_add_module(_oakink MODULE NO_EXTRAS ${PY_EXT_SOURCES})  # no LTO: the libraries are not LTO-built
-target_link_libraries(_oakink PRIVATE oakink_hand oakink_geom oakink_metrics oakink_warnings)
+target_link_libraries(_oakink PRIVATE oakink_hand oakink_geom oakink_metrics oakink_repo oakink_warnings)
 target_include_directories(_oakink PRIVATE ${PROJECT_BINARY_DIR}/generated)
 set(OAKINK_PYTHON_DIR ${PROJECT_BINARY_DIR}/python/oakink)
 set_target_properties(_oakink PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${OAKINK_PYTHON_DIR})

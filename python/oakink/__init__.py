@@ -5,6 +5,8 @@ Submodules:
     oakink.hand   hand models (MANO pickles through a safe reader, or the open hand) and the
                   batched hand layer, numpy in and out
     oakink.metrics grasp metrics (penetration, intersection volume, simulation, contact)
+    oakink.repo   knowledge repositories, read-only (objects, parts, interactions, contact)
+    oakink.data   OakInkShape: a repository's grasps as a dataset for torch DataLoaders
     oakink.torch  the hand layer as a torch.autograd.Function with analytic Jacobians
                   (imported on demand: needs PyTorch)
 
@@ -13,6 +15,6 @@ Units: metres and radians; errors are oakink.IOError (an OSError), oakink.Invali
 """
 from ._oakink import (ConsistencyError, Error, InvalidInputError, IOError,  # noqa: F401
                       SecurityError, __version__)
-from . import geom, hand, metrics  # noqa: F401
+from . import data, geom, hand, metrics, repo  # noqa: F401
 
-__all__ = ["geom", "hand", "metrics", "Error", "IOError", "InvalidInputError", "SecurityError", "ConsistencyError", "__version__"]
+__all__ = ["data", "geom", "hand", "metrics", "repo", "Error", "IOError", "InvalidInputError", "SecurityError", "ConsistencyError", "__version__"]

@@ -22,4 +22,5 @@ PYBIND11_MODULE(_oakink, m) {
   oakink::python::bind_hand(m.def_submodule("hand", "MANO-layout hand models and the hand layer"));
   oakink::python::bind_geom(m.def_submodule("geom", "Meshes, signed distance, closest points, watertight repair"));
   oakink::python::bind_metrics(m.def_submodule("metrics", "Grasp metrics of many hands on one object"));
+  oakink::python::bind_repo(m.def_submodule("repo", "Knowledge repositories, read-only"));
 }

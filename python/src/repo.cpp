@@ -1,0 +1,112 @@
+// oakink._oakink.repo: a knowledge repository, read-only: objects with parts and phrases,
+// meshes, interactions (their JSON form, docs/ink.md), contact maps, handover pairs, Oak's
+// similar objects. Records cross as JSON text that the Python side parses (one schema, the
+// one the CLI prints); meshes and contact as numpy arrays.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <memory>
+#include <nlohmann/json.hpp>
+
+#include "bindings.hpp"
+#include "oakink/repo/store.hpp"
+
+namespace py = pybind11;
+using nlohmann::json;
+
+namespace oakink::python {
+namespace {
+
+struct PyRepo {
+  std::shared_ptr<repo::Repository> r;
+};
+
+json object_json(const oak::Object& o) {
+  json parts = json::array();
+  for (const auto& p : o.parts) parts.push_back({{"name", p.name}, {"phrases", p.phrases}, {"vertex_count", p.vertex_count}});
+  return {{"id", o.id}, {"name", o.name}, {"category", o.category}, {"scale", o.scale}, {"parts", parts},
+          {"num_vertices", o.num_vertices}, {"num_faces", o.num_faces}};
+}
+
+}  // namespace
+
+void bind_repo(py::module_ m) {
+  py::class_<PyRepo>(m, "Repository", "A knowledge repository opened read-only")
+      .def(py::init([](const std::string& dir) {
+             return PyRepo{std::make_shared<repo::Repository>(repo::Repository::open(dir, repo::OpenMode::ReadOnly))};
+           }),
+           py::arg("dir"), "Open the repository in `dir` read-only (oakink.ConsistencyError if it is not one).")
+      .def_property_readonly("root", [](const PyRepo& p) { return p.r->root(); })
+      .def("count_objects", [](const PyRepo& p) { return p.r->count_objects(); })
+      .def("count_interactions", [](const PyRepo& p) { return p.r->count_interactions(); })
+      .def("_objects_json",
+           [](const PyRepo& p, const std::string& category, const std::string& phrase, std::size_t limit) {
+             repo::ObjectQuery q;
+             q.category = category;
+             q.phrase = phrase;
+             q.limit = limit;
+             json a = json::array();
+             for (const auto& o : p.r->find_objects(q)) a.push_back(object_json(o));
+             return a.dump();
+           },
+           py::arg("category") = "", py::arg("phrase") = "", py::arg("limit") = 0)
+      .def("_object_json", [](const PyRepo& p, const std::string& id) { return object_json(p.r->load_object(id)).dump(); })
+      .def("object_mesh",
+           [](const PyRepo& p, const std::string& id) {
+             const oak::Object o = p.r->load_object(id);
+             py::array_t<double> V({py::ssize_t(o.mesh.V.rows()), py::ssize_t(3)});
+             std::copy_n(o.mesh.V.data(), o.mesh.V.size(), V.mutable_data());
+             py::array_t<int> F({py::ssize_t(o.mesh.F.rows()), py::ssize_t(3)});
+             std::copy_n(o.mesh.F.data(), o.mesh.F.size(), F.mutable_data());
+             py::dict d;
+             d["V"] = V;
+             d["F"] = F;
+             d["labels"] = py::array_t<int>(py::ssize_t(o.mesh.labels.size()), o.mesh.labels.data());
+             return d;
+           },
+           py::arg("id"), "The object's mesh: {'V': (N, 3) m (canonical frame), 'F': (M, 3), 'labels': (N,) part index or -1}")
+      .def("_interactions_json",
+           [](const PyRepo& p, const std::string& object_id, const std::string& category, const std::string& intent,
+              const std::string& provenance, std::size_t limit) {
+             repo::InteractionQuery q;
+             q.object_id = object_id;
+             q.category = category;
+             q.intent = intent;
+             q.provenance = provenance;
+             q.limit = limit;
+             return json(p.r->find_interactions(q)).dump();
+           },
+           py::arg("object_id") = "", py::arg("category") = "", py::arg("intent") = "", py::arg("provenance") = "",
+           py::arg("limit") = 0)
+      .def("_interaction_json", [](const PyRepo& p, const std::string& id) { return json(p.r->load_interaction(id)).dump(); })
+      .def("contact",
+           [](const PyRepo& p, const std::string& id) -> py::object {
+             const auto c = p.r->find_contact(id);
+             if (!c) return py::none();
+             py::dict d;
+             d["region"] = py::array_t<int>(py::ssize_t(c->map.region.size()), c->map.region.data());
+             d["contactness"] = py::array_t<double>(py::ssize_t(c->map.contactness.size()), c->map.contactness.data());
+             d["method"] = c->method;
+             return d;
+           },
+           py::arg("interaction_id"),
+           "The stored contact map: {'region': (N,) hand region per object vertex (-1 none), 'contactness': (N,) in "
+           "[0, 1], 'method'}, or None")
+      .def("handover_pairs",
+           [](const PyRepo& p, const std::string& object_id) {
+             std::vector<std::pair<std::string, std::string>> out;
+             for (const auto& h : p.r->handover_pairs(object_id)) out.emplace_back(h.giver, h.receiver);
+             return out;
+           },
+           py::arg("object_id") = "", "(giver, receiver) interaction ids")
+      .def("similar",
+           [](const PyRepo& p, const std::string& id, std::size_t k) {
+             std::vector<std::tuple<std::string, std::string, double>> out;
+             for (const auto& s : p.r->similar(id, k)) out.emplace_back(s.id, s.category, s.similarity);
+             return out;
+           },
+           py::arg("id"), py::arg("k") = 5, "Oak's most similar objects: (id, category, Jaccard similarity of attributes)");
+}
+
+}  // namespace oakink::python
