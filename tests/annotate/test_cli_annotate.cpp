@@ -160,7 +160,10 @@ TEST(AnnotateCli, TriangulationBaselineAndAdamReference) {
 
 TEST(AnnotateCli, BadInputIsRefusedAndNothingIsWritten) {
   const Capture& c = capture();
-  const std::string dir = oakink::testing::temp_dir();
+  // Not temp_dir() again: run alone (as ctest runs each test), capture() made its files in
+  // this test's temporary folder, which a second temp_dir() would empty.
+  const std::string dir = c.dir + "/bad";
+  fs::create_directories(dir);
   const std::string seq = c.cap + "/" + c.seq;
   // A camera whose keypoint folder is missing.
   fs::copy(seq + "/keypoints", dir + "/kp", fs::copy_options::recursive);
