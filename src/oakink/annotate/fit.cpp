@@ -56,6 +56,23 @@ struct Context {
   double label_sigma_px = 1, robust_px = 10;
 };
 
+// Calls fn(camera, label (px), joint, confidence, X_cam) for every label of frame f that
+// counts: confidence at or above the threshold, the fitted joint in front of the camera.
+template <class Fn>
+void for_each_label(const Context& cx, int f, const hand::Mat21x3& joints, Fn&& fn) {
+  const auto& views = cx.in.keypoints.views[f];
+  for (std::size_t c = 0; c < cx.in.cameras.size(); ++c) {
+    const CaptureCamera& cam = cx.in.cameras[c];
+    for (int j = 0; j < 21; ++j) {
+      const double conf = views[c].uvc(j, 2);
+      if (conf < cx.o.triangulate.min_conf || conf <= 0) continue;
+      const Vec3 Xc = cam.to_camera(joints.row(j).transpose());
+      if (Xc.z() < 1e-3) continue;
+      fn(cam, Vec2(views[c].uvc.row(j).head<2>().transpose()), j, conf, Xc);
+    }
+  }
+}
+
 // One frame's energy. Modes: k3d (against triangulated joints) or the full energy.
 struct FrameProblem {
   const Context* ctx = nullptr;
@@ -95,28 +112,20 @@ double evaluate(const FrameProblem& pr, const hand::Pose48& pose, const Vec3& ts
     const double ip = 1.0 / cx.label_sigma_px, s2 = (cx.robust_px * ip) * (cx.robust_px * ip);
     double err_sum = 0;
     int err_n = 0;
-    const auto& views = cx.in.keypoints.views[pr.f];
-    for (std::size_t c = 0; c < cx.in.cameras.size(); ++c) {
-      const CaptureCamera& cam = cx.in.cameras[c];
-      for (int j = 0; j < 21; ++j) {
-        const double conf = views[c].uvc(j, 2);
-        if (conf < o.triangulate.min_conf || conf <= 0) continue;
-        const Vec3 Xc = cam.to_camera(out.keypoints.row(j).transpose());
-        if (Xc.z() < 1e-3) continue;
-        Eigen::Matrix<double, 2, 3> Jp;
-        const Vec2 uv = cam.project_camera(Xc, lsq ? &Jp : nullptr);
-        const Vec2 e = ip * (uv - views[c].uvc.row(j).head<2>().transpose());
-        const double sq = e.squaredNorm();
-        E += conf * s2 * sq / (s2 + sq);
-        err_sum += std::sqrt(sq) * cx.label_sigma_px;
-        ++err_n;
-        if (lsq) {
-          const double w = std::sqrt(conf) * s2 / (s2 + sq);  // sqrt(conf * rho'(sq))
-          const Eigen::Matrix<double, 2, kP> J = (w * ip) * (Jp * cam.R * frame_block(out.d_keypoints, j, S));
-          lsq->add(J, (w * e).eval());
-        }
+    for_each_label(cx, pr.f, out.keypoints, [&](const CaptureCamera& cam, const Vec2& label, int j, double conf,
+                                                const Vec3& Xc) {
+      Eigen::Matrix<double, 2, 3> Jp;
+      const Vec2 e = ip * (cam.project_camera(Xc, lsq ? &Jp : nullptr) - label);
+      const double sq = e.squaredNorm();
+      E += conf * s2 * sq / (s2 + sq);
+      err_sum += std::sqrt(sq) * cx.label_sigma_px;
+      ++err_n;
+      if (lsq) {
+        const double w = std::sqrt(conf) * s2 / (s2 + sq);  // sqrt(conf * rho'(sq))
+        const Eigen::Matrix<double, 2, kP> J = (w * ip) * (Jp * cam.R * frame_block(out.d_keypoints, j, S));
+        lsq->add(J, (w * e).eval());
       }
-    }
+    });
     if (terms) terms->repj_px = err_n ? err_sum / err_n : 0;
     // E_sh: the tested vertices outside the masks.
     if (o.use_silhouette && !cx.in.masks.empty()) {
@@ -410,26 +419,19 @@ Eigen::VectorXd refine_shape(const Context& cx, const std::vector<FrameFit>& fit
       hand::ForwardOptions fo;
       fo.jacobians = JtJ != nullptr;
       cx.layer.forward(fits[f].pose.data(), b.data(), fits[f].tsl.data(), out, fo);
-      const auto& views = cx.in.keypoints.views[f];
-      for (std::size_t c = 0; c < cx.in.cameras.size(); ++c) {
-        const CaptureCamera& cam = cx.in.cameras[c];
-        for (int j = 0; j < 21; ++j) {
-          const double conf = views[c].uvc(j, 2);
-          if (conf < o.triangulate.min_conf || conf <= 0) continue;
-          const Vec3 Xc = cam.to_camera(out.keypoints.row(j).transpose());
-          if (Xc.z() < 1e-3) continue;
-          Eigen::Matrix<double, 2, 3> Jp;
-          const Vec2 ev = ip * (cam.project_camera(Xc, &Jp) - views[c].uvc.row(j).head<2>().transpose());
-          const double sq = ev.squaredNorm();
-          e[w] += conf * s2 * sq / (s2 + sq);
-          if (JtJ) {
-            const double wt = std::sqrt(conf) * s2 / (s2 + sq);
-            const Eigen::MatrixXd J = (wt * ip) * (Jp * cam.R * out.d_keypoints.block(3 * j, 48, 3, S));
-            A[w].noalias() += J.transpose() * J;
-            g[w].noalias() += J.transpose() * (wt * ev);
-          }
+      for_each_label(cx, f, out.keypoints, [&](const CaptureCamera& cam, const Vec2& label, int j, double conf,
+                                               const Vec3& Xc) {
+        Eigen::Matrix<double, 2, 3> Jp;
+        const Vec2 ev = ip * (cam.project_camera(Xc, &Jp) - label);
+        const double sq = ev.squaredNorm();
+        e[w] += conf * s2 * sq / (s2 + sq);
+        if (JtJ) {
+          const double wt = std::sqrt(conf) * s2 / (s2 + sq);
+          const Eigen::MatrixXd J = (wt * ip) * (Jp * cam.R * out.d_keypoints.block(3 * j, 48, 3, S));
+          A[w].noalias() += J.transpose() * J;
+          g[w].noalias() += J.transpose() * (wt * ev);
         }
-      }
+      });
     });
     double E = (b / o.sigma_shape).squaredNorm();
     for (int w = 0; w < W; ++w) E += e[w];
@@ -551,13 +553,9 @@ SequenceFit fit_sequence(const hand::HandLayer& layer, const FitInput& in, const
     for (int f = 0; f < F; ++f) {
       if (!ok[f]) continue;
       layer.forward(result.frames[f].pose.data(), shape.data(), result.frames[f].tsl.data(), out);
-      for (std::size_t c = 0; c < in.cameras.size(); ++c)
-        for (int j = 0; j < 21; ++j) {
-          const auto& k = in.keypoints.views[f][c];
-          if (k.uvc(j, 2) < o.triangulate.min_conf || k.uvc(j, 2) <= 0) continue;
-          const Vec3 Xc = in.cameras[c].to_camera(out.keypoints.row(j).transpose());
-          if (Xc.z() > 1e-3) errs.push_back((in.cameras[c].project_camera(Xc) - k.uvc.row(j).head<2>().transpose()).norm());
-        }
+      for_each_label(cx, f, out.keypoints, [&](const CaptureCamera& cam, const Vec2& label, int, double, const Vec3& Xc) {
+        errs.push_back((cam.project_camera(Xc) - label).norm());
+      });
     }
     if (!errs.empty()) {
       std::nth_element(errs.begin(), errs.begin() + errs.size() / 2, errs.end());
