@@ -5,13 +5,14 @@ Submodules:
     oakink.hand   hand models (MANO pickles through a safe reader, or the open hand) and the
                   batched hand layer, numpy in and out
     oakink.metrics grasp metrics (penetration, intersection volume, simulation, contact)
-    oakink.repo   knowledge repositories, read-only (objects, parts, interactions, contact)
+    oakink.repo   knowledge repositories (objects, parts, interactions, contact; adding interactions)
     oakink.data   OakInkShape: a repository's grasps as a dataset for torch DataLoaders
     oakink.torch  the hand layer as a torch.autograd.Function with analytic Jacobians
                   (imported on demand: needs PyTorch)
 
-Units: metres and radians; errors are oakink.IOError (an OSError), oakink.InvalidInputError
-(a ValueError), oakink.SecurityError and oakink.ConsistencyError, with the C++ messages.
+Units: metres and radians; errors are oakink.Error: oakink.IOError (also an OSError),
+oakink.InvalidInputError (also a ValueError), oakink.SecurityError, oakink.ConsistencyError,
+with the C++ messages.
 """
 from ._oakink import (ConsistencyError, Error, InvalidInputError, IOError,  # noqa: F401
                       SecurityError, __version__)

@@ -1,4 +1,4 @@
-"""A knowledge repository (what `oakink build-repo` writes), read-only, as Python data.
+"""A knowledge repository (what `oakink build-repo` writes) as Python data; read-only unless opened with mode="w".
 
     r = oakink.repo.Repository("oakink-repo")
     objs = r.objects(category="mug")                     # dicts: id, name, category, parts (name, phrases)
@@ -34,12 +34,34 @@ def _with_arrays(x: dict) -> dict:
     return x
 
 
-class Repository:
-    """Open `path` read-only (oakink.ConsistencyError when it is not a repository)."""
+def _to_record(x: dict) -> dict:
+    """The JSON form of an interaction dict (numpy arrays to lists, tsl to tsl_m)."""
+    y = dict(x)
+    h = dict(y.get("hand", {}))
+    if "tsl" in h:
+        h["tsl_m"] = h.pop("tsl")
+    for k in list(h):
+        if isinstance(h[k], np.ndarray):
+            h[k] = h[k].tolist()
+    y["hand"] = h
+    if isinstance(y.get("object_pose"), np.ndarray):
+        y["object_pose"] = y["object_pose"].tolist()
+    return y
 
-    def __init__(self, path: str):
+
+class Repository:
+    """Open `path`: mode 'r' read-only (default), 'w' read-write, 'c' create when absent
+    (oakink.ConsistencyError when `path` is something else)."""
+
+    def __init__(self, path: str, mode: str = "r"):
         self.path = str(path)
-        self._r = _Repo(self.path)
+        self._r = _Repo(self.path, mode)
+
+    def add_interactions(self, records: List[dict]) -> List[str]:
+        """Add interactions (dicts in the form interactions() returns) in one transaction, with
+        the store's validation: a refused one (unknown object, bad parameters, duplicate id)
+        raises and nothing is written. Returns the ids."""
+        return self._r._add_interactions_json(json.dumps([_to_record(x) for x in records]))
 
     def __len__(self) -> int:
         return self._r.count_interactions()

@@ -1,4 +1,4 @@
-// oakink._oakink.repo: a knowledge repository, read-only: objects with parts and phrases,
+// oakink._oakink.repo: a knowledge repository: objects with parts and phrases,
 // meshes, interactions (their JSON form, docs/ink.md), contact maps, handover pairs, Oak's
 // similar objects. Records cross as JSON text that the Python side parses (one schema, the
 // one the CLI prints); meshes and contact as numpy arrays.
@@ -10,6 +10,8 @@
 #include <nlohmann/json.hpp>
 
 #include "bindings.hpp"
+#include "oakink/core/errors.hpp"
+#include "oakink/ink/interaction.hpp"
 #include "oakink/repo/store.hpp"
 
 namespace py = pybind11;
@@ -32,11 +34,32 @@ json object_json(const oak::Object& o) {
 }  // namespace
 
 void bind_repo(py::module_ m) {
-  py::class_<PyRepo>(m, "Repository", "A knowledge repository opened read-only")
-      .def(py::init([](const std::string& dir) {
-             return PyRepo{std::make_shared<repo::Repository>(repo::Repository::open(dir, repo::OpenMode::ReadOnly))};
+  py::class_<PyRepo>(m, "Repository", "A knowledge repository")
+      .def(py::init([](const std::string& dir, const std::string& mode) {
+             repo::OpenMode om;
+             if (mode == "r") om = repo::OpenMode::ReadOnly;
+             else if (mode == "w") om = repo::OpenMode::ReadWrite;
+             else if (mode == "c") om = repo::OpenMode::Create;
+             else throw InvalidInputError("mode must be 'r' (read-only), 'w' (read-write) or 'c' (create), not '" + mode + "'");
+             return PyRepo{std::make_shared<repo::Repository>(repo::Repository::open(dir, om))};
            }),
-           py::arg("dir"), "Open the repository in `dir` read-only (oakink.ConsistencyError if it is not one).")
+           py::arg("dir"), py::arg("mode") = "r",
+           "Open the repository in `dir`: 'r' read-only, 'w' read-write (an older schema is migrated), 'c' "
+           "create when absent (oakink.ConsistencyError if `dir` is something else).")
+      .def("_add_interactions_json",
+           [](const PyRepo& p, const std::string& text) {
+             // One transaction: every record is validated by the store; a refused one rolls
+             // back all of them (nothing is written).
+             const json list = json::parse(text);
+             std::vector<ink::Interaction> xs;
+             for (const auto& j : list) xs.push_back(j.get<ink::Interaction>());
+             repo::Transaction tx(*p.r);
+             std::vector<std::string> ids;
+             for (const auto& x : xs) ids.push_back(tx.add_interaction(x));
+             tx.commit();
+             return ids;
+           },
+           py::arg("records"))
       .def_property_readonly("root", [](const PyRepo& p) { return p.r->root(); })
       .def("count_objects", [](const PyRepo& p) { return p.r->count_objects(); })
       .def("count_interactions", [](const PyRepo& p) { return p.r->count_interactions(); })

@@ -60,3 +60,28 @@ def test_dataset_in_a_dataloader(repo_dir):
     assert batch["hand_verts"].shape[0] == min(4, len(ds)) and batch["intent"].dtype == torch.int64
     splits = [len(data.OakInkShape(repo_dir, split=s, n_points=8)) for s in ("train", "val", "test")]
     assert sum(splits) == len(ds)
+
+
+def test_adding_interactions_is_transactional(repo_dir, tmp_path):
+    import shutil
+    copy = str(tmp_path / "copy")
+    shutil.copytree(repo_dir, copy)
+    r = repo.Repository(copy, mode="w")
+    n = len(r)
+    x = dict(r.interactions()[0])
+    x["id"] = "py/added-1"
+    x["provenance"] = {"kind": "recorded", "source_sequence": "py-test"}
+    bad = dict(x)
+    bad["id"] = "py/added-2"
+    bad["object_id"] = "no-such-object"
+    with pytest.raises(oakink.Error):
+        r.add_interactions([x, bad])
+    assert len(r) == n  # nothing written
+    assert r.add_interactions([x]) == ["py/added-1"]
+    assert len(r) == n + 1
+    y = r.interaction("py/added-1")
+    assert np.abs(y["hand"]["pose"] - x["hand"]["pose"]).max() == 0
+    with pytest.raises(oakink.InvalidInputError, match="mode"):
+        repo.Repository(copy, mode="x")
+    with pytest.raises(oakink.Error):
+        repo.Repository(repo_dir).add_interactions([x])  # read-only
