@@ -244,7 +244,7 @@ json score_json(const FrameScore& s) {
           {"flagged", s.flagged}};
 }
 
-void picture(const hand::HandLayer&, const std::string& seq_dir, const SimulatedSequence& truth, const FitRecord& fit,
+void picture(const std::string& seq_dir, const SimulatedSequence& truth, const FitRecord& fit,
              const std::string& path) {
   const std::vector<CaptureCamera> cams = read_cameras((fs::path(seq_dir).parent_path() / "cameras").string());
   std::vector<std::string> names;
@@ -307,7 +307,7 @@ void annotate_eval(const EvalArgs& a) {
     report.sequences.push_back(score_sequence(layer, truth, fit, object ? &*object : nullptr));
     if (!a.pictures.empty()) {
       fs::create_directories(a.pictures);
-      picture(layer, seq_dir, truth, fit, a.pictures + "/" + truth.name + ".png");
+      picture(seq_dir, truth, fit, a.pictures + "/" + truth.name + ".png");
     }
   }
   summarise(report);

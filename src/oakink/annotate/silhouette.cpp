@@ -48,7 +48,10 @@ DistanceField outside_distance(const render::Image& mask, double margin_px) {
   int lo_x = W, lo_y = H, hi_x = -1, hi_y = -1;
   for (int y = 0; y < H; ++y)
     for (int x = 0; x < W; ++x)
-      if (mask.data[std::size_t(y) * W + x]) lo_x = std::min(lo_x, x), hi_x = std::max(hi_x, x), lo_y = std::min(lo_y, y), hi_y = std::max(hi_y, y);
+      if (mask.data[std::size_t(y) * W + x]) {
+        lo_x = std::min(lo_x, x), hi_x = std::max(hi_x, x);
+        lo_y = std::min(lo_y, y), hi_y = std::max(hi_y, y);
+      }
   if (hi_x < 0) return out;  // no foreground: margin everywhere
   const int m = int(std::ceil(margin_px)) + 1;
   out.x0 = std::max(0, lo_x - m);
