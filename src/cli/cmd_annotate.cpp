@@ -185,13 +185,8 @@ void annotate_fit(const FitArgs& a) {
   // A simulator root (sequences.json) fits every sequence into OUT/<sequence>/.
   std::vector<std::pair<FitArgs, std::string>> jobs;
   if (!a.capture.empty()) {
-    if (fs::exists(a.capture + "/sequences.json")) {
-      std::ifstream in(a.capture + "/sequences.json");
-      const json list = json::parse(in);
-      for (const auto& s : list.at("sequences")) {
-        const std::string name = s.at("sequence").get<std::string>();
-        jobs.emplace_back(with_capture(a, a.capture + "/" + name), a.out + "/" + name);
-      }
+    if (const auto names = simulated_sequences(a.capture)) {
+      for (const std::string& name : *names) jobs.emplace_back(with_capture(a, a.capture + "/" + name), a.out + "/" + name);
     } else {
       jobs.emplace_back(with_capture(a, a.capture), a.out);
     }
@@ -285,13 +280,8 @@ void picture(const std::string& seq_dir, const SimulatedSequence& truth, const F
 
 void annotate_eval(const EvalArgs& a) {
   std::vector<std::pair<std::string, std::string>> pairs;  // (sequence folder, fit.json)
-  if (fs::exists(a.truth + "/sequences.json")) {
-    std::ifstream in(a.truth + "/sequences.json");
-    const json list = json::parse(in);
-    for (const auto& s : list.at("sequences")) {
-      const std::string name = s.at("sequence").get<std::string>();
-      pairs.emplace_back(a.truth + "/" + name, a.fit + "/" + name + "/fit.json");
-    }
+  if (const auto names = simulated_sequences(a.truth)) {
+    for (const std::string& name : *names) pairs.emplace_back(a.truth + "/" + name, a.fit + "/" + name + "/fit.json");
   } else {
     pairs.emplace_back(a.truth, a.fit + "/fit.json");
   }

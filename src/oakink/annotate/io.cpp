@@ -2,6 +2,7 @@
 // keypoints (OpenPose, COCO-WholeBody, plain JSON) per camera and frame, and masks. Every
 // reader checks what it reads and names the file and the field when something is wrong.
 #include "oakink/annotate/io.hpp"
+#include "oakink/annotate/json_util.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -673,5 +674,7 @@ render::Image read_mask(const std::string& dir, const CaptureCamera& camera, con
   for (std::uint8_t& v : mask.data) v = v ? 255 : 0;
   return mask;
 }
+
+json read_json(const std::string& path) { return parse_json(path); }
 
 }  // namespace oakink::annotate

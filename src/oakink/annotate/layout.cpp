@@ -1,6 +1,7 @@
 // The OakInk-Image annotation layout: numpy pickles written with the project's pickle
 // writer, and their JSON twins.
 #include "oakink/annotate/layout.hpp"
+#include "oakink/annotate/json_util.hpp"
 
 #include <cstring>
 #include <filesystem>
@@ -63,17 +64,6 @@ void write_array_pickle(const std::string& path, const M& m) {
   std::ofstream out(path, std::ios::binary);
   if (!out) throw IOError(path + ": cannot write");
   out << w.finish();
-}
-
-template <class M>
-json rows(const M& m) {
-  json a = json::array();
-  for (int i = 0; i < m.rows(); ++i) {
-    json r = json::array();
-    for (int j = 0; j < m.cols(); ++j) r.push_back(m(i, j));
-    a.push_back(r);
-  }
-  return a;
 }
 
 Eigen::Matrix4d object_transform(const ImageSampleAnno& s, bool camera) {
@@ -142,17 +132,17 @@ void write_image_anno(const std::string& dir, const ImageSampleAnno& s) {
   }
   json j;
   j["info"] = {s.info.seq_id + "/" + s.info.timestamp, s.info.sbj_flag, s.info.frame, s.info.cam_id};
-  j["cam_intr"] = rows(s.K);
-  j["hand_j"] = rows(s.joints_cam);
-  j["hand_v"] = rows(s.verts_cam);
-  j["obj_transf"] = rows(object_transform(s, true));
+  j["cam_intr"] = json_rows(s.K);
+  j["hand_j"] = json_rows(s.joints_cam);
+  j["hand_v"] = json_rows(s.verts_cam);
+  j["obj_transf"] = json_rows(object_transform(s, true));
   j["general_info"] = {{"hand_anno",
-                        {{"hand_pose", rows(s.hand_pose_quat)},
+                        {{"hand_pose", json_rows(s.hand_pose_quat)},
                          {"hand_shape", std::vector<double>(s.hand_shape.data(), s.hand_shape.data() + 10)},
                          {"hand_tsl", {s.hand_tsl.x(), s.hand_tsl.y(), s.hand_tsl.z()}}}},
-                       {"cam_extr", rows(s.T_cam_world)},
-                       {"cam_intr", rows(s.K)},
-                       {"obj_anno", rows(object_transform(s, false))}};
+                       {"cam_extr", json_rows(s.T_cam_world)},
+                       {"cam_intr", json_rows(s.K)},
+                       {"obj_anno", json_rows(object_transform(s, false))}};
   j["units"] = "metres; quaternions w, x, y, z";
   std::ofstream(dir + "/../anno_json/" + stem + ".json") << j.dump() << "\n";
 }

@@ -1,5 +1,6 @@
 // fit.json and the object model of a fit.
 #include "oakink/annotate/results.hpp"
+#include "oakink/annotate/json_util.hpp"
 
 #include <cmath>
 #include <fstream>
@@ -19,13 +20,7 @@ double round7(double x) { return std::round(x * 1e7) / 1e7; }
 
 template <class M>
 json rows_json(const M& m) {
-  json rows = json::array();
-  for (int i = 0; i < m.rows(); ++i) {
-    json r = json::array();
-    for (int j = 0; j < m.cols(); ++j) r.push_back(round7(m(i, j)));
-    rows.push_back(std::move(r));
-  }
-  return rows;
+  return json_rows(m, 1e-7);
 }
 
 template <class V>
@@ -35,16 +30,7 @@ json vec_json(const V& v) {
   return a;
 }
 
-Eigen::MatrixXd read_rows(const json& j, int cols, const std::string& what) {
-  require(j.is_array(), what + " must be a list of rows");
-  Eigen::MatrixXd M(int(j.size()), cols);
-  for (std::size_t i = 0; i < j.size(); ++i) {
-    require(j[i].is_array() && int(j[i].size()) == cols, what + ": row " + std::to_string(i) + " must have " +
-                                                             std::to_string(cols) + " values");
-    for (int k = 0; k < cols; ++k) M(Eigen::Index(i), k) = j[i][k].is_null() ? NAN : j[i][k].get<double>();
-  }
-  return M;
-}
+Eigen::MatrixXd read_rows(const json& j, int cols, const std::string& what) { return rows_from_json(j, cols, what); }
 
 json terms_json(const FrameTerms& t) {
   return {{"repj_px", round7(t.repj_px)}, {"sh_px", round7(t.sh_px)},           {"intp_mm", round7(t.intp_mm)},
@@ -154,14 +140,7 @@ void write_triangulation_json(const std::string& path, const std::vector<std::st
 }
 
 FitRecord read_fit_json(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw IOError(path + ": cannot read");
-  json j;
-  try {
-    j = json::parse(in);
-  } catch (const std::exception& e) {
-    throw IOError(path + ": not JSON (" + std::string(e.what()) + ")");
-  }
+  const json j = read_json(path);
   FitRecord r;
   r.sequence = j.value("sequence", "");
   r.side = j.value("side", "right");

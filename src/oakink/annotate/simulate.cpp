@@ -10,6 +10,7 @@
 #include <random>
 
 #include "oakink/annotate/io.hpp"
+#include "oakink/annotate/json_util.hpp"
 #include "oakink/annotate/mocap.hpp"
 #include "oakink/core/errors.hpp"
 #include "oakink/core/parallel.hpp"
@@ -28,26 +29,6 @@ const char* kCameraNames[4] = {"north_east_color", "south_east_color", "north_we
 double smoothstep(double x) {
   x = std::clamp(x, 0.0, 1.0);
   return x * x * (3 - 2 * x);
-}
-
-json matrix_json(const Eigen::MatrixXd& M) {
-  json rows = json::array();
-  for (int i = 0; i < M.rows(); ++i) {
-    json r = json::array();
-    for (int j = 0; j < M.cols(); ++j) r.push_back(M(i, j));
-    rows.push_back(r);
-  }
-  return rows;
-}
-
-Eigen::MatrixXd json_matrix(const json& j, int rows, int cols, const std::string& what) {
-  require(j.is_array() && int(j.size()) == rows, what + ": expected " + std::to_string(rows) + " rows");
-  Eigen::MatrixXd M(rows, cols);
-  for (int i = 0; i < rows; ++i) {
-    require(j[i].is_array() && int(j[i].size()) == cols, what + ": expected " + std::to_string(cols) + " columns");
-    for (int k = 0; k < cols; ++k) M(i, k) = j[i][k].get<double>();
-  }
-  return M;
 }
 
 std::string frame_stem(int f) {
@@ -182,8 +163,8 @@ json truth_json(const SimulatedSequence& s, const SimulateOptions& o, const std:
     jf["frame"] = f.frame;
     jf["pose"] = std::vector<double>(f.pose.data(), f.pose.data() + 48);
     jf["tsl_m"] = {f.tsl.x(), f.tsl.y(), f.tsl.z()};
-    jf["joints21_world_m"] = matrix_json(f.joints);
-    jf["T_world_object"] = matrix_json(f.T_world_object);
+    jf["joints21_world_m"] = json_rows(f.joints);
+    jf["T_world_object"] = json_rows(f.T_world_object);
     frames.push_back(jf);
   }
   json j;
@@ -197,7 +178,7 @@ json truth_json(const SimulatedSequence& s, const SimulateOptions& o, const std:
   j["hand_model"] = o.hand_model;
   j["fps"] = o.fps;
   j["shape"] = std::vector<double>(s.shape.data(), s.shape.data() + s.shape.size());
-  j["T_world_mocap"] = matrix_json(s.T_world_mocap);
+  j["T_world_mocap"] = json_rows(s.T_world_mocap);
   j["frames"] = frames;
   j["settings"] = {{"noise_px", o.noise_px},         {"outliers", o.outliers},
                    {"occluded_drop", o.occluded_drop}, {"missing_view", o.missing_view},
@@ -378,16 +359,22 @@ std::vector<SimulatedSequence> simulate_capture(const hand::HandLayer& layer, co
   return seqs;
 }
 
+std::optional<std::vector<std::string>> simulated_sequences(const std::string& dir) {
+  const std::string path = dir + "/sequences.json";
+  if (!fs::exists(path)) return std::nullopt;
+  const json j = read_json(path);
+  require(j.contains("sequences") && j["sequences"].is_array(), path + ": no \"sequences\" list");
+  std::vector<std::string> names;
+  for (const auto& s : j["sequences"]) {
+    require(s.contains("sequence") && s["sequence"].is_string(), path + ": a sequence without its \"sequence\" name");
+    names.push_back(s["sequence"].get<std::string>());
+  }
+  return names;
+}
+
 SimulatedSequence read_truth(const std::string& seq_dir) {
   const std::string path = seq_dir + "/truth.json";
-  std::ifstream in(path);
-  if (!in) throw IOError(path + ": cannot read the ground truth");
-  json j;
-  try {
-    j = json::parse(in);
-  } catch (const std::exception& e) {
-    throw IOError(path + ": not JSON (" + std::string(e.what()) + ")");
-  }
+  const json j = read_json(path);
   SimulatedSequence s;
   s.name = j.value("sequence", "");
   s.grasp.interaction_id = j.value("interaction_id", "");
@@ -400,7 +387,7 @@ SimulatedSequence read_truth(const std::string& seq_dir) {
   s.fps = j.value("fps", 30.0);
   const auto shape = j.at("shape").get<std::vector<double>>();
   s.shape = Eigen::Map<const Eigen::VectorXd>(shape.data(), Eigen::Index(shape.size()));
-  s.T_world_mocap = json_matrix(j.at("T_world_mocap"), 4, 4, path + ": T_world_mocap");
+  s.T_world_mocap = rows_from_json(j.at("T_world_mocap"), 4, path + ": T_world_mocap", 4);
   for (const auto& jf : j.at("frames")) {
     TruthFrame f;
     f.frame = jf.at("frame").get<std::string>();
@@ -410,8 +397,8 @@ SimulatedSequence read_truth(const std::string& seq_dir) {
     const auto tsl = jf.at("tsl_m").get<std::vector<double>>();
     require(tsl.size() == 3, path + ": frame " + f.frame + ": tsl_m must have 3 values");
     f.tsl = Vec3(tsl[0], tsl[1], tsl[2]);
-    f.joints = json_matrix(jf.at("joints21_world_m"), 21, 3, path + ": joints21_world_m");
-    f.T_world_object = json_matrix(jf.at("T_world_object"), 4, 4, path + ": T_world_object");
+    f.joints = rows_from_json(jf.at("joints21_world_m"), 3, path + ": joints21_world_m", 21);
+    f.T_world_object = rows_from_json(jf.at("T_world_object"), 4, path + ": T_world_object", 4);
     s.frames.push_back(f);
   }
   return s;

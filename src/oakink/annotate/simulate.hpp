@@ -30,6 +30,7 @@
 //   <seq>/truth.json                                               ground truth (world frame)
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -96,6 +97,10 @@ SimulatedSequence animate(const hand::HandLayer& layer, const SimGrasp& grasp, c
 std::vector<SimulatedSequence> simulate_capture(const hand::HandLayer& layer, const std::vector<SimGrasp>& grasps,
                                                 const std::string& dir, const SimulateOptions& options,
                                                 const std::function<void(int, int)>& progress = {});
+
+// The sequence names of a simulator's root folder (its sequences.json), or nullopt when `dir`
+// has none (a sequence folder, or a lab's capture).
+std::optional<std::vector<std::string>> simulated_sequences(const std::string& dir);
 
 // truth.json of a sequence folder.
 SimulatedSequence read_truth(const std::string& seq_dir);
