@@ -19,28 +19,26 @@
 namespace py = pybind11;
 
 namespace oakink::python {
-namespace {
 
-using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
-using IndexArray = py::array_t<int, py::array::c_style | py::array::forcecast>;
-
-geom::MatX3d points_of(const Array& a, const char* name) {
+geom::MatX3d points_of(const Array& a, const std::string& name) {
   if (a.ndim() != 2 || a.shape(1) != 3)
-    throw InvalidInputError(std::string(name) + " must have shape (N, 3), not " + std::to_string(a.ndim()) + "-d");
+    throw InvalidInputError(name + " must have shape (N, 3), not " + std::to_string(a.ndim()) + "-d");
   geom::MatX3d P(a.shape(0), 3);
   std::copy_n(a.data(), a.size(), P.data());
   return P;
 }
 
-geom::Mesh mesh_of(const Array& V, const IndexArray& F) {
+geom::Mesh mesh_of(const Array& V, const IndexArray& F, const std::string& what) {
   geom::Mesh m;
-  m.V = points_of(V, "V");
-  if (F.ndim() != 2 || F.shape(1) != 3) throw InvalidInputError("F must have shape (M, 3) of vertex indices");
+  m.V = points_of(V, what + " vertices");
+  if (F.ndim() != 2 || F.shape(1) != 3) throw InvalidInputError(what + " faces must have shape (M, 3)");
   m.F.resize(F.shape(0), 3);
   std::copy_n(F.data(), F.size(), m.F.data());
-  geom::validate(m, "the mesh (V, F)");
+  geom::validate(m, what);
   return m;
 }
+
+namespace {
 
 py::array_t<double> to_numpy(const geom::MatX3d& P) {
   py::array_t<double> a({py::ssize_t(P.rows()), py::ssize_t(3)});

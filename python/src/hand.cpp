@@ -20,8 +20,6 @@ namespace py = pybind11;
 namespace oakink::python {
 namespace {
 
-using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
-
 // A numpy copy of a row-major Eigen matrix.
 template <class M>
 py::array_t<double> to_numpy(const M& m) {

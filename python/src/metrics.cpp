@@ -16,21 +16,6 @@ namespace py = pybind11;
 namespace oakink::python {
 namespace {
 
-using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
-using IndexArray = py::array_t<int, py::array::c_style | py::array::forcecast>;
-
-geom::Mesh mesh_from(const Array& V, const IndexArray& F, const std::string& what) {
-  if (V.ndim() != 2 || V.shape(1) != 3) throw InvalidInputError(what + " vertices must have shape (N, 3)");
-  if (F.ndim() != 2 || F.shape(1) != 3) throw InvalidInputError(what + " faces must have shape (M, 3)");
-  geom::Mesh m;
-  m.V.resize(V.shape(0), 3);
-  std::copy_n(V.data(), V.size(), m.V.data());
-  m.F.resize(F.shape(0), 3);
-  std::copy_n(F.data(), F.size(), m.F.data());
-  geom::validate(m, what);
-  return m;
-}
-
 struct PyEvaluator {
   std::shared_ptr<metrics::GraspEvaluator> ev;
 };
@@ -42,7 +27,7 @@ PyEvaluator make(const Array& V, const IndexArray& F, bool simulate, const std::
   o.simulate = simulate;
   o.simulation.gravity = Eigen::Vector3d(gravity[0], gravity[1], gravity[2]);
   o.contact_threshold_m = contact_mm / 1000;
-  const geom::Mesh object = mesh_from(V, F, "object");
+  const geom::Mesh object = mesh_of(V, F, "object");
   py::gil_scoped_release release;
   return {std::make_shared<metrics::GraspEvaluator>(object, o)};
 }
