@@ -1,5 +1,5 @@
 // Hand layer speed: forward pass per hand at batch 1 and batch 1024, with and without
-// Jacobians, on one core and on two threads; for the open hand (no pose blend shapes,
+// Jacobians, the backward pass (reverse pass vs Jacobian contraction), on one core and on two threads; for the open hand (no pose blend shapes,
 // ~1.75k vertices) and a MANO-sized model (778 vertices, dense posedirs, 10 shape
 // components, sparse skinning like MANO's). Reference: manotorch's forward pass takes
 // about 550 us per hand on this machine (FACTS.md section 4).
@@ -79,6 +79,32 @@ void BM_ForwardOne(benchmark::State& state) {
                  (jac ? ", Jacobians" : ""));
 }
 BENCHMARK(BM_ForwardOne)->ArgsProduct({{0, 1}, {0, 1}})->ArgNames({"model", "jac"})->Unit(benchmark::kMicrosecond);
+
+// The backward pass of one hand: the reverse pass (HandLayer::vjp) vs forming the Jacobians and
+// contracting them (what a vjp costs without it), both after a forward pass. args: model, reverse (0/1)
+void BM_BackwardOne(benchmark::State& state) {
+  const HandLayer& l = layer(int(state.range(0)));
+  const bool reverse = state.range(1) != 0;
+  const auto pose = random_params(1, 48, 0.6, 2), shape = random_params(1, 10, 1.0, 3), tsl = random_params(1, 3, 0.1, 4);
+  const auto gv = random_params(1, 3 * l.num_vertices(), 1.0, 8), gk = random_params(1, 63, 1.0, 9);
+  HandOutput out = l.make_output(!reverse);
+  Eigen::RowVectorXd grad(l.num_params());
+  for (auto _ : state) {
+    if (reverse) {
+      l.forward(pose.data(), shape.data(), tsl.data(), out);
+      l.vjp(pose.data(), out, gv.data(), gk.data(), grad.data());
+    } else {
+      l.forward(pose.data(), shape.data(), tsl.data(), out, {true});
+      grad.noalias() = Eigen::Map<const Eigen::RowVectorXd>(gv.data(), gv.size()) * out.d_verts;
+      grad.noalias() += Eigen::Map<const Eigen::RowVectorXd>(gk.data(), 63) * out.d_keypoints;
+    }
+    benchmark::DoNotOptimize(grad.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetLabel(std::string(state.range(0) == 0 ? "open hand" : "MANO-sized") +
+                 (reverse ? ", forward + reverse pass" : ", forward with Jacobians + contraction"));
+}
+BENCHMARK(BM_BackwardOne)->ArgsProduct({{0, 1}, {0, 1}})->ArgNames({"model", "reverse"})->Unit(benchmark::kMicrosecond);
 
 // args: model, jacobians, threads; batch of 1024 hands.
 void BM_ForwardBatch(benchmark::State& state) {

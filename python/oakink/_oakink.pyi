@@ -37,9 +37,15 @@ class hand:
     def forward(model: "hand.HandModel", pose: np.ndarray, shape: Optional[np.ndarray] = None,
                 tsl: Optional[np.ndarray] = None, jacobians: bool = False, threads: int = 0
                 ) -> Tuple[np.ndarray, np.ndarray, Optional[np.ndarray], Optional[np.ndarray], Optional[np.ndarray]]: ...
+    class Tape:
+        def vjp(self, grad_verts: Optional[np.ndarray] = None, grad_joints: Optional[np.ndarray] = None,
+                grad_anchors: Optional[np.ndarray] = None, threads: int = 0) -> np.ndarray: ...
+        def __len__(self) -> int: ...
+
     @staticmethod
-    def vjp(model: "hand.HandModel", pose: np.ndarray, shape: np.ndarray, tsl: np.ndarray, grad_verts: np.ndarray,
-            grad_joints: np.ndarray, threads: int = 0) -> np.ndarray: ...
+    def forward_tape(model: "hand.HandModel", pose: np.ndarray, shape: Optional[np.ndarray] = None,
+                     tsl: Optional[np.ndarray] = None, threads: int = 0
+                     ) -> Tuple[np.ndarray, np.ndarray, np.ndarray, "hand.Tape"]: ...
 
 class geom:
     @staticmethod

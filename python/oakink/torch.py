@@ -25,35 +25,39 @@ class ManoOutput(NamedTuple):
     center_joint: Optional[torch.Tensor]
 
 
+def _np64(t: Optional[torch.Tensor]):
+    """A float64, C-contiguous numpy view of a CPU tensor (a copy only when needed)."""
+    if t is None:
+        return None
+    t = t.detach()
+    if t.dtype != torch.float64 or t.device.type != "cpu":
+        t = t.to("cpu", torch.float64)
+    return (t if t.is_contiguous() else t.contiguous()).numpy()
+
+
 class HandLayerFunction(torch.autograd.Function):
-    """(pose48 (B, 48), shape (B, S), tsl (B, 3)) -> (verts (B, V, 3), joints (B, 21, 3)).
+    """(pose48 (B, 48), shape (B, S)) -> (verts (B, V, 3), joints (B, 21, 3), anchors (B, 32, 3),
+    or (B, 0, 3) for a model without anchors), untranslated (ManoLayer adds tsl in torch).
 
-    The forward pass runs without Jacobians; the backward pass is one call of the C++ layer
-    that forms the Jacobians and contracts them with the output gradients in place."""
-
-    @staticmethod
-    def forward(ctx, model: HandModel, threads: int, pose48, shape, tsl):
-        inputs = [t.detach().to("cpu", torch.float64).contiguous() for t in (pose48, shape, tsl)]
-        verts, joints, _, _, _ = _core.forward(model, *[t.numpy() for t in inputs], False, threads)
-        ctx.save_for_backward(*inputs)
-        ctx.model, ctx.threads = model, threads
-        ctx.dtypes = (pose48.dtype, shape.dtype, tsl.dtype)
-        return torch.from_numpy(verts).to(pose48.dtype), torch.from_numpy(joints).to(pose48.dtype)
+    The forward pass keeps its outputs on a tape (oakink.hand's forward_tape); the backward pass
+    is one call of the layer's reverse pass on it (no Jacobian matrix is formed)."""
 
     @staticmethod
-    def backward(ctx, grad_verts, grad_joints):
-        pose48, shape, tsl = ctx.saved_tensors
-        B, S = pose48.shape[0], shape.shape[1]
-        V = ctx.model.num_vertices
+    def forward(ctx, model: HandModel, threads: int, pose48, shape):
+        dtype = pose48.dtype
+        verts, joints, anchors, ctx.tape = _core.forward_tape(model, _np64(pose48), _np64(shape), None, threads)
+        ctx.threads, ctx.S = threads, shape.shape[1]
+        ctx.dtypes = (dtype, shape.dtype)
+        ctx.set_materialize_grads(False)  # unused outputs get None, not zero tensors
+        out = (torch.from_numpy(verts), torch.from_numpy(joints), torch.from_numpy(anchors))
+        return out if dtype == torch.float64 else tuple(a.to(dtype) for a in out)
 
-        def np64(g, n):
-            if g is None:
-                return torch.zeros(B, n, 3, dtype=torch.float64).numpy()
-            return g.detach().to("cpu", torch.float64).contiguous().numpy()
-        g = torch.from_numpy(_core.vjp(ctx.model, pose48.numpy(), shape.numpy(), tsl.numpy(), np64(grad_verts, V),
-                                       np64(grad_joints, 21), ctx.threads))
-        tp, ts, tt = ctx.dtypes
-        return None, None, g[:, :48].to(tp), g[:, 48:48 + S].to(ts), g[:, 48 + S:].to(tt)
+    @staticmethod
+    def backward(ctx, grad_verts, grad_joints, grad_anchors):
+        g = torch.from_numpy(ctx.tape.vjp(_np64(grad_verts), _np64(grad_joints), _np64(grad_anchors), ctx.threads))
+        tp, ts = ctx.dtypes
+        gp, gs = g[:, :48], g[:, 48:48 + ctx.S]
+        return (None, None, gp if tp == torch.float64 else gp.to(tp), gs if ts == torch.float64 else gs.to(ts))
 
 
 def quat_to_axis_angle(q: torch.Tensor) -> torch.Tensor:
@@ -81,8 +85,6 @@ class ManoLayer(torch.nn.Module):
         self.flat_hand_mean, self.center_idx, self.threads = flat_hand_mean, center_idx, threads
         self.register_buffer("components", torch.from_numpy(self.model.hands_components[:ncomps].copy()))
         self.register_buffer("mean", torch.from_numpy(self.model.hands_mean.copy()))
-        self.register_buffer("anchor_ids", torch.from_numpy(self.model.anchor_vertices.astype("int64")))
-        self.register_buffer("anchor_w", torch.from_numpy(self.model.anchor_weights.copy()))
 
     def pose48(self, pose: torch.Tensor) -> torch.Tensor:
         if self.rot_mode == "quat":
@@ -102,13 +104,9 @@ class ManoLayer(torch.nn.Module):
         B = p.shape[0]
         if betas is None:
             betas = p.new_zeros(B, self.model.num_shape)
-        zero_tsl = p.new_zeros(B, 3)
-        verts, joints = HandLayerFunction.apply(self.model, self.threads, p, betas, zero_tsl)
-        anchors = None
-        if self.model.has_anchors:
-            v = verts[:, self.anchor_ids]  # (B, 32, 3, 3)
-            w = self.anchor_w.to(verts.dtype)
-            anchors = v[:, :, 0] + w[:, 0:1] * (v[:, :, 1] - v[:, :, 0]) + w[:, 1:2] * (v[:, :, 2] - v[:, :, 0])
+        verts, joints, anchors = HandLayerFunction.apply(self.model, self.threads, p, betas)
+        if not self.model.has_anchors:
+            anchors = None
         center = None
         if self.center_idx is not None:
             center = joints[:, self.center_idx:self.center_idx + 1]

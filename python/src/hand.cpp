@@ -7,10 +7,12 @@
 #include <pybind11/stl.h>
 
 #include <memory>
+#include <mutex>
 #include <string>
 
 #include "bindings.hpp"
 #include "oakink/core/errors.hpp"
+#include "oakink/core/parallel.hpp"
 #include "oakink/hand/layer.hpp"
 #include "oakink/hand/params_json.hpp"
 #include "oakink/hand/regions.hpp"
@@ -40,8 +42,40 @@ py::ssize_t batch_of(const Array& a, py::ssize_t n, const char* name) {
                           std::to_string(n) + ",), not " + got + ")");
 }
 
+// Output buffers of finished calls, kept for the next ones: a fresh HandOutput per call cost
+// more than the forward pass itself at batch 1 (the allocator gave its pages back and took
+// them again).
+class OutputPool {
+ public:
+  std::vector<hand::HandOutput> take(std::size_t n) {
+    std::vector<hand::HandOutput> out;
+    out.reserve(n);
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      while (out.size() < n && !free_.empty()) {
+        out.push_back(std::move(free_.back()));
+        free_.pop_back();
+      }
+    }
+    out.resize(n);
+    return out;
+  }
+  void give(std::vector<hand::HandOutput>& outs) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (auto& o : outs)
+      if (free_.size() < kKeep) free_.push_back(std::move(o));
+    outs.clear();
+  }
+
+ private:
+  static constexpr std::size_t kKeep = 64;
+  std::mutex mutex_;
+  std::vector<hand::HandOutput> free_;
+};
+
 struct PyHandModel {
   std::shared_ptr<const hand::HandLayer> layer;
+  std::shared_ptr<OutputPool> pool = std::make_shared<OutputPool>();
 };
 
 PyHandModel load(const std::string& spec) {
@@ -79,64 +113,108 @@ py::tuple forward(const PyHandModel& m, const Array& pose, const std::optional<A
   double* dvo = jacobians ? dv.mutable_data() : nullptr;
   double* djo = jacobians ? dj.mutable_data() : nullptr;
   {
+    // One output buffer per worker, copied out hand by hand: a batch of any size touches only
+    // as much workspace as there are threads.
     py::gil_scoped_release release;
-    std::vector<hand::HandOutput> outs;
-    hand::BatchOptions bo;
-    bo.jacobians = jacobians;
-    bo.threads = threads;
-    // In chunks, so the outputs (and their Jacobians) of a large batch are not all held twice.
-    const int chunk = jacobians ? 64 : 1024;
-    for (py::ssize_t b0 = 0; b0 < B; b0 += chunk) {
-      const int n = int(std::min<py::ssize_t>(chunk, B - b0));
-      L.forward_batch(n, pp + 48 * b0, sp ? sp + S * b0 : nullptr, tp ? tp + 3 * b0 : nullptr, outs, bo);
-      for (int i = 0; i < n; ++i) {
-        const hand::HandOutput& o = outs[i];
-        const py::ssize_t b = b0 + i;
-        std::copy_n(o.verts.data(), 3 * V, vo + b * 3 * V);
-        std::copy_n(o.keypoints.data(), 63, jo + b * 63);
-        if (ao) hand::anchor_positions(L.model(), o.verts.data(), ao + b * 3 * hand::kNumAnchors);
-        if (jacobians) {
-          std::copy_n(o.d_verts.data(), std::size_t(3) * V * P, dvo + b * 3 * V * P);
-          std::copy_n(o.d_keypoints.data(), std::size_t(63) * P, djo + b * 63 * P);
-        }
+    const int workers = worker_count(threads, int(B));
+    std::vector<hand::HandOutput> outs = m.pool->take(workers);
+    const hand::ForwardOptions fo{jacobians};
+    parallel_for(int(B), workers, [&](int bi, int w) {
+      const py::ssize_t b = bi;
+      hand::HandOutput& o = outs[w];
+      L.forward(pp + 48 * b, sp ? sp + S * b : nullptr, tp ? tp + 3 * b : nullptr, o, fo);
+      std::copy_n(o.verts.data(), 3 * V, vo + b * 3 * V);
+      std::copy_n(o.keypoints.data(), 63, jo + b * 63);
+      if (ao) hand::anchor_positions(L.model(), o.verts.data(), ao + b * 3 * hand::kNumAnchors);
+      if (jacobians) {
+        std::copy_n(o.d_verts.data(), std::size_t(3) * V * P, dvo + b * 3 * V * P);
+        std::copy_n(o.d_keypoints.data(), std::size_t(63) * P, djo + b * 63 * P);
       }
-    }
+    });
+    m.pool->give(outs);
   }
   return py::make_tuple(verts, joints, anchors ? py::object(anc) : py::none(), jacobians ? py::object(dv) : py::none(),
                         jacobians ? py::object(dj) : py::none());
 }
 
-// vjp(pose48 (B, 48), shape (B, S), tsl (B, 3), grad_verts (B, V, 3), grad_joints (B, 21, 3))
-// -> (B, P): the gradient of sum(grad_verts * verts) + sum(grad_joints * joints) with respect
-// to [pose | shape | tsl], the Jacobians contracted in place (never copied out).
-py::array_t<double> vjp(const PyHandModel& m, const Array& pose, const Array& shape, const Array& tsl,
-                        const Array& grad_verts, const Array& grad_joints, int threads) {
+// What a forward pass leaves for its backward pass (oakink.torch): the layer's outputs with
+// their workspace, one per hand, and the poses; the reverse pass then needs no second forward.
+struct Tape {
+  ~Tape() { pool->give(outs); }
+  std::shared_ptr<const hand::HandLayer> layer;
+  std::shared_ptr<OutputPool> pool;
+  std::vector<double> poses;  // B x 48
+  std::vector<hand::HandOutput> outs;
+  std::vector<std::vector<double>> grad_verts;  // per worker, when anchors have a gradient
+};
+
+// forward_tape(pose48 (B, 48), shape (B, S) | None, tsl (B, 3) | None, threads) ->
+// (verts (B, V, 3), joints (B, 21, 3), anchors (B, 32, 3) or (B, 0, 3) without anchors, tape).
+py::tuple forward_tape(const PyHandModel& m, const Array& pose, const std::optional<Array>& shape,
+                       const std::optional<Array>& tsl, int threads) {
   const hand::HandLayer& L = *m.layer;
   const py::ssize_t B = batch_of(pose, 48, "pose");
-  const int S = L.num_shape(), V = L.num_vertices(), P = L.num_params();
-  if (batch_of(shape, S, "shape") != B || batch_of(tsl, 3, "tsl") != B)
-    throw InvalidInputError("vjp: shape and tsl need one row per pose");
-  if (grad_verts.size() != B * 3 * V || grad_joints.size() != B * 63)
-    throw InvalidInputError("vjp: grad_verts must be (B, V, 3) and grad_joints (B, 21, 3)");
+  const int S = L.num_shape(), V = L.num_vertices();
+  if (shape && batch_of(*shape, S, "shape") != B) throw InvalidInputError("shape needs one row per pose");
+  if (tsl && batch_of(*tsl, 3, "tsl") != B) throw InvalidInputError("tsl needs one row per pose");
+  auto tape = std::make_shared<Tape>();
+  tape->layer = m.layer;
+  tape->pool = m.pool;
+  tape->outs = m.pool->take(std::size_t(B));
+  tape->poses.assign(pose.data(), pose.data() + 48 * B);
+  const int NA = L.model().anchor_vertices.size() == std::size_t(hand::kNumAnchors) ? hand::kNumAnchors : 0;
+  py::array_t<double> verts({B, py::ssize_t(V), py::ssize_t(3)}), joints({B, py::ssize_t(21), py::ssize_t(3)});
+  py::array_t<double> anchors({B, py::ssize_t(NA), py::ssize_t(3)});
+  const double* sp = shape ? shape->data() : nullptr;
+  const double* tp = tsl ? tsl->data() : nullptr;
+  double *vo = verts.mutable_data(), *jo = joints.mutable_data(), *ao = anchors.mutable_data();
+  {
+    py::gil_scoped_release release;
+    hand::BatchOptions bo;
+    bo.threads = threads;
+    L.forward_batch(int(B), tape->poses.data(), sp, tp, tape->outs, bo);
+    for (py::ssize_t b = 0; b < B; ++b) {
+      std::copy_n(tape->outs[b].verts.data(), 3 * V, vo + b * 3 * V);
+      std::copy_n(tape->outs[b].keypoints.data(), 63, jo + b * 63);
+      if (NA) hand::anchor_positions(L.model(), tape->outs[b].verts.data(), ao + b * 3 * NA);
+    }
+  }
+  return py::make_tuple(verts, joints, anchors, py::cast(tape));
+}
+
+py::array_t<double> tape_vjp(Tape& t, const std::optional<Array>& grad_verts, const std::optional<Array>& grad_joints,
+                             const std::optional<Array>& grad_anchors, int threads) {
+  const hand::HandLayer& L = *t.layer;
+  const py::ssize_t B = py::ssize_t(t.outs.size());
+  const int V = L.num_vertices(), P = L.num_params();
+  if (grad_verts && grad_verts->size() != B * 3 * V)
+    throw InvalidInputError("grad_verts must be (B, V, 3) = (" + std::to_string(B) + ", " + std::to_string(V) + ", 3)");
+  if (grad_joints && grad_joints->size() != B * 63)
+    throw InvalidInputError("grad_joints must be (B, 21, 3) = (" + std::to_string(B) + ", 21, 3)");
+  const bool anchors = grad_anchors && grad_anchors->size() > 0;
+  if (anchors && grad_anchors->size() != B * 3 * hand::kNumAnchors)
+    throw InvalidInputError("grad_anchors must be (B, 32, 3) = (" + std::to_string(B) + ", 32, 3)");
   py::array_t<double> out({B, py::ssize_t(P)});
-  const double *pp = pose.data(), *sp = shape.data(), *tp = tsl.data(), *gv = grad_verts.data(), *gj = grad_joints.data();
+  const double* gv = grad_verts ? grad_verts->data() : nullptr;
+  const double* gj = grad_joints ? grad_joints->data() : nullptr;
+  const double* ga = anchors ? grad_anchors->data() : nullptr;
   double* o = out.mutable_data();
   {
     py::gil_scoped_release release;
-    std::vector<hand::HandOutput> outs;
-    hand::BatchOptions bo;
-    bo.jacobians = true;
-    bo.threads = threads;
-    for (py::ssize_t b0 = 0; b0 < B; b0 += 64) {
-      const int n = int(std::min<py::ssize_t>(64, B - b0));
-      L.forward_batch(n, pp + 48 * b0, sp + S * b0, tp + 3 * b0, outs, bo);
-      for (int i = 0; i < n; ++i) {
-        const py::ssize_t b = b0 + i;
-        Eigen::Map<Eigen::RowVectorXd> g(o + b * P, P);
-        g = Eigen::Map<const Eigen::RowVectorXd>(gv + b * 3 * V, 3 * V) * outs[i].d_verts +
-            Eigen::Map<const Eigen::RowVectorXd>(gj + b * 63, 63) * outs[i].d_keypoints;
+    const int workers = worker_count(threads, int(B));
+    if (anchors) t.grad_verts.assign(workers, std::vector<double>(std::size_t(3) * V));
+    parallel_for(int(B), workers, [&](int b, int w) {
+      const double* g = gv ? gv + std::size_t(b) * 3 * V : nullptr;
+      if (anchors) {  // the anchors are vertex combinations: fold their gradient into the vertices'
+        std::vector<double>& buf = t.grad_verts[w];
+        if (g) std::copy_n(g, buf.size(), buf.data());
+        else std::fill(buf.begin(), buf.end(), 0.0);
+        hand::add_anchor_gradient(L.model(), ga + std::size_t(b) * 3 * hand::kNumAnchors, buf.data());
+        g = buf.data();
       }
-    }
+      L.vjp(t.poses.data() + 48 * std::size_t(b), t.outs[b], g, gj ? gj + std::size_t(b) * 63 : nullptr,
+            o + std::size_t(b) * P);
+    });
   }
   return out;
 }
@@ -221,11 +299,18 @@ void bind_hand(py::module_ m) {
         "tsl (B, 3) (m). Returns (verts (B, V, 3), joints (B, 21, 3) OpenPose order, anchors "
         "(B, 32, 3) or None, d_verts (B, 3V, P) or None, d_joints (B, 63, P) or None), metres; "
         "Jacobian columns [pose 48 | shape S | tsl 3]. Releases the GIL; threads 0 = all cores.");
-  m.def("vjp", &vjp, py::arg("model"), py::arg("pose"), py::arg("shape"), py::arg("tsl"), py::arg("grad_verts"),
-        py::arg("grad_joints"), py::arg("threads") = 0,
-        "Vector-Jacobian product of the layer: (B, P) gradient of sum(grad_verts * verts) + "
-        "sum(grad_joints * joints) with respect to [pose 48 | shape S | tsl 3] (the backward pass of "
-        "oakink.torch). Releases the GIL.");
+  py::class_<Tape, std::shared_ptr<Tape>>(m, "Tape", "A forward pass kept for its backward pass (forward_tape)")
+      .def("vjp", &tape_vjp, py::arg("grad_verts") = py::none(), py::arg("grad_joints") = py::none(),
+           py::arg("grad_anchors") = py::none(), py::arg("threads") = 0,
+           "(B, P) gradient of sum(grad_verts * verts) + sum(grad_joints * joints) + sum(grad_anchors * "
+           "anchors) with respect to [pose 48 | shape S | tsl 3] by the layer's reverse pass; None = zeros. "
+           "Releases the GIL.")
+      .def("__len__", [](const Tape& t) { return t.outs.size(); });
+  m.def("forward_tape", &forward_tape, py::arg("model"), py::arg("pose"), py::arg("shape") = py::none(),
+        py::arg("tsl") = py::none(), py::arg("threads") = 0,
+        "forward() without Jacobians that also returns a Tape for the backward pass: (verts (B, V, 3), "
+        "joints (B, 21, 3), anchors (B, 32, 3) or (B, 0, 3) when the model has none, tape), metres. The "
+        "tape holds about 9 V doubles per hand.");
 }
 
 }  // namespace oakink::python

@@ -326,6 +326,40 @@ TEST(HandLayer, JacobiansMatchFiniteDifferences) {
   EXPECT_EQ(checked, 8);
 }
 
+// The reverse pass equals the Jacobians (themselves checked against finite differences above)
+// contracted with random output gradients, for every kind of model, with and without each
+// gradient, and reusing one output.
+TEST(HandLayer, VjpEqualsJacobianTransposeTimesGradient) {
+  std::mt19937 rng(17);
+  int checked = 0;
+  for (bool blends : {false, true})
+    for (bool dense : {false, true}) {
+      const HandModel m = random_model(41, 40 + checked, blends, dense);
+      const HandLayer layer(m);
+      HandOutput out = layer.make_output(true), plain = layer.make_output();
+      for (int which = 0; which < 3; ++which) {  // 0 both, 1 vertices only, 2 keypoints only
+        Eigen::VectorXd x(layer.num_params());
+        x.head<48>() = random_pose(rng, 1.0);
+        x.segment(48, 10) = random_vec(rng, 10, 1.5);
+        x.tail<3>() = random_vec(rng, 3, 0.2);
+        const Eigen::VectorXd gv = random_vec(rng, 3 * layer.num_vertices(), 1.0), gk = random_vec(rng, 63, 1.0);
+        layer.forward(x.data(), x.data() + 48, x.data() + 58, out, {true});
+        Eigen::RowVectorXd want = Eigen::RowVectorXd::Zero(layer.num_params());
+        if (which != 2) want += gv.transpose() * out.d_verts;
+        if (which != 1) want += gk.transpose() * out.d_keypoints;
+        layer.forward(x.data(), x.data() + 48, x.data() + 58, plain);
+        Eigen::RowVectorXd got(layer.num_params());
+        layer.vjp(x.data(), plain, which != 2 ? gv.data() : nullptr, which != 1 ? gk.data() : nullptr, got.data());
+        const double err = (got - want).cwiseAbs().maxCoeff();
+        EXPECT_LT(err, 1e-11 * std::max(1.0, want.cwiseAbs().maxCoeff())) << "model " << checked << " case " << which
+                                                                         << "\nwant " << want << "\ngot  " << got;
+        EXPECT_GT(want.cwiseAbs().maxCoeff(), 1e-3);
+      }
+      ++checked;
+    }
+  EXPECT_EQ(checked, 4);
+}
+
 TEST(HandLayer, OutputBuffersAreReused) {
   const HandModel m = random_model(50, 8, true, false);
   const HandLayer layer(m);

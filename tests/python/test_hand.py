@@ -100,6 +100,23 @@ def test_equals_the_program(layer, tmp_path):
     assert np.abs(np.asarray(ref["verts_m"]) - out.verts[0]).max() < 1e-9
 
 
+def test_reverse_pass_equals_jacobian_contraction(layer):
+    """The tape's reverse pass (the torch backward) against the layer's Jacobians."""
+    from oakink import _oakink
+    rng = np.random.default_rng(4)
+    B, S, V = 3, layer.model.num_shape, layer.model.num_vertices
+    pose, shape = rng.normal(0, 0.4, (B, 48)), rng.normal(0, 1, (B, S))
+    gv, gj = rng.normal(size=(B, V, 3)), rng.normal(size=(B, 21, 3))
+    _, _, _, dv, dj = _oakink.hand.forward(layer.model, pose, shape, None, True, 1)
+    want = np.einsum("bi,bip->bp", gv.reshape(B, -1), dv) + np.einsum("bi,bip->bp", gj.reshape(B, -1), dj)
+    _, _, _, tape = _oakink.hand.forward_tape(layer.model, pose, shape, None, 2)
+    got = tape.vjp(gv, gj, None, 2)
+    assert np.abs(got - want).max() < 1e-10 * max(1.0, np.abs(want).max())
+    assert np.abs(tape.vjp(None, gj) - np.einsum("bi,bip->bp", gj.reshape(B, -1), dj)).max() < 1e-10
+    with pytest.raises(oakink.InvalidInputError, match="grad_verts"):
+        tape.vjp(gv[:, :10])
+
+
 def test_torch_layer_gradcheck_and_agreement(layer):
     torch = pytest.importorskip("torch")
     from oakink.torch import ManoLayer
@@ -115,8 +132,13 @@ def test_torch_layer_gradcheck_and_agreement(layer):
 
     def fn(p, b, t):
         o = m(p, b, t)
-        return o.verts[:, ::50], o.joints
+        return o.verts[:, ::50], o.joints, o.anchors
     assert torch.autograd.gradcheck(fn, (pose, betas, tsl), eps=1e-6, atol=1e-6)
+    # Each output alone (the others' gradients are None in the backward pass), and with center_idx.
+    for k in range(3):
+        assert torch.autograd.gradcheck(lambda p, b: fn(p, b, tsl)[k], (pose, betas), eps=1e-6, atol=1e-6)
+    c = ManoLayer(layer.model, center_idx=9)
+    assert torch.autograd.gradcheck(lambda p: c(p, betas).verts[:, ::40], (pose,), eps=1e-6, atol=1e-6)
     # Through the quaternion and PCA conversions too (torch differentiates those).
     q = ManoLayer(layer.model, rot_mode="quat")
     quat = torch.nn.functional.normalize(torch.randn(1, 16, 4, generator=g, dtype=torch.float64) + torch.tensor(

@@ -12,9 +12,14 @@
 namespace oakink {
 
 // threads <= 0: all hardware threads. Never more workers than items.
+// hardware_concurrency() reads /sys on glibc (an open, read and close per call, more than a
+// whole hand forward pass): asked once, and only when threads <= 0.
+inline int hardware_threads() {
+  static const int hw = int(std::max(1u, std::thread::hardware_concurrency()));
+  return hw;
+}
 inline int worker_count(int threads, int n) {
-  const int hw = int(std::max(1u, std::thread::hardware_concurrency()));
-  return std::clamp(threads > 0 ? threads : hw, 1, std::max(1, n));
+  return std::clamp(threads > 0 ? threads : hardware_threads(), 1, std::max(1, n));
 }
 
 template <class Fn>

@@ -25,6 +25,7 @@
 #include <thread>
 
 #include "oakink/core/errors.hpp"
+#include "oakink/core/parallel.hpp"
 
 namespace oakink::geom {
 namespace {
@@ -241,7 +242,7 @@ Mesh marching_cubes(const Grid3& grid, double iso) {
     if (std::isnan(v)) throw InvalidInputError("marching_cubes: the grid holds NaN values.");
 
   const int cells_z = grid.nz - 1;
-  const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
+  const unsigned hw = unsigned(hardware_threads());
   const int slabs = std::clamp(std::min(int(hw), cells_z / 8), 1, 16);
   std::vector<Slab> parts(slabs);
   std::vector<int> bounds(slabs + 1);

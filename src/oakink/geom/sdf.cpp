@@ -10,6 +10,7 @@
 #include <unordered_map>
 
 #include "oakink/core/errors.hpp"
+#include "oakink/core/parallel.hpp"
 #include "oakink/core/progress.hpp"
 
 namespace oakink::geom {
@@ -22,7 +23,7 @@ template <class Fn>
 void parallel_for(std::size_t n, std::size_t grain, Fn&& fn) {
   const std::size_t chunks = (n + grain - 1) / grain;
   const std::size_t threads =
-      std::min<std::size_t>(std::max(1u, std::thread::hardware_concurrency()), chunks);
+      std::min<std::size_t>(std::size_t(hardware_threads()), chunks);
   if (threads <= 1) {
     if (n > 0) fn(std::size_t(0), n);
     return;

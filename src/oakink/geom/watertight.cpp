@@ -22,6 +22,7 @@
 #include <thread>
 
 #include "oakink/core/errors.hpp"
+#include "oakink/core/parallel.hpp"
 #include "oakink/geom/bvh.hpp"
 #include "oakink/geom/marching_cubes.hpp"
 
@@ -31,7 +32,7 @@ namespace {
 // Runs body(k) for k in [0, n) on all cores (contiguous blocks of k per thread).
 template <class Body>
 void parallel_for(int n, const Body& body) {
-  const int threads = std::clamp(int(std::thread::hardware_concurrency()), 1, std::max(1, n));
+  const int threads = worker_count(0, n);
   if (threads == 1) {
     for (int k = 0; k < n; ++k) body(k);
     return;

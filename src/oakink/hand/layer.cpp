@@ -5,6 +5,7 @@
 #include <thread>
 
 #include "oakink/core/errors.hpp"
+#include "oakink/core/parallel.hpp"
 
 namespace oakink::hand {
 namespace {
@@ -203,6 +204,12 @@ HandLayer::HandLayer(HandModel model) : model_(std::move(model)) {
       if (active[k]) active_joint_.push_back(k);
     active_begin_[v + 1] = int(active_joint_.size());
   }
+  for (int j = 0; j < 16; ++j) {
+    joint_skin_begin_[j] = int(joint_skin_vertex_.size());
+    for (int v = 0; v < V_; ++v)
+      if (model_.weights(v, j) != 0.0) joint_skin_vertex_.push_back(v), joint_skin_weight_.push_back(model_.weights(v, j));
+  }
+  joint_skin_begin_[16] = int(joint_skin_vertex_.size());
 }
 
 HandOutput HandLayer::make_output(bool jac) const {
@@ -317,12 +324,20 @@ void HandLayer::forward(const double* pose, const double* shape, const double* t
 
   // Linear blend skinning over the nonzero weights.
   double* vo = out.verts.data();
+  // T = sum_n w_n A_j (column-major 3 x 4) in twelve scalars the compiler keeps in registers
+  // (an Eigen temporary went through the stack, and its reloads stalled).
   for (int v = 0; v < V_; ++v) {
-    Eigen::Matrix<double, 3, 4> T = Eigen::Matrix<double, 3, 4>::Zero();
-    for (int n = skin_begin_[v]; n < skin_begin_[v + 1]; ++n) T += skin_weight_[n] * out.A[skin_joint_[n]];
-    const Eigen::Vector3d p(vp[3 * v], vp[3 * v + 1], vp[3 * v + 2]);
-    const Eigen::Vector3d y = T.leftCols<3>() * p + T.col(3) + tsl;
-    vo[3 * v] = y[0], vo[3 * v + 1] = y[1], vo[3 * v + 2] = y[2];
+    double T[12] = {};
+    for (int n = skin_begin_[v]; n < skin_begin_[v + 1]; ++n) {
+      const double w = skin_weight_[n];
+      const double* a = out.A[skin_joint_[n]].data();
+      for (int i = 0; i < 12; ++i) T[i] += w * a[i];
+    }
+    const double p0 = vp[3 * v], p1 = vp[3 * v + 1], p2 = vp[3 * v + 2];
+    // The sums in the order Eigen's 3 x 3 product took (rows 0-1 as one packet, row 2 reduced),
+    // so the vertices keep their last bits.
+    for (int r = 0; r < 2; ++r) vo[3 * v + r] = T[r] * p0 + T[3 + r] * p1 + T[6 + r] * p2 + T[9 + r] + tsl[r];
+    vo[3 * v + 2] = T[2] * p0 + (T[5] * p1 + T[8] * p2) + T[11] + tsl[2];
   }
 
   // 21 keypoints.
@@ -434,11 +449,132 @@ void HandLayer::jacobians(HandOutput& out) const {
   }
 }
 
+// Reverse mode of the derivation above. With g_v the gradient of vertex v, y_vj = A_j p_v and
+// o_k the posed joints (no tsl): sum_v g_v^T dv/dr_k = W_k^T sum_{j below k} (M_j - o_k x m_j)
+// where M_j = sum_v w_vj y_vj x g_v and m_j = sum_v w_vj g_v (M_j from the 3 x 3 sums below); the blend shapes contribute
+// through h_v = T_v.R^T g_v: posedirs^T h (then dvec(R_k)/dr_k^T) and shapedirs^T h; the shape
+// through the joints sum_j (m_j + g_j)^T D_j - m_j^T G_j.R dJ_j (E_j = D_j - G_j.R dJ_j).
+void HandLayer::vjp(const double* pose, HandOutput& out, const double* gv, const double* gk, double* grad) const {
+  const int P = num_params();
+  std::fill(grad, grad + P, 0.0);
+  const bool blends = has_posedirs_ || S_ > 0;
+  if (blends) {
+    if (out.adjoint_rest.size() != 3 * V_) out.adjoint_rest.resize(3 * V_);
+    out.adjoint_rest.setZero();
+  }
+  // Per joint: C_j = sum_v w_vj p_v g_v^T and m_j = sum_v w_vj g_v, summed joint by joint
+  // (the sums stay in registers); then M_j = sum_v w_vj (R_j p_v + a_j) x g_v
+  // = vee(R_j C_j) + a_j x m_j (vee(X)_i = eps_ikl X_kl). h_v = sum_j w_vj R_j^T g_v.
+  std::array<Eigen::Matrix3d, 16> C;
+  std::array<Eigen::Vector3d, 16> m;
+  Eigen::Vector3d g_tsl = Eigen::Vector3d::Zero();
+  const double* vp = has_posedirs_ ? out.v_posed.data() : out.v_shaped.data();
+  double* h = blends ? out.adjoint_rest.data() : nullptr;
+  for (int j = 0; j < 16; ++j) {
+    Eigen::Matrix3d Cj = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d mj = Eigen::Vector3d::Zero();
+    const Eigen::Matrix3d Rt = out.A[j].leftCols<3>().transpose();
+    if (gv)
+      for (int n = joint_skin_begin_[j]; n < joint_skin_begin_[j + 1]; ++n) {
+        const int v = joint_skin_vertex_[n];
+        const Eigen::Vector3d wg = joint_skin_weight_[n] * Eigen::Map<const Eigen::Vector3d>(gv + 3 * v);
+        Cj.noalias() += Eigen::Map<const Eigen::Vector3d>(vp + 3 * v) * wg.transpose();
+        mj += wg;
+        if (h) Eigen::Map<Eigen::Vector3d>(h + 3 * v).noalias() += Rt * wg;
+      }
+    C[j] = Cj;
+    m[j] = mj;
+  }
+  if (gv)
+    for (int v = 0; v < V_; ++v) g_tsl += Eigen::Map<const Eigen::Vector3d>(gv + 3 * v);
+  // The fingertip keypoints are vertices.
+  auto add_vertex = [&](int v, const Eigen::Vector3d& g) {
+    for (int n = skin_begin_[v]; n < skin_begin_[v + 1]; ++n) {
+      const int j = skin_joint_[n];
+      const Eigen::Vector3d wg = skin_weight_[n] * g;
+      C[j].noalias() += Eigen::Map<const Eigen::Vector3d>(vp + 3 * v) * wg.transpose();
+      m[j] += wg;
+      if (h) Eigen::Map<Eigen::Vector3d>(h + 3 * v).noalias() += out.A[j].leftCols<3>().transpose() * wg;
+    }
+    g_tsl += g;
+  };
+  Mat16x3 gj = Mat16x3::Zero();
+  if (gk)
+    for (int k = 0; k < 21; ++k) {
+      const Eigen::Vector3d g(gk[3 * k], gk[3 * k + 1], gk[3 * k + 2]);
+      const int src = kKeypointOrder[k];
+      if (src < 16) {
+        gj.row(src) += g.transpose();
+        g_tsl += g;
+      } else {
+        add_vertex(model_.tip_vertex_ids[src - 16], g);
+      }
+    }
+  // Pose through the chain: joint k turns its subtree (vertices) and its strict descendants'
+  // origins (joints) about o_k.
+  std::array<Eigen::Vector3d, 16> M;
+  for (int j = 0; j < 16; ++j) {
+    const Eigen::Matrix3d X = out.A[j].leftCols<3>() * C[j];
+    M[j] = Eigen::Vector3d(X(1, 2) - X(2, 1), X(2, 0) - X(0, 2), X(0, 1) - X(1, 0)) +
+           Eigen::Vector3d(out.A[j].col(3)).cross(m[j]);
+  }
+  Eigen::Matrix<double, 48, 1> g_pose = Eigen::Matrix<double, 48, 1>::Zero();
+  for (int k = 0; k < 16; ++k) {
+    const Eigen::Vector3d ok = out.origin.row(k).transpose();
+    Eigen::Vector3d u = Eigen::Vector3d::Zero();
+    for (int j = 0; j < 16; ++j) {
+      if (!in_subtree_[k][j]) continue;
+      u += M[j] - ok.cross(m[j]);
+      if (j != k) u += (out.origin.row(j).transpose() - ok).cross(gj.row(j).transpose());
+    }
+    Eigen::Matrix3d R, Jr;
+    rodrigues_full(Eigen::Vector3d(pose[3 * k], pose[3 * k + 1], pose[3 * k + 2]), R, nullptr, &Jr);
+    g_pose.segment<3>(3 * k) = (out.A[k].leftCols<3>() * Jr).transpose() * u;
+  }
+  // Pose blend shapes: d feature / d r_k = dvec(R_k) / d r_k.
+  if (has_posedirs_) {
+    const Eigen::Matrix<double, 135, 1> H = model_.posedirs.transpose() * out.adjoint_rest;
+    for (int k = 1; k < 16; ++k) {
+      Eigen::Matrix3d R;
+      std::array<Eigen::Matrix3d, 3> dR;
+      rodrigues_full(Eigen::Vector3d(pose[3 * k], pose[3 * k + 1], pose[3 * k + 2]), R, &dR, nullptr);
+      for (int c = 0; c < 3; ++c)
+        for (int a = 0; a < 3; ++a)
+          for (int b = 0; b < 3; ++b) g_pose[3 * k + c] += dR[c](a, b) * H[9 * (k - 1) + 3 * a + b];
+    }
+  }
+  std::copy_n(g_pose.data(), kPoseDim, grad);
+  // Shape: the rest vertices, and the joints through D_j (forward over the chain, 3 x #S each).
+  if (S_ > 0) {
+    Eigen::Map<Eigen::VectorXd> g_shape(grad + kPoseDim, S_);
+    g_shape.noalias() = model_.shapedirs.transpose() * out.adjoint_rest;
+    if (out.D.rows() != 48 || out.D.cols() != S_) out.D.resize(48, S_);
+    for (int j = 0; j < 16; ++j) {
+      const int p = model_.parents[j];
+      const auto dJj = J_shapedirs_.middleRows(3 * j, 3);
+      auto Dj = out.D.middleRows(3 * j, 3);
+      if (p < 0) {
+        Dj = dJj;
+      } else {
+        const Eigen::Matrix3d Gp = out.A[p].leftCols<3>();
+        Dj = out.D.middleRows(3 * p, 3);
+        Dj.noalias() += Gp * dJj;
+        Dj.noalias() -= Gp * J_shapedirs_.middleRows(3 * p, 3);
+      }
+      const Eigen::Vector3d a = m[j] + gj.row(j).transpose();
+      const Eigen::Vector3d b = Eigen::Matrix3d(out.A[j].leftCols<3>()).transpose() * m[j];
+      g_shape.noalias() += Dj.transpose() * a;
+      g_shape.noalias() -= dJj.transpose() * b;
+    }
+  }
+  for (int c = 0; c < 3; ++c) grad[kPoseDim + S_ + c] = g_tsl[c];
+}
+
 void HandLayer::forward_batch(int B, const double* poses, const double* shapes, const double* tsls,
                               std::vector<HandOutput>& outs, const BatchOptions& options) const {
   if (B < 0) throw InvalidInputError("batch size is negative.");
   if (int(outs.size()) != B) outs.resize(B);
-  int T = options.threads > 0 ? options.threads : int(std::max(1u, std::thread::hardware_concurrency()));
+  int T = options.threads > 0 ? options.threads : hardware_threads();
   T = std::max(1, std::min(T, B));
   const ForwardOptions fo{options.jacobians};
   auto run = [&](int begin, int end) {

@@ -70,6 +70,7 @@ struct HandOutput {
   std::array<Eigen::Matrix<double, 3, 4>, 16> A;  // G_j [I | -J_j] (without tsl)
   std::array<Eigen::Matrix3d, 16> W;              // world angular velocity per dr_j: G_j.R * Jr(r_j)
   RowMatXd D, E;                                  // 48 x #S: d(G_j.t)/dbeta and d(A_j.t)/dbeta
+  Eigen::VectorXd adjoint_rest;                   // 3#V: T_v.R^T g_v (vjp)
   bool pattern_ready = false;                   // constant Jacobian entries written
 };
 
@@ -105,6 +106,17 @@ class HandLayer {
   void forward(const Pose48& pose, const Eigen::VectorXd& shape, const Eigen::Vector3d& tsl, HandOutput& out,
                const ForwardOptions& options = {}) const;
 
+  // Reverse mode (the backward pass of a training loop): grad (num_params() values,
+  // [pose 48 | shape #S | tsl 3]) = d/d params of <grad_verts, verts> + <grad_keypoints, keypoints>,
+  // for `out` filled by forward() of the same pose48 (shape and tsl enter through `out`).
+  // grad_verts: #V x 3, grad_keypoints: 21 x 3 (kKeypointOrder), row-major; either may be
+  // nullptr (zeros). O(#V) work and no Jacobian matrix: one pass over the skinning weights and
+  // the transposed blend shapes, the chain by subtree sums. Equals grad^T J of the Jacobians
+  // to rounding (tests/hand/test_layer.cpp). `out`'s workspace is reused, nothing allocated
+  // after the first call.
+  void vjp(const double* pose48, HandOutput& out, const double* grad_verts, const double* grad_keypoints,
+           double* grad) const;
+
   // B hands split statically over threads. poses: B x 48, shapes: B x #S (or nullptr),
   // tsls: B x 3 (or nullptr), row-major. outs is resized to B and reused across calls.
   void forward_batch(int B, const double* poses, const double* shapes, const double* tsls,
@@ -122,6 +134,11 @@ class HandLayer {
   // Skinning weights, compressed by vertex: nonzeros skin_begin_[v] .. skin_begin_[v+1].
   std::vector<int> skin_begin_, skin_joint_;
   std::vector<double> skin_weight_;
+  // The same weights by joint (for the reverse pass): joint j's vertices
+  // joint_skin_vertex_[joint_skin_begin_[j] .. joint_skin_begin_[j+1]], weights alongside.
+  std::array<int, 17> joint_skin_begin_{};
+  std::vector<int> joint_skin_vertex_;
+  std::vector<double> joint_skin_weight_;
   // Joints whose rotation moves vertex v (ancestors of its weighted joints, and those).
   std::vector<int> active_begin_, active_joint_;
   std::array<std::array<bool, 16>, 16> in_subtree_{};  // in_subtree_[k][j]: j is k or below k

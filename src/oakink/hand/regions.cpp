@@ -81,6 +81,19 @@ void anchor_positions(const HandModel& m, const double* verts, double* out) {
   }
 }
 
+void add_anchor_gradient(const HandModel& m, const double* ga, double* gv) {
+  require_anchors(m);
+  for (int a = 0; a < kNumAnchors; ++a) {
+    const auto& id = m.anchor_vertices[a];
+    const double w1 = m.anchor_weights[a][0], w2 = m.anchor_weights[a][1];
+    for (int c = 0; c < 3; ++c) {
+      gv[3 * id[0] + c] += (1 - w1 - w2) * ga[3 * a + c];
+      gv[3 * id[1] + c] += w1 * ga[3 * a + c];
+      gv[3 * id[2] + c] += w2 * ga[3 * a + c];
+    }
+  }
+}
+
 RowMatXd anchor_positions(const HandModel& m, const RowMatXd& verts) {
   if (verts.rows() != m.num_vertices() || verts.cols() != 3)
     throw InvalidInputError("anchor_positions: vertices are " + std::to_string(verts.rows()) + " x " +

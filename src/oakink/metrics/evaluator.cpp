@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "oakink/core/errors.hpp"
+#include "oakink/core/parallel.hpp"
 #include "oakink/geom/checks.hpp"
 #include "oakink/metrics/close_holes.hpp"
 
@@ -145,7 +146,7 @@ GraspMetrics GraspEvaluator::evaluate(const geom::Mesh& hand) const {
 
 std::vector<GraspMetrics> GraspEvaluator::evaluate(const std::vector<geom::Mesh>& hands, int threads) const {
   std::vector<GraspMetrics> out(hands.size());
-  if (threads <= 0) threads = int(std::max(1u, std::thread::hardware_concurrency()));
+  if (threads <= 0) threads = hardware_threads();
   threads = int(std::min<std::size_t>(std::size_t(threads), std::max<std::size_t>(hands.size(), 1)));
   std::atomic<std::size_t> next{0};
   std::exception_ptr error;

@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "oakink/core/errors.hpp"
+#include "oakink/core/parallel.hpp"
 #include "oakink/geom/marching_cubes.hpp"
 #include "oakink/oak/decimate.hpp"
 
@@ -532,7 +533,7 @@ geom::Grid3 sample(const Implicit& shape, const AABB& box, double pitch) {
   g.ny = int(std::ceil(ext.y() / pitch)) + 2 * kPad + 1;
   g.nz = int(std::ceil(ext.z() / pitch)) + 2 * kPad + 1;
   g.values.assign(std::size_t(g.nx) * std::size_t(g.ny) * std::size_t(g.nz), 0.0);
-  unsigned threads = std::max(1u, std::min(std::thread::hardware_concurrency(), 8u));
+  unsigned threads = unsigned(std::min(oakink::hardware_threads(), 8));
   auto work = [&](int k0, int k1) {
     for (int k = k0; k < k1; ++k)
       for (int j = 0; j < g.ny; ++j)
