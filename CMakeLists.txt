@@ -31,15 +31,31 @@ add_library(oakink_warnings INTERFACE)
 target_compile_options(oakink_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
   -Wno-unused-parameter)
 
-# oakink_add_module(NAME SOURCES... DEPS ...): one library target per module folder.
+# oakink_add_module(NAME SOURCES... DEPS ... [PRIVATE_DEPS ...] [PACKAGES "<find_package args>"...]):
+# one library target per module folder, oakink_NAME, alias and exported name oakink::NAME.
+# PACKAGES are what an installed copy needs found to link the module (docs/cpp-package.md):
+# a static library's private dependencies are linked by its user too.
 function(oakink_add_module name)
-  cmake_parse_arguments(M "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
+  cmake_parse_arguments(M "" "" "SOURCES;DEPS;PRIVATE_DEPS;PACKAGES" ${ARGN})
   add_library(oakink_${name} STATIC ${M_SOURCES})
-  target_include_directories(oakink_${name} PUBLIC ${PROJECT_SOURCE_DIR}/src)
-  target_link_libraries(oakink_${name} PUBLIC ${M_DEPS} PRIVATE oakink_warnings ${M_PRIVATE_DEPS})
+  target_include_directories(oakink_${name} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>
+                                                   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_link_libraries(oakink_${name} PUBLIC ${M_DEPS} PRIVATE $<BUILD_INTERFACE:oakink_warnings> ${M_PRIVATE_DEPS})
   add_library(oakink::${name} ALIAS oakink_${name})
+  set_target_properties(oakink_${name} PROPERTIES EXPORT_NAME ${name})
+  # For the package's config file: the modules this one needs, and its packages.
+  set(module_deps "")
+  foreach(d ${M_DEPS} ${M_PRIVATE_DEPS})
+    if(d MATCHES "^oakink::(.+)$")
+      list(APPEND module_deps ${CMAKE_MATCH_1})
+    endif()
+  endforeach()
+  set_property(GLOBAL APPEND PROPERTY OAKINK_MODULES ${name})
+  set_property(GLOBAL PROPERTY OAKINK_MODULE_DEPS_${name} "${module_deps}")
+  set_property(GLOBAL PROPERTY OAKINK_MODULE_PACKAGES_${name} "${M_PACKAGES}")
 endfunction()
 
+include(GNUInstallDirs)
 configure_file(src/oakink/core/version.hpp.in ${PROJECT_BINARY_DIR}/generated/oakink/core/version.hpp)
 
 # Modules, in the order the data flows: objects -> knowledge -> interactions -> transfer.
@@ -48,6 +64,9 @@ foreach(module core geom render hand oak repo metrics ink learn tink annotate ge
     add_subdirectory(src/oakink/${module})
   endif()
 endforeach()
+# The installed C++ package: libraries, headers, oakinkConfig.cmake (docs/cpp-package.md).
+include(cmake/install.cmake)
+oakink_install_modules()
 # Everything at once, for the program, benchmarks and integration tests.
 add_library(oakink_all INTERFACE)
 foreach(module core geom render hand oak repo metrics ink learn tink annotate gen pipeline fit)

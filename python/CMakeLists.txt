@@ -36,3 +36,9 @@ add_custom_target(oakink_python_files ALL DEPENDS ${copied})
 add_dependencies(_oakink oakink_python_files)
 set(OAKINK_PYTHON_BUILT ON PARENT_SCOPE)
 set(OAKINK_PYTHON ${Python3_EXECUTABLE} PARENT_SCOPE)
+# `cmake --install`: the package where Debian's python3 finds it (under /usr/local by default:
+# /usr/local/lib/python3.X/dist-packages is on its sys.path, as is /usr/lib/python3.X/dist-packages).
+set(OAKINK_PYTHON_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages
+    CACHE STRING "Where the Python package oakink is installed, relative to the prefix")
+install(DIRECTORY ${OAKINK_PYTHON_DIR} DESTINATION ${OAKINK_PYTHON_INSTALL_DIR} PATTERN "__pycache__" EXCLUDE)
+set(OAKINK_PYTHON_INSTALL_DIR ${OAKINK_PYTHON_INSTALL_DIR} PARENT_SCOPE)

@@ -40,6 +40,17 @@ if(OAKINK_PYTHON_BUILT)
   set_tests_properties(python_pytest PROPERTIES TIMEOUT 600
                        ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;OAKINK_EXE=$<TARGET_FILE:oakink>")
 endif()
+# The installed C++ and Python packages (cmake --install into a temporary prefix, an outside
+# project built against it): tests/package/test_package.sh.
+if(OAKINK_PYTHON_BUILT)
+  set(package_python ${OAKINK_PYTHON})
+else()
+  set(package_python none)
+endif()
+add_test(NAME cpp_package
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/test_package.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
+                 ${package_python} $<TARGET_FILE:oakink>)
+set_tests_properties(cpp_package PROPERTIES TIMEOUT 600)
 if(OAKINK_TEST_MARGINS)
   foreach(module core geom render hand oak repo ink metrics learn tink annotate gen pipeline fit cli)
     if(TARGET test_${module})

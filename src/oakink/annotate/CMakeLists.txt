@@ -5,4 +5,5 @@ find_package(yaml-cpp REQUIRED)
 file(GLOB ANNOTATE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 oakink_add_module(annotate SOURCES ${ANNOTATE_SOURCES}
   DEPS oakink::geom oakink::render oakink::hand oakink::ink oakink::repo nlohmann_json::nlohmann_json
-  PRIVATE_DEPS yaml-cpp)
+  PRIVATE_DEPS yaml-cpp
+  PACKAGES "yaml-cpp" "nlohmann_json 3")

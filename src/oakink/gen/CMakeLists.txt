@@ -10,6 +10,7 @@ oakink_add_module(gen
   SOURCES zip.cpp npy.cpp state_dict.cpp bps.cpp rotation6d.cpp networks.cpp distances.cpp torch_hand.cpp
           losses.cpp dataset.cpp trainer.cpp model_dir.cpp sample.cpp
   DEPS oakink::geom oakink::hand
-  PRIVATE_DEPS oakink::learn ${TORCH_LIBRARIES} ZLIB::ZLIB)
+  PRIVATE_DEPS oakink::learn ${TORCH_LIBRARIES} ZLIB::ZLIB
+  PACKAGES "Torch" "ZLIB")
 # The basis must come out bit-identical everywhere: no fused multiply-add contraction.
 set_source_files_properties(bps.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

@@ -9,4 +9,5 @@ oakink_add_module(ink
     handover.cpp
     oakink_shape.cpp
     synthesis.cpp
-  DEPS oakink::hand oakink::oak oakink::render oakink::geom oakink::metrics nlohmann_json::nlohmann_json)
+  DEPS oakink::hand oakink::oak oakink::render oakink::geom oakink::metrics nlohmann_json::nlohmann_json
+  PACKAGES "nlohmann_json 3")

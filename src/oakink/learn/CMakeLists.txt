@@ -7,4 +7,5 @@ find_package(Torch REQUIRED)
 oakink_add_module(learn
   SOURCES samples.cpp deepsdf.cpp reconstruct.cpp interpolation.cpp torch_support.cpp
   DEPS oakink::geom
-  PRIVATE_DEPS ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json)
+  PRIVATE_DEPS ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json
+  PACKAGES "Torch" "nlohmann_json 3")

@@ -3,4 +3,5 @@
 file(GLOB tink_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 oakink_add_module(tink
   SOURCES ${tink_sources}
-  DEPS oakink::learn oakink::ink oakink::hand oakink::geom nlohmann_json::nlohmann_json)
+  DEPS oakink::learn oakink::ink oakink::hand oakink::geom nlohmann_json::nlohmann_json
+  PACKAGES "nlohmann_json 3")
