@@ -63,6 +63,29 @@ class Repository:
         raises and nothing is written. Returns the ids."""
         return self._r._add_interactions_json(json.dumps([_to_record(x) for x in records]))
 
+    def add_object(self, V, F, category: str, parts: List[dict], id: Optional[str] = None,
+                   name: Optional[str] = None, labels=None, scale: float = 1.0, recenter: bool = True,
+                   source: str = "user") -> str:
+        """Add one object from arrays (V (N, 3) in the mesh's units times `scale` = metres, F (M, 3)),
+        with the validation of `oakink oak add` and in one transaction. parts: [{'name': str,
+        'phrases': [str, ...], 'vertices': [int, ...] or 'label': int}] (docs/oak.md; a single part
+        may name no vertices and covers the mesh; 'label' picks the vertices whose `labels` value
+        equals it). recenter: centre on the bounding box (the OakInk canonical frame). Returns the id
+        ("user-<name>" unless given); a refused object raises and nothing is written."""
+        sidecar = {"category": category, "parts": parts, "scale": scale, "recenter": recenter, "source": source}
+        if id is not None:
+            sidecar["id"] = id
+        if name is not None:
+            sidecar["name"] = name
+        stem = name or id or "object"
+        lab = None if labels is None else np.ascontiguousarray(labels, dtype=np.int32)
+        return self._r._add_object_json(V, F, lab, json.dumps(sidecar), stem)
+
+    def add_objects(self, path: str, sidecar: str = "") -> List[str]:
+        """Add a .ply / .obj file with its JSON sidecar (default: same stem, .json), or every mesh
+        of a folder, all or nothing, as `oakink oak add`. Returns the ids."""
+        return self._r.add_objects(str(path), str(sidecar))
+
     def __len__(self) -> int:
         return self._r.count_interactions()
 

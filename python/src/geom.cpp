@@ -57,6 +57,72 @@ py::tuple mesh_tuple(const geom::Mesh& m) { return py::make_tuple(to_numpy(m.V),
 }  // namespace
 
 void bind_geom(py::module_ m) {
+  py::class_<geom::SdfGrid>(m, "SdfGrid",
+                            "A dense signed distance grid with trilinear interpolation (the one Tink and the "
+                            "annotation fit use): negative inside, metres; outside the box the clamped value "
+                            "plus the distance to the box")
+      .def(py::init([](const Array& V, const IndexArray& F, double pitch_m, double padding_m, const std::string& sign) {
+             const geom::Mesh mesh = mesh_of(V, F);
+             if (!(pitch_m > 0)) throw InvalidInputError("pitch_m must be positive, not " + std::to_string(pitch_m));
+             if (!(padding_m >= 0)) throw InvalidInputError("padding_m must be >= 0, not " + std::to_string(padding_m));
+             geom::SignMethod method;
+             if (sign == "winding") method = geom::SignMethod::WindingNumber;
+             else if (sign == "pseudonormal") method = geom::SignMethod::PseudoNormal;
+             else throw InvalidInputError("sign must be 'winding' or 'pseudonormal', not '" + sign + "'");
+             const geom::AABB box = geom::bounding_box(mesh);
+             const Eigen::Vector3d ext = (box.max - box.min).array() + 2 * padding_m;
+             const double nodes = (ext.array() / pitch_m + 2).prod();
+             if (nodes > double(1 << 28))
+               throw InvalidInputError("the grid would have " + std::to_string(std::llround(nodes)) +
+                                       " nodes (at most 2^28): use a larger pitch_m");
+             py::gil_scoped_release release;
+             const geom::SignedDistance sd(mesh, method);
+             return geom::SdfGrid(sd, box, pitch_m, padding_m);
+           }),
+           py::arg("V"), py::arg("F"), py::arg("pitch_m") = 0.002, py::arg("padding_m") = 0.015, py::arg("sign") = "winding",
+           "Sample the mesh's signed distance on its bounding box grown by padding_m, every pitch_m (all cores).")
+      .def("value",
+           [](const geom::SdfGrid& g, const Array& points) {
+             const geom::MatX3d P = points_of(points, "points");
+             py::array_t<double> out(py::ssize_t(P.rows()));
+             double* o = out.mutable_data();
+             py::gil_scoped_release release;
+             for (Eigen::Index i = 0; i < P.rows(); ++i) o[i] = g.value(P.row(i).transpose());
+             return out;
+           },
+           py::arg("points"), "Interpolated signed distance (P,) m of (P, 3) points")
+      .def("value_and_gradient",
+           [](const geom::SdfGrid& g, const Array& points) {
+             const geom::MatX3d P = points_of(points, "points");
+             py::array_t<double> out(py::ssize_t(P.rows())), grad({py::ssize_t(P.rows()), py::ssize_t(3)});
+             double *o = out.mutable_data(), *gr = grad.mutable_data();
+             {
+               py::gil_scoped_release release;
+               for (Eigen::Index i = 0; i < P.rows(); ++i) {
+                 geom::Vec3 d;
+                 o[i] = g.value_and_gradient(P.row(i).transpose(), &d);
+                 gr[3 * i] = d.x(), gr[3 * i + 1] = d.y(), gr[3 * i + 2] = d.z();
+               }
+             }
+             return py::make_tuple(out, grad);
+           },
+           py::arg("points"), "(values (P,) m, gradients (P, 3)) of the interpolant")
+      .def_property_readonly("origin", [](const geom::SdfGrid& g) {
+             const auto& o = g.grid().origin;
+             return std::make_tuple(o.x(), o.y(), o.z());
+           }, "The first node (m)")
+      .def_property_readonly("pitch", [](const geom::SdfGrid& g) { return g.grid().pitch; }, "Node spacing (m)")
+      .def_property_readonly("shape", [](const geom::SdfGrid& g) {
+             return std::make_tuple(g.grid().nx, g.grid().ny, g.grid().nz);
+           }, "(nx, ny, nz)")
+      .def_property_readonly("values", [](const geom::SdfGrid& g) {
+             const auto& G = g.grid();
+             // x fastest in memory: as a C-ordered array that is (nz, ny, nx).
+             py::array_t<double> a({py::ssize_t(G.nz), py::ssize_t(G.ny), py::ssize_t(G.nx)});
+             std::copy(G.values.begin(), G.values.end(), a.mutable_data());
+             return a;
+           }, "Node values (nz, ny, nx) m (a copy); node (i, j, k) at origin + pitch * (i, j, k) is values[k, j, i]");
+
   m.def("read_mesh", [](const std::string& path) {
         const geom::Mesh mesh = geom::read_mesh(path);
         py::dict d;

@@ -7,11 +7,14 @@
 #include <pybind11/stl.h>
 
 #include <memory>
+#include <optional>
 #include <nlohmann/json.hpp>
 
 #include "bindings.hpp"
 #include "oakink/core/errors.hpp"
 #include "oakink/ink/interaction.hpp"
+#include "oakink/ink/oakink_shape.hpp"
+#include "oakink/repo/importers.hpp"
 #include "oakink/repo/store.hpp"
 
 namespace py = pybind11;
@@ -31,9 +34,43 @@ json object_json(const oak::Object& o) {
           {"num_vertices", o.num_vertices}, {"num_faces", o.num_faces}};
 }
 
+py::dict mesh_dict(const geom::Mesh& mesh) {
+  py::array_t<double> V({py::ssize_t(mesh.V.rows()), py::ssize_t(3)});
+  std::copy_n(mesh.V.data(), mesh.V.size(), V.mutable_data());
+  py::array_t<int> F({py::ssize_t(mesh.F.rows()), py::ssize_t(3)});
+  std::copy_n(mesh.F.data(), mesh.F.size(), F.mutable_data());
+  py::dict d;
+  d["V"] = V;
+  d["F"] = F;
+  d["labels"] = py::array_t<int>(py::ssize_t(mesh.labels.size()), mesh.labels.data());
+  return d;
+}
+
 }  // namespace
 
 void bind_repo(py::module_ m) {
+  m.def("shape_split", [](const std::string& id) { return ink::shape_split(id); }, py::arg("object_id"),
+        "OakInk-Shape's split of an object: md5(id) mod 10 < 8 'train', 8 'val', 9 'test' (the toolkit's rule)");
+  m.def("_read_oakink_shape_json",
+        [](const std::string& path) {
+          ink::ImportReport report;
+          std::vector<ink::Interaction> xs;
+          {
+            py::gil_scoped_release release;
+            xs = ink::import_oakink_shape(path, &report);
+          }
+          return py::make_tuple(json(xs).dump(), report.summary());
+        },
+        py::arg("path"), "The grasps of a released OakInk-Shape folder as interaction JSON, and the reader's summary");
+  m.def("released_object_mesh",
+        [](const std::string& id, const std::vector<std::string>& roots, const std::string& metadata_dir) {
+          return mesh_dict(repo::read_released_object_mesh(id, roots, metadata_dir));
+        },
+        py::arg("object_id"), py::arg("roots"), py::arg("metadata_dir") = "",
+        "A released OakInk object's mesh ({'V' (N, 3) m, 'F', 'labels'}) centred on its bounding box (the frame of "
+        "its OakInk-Shape grasps): <root>/<name>/align/*.obj|ply, name from metadata_dir's object_id.json / "
+        "virtual_object_id.json, else the object id");
+
   py::class_<PyRepo>(m, "Repository", "A knowledge repository")
       .def(py::init([](const std::string& dir, const std::string& mode) {
              repo::OpenMode om;
@@ -60,6 +97,32 @@ void bind_repo(py::module_ m) {
              return ids;
            },
            py::arg("records"))
+      .def("_add_object_json",
+           [](const PyRepo& p, const Array& V, const IndexArray& F, const std::optional<IndexArray>& labels,
+              const std::string& sidecar, const std::string& stem) {
+             geom::Mesh mesh = mesh_of(V, F, "the object's mesh (V, F)");
+             if (labels) {
+               if (labels->ndim() != 1 || labels->shape(0) != mesh.V.rows())
+                 throw InvalidInputError("labels must have one value per vertex (" + std::to_string(mesh.V.rows()) + ")");
+               mesh.labels.assign(labels->data(), labels->data() + labels->shape(0));
+             }
+             const oak::Object o = repo::make_user_object(std::move(mesh), json::parse(sidecar), "the object description",
+                                                          "the mesh", stem, p.r->vocabulary());
+             repo::Transaction tx(*p.r);
+             const std::string id = tx.add_object(o);
+             tx.commit();
+             return id;
+           },
+           py::arg("V"), py::arg("F"), py::arg("labels"), py::arg("sidecar"), py::arg("stem"))
+      .def("add_objects",
+           [](const PyRepo& p, const std::string& path, const std::string& sidecar) {
+             repo::MeshImport options;
+             options.sidecar = sidecar;
+             return repo::import_meshes(*p.r, path, options).ids;
+           },
+           py::arg("path"), py::arg("sidecar") = "",
+           "Add a .ply / .obj mesh with its JSON sidecar (default: same stem, .json; docs/oak.md), or every mesh "
+           "of a folder, in one transaction (`oakink oak add`): a refused one adds nothing. Returns the ids.")
       .def_property_readonly("root", [](const PyRepo& p) { return p.r->root(); })
       .def("count_objects", [](const PyRepo& p) { return p.r->count_objects(); })
       .def("count_interactions", [](const PyRepo& p) { return p.r->count_interactions(); })
@@ -76,18 +139,7 @@ void bind_repo(py::module_ m) {
            py::arg("category") = "", py::arg("phrase") = "", py::arg("limit") = 0)
       .def("_object_json", [](const PyRepo& p, const std::string& id) { return object_json(p.r->load_object(id)).dump(); })
       .def("object_mesh",
-           [](const PyRepo& p, const std::string& id) {
-             const oak::Object o = p.r->load_object(id);
-             py::array_t<double> V({py::ssize_t(o.mesh.V.rows()), py::ssize_t(3)});
-             std::copy_n(o.mesh.V.data(), o.mesh.V.size(), V.mutable_data());
-             py::array_t<int> F({py::ssize_t(o.mesh.F.rows()), py::ssize_t(3)});
-             std::copy_n(o.mesh.F.data(), o.mesh.F.size(), F.mutable_data());
-             py::dict d;
-             d["V"] = V;
-             d["F"] = F;
-             d["labels"] = py::array_t<int>(py::ssize_t(o.mesh.labels.size()), o.mesh.labels.data());
-             return d;
-           },
+           [](const PyRepo& p, const std::string& id) { return mesh_dict(p.r->load_object(id).mesh); },
            py::arg("id"), "The object's mesh: {'V': (N, 3) m (canonical frame), 'F': (M, 3), 'labels': (N,) part index or -1}")
       .def("_interactions_json",
            [](const PyRepo& p, const std::string& object_id, const std::string& category, const std::string& intent,

@@ -31,6 +31,34 @@ def test_box_distances_and_topology(tmp_path):
     assert np.allclose(m["V"], V) and (m["F"] == F).all()
 
 
+def test_sdf_grid_against_the_exact_distance():
+    V, F = box()
+    g = geom.SdfGrid(V, F, pitch_m=0.0025, padding_m=0.01)
+    nx, ny, nz = g.shape
+    assert g.values.shape == (nz, ny, nx) and abs(g.pitch - 0.0025) < 1e-15
+    assert np.allclose(g.origin, [-0.01, -0.01, -0.01])
+    i, j, k = 3, 5, 7  # node (i, j, k) is values[k, j, i] at origin + pitch * (i, j, k)
+    node = np.array(g.origin) + g.pitch * np.array([i, j, k])
+    assert abs(g.values[k, j, i] - geom.signed_distance(V, F, node[None])[0]) < 1e-12
+    rng = np.random.default_rng(0)
+    P = rng.uniform(-0.005, 0.055, (500, 3))
+    exact = geom.signed_distance(V, F, P)
+    assert np.abs(g.value(P) - exact).max() < 0.0025  # trilinear error below one pitch
+    d, grad = g.value_and_gradient(P)
+    assert np.allclose(d, g.value(P))
+    # Just inside the face x = 0, away from the edges: the distance grows inwards along +x, so the
+    # gradient of the signed distance is (-1, 0, 0).
+    Q = np.column_stack([rng.uniform(0.004, 0.012, 50), rng.uniform(0.02, 0.03, (50, 2))])
+    _, gq = g.value_and_gradient(Q)
+    assert np.allclose(gq, [-1, 0, 0], atol=1e-6)
+    far = g.value(np.array([[0.5, 0.025, 0.025]]))[0]  # outside the box: value + distance to the box
+    assert far > 0.4
+    with pytest.raises(oakink.InvalidInputError, match="pitch_m"):
+        geom.SdfGrid(V, F, pitch_m=0)
+    with pytest.raises(oakink.InvalidInputError, match="2\\^28"):
+        geom.SdfGrid(V * 1000, F, pitch_m=0.0001)
+
+
 def test_watertight_and_sampling():
     V, F = box()
     P, N, faces = geom.sample_surface(V, F, 200, seed=1)

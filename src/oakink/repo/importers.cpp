@@ -376,8 +376,15 @@ oak::Object read_user_object(const std::string& mesh_path, const std::string& si
   if (!fs::exists(sp))
     throw IOError("mesh '" + mesh_path + "' has no sidecar '" + sidecar_path +
                   "' (JSON with category and parts; see docs/oak.md)");
-  json j = read_json(sp);
-  const std::string where = "sidecar '" + sidecar_path + "'";
+  const json j = read_json(sp);
+  oak::Object o = make_user_object(geom::read_mesh(mesh_path), j, "sidecar '" + sidecar_path + "'", "'" + mesh_path + "'",
+                                   mp.stem().string(), vocabulary);
+  o.provenance.imported_from = fs::absolute(mp).lexically_normal().string();
+  return o;
+}
+
+oak::Object make_user_object(geom::Mesh mesh, const json& j, const std::string& where, const std::string& mesh_name,
+                             const std::string& stem, const oak::Vocabulary& vocabulary) {
   if (!j.is_object()) throw InvalidInputError(where + " is not a JSON object");
   auto str = [&](const char* key, const std::string& fallback) {
     if (!j.contains(key)) return fallback;
@@ -387,8 +394,8 @@ oak::Object read_user_object(const std::string& mesh_path, const std::string& si
   oak::Object o;
   o.category = str("category", "");
   if (o.category.empty()) throw ConsistencyError(where + " names no \"category\"");
-  o.id = str("id", "user-" + id_from_stem(mp.stem().string()));
-  o.name = str("name", mp.stem().string());
+  o.id = str("id", "user-" + id_from_stem(stem));
+  o.name = str("name", stem);
   o.source = oak::parse_source(str("source", "user"));
   if (j.contains("scale")) {
     if (!j["scale"].is_number() || !(j["scale"].get<double>() > 0))
@@ -402,7 +409,7 @@ oak::Object read_user_object(const std::string& mesh_path, const std::string& si
   }
   if (!j.contains("parts") || !j["parts"].is_array() || j["parts"].empty())
     throw ConsistencyError(where + " has no \"parts\": give each part a name and phrases");
-  o.mesh = geom::read_mesh(mesh_path);
+  o.mesh = std::move(mesh);
   o.mesh.N.resize(0, 3);
   const bool has_labels = !o.mesh.labels.empty();
   std::vector<int> file_labels = o.mesh.labels;
@@ -437,10 +444,10 @@ oak::Object read_user_object(const std::string& mesh_path, const std::string& si
       for (std::size_t v = 0; v < file_labels.size(); ++v)
         if (file_labels[v] == label) p.vertices.push_back(int(v));
       if (p.vertices.empty())
-        throw ConsistencyError(pw + " ('" + p.name + "'): no vertex of '" + mesh_path + "' has label " + std::to_string(label));
+        throw ConsistencyError(pw + " ('" + p.name + "'): no vertex of " + mesh_name + " has label " + std::to_string(label));
     } else if (parts.size() > 1 || pj.contains("label")) {
-      throw ConsistencyError(pw + " ('" + p.name + "') gives no \"vertices\" and '" + mesh_path +
-                             "' has no per-vertex label property to take them from");
+      throw ConsistencyError(pw + " ('" + p.name + "') gives no \"vertices\" and " + mesh_name +
+                             " has no per-vertex label property to take them from");
     }
     o.parts.push_back(std::move(p));
   }
@@ -460,7 +467,6 @@ oak::Object read_user_object(const std::string& mesh_path, const std::string& si
     o.provenance.params["offset_z_m"] = t.z();
   }
   o.provenance.params["scale"] = o.scale;
-  o.provenance.imported_from = fs::absolute(mp).lexically_normal().string();
   return o;
 }
 
@@ -553,6 +559,30 @@ std::optional<fs::path> find_align_mesh(const std::vector<std::string>& roots, c
 }
 
 }  // namespace
+
+geom::Mesh read_released_object_mesh(const std::string& object_id, const std::vector<std::string>& mesh_roots,
+                                     const std::string& metadata_dir) {
+  const Metadata meta = read_metadata(metadata_dir);
+  std::vector<std::string> folders;
+  for (const auto* table : {&meta.real, &meta.virt})
+    if (auto it = table->find(object_id); it != table->end()) folders.push_back(it->second["name"].get<std::string>());
+  folders.push_back(object_id);
+  const auto file = find_align_mesh(mesh_roots, folders);
+  if (!file) {
+    std::string roots;
+    for (const auto& r : mesh_roots) roots += (roots.empty() ? "'" : ", '") + r + "'";
+    throw IOError("no mesh of object '" + object_id + "': none of the mesh roots (" + (roots.empty() ? "none given" : roots) +
+                  ") has " + folders.front() + "/align/*.obj|ply" +
+                  (metadata_dir.empty() ? " (give the metadata folder when the folders are named by object name)" : ""));
+  }
+  geom::ReadOptions ro;
+  ro.weld = true;  // scans split vertices at texture seams
+  geom::Mesh mesh = geom::read_mesh(file->string(), ro);
+  mesh.N.resize(0, 3);
+  mesh.colors.resize(0, 3);
+  oak::center_on_bounding_box(mesh);
+  return mesh;
+}
 
 ImportReport import_oakbase(Repository& repo, const std::string& oakbase_dir, const OakBaseImport& options) {
   auto t0 = std::chrono::steady_clock::now();

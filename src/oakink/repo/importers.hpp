@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json_fwd.hpp>
+
 #include "oakink/repo/store.hpp"
 
 namespace oakink::repo {
@@ -93,5 +95,19 @@ InkImportReport import_oakink_shape(Repository& repo, const std::string& path, c
 
 // Reads one user mesh and its sidecar into an object (what import_meshes adds per file).
 oak::Object read_user_object(const std::string& mesh_path, const std::string& sidecar_path, const oak::Vocabulary& vocabulary);
+// The same from a mesh in memory and the sidecar's JSON (the Python binding's add_object):
+// `where` names the sidecar and `mesh_name` the mesh in messages, `stem` gives the default name
+// and id ("user-<stem>"). Validation as read_user_object; provenance.imported_from left empty.
+oak::Object make_user_object(geom::Mesh mesh, const nlohmann::json& sidecar, const std::string& where,
+                             const std::string& mesh_name, const std::string& stem, const oak::Vocabulary& vocabulary);
+
+// The mesh of a released OakInk object, in the frame its OakInk-Shape grasps are in:
+// <root>/<name>/align/*.obj|ply for each root of mesh_roots (OakInkObjectsV2,
+// OakInkVirtualObjectsV2), with name from metadata_dir's object_id.json /
+// virtual_object_id.json ("" = no metadata), else <root>/<object_id>/align/..., a file with
+// "align" in its name preferred; welded and centred on its bounding box as import_oakbase does.
+// Throws IOError naming the roots searched.
+geom::Mesh read_released_object_mesh(const std::string& object_id, const std::vector<std::string>& mesh_roots,
+                                     const std::string& metadata_dir = "");
 
 }  // namespace oakink::repo
