@@ -30,6 +30,7 @@ def split_of(object_id: str) -> str:
 
 
 def is_repository(path: str) -> bool:
+    """Whether `path` is an oakink repository folder (it holds oakink.sqlite)."""
     return os.path.isfile(os.path.join(str(path), "oakink.sqlite"))
 
 
@@ -50,6 +51,8 @@ class OakInkShape:
     def __init__(self, path: str, split: str = "train", intent: Optional[str] = None, hand_model: str = "open",
                  n_points: int = 2048, include_generated: bool = False,
                  objects: Union[None, str, Sequence[str]] = None, metadata: str = ""):
+        """See the class; split 'train' | 'val' | 'test' | 'all', intent one of INTENTS or None,
+        hand_model 'open' or a MANO pickle path, n_points object surface samples per item."""
         if split not in SPLITS:
             raise ValueError(f"split must be one of {SPLITS}, not {split!r}")
         if intent is not None and intent not in INTENTS:

@@ -95,6 +95,9 @@ class HandLayer:
         return np.ascontiguousarray(p)
 
     def __call__(self, pose, shape=None, tsl=None) -> HandOutput:
+        """The layer on a batch: pose (B, pose_dim) rad, shape (B, S) or None (zeros), tsl (B, 3) m or
+        None. Returns HandOutput(verts (B, V, 3), joints (B, 21, 3), anchors (B, 32, 3) or None,
+        center_joint (B, 1, 3) or None), metres, in the input's float dtype; all cores, GIL released."""
         dtype = np.float32 if np.asarray(pose).dtype == np.float32 else np.float64
         p = self.pose48(pose)
         B = p.shape[0]

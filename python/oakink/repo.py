@@ -54,6 +54,7 @@ class Repository:
     (oakink.ConsistencyError when `path` is something else)."""
 
     def __init__(self, path: str, mode: str = "r"):
+        """Open the repository folder `path` ('r', 'w' or 'c'; see the class)."""
         self.path = str(path)
         self._r = _Repo(self.path, mode)
 
@@ -90,6 +91,7 @@ class Repository:
         return self._r.count_interactions()
 
     def count_objects(self) -> int:
+        """Number of objects."""
         return self._r.count_objects()
 
     def objects(self, category: str = "", phrase: str = "", limit: int = 0) -> List[dict]:
@@ -97,9 +99,12 @@ class Repository:
         return json.loads(self._r._objects_json(category, phrase, limit))
 
     def object(self, object_id: str) -> dict:
+        """One object: {'id', 'name', 'category', 'scale', 'parts' [{'name', 'phrases', 'vertex_count'}],
+        'num_vertices', 'num_faces'}; oakink.Error for an unknown id."""
         return json.loads(self._r._object_json(object_id))
 
     def object_mesh(self, object_id: str) -> dict:
+        """{'V': (N, 3) m in the canonical (bounding-box centred) frame, 'F': (M, 3) int32, 'labels': (N,) part index or -1}."""
         return self._r.object_mesh(object_id)
 
     def interactions(self, object_id: str = "", category: str = "", intent: str = "", provenance: str = "",
@@ -110,13 +115,17 @@ class Repository:
                                                                                 provenance, limit))]
 
     def interaction(self, interaction_id: str) -> dict:
+        """One interaction record (hand arrays as numpy, tsl in m)."""
         return _with_arrays(json.loads(self._r._interaction_json(interaction_id)))
 
     def contact(self, interaction_id: str) -> Optional[dict]:
+        """The stored contact map: {'region': (N,) hand region per object vertex (-1 none), 'contactness': (N,) in [0, 1], 'method'} or None."""
         return self._r.contact(interaction_id)
 
     def handover_pairs(self, object_id: str = "") -> List[tuple]:
+        """(giver id, receiver id) pairs, of one object or all."""
         return self._r.handover_pairs(object_id)
 
     def similar(self, object_id: str, k: int = 5) -> List[tuple]:
+        """Oak's k most similar objects: (id, category, Jaccard similarity of the part attributes)."""
         return self._r.similar(object_id, k)

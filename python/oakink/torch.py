@@ -44,6 +44,7 @@ class HandLayerFunction(torch.autograd.Function):
 
     @staticmethod
     def forward(ctx, model: HandModel, threads: int, pose48, shape):
+        """The C++ forward pass, kept on a tape for backward."""
         dtype = pose48.dtype
         verts, joints, anchors, ctx.tape = _core.forward_tape(model, _np64(pose48), _np64(shape), None, threads)
         ctx.threads, ctx.S = threads, shape.shape[1]
@@ -54,6 +55,7 @@ class HandLayerFunction(torch.autograd.Function):
 
     @staticmethod
     def backward(ctx, grad_verts, grad_joints, grad_anchors):
+        """The layer's reverse pass on the tape: gradients for pose48 and shape."""
         g = torch.from_numpy(ctx.tape.vjp(_np64(grad_verts), _np64(grad_joints), _np64(grad_anchors), ctx.threads))
         tp, ts = ctx.dtypes
         gp, gs = g[:, :48], g[:, 48:48 + ctx.S]
@@ -75,6 +77,7 @@ class ManoLayer(torch.nn.Module):
 
     def __init__(self, model: Union[str, HandModel] = "open", rot_mode: str = "axisang", use_pca: bool = False,
                  ncomps: int = 45, flat_hand_mean: bool = True, center_idx: Optional[int] = None, threads: int = 0):
+        """Arguments as oakink.hand.HandLayer; threads for the C++ batch (0 = all cores)."""
         super().__init__()
         if rot_mode not in ("axisang", "quat"):
             raise _oakink.InvalidInputError(f"rot_mode must be 'axisang' or 'quat', not {rot_mode!r}")
@@ -87,6 +90,7 @@ class ManoLayer(torch.nn.Module):
         self.register_buffer("mean", torch.from_numpy(self.model.hands_mean.copy()))
 
     def pose48(self, pose: torch.Tensor) -> torch.Tensor:
+        """The (B, 48) axis-angle pose (rad) from this layer's pose input, differentiably."""
         if self.rot_mode == "quat":
             return quat_to_axis_angle(pose.reshape(-1, 16, 4)).reshape(-1, 48)
         dim = 3 + self.ncomps if self.use_pca else 48
@@ -100,6 +104,8 @@ class ManoLayer(torch.nn.Module):
 
     def forward(self, pose_coeffs: torch.Tensor, betas: Optional[torch.Tensor] = None,
                 tsl: Optional[torch.Tensor] = None) -> ManoOutput:
+        """pose_coeffs (B, 48 | 3 + ncomps | 16 x 4), betas (B, S) or None, tsl (B, 3) m or None ->
+        ManoOutput(verts (B, V, 3), joints (B, 21, 3), anchors (B, 32, 3) or None, center_joint), metres."""
         p = self.pose48(pose_coeffs)
         B = p.shape[0]
         if betas is None:
