@@ -384,3 +384,39 @@ INSERT INTO test_notes (id, object_id, intent) SELECT 'g-' || id, id, 'use' FROM
   EXPECT_NE(sql_text(db, "SELECT value FROM repository_info WHERE key = 'migration.1'"), "");
   EXPECT_EQ(sql_text(db, "SELECT value FROM repository_info WHERE key = 'migration." + std::to_string(v) + "'").rfind("test: notes", 0), 0u);
 }
+
+// A malformed page in the middle of the file (issue 17: `oak add`, `ink synth` and `oak build`
+// wrote into such a store and exited 0): opening for writing refuses it and leaves it
+// byte-identical; reading still works, for what can be read.
+TEST(Store, RefusesToWriteIntoADamagedFileAndLeavesItByteIdentical) {
+  const std::string dir = oakink::testing::temp_dir() + "/repo";
+  {
+    auto r = repo::Repository::open(dir, repo::OpenMode::Create);
+    repo::Transaction t(r);
+    for (int i = 0; i < 300; ++i) t.add_object(box_object("box-" + std::to_string(i)));
+    t.commit();
+  }
+  const std::string db = dir + "/oakink.sqlite";
+  const auto size = fs::file_size(db);
+  const std::uintmax_t page = 4096, pages = size / page;
+  ASSERT_GT(pages, 8u);
+  {
+    std::fstream f(db, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(std::streamoff(pages / 2 * page));
+    for (std::uintmax_t i = 0; i < page; ++i) f.put(char((i * 37 + 11) & 0xff));
+  }
+  const std::string copy = (fs::path(dir).parent_path() / "copy.sqlite").string();  // checked on a copy: no -wal / -shm here
+  fs::copy_file(db, copy);
+  ASSERT_NE(sql_text(copy, "PRAGMA quick_check"), "ok");  // the damage is there to find
+  const auto before = snapshot(dir);
+  try {
+    repo::Repository::open(dir, repo::OpenMode::ReadWrite);
+    FAIL() << "a damaged store was opened for writing";
+  } catch (const oakink::ConsistencyError& e) {
+    EXPECT_NE(std::string(e.what()).find("is damaged"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("nothing was written"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(repo_testing::differences(before, snapshot(dir)), "");
+  EXPECT_NO_THROW(repo::Repository::open(dir, repo::OpenMode::ReadOnly));
+  EXPECT_EQ(repo_testing::differences(before, snapshot(dir)), "");
+}

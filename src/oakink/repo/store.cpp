@@ -509,6 +509,26 @@ Repository Repository::open(const std::string& dir, OpenMode mode, const std::ve
       fs::create_directories(root / kMeshDir, ec);
       if (ec) throw IOError("cannot create '" + (root / kMeshDir).string() + "': " + ec.message());
     }
+    if (impl->writable && !fresh) {
+      // Writing into a damaged file would bury the damage under new rows (and SQLite reads
+      // around a bad page without complaint): check the b-trees first (PRAGMA quick_check, about
+      // 40 ms on the 41 MB default repository) and refuse, before anything is written.
+      std::string problems;
+      try {
+        Stmt check(impl->db, "PRAGMA quick_check(5)", where);
+        while (check.step()) {
+          std::string line = check.text(0);
+          std::replace(line.begin(), line.end(), '\n', ' ');
+          if (line != "ok") problems += (problems.empty() ? "" : "; ") + line;
+        }
+      } catch (const Error&) {  // the check itself could not read the file
+        problems = sqlite3_errmsg(impl->db);
+      }
+      if (!problems.empty())
+        throw ConsistencyError(where + " is damaged (SQLite's quick_check: " + problems +
+                               "); nothing was written. Restore it from a copy, or read what is left with "
+                               "`sqlite3 " + db_path.string() + " .recover`");
+    }
     if (impl->writable) {
       exec(impl->db, "PRAGMA synchronous = NORMAL", where);
       impl->migrate(fresh, migrations);
