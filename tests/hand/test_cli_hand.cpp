@@ -215,6 +215,18 @@ TEST(CliHand, ForwardErrorsAreOneSentence) {
   expect_one_sentence_error(run_oakink("hand forward --params " + dir + "/pca.json" + out), "pca has 46 values");
   expect_one_sentence_error(run_oakink("hand forward --model " + dir + "/none.pkl --params " + dir + "/short.json" + out),
                             "does not exist");
+  // Nested 100,000 deep (issue 17: a crash, signal 11) and absurd or non-finite values.
+  {
+    std::ofstream deep(dir + "/deep.json");
+    deep << "{\"pose\": " << std::string(100000, '[') << "0" << std::string(100000, ']') << "}";
+  }
+  expect_one_sentence_error(run_oakink("hand forward --params " + dir + "/deep.json" + out), "nested deeper than 4 levels");
+  std::vector<double> huge(48, 0.0);
+  huge[7] = 1e308;
+  std::ofstream(dir + "/huge.json") << json{{"pose", huge}}.dump();
+  expect_one_sentence_error(run_oakink("hand forward --params " + dir + "/huge.json" + out), "pose[7] is 1e+308, outside");
+  std::ofstream(dir + "/tsl.json") << json{{"pose", std::vector<double>(48, 0.0)}, {"tsl", {0.0, 5e3, 0.0}}}.dump();
+  expect_one_sentence_error(run_oakink("hand forward --params " + dir + "/tsl.json" + out), "tsl[1] is 5000.0, outside");
   // A hostile pickle is refused, not run.
   expect_one_sentence_error(run_oakink("hand forward --model " + oakink::hand::test::fixture("forbidden_posix_system_p2.pkl") +
                                        " --params " + dir + "/short.json" + out),

@@ -2,7 +2,7 @@
 
 #include <filesystem>
 #include <fstream>
-#include <functional>
+#include <cmath>
 #include <nlohmann/json.hpp>
 
 #include "oakink/core/errors.hpp"
@@ -15,24 +15,55 @@ namespace {
 
 using nlohmann::json;
 
-// Flattens nested numeric arrays (e.g. 16 x 3) into values; throws naming `what`.
-std::vector<double> numbers(const json& j, const std::string& what) {
+// Flattens nested numeric arrays (e.g. 16 x 3 or 16 x 4) into values; throws naming `what`.
+// Iterative and at most kMaxDepth levels deep: a file nested 100,000 deep crashed the
+// recursive version (issue 17). Values must be finite and within +-limit.
+constexpr int kMaxDepth = 4;
+std::vector<double> numbers(const json& j, const std::string& what, double limit) {
   std::vector<double> out;
-  std::function<void(const json&)> rec = [&](const json& x) {
+  struct Frame {
+    const json* array;
+    std::size_t next;
+  };
+  std::vector<Frame> stack;
+  auto visit = [&](const json& x) {
     if (x.is_array()) {
-      for (const auto& e : x) rec(e);
+      if (int(stack.size()) >= kMaxDepth)
+        throw InvalidInputError(what + " is nested deeper than " + std::to_string(kMaxDepth) +
+                                " levels (give a flat list, or e.g. 16 x 3 values).");
+      stack.push_back({&x, 0});
     } else if (x.is_number()) {
-      out.push_back(x.get<double>());
+      const double v = x.get<double>();
+      if (!std::isfinite(v) || std::abs(v) > limit)
+        throw InvalidInputError(what + "[" + std::to_string(out.size()) + "] is " + x.dump() + ", outside +-" +
+                                json(limit).dump() + ".");
+      out.push_back(v);
     } else {
       throw InvalidInputError(what + " holds a non-number (" + std::string(x.type_name()) + ").");
     }
   };
-  rec(j);
+  visit(j);
+  while (!stack.empty()) {
+    Frame& f = stack.back();
+    if (f.next == f.array->size()) {
+      stack.pop_back();
+      continue;
+    }
+    visit((*f.array)[f.next++]);
+  }
   return out;
 }
 
+// Bounds of the values (finite, and not absurd: a pose of 1e308 gave NaN vertices reported as
+// fine): angles in rad, shape coefficients in standard deviations, translations in m.
+double limit_of(const std::string& key) {
+  if (key == "shape") return 1e2;
+  if (key == "tsl") return 1e3;
+  return 1e3;  // pose, quat, pca, root
+}
+
 std::vector<double> exact(const json& obj, const char* key, std::size_t n, const std::string& where) {
-  std::vector<double> v = numbers(obj.at(key), where + key);
+  std::vector<double> v = numbers(obj.at(key), where + key, limit_of(key));
   if (v.size() != n)
     throw InvalidInputError(where + key + " has " + std::to_string(v.size()) + " values, expected " +
                             std::to_string(n) + ".");
@@ -58,7 +89,7 @@ HandParams parse_hand_params(const HandModel& m, const json& e, std::size_t inde
     const auto v = exact(e, "quat", 64, where);
     p.pose = pose_from_quaternions(v.data());
   } else {
-    const auto c = numbers(e.at("pca"), where + "pca");
+    const auto c = numbers(e.at("pca"), where + "pca", limit_of("pca"));
     if (int(c.size()) > m.hands_components.rows())
       throw InvalidInputError(where + "pca has " + std::to_string(c.size()) + " values, expected at most " +
                               std::to_string(m.hands_components.rows()) + " (the model's components).");
