@@ -32,7 +32,7 @@ class hand:
         anchor_weights: np.ndarray    # (32, 2)
 
     @staticmethod
-    def load_model(spec: str) -> "hand.HandModel": ...
+    def load_model(spec: str, left_shapedirs: str = "manotorch") -> "hand.HandModel": ...
     @staticmethod
     def forward(model: "hand.HandModel", pose: np.ndarray, shape: Optional[np.ndarray] = None,
                 tsl: Optional[np.ndarray] = None, jacobians: bool = False, threads: int = 0

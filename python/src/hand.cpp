@@ -6,6 +6,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <filesystem>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -14,6 +15,7 @@
 #include "oakink/core/errors.hpp"
 #include "oakink/core/parallel.hpp"
 #include "oakink/hand/layer.hpp"
+#include "oakink/hand/model_io.hpp"
 #include "oakink/hand/params_json.hpp"
 #include "oakink/hand/regions.hpp"
 
@@ -78,8 +80,12 @@ struct PyHandModel {
   std::shared_ptr<OutputPool> pool = std::make_shared<OutputPool>();
 };
 
-PyHandModel load(const std::string& spec) {
-  return {std::make_shared<const hand::HandLayer>(hand::model_from_spec(spec))};
+// A spec as model_from_spec, a left MANO file read in the given shapedirs convention.
+PyHandModel load(const std::string& spec, const std::string& left_shapedirs) {
+  hand::LoadOptions options;
+  options.left_shapedirs = hand::parse_left_shapedirs(left_shapedirs);
+  const bool file = spec.rfind("open", 0) != 0 && std::filesystem::exists(spec);
+  return {std::make_shared<const hand::HandLayer>(file ? hand::load_model(spec, options) : hand::model_from_spec(spec))};
 }
 
 // forward(pose48 (B, 48), shape (B, S) | None, tsl (B, 3) | None, jacobians, threads) ->
@@ -290,9 +296,11 @@ void bind_hand(py::module_ m) {
         return "<oakink.hand.HandModel " + h.layer->model().name + ", " + std::to_string(h.layer->num_vertices()) +
                " vertices>";
       });
-  m.def("load_model", &load, py::arg("spec"),
+  m.def("load_model", &load, py::arg("spec"), py::arg("left_shapedirs") = "manotorch",
         "Load a hand model: 'open' / 'open-left' (the embedded open hand), a MANO_RIGHT.pkl / "
-        "MANO_LEFT.pkl (read by the safe pickle reader, no chumpy), or an .oakhand file.");
+        "MANO_LEFT.pkl (read by the safe pickle reader, no chumpy), or an .oakhand file. left_shapedirs: "
+        "a left MANO file's shapedirs[:, 0, :] as manotorch reads them ('manotorch', the OakInk data's "
+        "convention) or negated as smplx does ('smplx').");
   m.def("forward", &forward, py::arg("model"), py::arg("pose"), py::arg("shape") = py::none(),
         py::arg("tsl") = py::none(), py::arg("jacobians") = false, py::arg("threads") = 0,
         "The layer on a batch: pose (B, 48) axis-angle as the layer runs it (rad), shape (B, S), "

@@ -7,6 +7,7 @@
 #include "commands.hpp"
 #include "oakink/core/errors.hpp"
 #include "oakink/core/version.hpp"
+#include "oakink/hand/model_io.hpp"
 
 namespace oakink::cli {
 
@@ -30,6 +31,16 @@ int main(int argc, char** argv) {
                "outputs name their unit."};
   app.set_version_flag("--version", std::string("oakink ") + oakink::kVersion);
   app.require_subcommand(1);
+  // Wherever a MANO_LEFT file is loaded (every --model): its shapedirs as manotorch reads
+  // them (the OakInk data's convention) or as smplx does (docs/hand.md). Before or after the
+  // command name.
+  app.add_option_function<std::string>(
+         "--left-shapedirs",
+         [](const std::string& v) { oakink::hand::set_default_left_shapedirs(oakink::hand::parse_left_shapedirs(v)); },
+         "Sign of a left MANO file's shapedirs[:, 0, :]: manotorch (default, the file's values, as OakInk's "
+         "annotations) or smplx (negated)")
+      ->check(CLI::IsMember({"manotorch", "smplx"}));
+  app.fallthrough();
   auto entries = oakink::cli::CommandRegistry::entries();
   std::stable_sort(entries.begin(), entries.end(), [](auto& a, auto& b) { return a.first < b.first; });
   for (auto& [order, registrar] : entries) registrar(app);

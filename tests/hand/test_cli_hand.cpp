@@ -201,6 +201,45 @@ TEST(CliHand, ForwardOnAManoFileUsesManotorchTipsAndAssets) {
   EXPECT_EQ(left[0]["joints21_m"][12], left[0]["verts_m"][445]);
 }
 
+// A left MANO file's shapedirs (issue 17): manotorch's values by default, smplx's sign with
+// --left-shapedirs smplx (before or after the command name); at the rest pose the vertices are
+// v_template + shapedirs beta, so the two differ in x by 2 shapedirs[:, 0, :] beta.
+TEST(CliHand, LeftShapedirsConventionIsAnOption) {
+  OAKINK_REQUIRE_MANO_FIXTURES(mano);
+  const std::string dir = oakink::testing::temp_dir();
+  std::vector<double> beta(10);
+  for (int i = 0; i < 10; ++i) beta[i] = 0.8 * std::cos(1.3 * i);
+  std::ofstream(dir + "/p.json") << json{{"pose", std::vector<double>(48, 0.0)}, {"shape", beta}}.dump();
+  const std::string left = mano + "/MANO_LEFT.pkl";
+  auto verts = [&](const std::string& args) {
+    const CliRun r = run_oakink(args);
+    EXPECT_EQ(r.code, 0) << r.err;
+    return read_json(dir + "/o.json")[0]["verts_m"];
+  };
+  const std::string fwd = "hand forward --model " + left + " --params " + dir + "/p.json --out " + dir + "/o.json";
+  const json a = verts(fwd), b = verts("--left-shapedirs smplx " + fwd), c = verts(fwd + " --left-shapedirs smplx");
+  EXPECT_EQ(b, c);
+  const HandModel file = load_model(left);  // the file's values
+  ASSERT_FALSE(file.left_shapedirs_negated);
+  double worst = 0, moved = 0;
+  for (int v = 0; v < file.num_vertices(); ++v)
+    for (int k = 0; k < 3; ++k) {
+      const double sd_beta = file.shapedirs.row(3 * v + k).dot(Eigen::Map<const Eigen::VectorXd>(beta.data(), 10));
+      const double want_a = file.v_template(v, k) + sd_beta, want_b = file.v_template(v, k) + (k == 0 ? -1 : 1) * sd_beta;
+      worst = std::max({worst, std::abs(a[v][k].get<double>() - want_a), std::abs(b[v][k].get<double>() - want_b)});
+      moved = std::max(moved, std::abs(a[v][k].get<double>() - b[v][k].get<double>()));
+    }
+  EXPECT_LT(worst, 1e-12);
+  EXPECT_GT(moved, 1e-4);  // the conventions differ visibly for this shape
+  const CliRun info = run_oakink("hand info --left-shapedirs smplx --model " + left);
+  ASSERT_EQ(info.code, 0) << info.err;
+  EXPECT_EQ(json::parse(info.out).at("left_shapedirs"), "smplx");
+  EXPECT_EQ(json::parse(run_oakink("hand info --model " + left).out).at("left_shapedirs"), "manotorch");
+  const CliRun bad = run_oakink("--left-shapedirs mano " + fwd);  // a usage error: exit 2, the choices named
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("manotorch,smplx"), std::string::npos) << bad.err;
+}
+
 TEST(CliHand, ForwardErrorsAreOneSentence) {
   const std::string dir = oakink::testing::temp_dir();
   std::ofstream(dir + "/short.json") << json::array({{{"pose", std::vector<double>(47, 0.0)}}}).dump();

@@ -89,14 +89,35 @@ TEST(ModelIo, MiniManoRightAndLeft) {
   }
 }
 
-TEST(ModelIo, LeftShapedirsFixCanBeTurnedOff) {
+// Left files: manotorch's convention (the file's values) by default, smplx's (shapedirs[:, 0, :]
+// negated) when asked, recorded in the model, undone on save, kept in .oakhand (issue 17).
+TEST(ModelIo, LeftShapedirsConventionIsExplicit) {
   OAKINK_REQUIRE_MINI_FIXTURES();
   LoadOptions o = kMiniTips;
-  HandModel fixed = load_mano_pickle(test::mini_fixture("mini_mano_left.pkl"), o);
-  o.fix_left_shapedirs = false;
   HandModel raw = load_mano_pickle(test::mini_fixture("mini_mano_left.pkl"), o);
+  EXPECT_FALSE(raw.left_shapedirs_negated);
+  o.left_shapedirs = LeftShapedirs::Smplx;
+  HandModel fixed = load_mano_pickle(test::mini_fixture("mini_mano_left.pkl"), o);
+  EXPECT_TRUE(fixed.left_shapedirs_negated);
   for (Eigen::Index r = 0; r < fixed.shapedirs.rows(); ++r)
     EXPECT_EQ(fixed.shapedirs.row(r), (r % 3 == 0 ? -1.0 : 1.0) * raw.shapedirs.row(r)) << r;
+  // The process default (the CLI's --left-shapedirs) applies when a load does not choose.
+  set_default_left_shapedirs(LeftShapedirs::Smplx);
+  const HandModel by_default = load_mano_pickle(test::mini_fixture("mini_mano_left.pkl"), kMiniTips);
+  set_default_left_shapedirs(LeftShapedirs::Manotorch);
+  EXPECT_EQ(by_default.shapedirs, fixed.shapedirs);
+  // Saved as a pickle both give the file's values back; as .oakhand the convention is kept.
+  const std::string dir = oakink::testing::temp_dir();
+  for (const HandModel* m : {&raw, &fixed}) {
+    save_mano_pickle(*m, dir + "/MANO_LEFT.pkl");
+    EXPECT_EQ(load_mano_pickle(dir + "/MANO_LEFT.pkl", kMiniTips).shapedirs, raw.shapedirs);
+    save_model(*m, dir + "/left.oakhand");
+    const HandModel back = load_model(dir + "/left.oakhand");
+    EXPECT_EQ(back.shapedirs, m->shapedirs);
+    EXPECT_EQ(back.left_shapedirs_negated, m->left_shapedirs_negated);
+  }
+  EXPECT_EQ(parse_left_shapedirs("smplx"), LeftShapedirs::Smplx);
+  EXPECT_THROW(parse_left_shapedirs("mano"), oakink::InvalidInputError);
   // The side option overrides the file name (and so the fix and the tips).
   o = kMiniTips;
   o.side = Side::Right;
@@ -151,10 +172,11 @@ TEST(ModelIo, SaveManoPickleRoundTrip) {
     save_mano_pickle(m, path);
     HandModel back = load_mano_pickle(path, kMiniTips);
     expect_same_model(m, back);
-    // The left fix is undone on save: the file holds what the original file held.
-    LoadOptions raw = kMiniTips;
-    raw.fix_left_shapedirs = false;
-    EXPECT_EQ(load_mano_pickle(path, raw).shapedirs, load_mano_pickle(test::mini_fixture(name), raw).shapedirs);
+    // The file holds what the original file held, whichever convention loaded it.
+    LoadOptions smplx = kMiniTips;
+    smplx.left_shapedirs = LeftShapedirs::Smplx;
+    save_mano_pickle(load_mano_pickle(test::mini_fixture(name), smplx), path);
+    EXPECT_EQ(load_mano_pickle(path, kMiniTips).shapedirs, load_mano_pickle(test::mini_fixture(name), kMiniTips).shapedirs);
     pickle::Document doc = pickle::parse_file(path);
     EXPECT_EQ(doc.protocol(), 2);
     EXPECT_EQ(doc.root().get("shapedirs")->global, pickle::GlobalId::SelectClass);
@@ -177,8 +199,8 @@ void write_mano_manifest(const HandModel& m, const std::string& dir) {
     j[key] = {{"shape", shape}, {"dtype", "i8"}, {"bin", key + ".bin"}};
   };
   const int64_t V = m.num_vertices();
-  RowMatXd sd = m.shapedirs;
-  if (m.side == Side::Left)
+  RowMatXd sd = m.shapedirs;  // the file's values
+  if (m.left_shapedirs_negated)
     for (int64_t v = 0; v < V; ++v) sd.row(Eigen::Index(3 * v)) *= -1.0;
   put("v_template", m.v_template.data(), {V, 3});
   put("shapedirs", sd.data(), {V, 3, m.num_shape()});

@@ -100,6 +100,24 @@ def test_equals_the_program(layer, tmp_path):
     assert np.abs(np.asarray(ref["verts_m"]) - out.verts[0]).max() < 1e-9
 
 
+def test_left_mano_shapedirs_convention(tmp_path):
+    """A left MANO file (a MANO-sized random one from the C++ tests' fixture generator): the
+    file's shapedirs by default (manotorch), shapedirs[:, 0, :] negated with 'smplx'."""
+    import subprocess
+    import sys
+    gen = os.path.join(os.path.dirname(__file__), "..", "hand", "fixtures", "make_fixtures.py")
+    subprocess.run([sys.executable, gen, "mano", "--out", str(tmp_path)], check=True, capture_output=True)
+    path = str(tmp_path / "MANO_LEFT.pkl")
+    a, b = hand.load_model(path), hand.load_model(path, left_shapedirs="smplx")
+    sa, sb = a.shapedirs.reshape(-1, 3, a.num_shape), b.shapedirs.reshape(-1, 3, b.num_shape)
+    assert np.array_equal(sa[:, 0], -sb[:, 0]) and np.array_equal(sa[:, 1:], sb[:, 1:]) and np.abs(sa[:, 0]).max() > 0
+    beta = np.linspace(-1, 1, a.num_shape)
+    va = hand.HandLayer(a)(np.zeros(48), beta).verts[0]  # rest pose: v_template + shapedirs beta
+    assert np.abs(va - (a.v_template + (a.shapedirs @ beta).reshape(-1, 3))).max() < 1e-12
+    with pytest.raises(oakink.InvalidInputError, match="smplx"):
+        hand.load_model(path, left_shapedirs="mano")
+
+
 def test_reverse_pass_equals_jacobian_contraction(layer):
     """The tape's reverse pass (the torch backward) against the layer's Jacobians."""
     from oakink import _oakink

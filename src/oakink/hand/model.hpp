@@ -35,6 +35,10 @@ struct HandModel {
   // Optional 32 anchors: three vertex ids and two weights each (a = v0 + w1 (v1-v0) + w2 (v2-v0)).
   std::vector<std::array<int, 3>> anchor_vertices;
   std::vector<std::array<double, 2>> anchor_weights;
+  // MANO_LEFT.pkl's shapedirs[:, 0, :] was negated on load (smplx's convention; manotorch and
+  // manopth, with which OakInk's data was made, use the file's values). Saving as a MANO
+  // pickle undoes it; .oakhand files record it.
+  bool left_shapedirs_negated = false;
 
   int num_vertices() const { return int(v_template.rows()); }
   int num_shape() const { return int(shapedirs.cols()); }

@@ -1,6 +1,7 @@
 #include "oakink/hand/model_io.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <bit>
 #include <cmath>
 #include <cstring>
@@ -326,6 +327,21 @@ void write_matrix(pickle::Writer& w, const RowMatXd& m, const std::vector<int64_
 
 }  // namespace
 
+namespace {
+std::atomic<LeftShapedirs> g_left_shapedirs{LeftShapedirs::Manotorch};
+}  // namespace
+
+LeftShapedirs parse_left_shapedirs(const std::string& name) {
+  if (name == "manotorch") return LeftShapedirs::Manotorch;
+  if (name == "smplx") return LeftShapedirs::Smplx;
+  throw InvalidInputError("left shapedirs convention '" + name +
+                          "': use 'manotorch' (the file's values, as OakInk's data) or 'smplx' (shapedirs[:, 0, :] "
+                          "negated)");
+}
+const char* left_shapedirs_name(LeftShapedirs c) { return c == LeftShapedirs::Smplx ? "smplx" : "manotorch"; }
+LeftShapedirs default_left_shapedirs() { return g_left_shapedirs.load(); }
+void set_default_left_shapedirs(LeftShapedirs c) { g_left_shapedirs.store(c); }
+
 std::array<int, 5> mano_tip_vertex_ids(Side side) {
   if (side == Side::Left) return {745, 317, 445, 556, 673};
   return {745, 317, 444, 556, 673};
@@ -359,8 +375,10 @@ HandModel mano_from_pickle(const pickle::Document& doc, const LoadOptions& optio
   if (sd.shape[2] < 1) r.bad("shapedirs", "has no shape components");
   r.finite("shapedirs", sd.data);
   m.shapedirs = to_matrix(sd.data, 3 * V, sd.shape[2]);
-  if (m.side == Side::Left && options.fix_left_shapedirs)
-    for (int64_t v = 0; v < V; ++v) m.shapedirs.row(Eigen::Index(3 * v)) *= -1.0;  // MANO_LEFT quirk (smplx)
+  if (m.side == Side::Left && options.left_shapedirs.value_or(default_left_shapedirs()) == LeftShapedirs::Smplx) {
+    for (int64_t v = 0; v < V; ++v) m.shapedirs.row(Eigen::Index(3 * v)) *= -1.0;  // smplx's sign
+    m.left_shapedirs_negated = true;
+  }
 
   Dense pd = r.dense(r.need("posedirs"), "posedirs");
   r.expect("posedirs", pd.shape, {V, 3, 135});
@@ -431,7 +449,7 @@ HandModel load_model(const std::string& path, const LoadOptions& options) {
   return mano_from_pickle(pickle::parse(data, path), options);
 }
 
-std::string mano_pickle_bytes(const HandModel& model, bool unfix_left_shapedirs) {
+std::string mano_pickle_bytes(const HandModel& model) {
   validate(model);
   const int64_t V = model.num_vertices(), S = model.num_shape();
   pickle::Writer w(2);
@@ -446,7 +464,7 @@ std::string mano_pickle_bytes(const HandModel& model, bool unfix_left_shapedirs)
   write_key(w, "shapedirs");
   {
     RowMatXd sd = model.shapedirs;
-    if (model.side == Side::Left && unfix_left_shapedirs)
+    if (model.side == Side::Left && model.left_shapedirs_negated)
       for (int64_t v = 0; v < V; ++v) sd.row(Eigen::Index(3 * v)) *= -1.0;
     w.global("chumpy.reordering", "Select");
     w.empty_tuple();
@@ -564,8 +582,8 @@ std::string mano_pickle_bytes(const HandModel& model, bool unfix_left_shapedirs)
   return w.finish();
 }
 
-void save_mano_pickle(const HandModel& model, const std::string& path, bool unfix_left_shapedirs) {
-  std::string bytes = mano_pickle_bytes(model, unfix_left_shapedirs);
+void save_mano_pickle(const HandModel& model, const std::string& path) {
+  std::string bytes = mano_pickle_bytes(model);
   write_file(path, bytes.data(), bytes.size());
 }
 
@@ -611,6 +629,7 @@ std::vector<uint8_t> oakhand_bytes(const HandModel& model) {
   header["name"] = model.name;
   header["side"] = model.side == Side::Left ? "left" : "right";
   header["tip_vertex_ids"] = model.tip_vertex_ids;
+  if (model.left_shapedirs_negated) header["left_shapedirs"] = "smplx";
   nlohmann::json arrays = nlohmann::json::object();
   uint64_t offset = 0;
   for (const Blob& b : blobs) {
@@ -664,6 +683,8 @@ HandModel oakhand_from_bytes(const std::vector<uint8_t>& data, const std::string
     if (side != "right" && side != "left") throw fail("side is '" + side + "', expected 'right' or 'left'");
     m.side = side == "left" ? Side::Left : Side::Right;
     m.tip_vertex_ids = header.at("tip_vertex_ids").get<std::array<int, 5>>();
+    if (header.contains("left_shapedirs"))
+      m.left_shapedirs_negated = parse_left_shapedirs(header.at("left_shapedirs").get<std::string>()) == LeftShapedirs::Smplx;
     const nlohmann::json& arrays = header.at("arrays");
 
     // Returns the array's raw bytes after checking dtype, shape, bounds and checksum.
@@ -899,6 +920,8 @@ HandFileInfo describe_hand_file(const std::string& path) {
     info.num_joints = m.num_joints();
     info.num_shape = m.num_shape();
     info.num_pose_components = int(m.hands_components.rows());
+    if (m.side == Side::Left)
+      info.left_shapedirs = left_shapedirs_name(m.left_shapedirs_negated ? LeftShapedirs::Smplx : LeftShapedirs::Manotorch);
   };
   if (data.size() >= 8 && std::memcmp(data.data(), kMagic, 8) == 0) {
     info.format = "oakhand";
@@ -978,6 +1001,7 @@ nlohmann::json to_json(const HandFileInfo& info) {
   if (info.side) {
     j["side"] = *info.side == Side::Left ? "left" : "right";
     j["side_source"] = info.side_source;
+    if (!info.left_shapedirs.empty()) j["left_shapedirs"] = info.left_shapedirs;
     j["tip_vertex_ids"] = info.tip_vertex_ids;
     j["num_vertices"] = info.num_vertices;
     j["num_faces"] = info.num_faces;

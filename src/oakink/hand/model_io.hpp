@@ -6,9 +6,12 @@
 //   pickle.hpp (nothing is executed); written back in the same Python 2 protocol-2 structure
 //   (chumpy Select over Ch for shapedirs, scipy csc_matrix for J_regressor), so Python tools
 //   with chumpy (smplx, manopth, manotorch) load it.
-//   Left hands: MANO_LEFT.pkl has the wrong sign in shapedirs[:, 0, :]; like smplx, the loader
-//   flips it (LoadOptions::fix_left_shapedirs), and save_mano_pickle flips it back, so a
-//   HandModel always holds the corrected blend shapes and files keep MANO's convention.
+//   Left hands: smplx negates MANO_LEFT.pkl's shapedirs[:, 0, :] (it calls the file's sign a
+//   bug); manotorch and manopth use the file as it is, and OakInk's annotations were made with
+//   manotorch, so that is the default (LeftShapedirs::Manotorch). LeftShapedirs::Smplx
+//   negates them; the model records it (HandModel::left_shapedirs_negated) and
+//   save_mano_pickle undoes it, so files keep MANO's values. For non-zero shape the two give
+//   left hands centimetres apart.
 // - .oakhand (the project's own format), one file:
 //     bytes 0-7   magic "OAKHAND1"
 //     bytes 8-15  header length H, uint64 little-endian
@@ -42,10 +45,20 @@ namespace oakink::hand {
 // (manotorch: 745, 317, 444, 556, 673; the left hand uses 445 for the middle tip).
 std::array<int, 5> mano_tip_vertex_ids(Side side);
 
+// The sign convention of a left MANO file's shapedirs[:, 0, :] (see above).
+enum class LeftShapedirs { Manotorch, Smplx };
+// "manotorch" | "smplx"; throws InvalidInputError naming both.
+LeftShapedirs parse_left_shapedirs(const std::string& name);
+const char* left_shapedirs_name(LeftShapedirs convention);
+// The convention of loads that do not choose one: Manotorch unless set (the CLI's
+// --left-shapedirs sets it for the whole run).
+LeftShapedirs default_left_shapedirs();
+void set_default_left_shapedirs(LeftShapedirs convention);
+
 struct LoadOptions {
   std::optional<Side> side;                          // default: from the file name ("left" -> Left)
   std::optional<std::array<int, 5>> tip_vertex_ids;  // default: mano_tip_vertex_ids(side)
-  bool fix_left_shapedirs = true;                    // negate shapedirs[:, 0, :] of a left MANO file
+  std::optional<LeftShapedirs> left_shapedirs;       // a left MANO file's shapedirs; default default_left_shapedirs()
   bool validate = true;                              // run validate() (weights sum to 1, ...)
 };
 
@@ -63,15 +76,16 @@ HandModel mano_from_pickle(const pickle::Document& doc, const LoadOptions& optio
 // as J_regressor * v_template), weights, kintree_table (int64, root 2^32-1), f (uint32),
 // hands_components / hands_mean (when present), bs_type, bs_style). Not written: MANO's
 // hands_coeffs (not kept in HandModel), vertex_regions and anchors (no MANO key; use
-// .oakhand). unfix_left_shapedirs undoes the left fix. \pre validate(model) passes.
-void save_mano_pickle(const HandModel& model, const std::string& path, bool unfix_left_shapedirs = true);
-std::string mano_pickle_bytes(const HandModel& model, bool unfix_left_shapedirs = true);
+// .oakhand). A model loaded with LeftShapedirs::Smplx gets the file's sign back.
+// \pre validate(model) passes.
+void save_mano_pickle(const HandModel& model, const std::string& path);
+std::string mano_pickle_bytes(const HandModel& model);
 
 // Writes / reads the .oakhand format described above (round trip is bit-exact).
 void save_model(const HandModel& model, const std::string& path);
 HandModel load_oakhand(const std::string& path, const LoadOptions& options = {});
 // Same from memory; `source` names it in messages. options.side / tip_vertex_ids, when set,
-// override the header; fix_left_shapedirs does not apply (the file holds corrected values).
+// override the header; left_shapedirs does not apply (the header records the values' convention).
 HandModel oakhand_from_bytes(const std::vector<uint8_t>& data, const std::string& source,
                              const LoadOptions& options = {});
 std::vector<uint8_t> oakhand_bytes(const HandModel& model);
@@ -106,6 +120,7 @@ struct HandFileInfo {
   // Hand models only (when loads is true):
   std::optional<Side> side;
   std::string side_source;     // "file name", "header", "assumed (file name says neither)"
+  std::string left_shapedirs;  // left models: the convention their shapedirs were read in ("manotorch" | "smplx")
   std::array<int, 5> tip_vertex_ids{};
   int num_vertices = 0, num_faces = 0, num_joints = 0, num_shape = 0, num_pose_components = 0;
 };
