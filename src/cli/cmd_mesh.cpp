@@ -7,6 +7,7 @@
 
 #include "commands.hpp"
 #include "oakink/core/errors.hpp"
+#include "oakink/core/files.hpp"
 #include "oakink/geom/checks.hpp"
 #include "oakink/geom/io.hpp"
 #include "oakink/geom/sdf.hpp"
@@ -65,8 +66,7 @@ void mesh_info(const std::string& file, bool weld, bool json) {
 }
 
 MatX3d read_points(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw IOError("cannot open points file " + path);
+  std::istringstream in(read_file(path, "points file"));
   std::vector<double> xyz;
   std::string line;
   int line_no = 0;

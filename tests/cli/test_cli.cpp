@@ -73,6 +73,27 @@ TEST(Cli, MissingFileIsOneSentenceAndNonZero) {
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
 }
 
+// A directory where a file is expected (issue 17: std::bad_alloc or a raw stream error):
+// every reader goes through core's read_file, so every command says so in one sentence.
+TEST(Cli, DirectoryWhereAFileIsExpectedIsOneSentence) {
+  const std::string dir = oakink::testing::temp_dir();
+  for (const char* name : {"x.obj", "p.json", "m.pkl", "c.json"}) std::filesystem::create_directories(dir + "/" + name);
+  const std::string cube = write_cube(dir);
+  const std::string d = dir + "/";
+  for (const std::string& args :
+       {"mesh info " + d + "x.obj", "mesh sdf " + cube + " --points " + d + "p.json",
+        "hand forward --params " + d + "p.json --out " + d + "o.json", "hand info --model " + d + "m.pkl",
+        "hand forward --model " + d + "m.pkl --params " + d + "p.json --out " + d + "o.json",
+        "metrics grasp --object " + d + "x.obj --params " + d + "p.json"}) {
+    SCOPED_TRACE(args);
+    const CliRun r = run_oakink(args);
+    EXPECT_EQ(r.code, 1);
+    EXPECT_NE(r.err.find("is a directory, not a file"), std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find("unexpected"), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  }
+}
+
 TEST(Cli, TruncatedFileNamesTheLine) {
   std::string dir = oakink::testing::temp_dir();
   std::ofstream(dir + "/bad.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n";

@@ -29,13 +29,7 @@ using nlohmann::ordered_json;
 
 namespace {
 
-std::string read_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IOError("cannot open " + path + ".");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+std::string read_bytes(const std::string& path) { return read_file(path); }
 
 std::string file_name(const std::string& path) { return fs::path(path).filename().string(); }
 

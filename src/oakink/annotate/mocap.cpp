@@ -82,8 +82,7 @@ std::vector<std::string> split_csv(const std::string& line) {
 
 // The file's lines without \r (and without a UTF-8 byte-order mark).
 std::vector<std::string> read_lines(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IOError("cannot open " + path + ".");
+  std::istringstream in(read_file(path));
   std::vector<std::string> lines;
   std::string line;
   while (std::getline(in, line)) {
@@ -96,10 +95,9 @@ std::vector<std::string> read_lines(const std::string& path) {
 
 template <class Json = json>
 Json parse_json(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IOError("cannot open " + path + ".");
+  const std::string text = read_file(path);
   try {
-    return Json::parse(in);
+    return Json::parse(text);
   } catch (const typename Json::parse_error& e) {
     throw IOError(path + ": not valid JSON (" + e.what() + ").");
   }

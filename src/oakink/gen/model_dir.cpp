@@ -221,10 +221,10 @@ ModelInfo read_model_info(const std::string& dir) {
   const fs::path p = fs::path(dir) / "model.json";
   if (!fs::exists(p))
     throw IOError(dir + ": not a generator model folder (no model.json; `oakink gen train` writes one)");
-  std::ifstream in(p);
+  const std::string text = read_file(p.string());
   Json j;
   try {
-    j = Json::parse(in);
+    j = Json::parse(text);
   } catch (const std::exception& e) {
     throw IOError(p.string() + ": not valid JSON (" + e.what() + ")");
   }

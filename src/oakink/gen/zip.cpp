@@ -53,11 +53,8 @@ bool looks_like_zip(const std::vector<std::uint8_t>& bytes) {
 }
 
 std::vector<std::uint8_t> read_file_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IOError(path + ": cannot open the file for reading");
-  std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) throw IOError(path + ": read error");
-  return bytes;
+  const std::string bytes = read_file(path);
+  return std::vector<std::uint8_t>(bytes.begin(), bytes.end());
 }
 
 ZipArchive ZipArchive::open(const std::string& path) { return ZipArchive(read_file_bytes(path), path); }

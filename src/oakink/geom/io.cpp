@@ -8,6 +8,7 @@
 #include <memory>
 
 #include "oakink/core/errors.hpp"
+#include "oakink/core/files.hpp"
 #include "oakink/geom/io.hpp"
 
 namespace oakink::geom {
@@ -16,18 +17,7 @@ namespace {
 
 using File = std::unique_ptr<std::FILE, int (*)(std::FILE*)>;
 
-std::string read_bytes(const std::string& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) throw IOError("cannot read mesh '" + path + "': it is a directory.");
-  File f(std::fopen(path.c_str(), "rb"), &std::fclose);
-  if (!f) throw IOError("cannot open mesh file '" + path + "': " + std::strerror(errno) + ".");
-  std::string bytes;
-  char buf[1 << 16];
-  std::size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, f.get())) > 0) bytes.append(buf, n);
-  if (std::ferror(f.get())) throw IOError("error while reading mesh file '" + path + "'.");
-  return bytes;
-}
+std::string read_bytes(const std::string& path) { return read_file(path, "mesh file"); }
 
 void write_bytes(const std::string& path, const std::string& bytes) {
   File f(std::fopen(path.c_str(), "wb"), &std::fclose);

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "oakink/core/errors.hpp"
+#include "oakink/core/files.hpp"
 #include "oakink/hand/model_io.hpp"
 #include "oakink/hand/open_hand.hpp"
 
@@ -113,11 +114,10 @@ HandParams parse_hand_params(const HandModel& m, const json& e, std::size_t inde
 }
 
 std::vector<HandParams> read_hand_params(const HandModel& m, const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw IOError("cannot open " + path + ".");
+  const std::string text = read_file(path, "parameter file");
   json j;
   try {
-    j = json::parse(in);
+    j = json::parse(text);
   } catch (const json::parse_error& e) {
     throw IOError(path + " is not valid JSON: " + e.what());
   }

@@ -11,6 +11,7 @@
 #include <unordered_map>
 
 #include "oakink/core/errors.hpp"
+#include "oakink/core/files.hpp"
 
 namespace oakink::hand::pickle {
 
@@ -1075,15 +1076,8 @@ Document parse(std::span<const uint8_t> data, const std::string& source, const P
 }
 
 std::vector<uint8_t> read_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IOError("cannot open '" + path + "' for reading");
-  in.seekg(0, std::ios::end);
-  std::streamoff n = in.tellg();
-  if (n < 0) throw IOError("cannot read '" + path + "'");
-  in.seekg(0);
-  std::vector<uint8_t> data(static_cast<size_t>(n));
-  if (n > 0 && !in.read(reinterpret_cast<char*>(data.data()), n)) throw IOError("cannot read '" + path + "'");
-  return data;
+  const std::string bytes = read_file(path);
+  return std::vector<uint8_t>(bytes.begin(), bytes.end());
 }
 
 Document parse_file(const std::string& path, const ParseOptions& options) {

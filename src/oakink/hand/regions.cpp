@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "oakink/core/errors.hpp"
+#include "oakink/core/files.hpp"
 
 namespace oakink::hand {
 namespace fs = std::filesystem;
@@ -122,8 +123,7 @@ RowMatXd anchor_jacobian(const HandModel& m, const RowMatXd& d_verts) {
 namespace {
 
 std::vector<std::vector<double>> read_table(const fs::path& path, int columns, int expected_rows) {
-  std::ifstream f(path);
-  if (!f) throw IOError("cannot open " + path.string() + ".");
+  std::istringstream f(read_file(path.string()));
   std::vector<std::vector<double>> rows;
   std::string line;
   int lineno = 0;

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "oakink/core/errors.hpp"
+#include "oakink/core/files.hpp"
 
 namespace oakink::ink {
 
@@ -375,11 +376,10 @@ void from_json(const json& j, HandoverPair& p) {
 }
 
 std::vector<Interaction> read_interactions_json(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw IOError("cannot open interactions file " + path);
+  const std::string text = read_file(path, "interactions file");
   json j;
   try {
-    in >> j;
+    j = json::parse(text);
   } catch (const json::exception& e) {
     throw IOError(path + ": not valid JSON (" + e.what() + ")");
   }

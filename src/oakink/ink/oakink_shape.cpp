@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "oakink/core/errors.hpp"
+#include "oakink/core/files.hpp"
 #include "oakink/hand/pickle.hpp"
 
 namespace oakink::ink {
@@ -28,13 +29,7 @@ std::string trim(std::string s) {
   return s.substr(b);
 }
 
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  if (!in) throw IOError("cannot read " + p.string());
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+std::string read_text(const fs::path& p) { return read_file(p.string()); }
 
 void write_file(const fs::path& p, std::string_view data) {
   std::ofstream out(p, std::ios::binary);

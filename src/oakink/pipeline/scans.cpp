@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "oakink/core/errors.hpp"
+#include "oakink/core/files.hpp"
 #include "oakink/geom/checks.hpp"
 #include "oakink/geom/io.hpp"
 #include "oakink/geom/watertight.hpp"
@@ -26,9 +27,7 @@ bool is_mesh_file(const fs::path& p) {
 }
 
 json read_sidecar(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw IOError("cannot read the sidecar '" + path + "'");
-  json j = json::parse(in, nullptr, false);
+  json j = json::parse(read_file(path, "sidecar"), nullptr, false);
   if (j.is_discarded() || !j.is_object()) throw InvalidInputError("sidecar '" + path + "' is not a JSON object");
   return j;
 }

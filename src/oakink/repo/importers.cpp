@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "oakink/core/errors.hpp"
+#include "oakink/core/files.hpp"
 #include "oakink/core/progress.hpp"
 #include "oakink/geom/io.hpp"
 #include "oakink/ink/oakink_shape.hpp"
@@ -61,13 +62,7 @@ namespace {
   }
 }
 
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  if (!in) throw IOError("cannot read '" + p.string() + "'");
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+std::string read_text(const fs::path& p) { return read_file(p.string()); }
 
 json read_json(const fs::path& p) {
   std::string text = read_text(p);
