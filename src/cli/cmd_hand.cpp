@@ -125,7 +125,10 @@ void hand_info(const std::string& spec) {
     return;
   }
   if (!fs::exists(spec)) throw IOError("model file " + spec + " does not exist.");
-  print_line(to_json(describe_hand_file(spec)).dump(2));
+  const HandFileInfo info = describe_hand_file(spec);
+  print_line(to_json(info).dump(2));
+  // The description is printed either way; a file that does not load is a refusal (exit 1).
+  if (!info.loads) throw InvalidInputError(info.error);
 }
 
 void hand_export_open(const std::string& dir) {

@@ -238,6 +238,10 @@ void run_synth(const InkArgs& a) {
   require(a.candidates >= 1, "--candidates must be at least 1");
   o.synthesis.candidates = a.candidates;
   const pipeline::SynthBatchReport report = pipeline::synthesise_into(r, o);
+  if (report.objects == 0)
+    throw ConsistencyError("category '" + a.category + "' has no objects in " + a.repo +
+                           ": nothing to synthesise (add some with `oakink oak build --repo " + a.repo +
+                           " --categories " + a.category + "` or `oakink oak add`)");
   if (a.json) {
     print_line(synth_report_json(report).dump());
     return;

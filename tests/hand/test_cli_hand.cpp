@@ -298,6 +298,11 @@ TEST(CliHand, InfoDescribesManoFilesAndTheOpenHand) {
   EXPECT_GT(L, 18.0);
   EXPECT_LT(L, 19.0);
   expect_one_sentence_error(run_oakink("hand info --model /nonexistent/MANO_RIGHT.pkl"), "does not exist");
+  // A file that does not load: described on stdout, and refused (exit 1, the reason on stderr).
+  r = run_oakink("hand info --model " + oakink::hand::test::fixture("forbidden_posix_system_p2.pkl"));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(json::parse(r.out).at("loads"), false);
+  EXPECT_NE(r.err.find("'posix.system'"), std::string::npos) << r.err;
 }
 
 TEST(CliHand, CheckReportsJointLimitAndDegrees) {

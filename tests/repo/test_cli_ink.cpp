@@ -159,6 +159,10 @@ TEST(InkCli, SynthMetricsAndHeatmapOnATinyLibrary) {
       "--no-progress --sdf-pitch-mm 4 --no-metrics --candidates 1",
       dir);
   ASSERT_EQ(syn.code, 0) << syn.err;
+  // A category of the taxonomy without objects here is a refusal, not "0 grasps" and exit 0.
+  const CliRun none = run_oakink("ink synth --repo repo --category scissors --no-progress", dir);
+  EXPECT_EQ(none.code, 1);
+  EXPECT_NE(none.err.find("'scissors' has no objects"), std::string::npos) << none.err;
   const json rep = json::parse(syn.out);
   EXPECT_EQ(rep["objects"], 1);
   EXPECT_EQ(rep["requested"], 3);  // one hold grasp and one handover pair
