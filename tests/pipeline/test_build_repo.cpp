@@ -151,6 +151,17 @@ TEST(BuildRepo, CommandLineRefusesBadOptions) {
   run = oakink::testing::run_oakink("report --repo " + dir + "/absent");
   EXPECT_EQ(run.code, 1);
   EXPECT_FALSE(fs::exists(dir + "/absent"));
+  // A bad hand model is found before the repository is created (it failed in the ink stage,
+  // after the folder and the objects were written: issue 17).
+  const std::string bad = fs::path(dir).parent_path().string() + "/bad.pkl";
+  std::ofstream(bad) << "garbage";
+  for (const std::string& model : {bad, dir + "/none.pkl"}) {
+    run = oakink::testing::run_oakink("build-repo --quick --no-progress --model " + model + " --repo " + dir);
+    EXPECT_EQ(run.code, 1);
+    EXPECT_NE(run.err.find("the hand model"), std::string::npos) << run.err;
+    EXPECT_NE(run.err.find("nothing was written"), std::string::npos) << run.err;
+    EXPECT_FALSE(fs::exists(dir)) << model;
+  }
 }
 
 // Every stage, twice interrupted (in the middle of Tink, then in the report) and resumed, gives

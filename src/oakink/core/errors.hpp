@@ -39,5 +39,8 @@ class ConsistencyError : public Error {
 
 // Throws InvalidInputError(message) when cond is false.
 void require(bool cond, const std::string& message);
+// Inside a catch block: re-throws the oakink error being handled with `context` in front,
+// keeping its type ("file 3 of 5 ('a.ply'): ...").
+[[noreturn]] void rethrow_in(const std::string& context);
 
 }  // namespace oakink

@@ -17,6 +17,7 @@
 #include <sstream>
 
 #include "oakink/core/errors.hpp"
+#include "oakink/hand/params_json.hpp"
 #include "oakink/ink/interaction.hpp"
 #include "oakink/oak/library.hpp"
 #include "oakink/oak/taxonomy.hpp"
@@ -448,6 +449,13 @@ class FolderLock {
 BuildReport run_build(const BuildOptions& options) {
   const auto t0 = Clock::now();
   const BuildOptions o = resolve_build_options(options);
+  // The hand model is read (and validated) before the repository is created: a bad --model
+  // used to fail in the ink stage, after the folder and the objects were written.
+  try {
+    (void)hand::model_from_spec(o.model);
+  } catch (const Error&) {
+    rethrow_in("the hand model (--model " + o.model + "); nothing was written");
+  }
   // Refuses a foreign folder or a corrupt database before anything is written.
   std::optional<FolderLock> creating(std::in_place, o.repo_dir);
   repo::Repository repo = repo::Repository::open(o.repo_dir, repo::OpenMode::Create);

@@ -45,23 +45,6 @@ std::string ImportReport::summary() const {
 
 namespace {
 
-// Re-throws an oakink error with `context` in front, keeping its type.
-[[noreturn]] void rethrow_in(const std::string& context) {
-  try {
-    throw;
-  } catch (const ConsistencyError& e) {
-    throw ConsistencyError(context + ": " + e.what());
-  } catch (const InvalidInputError& e) {
-    throw InvalidInputError(context + ": " + e.what());
-  } catch (const IOError& e) {
-    throw IOError(context + ": " + e.what());
-  } catch (const SecurityError& e) {
-    throw SecurityError(context + ": " + e.what());
-  } catch (const Error& e) {
-    throw Error(context + ": " + e.what());
-  }
-}
-
 std::string read_text(const fs::path& p) { return read_file(p.string()); }
 
 json read_json(const fs::path& p) {
