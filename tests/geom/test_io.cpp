@@ -139,7 +139,7 @@ TEST(MeshIO, ObjErrorsNameFileLineAndProblem) {
   EXPECT_EQ(parse_obj("\xEF\xBB\xBF" + vs + "f 1 2 3\n", "bom.obj").num_faces(), 1);
   // A forward reference is resolved against the final vertex count.
   EXPECT_EQ(parse_obj("v 0 0 0\nf 1 2 3\nv 1 0 0\nv 0 1 0\n", "fwd.obj").num_faces(), 1);
-  expect_io_error([] { read_mesh("/nonexistent/dir/mesh.obj"); }, {"/nonexistent/dir/mesh.obj", "cannot open"});
+  expect_io_error([] { read_mesh("/nonexistent/dir/mesh.obj"); }, {"/nonexistent/dir/mesh.obj", "does not exist"});
   expect_io_error([] { read_mesh("mesh.stl"); }, {"mesh.stl", "extension"});
 }
 
