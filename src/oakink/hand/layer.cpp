@@ -361,6 +361,21 @@ void HandLayer::forward(const double* pose, const double* shape, const double* t
 // Shape: dp/dbeta = shapedirs_v, dJ/dbeta = J_regressor shapedirs; rotations do not depend
 // on beta, so d(G_j.t) = D_j = D_p + G_p.R (dJ_j - dJ_p) and d(A_j.t) = E_j = D_j - G_j.R dJ_j;
 // dv/dbeta = T.R shapedirs_v + sum_j w_j E_j.
+void HandLayer::shape_derivative_of_joint(HandOutput& out, int j) const {
+  const int p = model_.parents[j];
+  // Written as copies and in-place products so that no temporary is allocated.
+  const auto dJj = J_shapedirs_.middleRows(3 * j, 3);
+  auto Dj = out.D.middleRows(3 * j, 3);
+  if (p < 0) {
+    Dj = dJj;
+  } else {
+    const Eigen::Matrix3d Gp = out.A[p].leftCols<3>();
+    Dj = out.D.middleRows(3 * p, 3);
+    Dj.noalias() += Gp * dJj;
+    Dj.noalias() -= Gp * J_shapedirs_.middleRows(3 * p, 3);
+  }
+}
+
 void HandLayer::jacobians(HandOutput& out) const {
   const int s0 = kPoseDim;
   // W_k = G_k.R Jr(r_k); forward() left Jr(r_k) in W_k.
@@ -368,18 +383,9 @@ void HandLayer::jacobians(HandOutput& out) const {
   // Shape: D_j, E_j (3 x #S each).
   if (S_ > 0) {
     for (int j = 0; j < 16; ++j) {
-      const int p = model_.parents[j];
-      // Written as copies and in-place products so that no temporary is allocated.
+      shape_derivative_of_joint(out, j);
       const auto dJj = J_shapedirs_.middleRows(3 * j, 3);
-      auto Dj = out.D.middleRows(3 * j, 3);
-      if (p < 0) {
-        Dj = dJj;
-      } else {
-        const Eigen::Matrix3d Gp = out.A[p].leftCols<3>();
-        Dj = out.D.middleRows(3 * p, 3);
-        Dj.noalias() += Gp * dJj;
-        Dj.noalias() -= Gp * J_shapedirs_.middleRows(3 * p, 3);
-      }
+      const auto Dj = out.D.middleRows(3 * j, 3);
       auto Ej = out.E.middleRows(3 * j, 3);
       Ej = Dj;
       Ej.noalias() -= Eigen::Matrix3d(out.A[j].leftCols<3>()) * dJj;
@@ -550,17 +556,9 @@ void HandLayer::vjp(const double* pose, HandOutput& out, const double* gv, const
     g_shape.noalias() = model_.shapedirs.transpose() * out.adjoint_rest;
     if (out.D.rows() != 48 || out.D.cols() != S_) out.D.resize(48, S_);
     for (int j = 0; j < 16; ++j) {
-      const int p = model_.parents[j];
+      shape_derivative_of_joint(out, j);
       const auto dJj = J_shapedirs_.middleRows(3 * j, 3);
-      auto Dj = out.D.middleRows(3 * j, 3);
-      if (p < 0) {
-        Dj = dJj;
-      } else {
-        const Eigen::Matrix3d Gp = out.A[p].leftCols<3>();
-        Dj = out.D.middleRows(3 * p, 3);
-        Dj.noalias() += Gp * dJj;
-        Dj.noalias() -= Gp * J_shapedirs_.middleRows(3 * p, 3);
-      }
+      const auto Dj = out.D.middleRows(3 * j, 3);
       const Eigen::Vector3d a = m[j] + gj.row(j).transpose();
       const Eigen::Vector3d b = Eigen::Matrix3d(out.A[j].leftCols<3>()).transpose() * m[j];
       g_shape.noalias() += Dj.transpose() * a;

@@ -125,6 +125,8 @@ class HandLayer {
  private:
   void prepare(HandOutput& out, bool jacobians) const;
   void jacobians(HandOutput& out) const;
+  // D_j = d(G_j.t)/dbeta into out.D (rows 3j..3j+2), from its parent's (\pre parents done).
+  void shape_derivative_of_joint(HandOutput& out, int j) const;
 
   HandModel model_;
   int V_ = 0, S_ = 0;
