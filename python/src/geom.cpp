@@ -56,6 +56,14 @@ py::tuple mesh_tuple(const geom::Mesh& m) { return py::make_tuple(to_numpy(m.V),
 
 }  // namespace
 
+namespace {
+geom::SignMethod sign_method(const std::string& sign) {
+  if (sign == "winding") return geom::SignMethod::WindingNumber;
+  if (sign == "pseudonormal") return geom::SignMethod::PseudoNormal;
+  throw InvalidInputError("sign must be 'winding' or 'pseudonormal', not '" + sign + "'");
+}
+}  // namespace
+
 void bind_geom(py::module_ m) {
   py::class_<geom::SdfGrid>(m, "SdfGrid",
                             "A dense signed distance grid with trilinear interpolation (the one Tink and the "
@@ -65,10 +73,7 @@ void bind_geom(py::module_ m) {
              const geom::Mesh mesh = mesh_of(V, F);
              if (!(pitch_m > 0)) throw InvalidInputError("pitch_m must be positive, not " + std::to_string(pitch_m));
              if (!(padding_m >= 0)) throw InvalidInputError("padding_m must be >= 0, not " + std::to_string(padding_m));
-             geom::SignMethod method;
-             if (sign == "winding") method = geom::SignMethod::WindingNumber;
-             else if (sign == "pseudonormal") method = geom::SignMethod::PseudoNormal;
-             else throw InvalidInputError("sign must be 'winding' or 'pseudonormal', not '" + sign + "'");
+             const geom::SignMethod method = sign_method(sign);
              const geom::AABB box = geom::bounding_box(mesh);
              const Eigen::Vector3d ext = (box.max - box.min).array() + 2 * padding_m;
              const double nodes = (ext.array() / pitch_m + 2).prod();
@@ -140,10 +145,7 @@ void bind_geom(py::module_ m) {
   m.def("signed_distance", [](const Array& V, const IndexArray& F, const Array& points, const std::string& sign) {
         const geom::Mesh mesh = mesh_of(V, F);
         const geom::MatX3d P = points_of(points, "points");
-        geom::SignMethod method;
-        if (sign == "winding") method = geom::SignMethod::WindingNumber;
-        else if (sign == "pseudonormal") method = geom::SignMethod::PseudoNormal;
-        else throw InvalidInputError("sign must be 'winding' or 'pseudonormal', not '" + sign + "'");
+        const geom::SignMethod method = sign_method(sign);
         Eigen::VectorXd d;
         {
           py::gil_scoped_release release;
