@@ -14,6 +14,8 @@ std::string read_file(const std::string& path, const std::string& what, std::uin
   namespace fs = std::filesystem;
   std::error_code ec;
   const fs::file_status st = fs::status(path, ec);
+  if (ec && ec != std::errc::no_such_file_or_directory && ec != std::errc::not_a_directory)
+    throw IOError("cannot access " + what + " '" + path + "': " + ec.message());
   if (ec || !fs::exists(st)) throw IOError(what + " '" + path + "' does not exist");
   if (fs::is_directory(st)) throw IOError(what + " '" + path + "' is a directory, not a file");
   if (!fs::is_regular_file(st) && !fs::is_fifo(st) && !fs::is_character_file(st))
