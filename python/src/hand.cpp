@@ -6,7 +6,6 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
-#include <filesystem>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -84,8 +83,7 @@ struct PyHandModel {
 PyHandModel load(const std::string& spec, const std::string& left_shapedirs) {
   hand::LoadOptions options;
   options.left_shapedirs = hand::parse_left_shapedirs(left_shapedirs);
-  const bool file = spec.rfind("open", 0) != 0 && std::filesystem::exists(spec);
-  return {std::make_shared<const hand::HandLayer>(file ? hand::load_model(spec, options) : hand::model_from_spec(spec))};
+  return {std::make_shared<const hand::HandLayer>(hand::model_from_spec(spec, options))};
 }
 
 // forward(pose48 (B, 48), shape (B, S) | None, tsl (B, 3) | None, jacobians, threads) ->

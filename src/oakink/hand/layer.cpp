@@ -525,6 +525,7 @@ void HandLayer::vjp(const double* pose, HandOutput& out, const double* gv, const
            Eigen::Vector3d(out.A[j].col(3)).cross(m[j]);
   }
   Eigen::Matrix<double, 48, 1> g_pose = Eigen::Matrix<double, 48, 1>::Zero();
+  std::array<std::array<Eigen::Matrix3d, 3>, 16> dR;  // dR_k / dr_kc, for the pose blend shapes
   for (int k = 0; k < 16; ++k) {
     const Eigen::Vector3d ok = out.origin.row(k).transpose();
     Eigen::Vector3d u = Eigen::Vector3d::Zero();
@@ -534,20 +535,16 @@ void HandLayer::vjp(const double* pose, HandOutput& out, const double* gv, const
       if (j != k) u += (out.origin.row(j).transpose() - ok).cross(gj.row(j).transpose());
     }
     Eigen::Matrix3d R, Jr;
-    rodrigues_full(Eigen::Vector3d(pose[3 * k], pose[3 * k + 1], pose[3 * k + 2]), R, nullptr, &Jr);
+    rodrigues_full(Eigen::Vector3d(pose[3 * k], pose[3 * k + 1], pose[3 * k + 2]), R, has_posedirs_ ? &dR[k] : nullptr, &Jr);
     g_pose.segment<3>(3 * k) = (out.A[k].leftCols<3>() * Jr).transpose() * u;
   }
   // Pose blend shapes: d feature / d r_k = dvec(R_k) / d r_k.
   if (has_posedirs_) {
     const Eigen::Matrix<double, 135, 1> H = model_.posedirs.transpose() * out.adjoint_rest;
-    for (int k = 1; k < 16; ++k) {
-      Eigen::Matrix3d R;
-      std::array<Eigen::Matrix3d, 3> dR;
-      rodrigues_full(Eigen::Vector3d(pose[3 * k], pose[3 * k + 1], pose[3 * k + 2]), R, &dR, nullptr);
+    for (int k = 1; k < 16; ++k)
       for (int c = 0; c < 3; ++c)
         for (int a = 0; a < 3; ++a)
-          for (int b = 0; b < 3; ++b) g_pose[3 * k + c] += dR[c](a, b) * H[9 * (k - 1) + 3 * a + b];
-    }
+          for (int b = 0; b < 3; ++b) g_pose[3 * k + c] += dR[k][c](a, b) * H[9 * (k - 1) + 3 * a + b];
   }
   std::copy_n(g_pose.data(), kPoseDim, grad);
   // Shape: the rest vertices, and the joints through D_j (forward over the chain, 3 x #S each).

@@ -57,11 +57,7 @@ std::vector<double> numbers(const json& j, const std::string& what, double limit
 
 // Bounds of the values (finite, and not absurd: a pose of 1e308 gave NaN vertices reported as
 // fine): angles in rad, shape coefficients in standard deviations, translations in m.
-double limit_of(const std::string& key) {
-  if (key == "shape") return 1e2;
-  if (key == "tsl") return 1e3;
-  return 1e3;  // pose, quat, pca, root
-}
+double limit_of(const std::string& key) { return key == "shape" ? 1e2 : 1e3; }
 
 std::vector<double> exact(const json& obj, const char* key, std::size_t n, const std::string& where) {
   std::vector<double> v = numbers(obj.at(key), where + key, limit_of(key));
@@ -131,13 +127,15 @@ std::vector<HandParams> read_hand_params(const HandModel& m, const std::string& 
   return out;
 }
 
-HandModel model_from_spec(const std::string& spec) {
+HandModel model_from_spec(const std::string& spec) { return model_from_spec(spec, LoadOptions{}); }
+
+HandModel model_from_spec(const std::string& spec, const LoadOptions& options) {
   if (spec == "open" || spec == "open-right") return open_hand(Side::Right);
   if (spec == "open-left") return open_hand(Side::Left);
   if (!std::filesystem::exists(spec))
     throw IOError("model file " + spec + " does not exist (use a MANO_RIGHT.pkl / MANO_LEFT.pkl, an .oakhand file, "
                   "or 'open' / 'open-left' for the embedded open hand).");
-  return load_model(spec);
+  return load_model(spec, options);
 }
 
 }  // namespace oakink::hand

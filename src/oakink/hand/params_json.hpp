@@ -17,6 +17,8 @@
 
 namespace oakink::hand {
 
+struct LoadOptions;  // model_io.hpp
+
 struct HandParams {
   Pose48 pose = Pose48::Zero();  // full axis-angle, the mean already added
   Eigen::VectorXd shape;         // #S
@@ -32,6 +34,8 @@ std::vector<HandParams> read_hand_params(const HandModel& model, const std::stri
 
 // "open" / "open-right" / "open-left": the embedded open hand; anything else is a model file
 // (MANO pickle or .oakhand) read with load_model. Throws IOError when the file is missing.
+// `options` apply to a model file (e.g. LoadOptions::left_shapedirs).
 HandModel model_from_spec(const std::string& spec);
+HandModel model_from_spec(const std::string& spec, const LoadOptions& options);
 
 }  // namespace oakink::hand
