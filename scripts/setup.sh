@@ -21,6 +21,7 @@ PKGS=(
   python3-torch          # only in tests: the PyTorch reference forward pass of the gen networks
   pybind11-dev python3-pybind11 python3-dev  # the Python module oakink (python/)
   python3-pytest         # the Python module's tests
+  slurm-wlm munge        # only in tests: a one-node Slurm cluster for `oakink slurm` (tests/cluster)
 )
 missing=()
 for p in "${PKGS[@]}"; do

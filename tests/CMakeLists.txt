@@ -12,7 +12,7 @@ target_compile_definitions(oakink_testing PRIVATE
 add_dependencies(oakink_testing oakink)
 
 # One test program per module folder: tests/<module>/*.cpp -> test_<module>.
-foreach(module core geom render hand oak repo ink metrics learn tink annotate gen pipeline fit)
+foreach(module core geom render hand oak repo ink metrics learn tink annotate gen pipeline cluster fit)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp)
   if(sources AND TARGET oakink_${module})
     add_executable(test_${module} ${sources})
@@ -33,6 +33,9 @@ if(sources)
   target_link_libraries(test_cli PRIVATE oakink_all oakink_testing GTest::gtest_main oakink_warnings)
   gtest_discover_tests(test_cli DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endif()
+# The sharded stages through a real one-node Slurm cluster (skipped without slurm-wlm or root).
+add_test(NAME cluster_slurm COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cluster/slurm_cluster.sh $<TARGET_FILE:oakink>)
+set_tests_properties(cluster_slurm PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77)
 # The Python module's tests (pytest, Debian python3-pytest), with the module built.
 if(OAKINK_PYTHON_BUILT)
   add_test(NAME python_pytest
@@ -52,7 +55,7 @@ add_test(NAME cpp_package
                  ${package_python} $<TARGET_FILE:oakink>)
 set_tests_properties(cpp_package PROPERTIES TIMEOUT 600)
 if(OAKINK_TEST_MARGINS)
-  foreach(module core geom render hand oak repo ink metrics learn tink annotate gen pipeline fit cli)
+  foreach(module core geom render hand oak repo ink metrics learn tink annotate gen pipeline cluster fit cli)
     if(TARGET test_${module})
       target_compile_options(test_${module} PRIVATE -include ${CMAKE_CURRENT_SOURCE_DIR}/testing/margins.hpp)
     endif()

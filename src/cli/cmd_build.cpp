@@ -18,6 +18,7 @@ struct BuildArgs {
   std::string repo = repo::default_repository_dir();
   bool quick = false, full = false, no_progress = false;
   std::vector<std::string> categories, force;
+  std::string until;
   std::uint64_t seed = 0;
   int objects = 0, grasps = 0, steps = 0, threads = 2, gen_epochs = -1;
   std::string model = "open";
@@ -41,6 +42,7 @@ void run_build_repo(const BuildArgs& a) {
   o.gen_epochs = a.gen_epochs;
   o.model = a.model;
   o.force_stages = a.force;
+  o.last_stage = a.until;
   o.progress = !a.no_progress;
   o.objects_from = a.objects_from;
   o.label_sources = a.label_sources;
@@ -90,6 +92,9 @@ void add_build_commands(CLI::App& app) {
   b->add_option("--model", a.model, "Hand model: open (default) or a MANO_RIGHT.pkl");
   b->add_option("--force-stage", a.force, "Rerun this stage (oak, ink, tink, quality, gen, report) and the ones after it")
       ->delimiter(',');
+  b->add_option("--until", a.until,
+                "Stop after this stage (oak, ink, tink, quality, gen, report); e.g. --until oak before `oakink slurm "
+                "submit` runs the batch stages on a cluster");
   b->add_option("--objects-from", a.objects_from,
                 "A folder of scans (.obj/.ply, metres) built on beside the library: parts from their sidecars "
                 "(<stem>.json) or by label transfer, grasps synthesised on them and transferred to them")

@@ -110,6 +110,9 @@ BuildOptions resolve_build_options(const BuildOptions& options) {
   for (const auto& s : o.force_stages)
     require(std::find(build_stages().begin(), build_stages().end(), s) != build_stages().end(),
             "unknown build stage '" + s + "' (oak, ink, tink, quality, gen or report)");
+  require(o.last_stage.empty() ||
+              std::find(build_stages().begin(), build_stages().end(), o.last_stage) != build_stages().end(),
+          "unknown build stage '" + o.last_stage + "' (oak, ink, tink, quality, gen or report)");
   return o;
 }
 
@@ -177,49 +180,86 @@ std::string fingerprint(const json& j) {
   return b;
 }
 
-std::string object_id(const std::string& category, std::uint64_t seed, int index) {
-  char id[160];
-  std::snprintf(id, sizeof id, "proc-%s-s%llu-%04d", oak::slug(category).c_str(), static_cast<unsigned long long>(seed),
-                index);
-  return id;
-}
-
 struct Context {
   const BuildOptions& o;
   repo::Repository& repo;
   std::vector<std::string> categories;  // canonical names
-  std::set<std::string> intents;        // of the ink stage: use, hold, lift-up, hand-out
   std::vector<ScanInput> scans;         // of objects_from
   void step(const std::string& stage) const {
     if (o.after_step) o.after_step(stage);
   }
-  std::vector<std::string> scan_ids(const std::string& category) const {
-    std::vector<std::string> ids;
-    for (const auto& s : scans)
-      if (s.category == category) ids.push_back(s.id);
-    return ids;
-  }
-  // The category model's training, the same in the oak stage (for label transfer) and in tink.
-  TrainCategoryOptions train_options(const std::string& category) const {
-    TrainCategoryOptions t;
-    t.category = category;
-    t.decoder.width = o.deepsdf_width;
-    t.decoder.depth = o.deepsdf_depth;
-    t.decoder.code_size = o.deepsdf_code;
-    t.train.steps = o.deepsdf_steps;
-    t.train.seed = o.seed;
-    t.samples_per_shape = o.sdf_samples;
-    t.progress = o.progress;
-    return t;
-  }
 };
+
+std::vector<ScanInput> build_scans(const BuildOptions& o) {
+  if (o.objects_from.empty()) return {};
+  return list_scans(o.objects_from, o.object_categories, oak::Taxonomy::builtin());
+}
+
+// Each stage's own parameters (what its fingerprint covers beside the earlier stages').
+std::vector<json> stage_params(const BuildOptions& o, const std::vector<ScanInput>& scans) {
+  // The scans (when any) join the oak stage's fingerprint: their files, categories and how
+  // their parts are found (which trains the category models there).
+  json oak_params = json::object();
+  if (!scans.empty()) {
+    json list = json::array();
+    for (const auto& s : scans) {
+      std::error_code ec;
+      const auto bytes = fs::file_size(s.path, ec);
+      list.push_back({{"id", s.id}, {"category", s.category}, {"file", fs::absolute(s.path).string()},
+                      {"bytes", ec ? 0 : bytes}, {"sidecar_parts", s.has_parts}});
+    }
+    oak_params = {{"scans", list},
+                  {"label_sources", o.label_sources},
+                  {"deepsdf", {o.deepsdf_steps, o.deepsdf_width, o.deepsdf_depth, o.deepsdf_code, o.sdf_samples}}};
+  }
+  return {
+      oak_params,
+      {{"grasps_per_intent", o.grasps_per_intent},
+       {"intents", build_intents(o)},
+       {"synthesis_pitch_mm", o.synthesis_pitch_mm}},
+      {{"deepsdf_steps", o.deepsdf_steps},
+       {"deepsdf_width", o.deepsdf_width},
+       {"deepsdf_depth", o.deepsdf_depth},
+       {"deepsdf_code", o.deepsdf_code},
+       {"sdf_samples", o.sdf_samples},
+       {"path_count", o.path_count},
+       {"path_resolution", o.path_resolution}},
+      json::object(),
+      {{"gen_epochs", o.gen_epochs}, {"gen_batch", o.gen_batch}, {"gen_points", o.gen_points}},
+      json::object(),
+  };
+}
+
+// The fingerprint chain: one per stage, each covering the earlier ones.
+std::vector<std::string> stage_chain(const BuildOptions& o, const std::vector<std::string>& categories,
+                                     const std::vector<ScanInput>& scans) {
+  std::vector<std::string> sorted = categories;
+  std::sort(sorted.begin(), sorted.end());
+  const json base{{"categories", sorted}, {"objects_per_category", o.objects_per_category}, {"seed", o.seed}, {"model", o.model}};
+  const std::vector<json> params = stage_params(o, scans);
+  std::vector<std::string> chain;
+  std::string previous = fingerprint(base);
+  for (std::size_t k = 0; k < build_stages().size(); ++k) {
+    previous = fingerprint({{"previous", previous}, {"stage", build_stages()[k]}, {"params", params[k]}});
+    chain.push_back(previous);
+  }
+  return chain;
+}
+
+std::size_t stage_index(const std::string& stage) {
+  const auto& all = build_stages();
+  const auto it = std::find(all.begin(), all.end(), stage);
+  if (it == all.end()) throw InvalidInputError("unknown build stage '" + stage + "' (oak, ink, tink, quality, gen or report)");
+  return std::size_t(it - all.begin());
+}
 
 json stage_oak(const Context& c) {
   json counts = json::object();
   int added = 0, present = 0;
   for (const auto& cat : c.categories) {
     int have = 0;
-    for (int i = 0; i < c.o.objects_per_category; ++i) have += c.repo.contains(object_id(cat, c.o.seed, i)) ? 1 : 0;
+    for (int i = 0; i < c.o.objects_per_category; ++i)
+      have += c.repo.contains(library_object_id(cat, c.o.seed, i)) ? 1 : 0;
     if (have == 0) {
       // What `oakink oak build` runs, one category per transaction.
       repo::ProceduralImport p;
@@ -256,7 +296,7 @@ json stage_oak(const Context& c) {
       ++scans_present;
       continue;
     }
-    if (!s.has_parts && trained.insert(s.category).second) train_category(c.repo, c.train_options(s.category));
+    if (!s.has_parts && trained.insert(s.category).second) train_category(c.repo, train_stage_options(c.o, s.category));
     add_scan(c.repo, s, c.o.label_sources);
     ++scans_added;
     c.step("oak");
@@ -268,32 +308,15 @@ json stage_oak(const Context& c) {
 
 json stage_ink(const Context& c) {
   int stored = 0, succeeded = 0, failed = 0, pairs = 0, existing = 0;
-  for (const auto& cat : c.categories) {
-    // One call per intent, each with its own seed: intents that aim at the same part would
-    // otherwise start from the same draw and end in the same grasp. "hand-out" gives the
-    // handover pairs (hand-out + receive).
-    const std::vector<std::string> all{"use", "hold", "lift-up", "hand-out"};
-    for (std::size_t i = 0; i < all.size(); ++i) {
-      if (!c.intents.count(all[i])) continue;
-      SynthBatchOptions s;
-      s.category = cat;
-      s.object_ids = {object_id(cat, c.o.seed, 0)};  // the category's source object, and its scans
-      for (const auto& id : c.scan_ids(cat)) s.object_ids.push_back(id);
-      s.intents = {all[i]};
-      s.per_object = c.o.grasps_per_intent;
-      s.seed = c.o.seed + i;
-      s.model = c.o.model;
-      s.progress = c.o.progress;
-      s.threads = c.o.threads;
-      if (c.o.synthesis_pitch_mm > 0) s.synthesis.sdf_pitch_m = c.o.synthesis_pitch_mm / 1000.0;
-      const SynthBatchReport r = synthesise_into(c.repo, s);
-      stored += r.stored;
-      succeeded += r.succeeded;
-      failed += r.failed;
-      pairs += r.handover_pairs;
-      existing += r.skipped_existing;
-    }
-    c.step("ink");
+  const std::vector<SynthBatchOptions> calls = ink_stage_calls(c.o, c.repo);
+  for (std::size_t k = 0; k < calls.size(); ++k) {
+    const SynthBatchReport r = synthesise_into(c.repo, calls[k]);
+    stored += r.stored;
+    succeeded += r.succeeded;
+    failed += r.failed;
+    pairs += r.handover_pairs;
+    existing += r.skipped_existing;
+    if (k + 1 == calls.size() || calls[k + 1].category != calls[k].category) c.step("ink");
   }
   return {{"grasps_stored", stored},
           {"grasps_succeeded", succeeded},
@@ -307,27 +330,15 @@ json stage_tink(const Context& c) {
   std::string first_failure;
   double train_s = 0, transfer_s = 0;
   for (const auto& cat : c.categories) {
-    const TrainCategoryReport tr = train_category(c.repo, c.train_options(cat));
+    const TrainCategoryReport tr = train_category(c.repo, train_stage_options(c.o, cat));
     trained += tr.already_trained ? 0 : 1;
     train_s += tr.seconds;
 
-    TinkRunOptions r;
-    r.category = cat;
-    // The grasps of the source object go to every other object (the scans' own grasps stay
-    // where they were synthesised).
-    repo::InteractionQuery sq;
-    sq.object_id = object_id(cat, c.o.seed, 0);
-    for (const auto& x : c.repo.find_interactions(sq))
-      if (x.provenance.kind != ink::ProvenanceKind::Transferred) r.sources.push_back(x.id);
+    TinkRunOptions r = tink_stage_options(c.o, c.repo, cat);
     if (r.sources.empty()) {
       c.step("tink");
       continue;
     }
-    r.transfer.path.count = c.o.path_count;
-    r.transfer.path.reconstruct.resolution = c.o.path_resolution;
-    r.threads = c.o.threads;
-    r.model = c.o.model;
-    r.progress = c.o.progress;
     // The seam runs on the workers: an exception there stops the run and is rethrown here.
     std::mutex m;
     std::exception_ptr interrupted;
@@ -361,19 +372,9 @@ json stage_tink(const Context& c) {
 }
 
 json stage_quality(const Context& c) {
-  MetricsBatchOptions m;
-  m.threads = c.o.threads;
-  m.progress = c.o.progress;
-  m.model = c.o.model;
-  const MetricsBatchReport r = compute_metrics(c.repo, m);
+  const MetricsBatchReport r = compute_metrics(c.repo, quality_stage_options(c.o));
   c.step("quality");
-  const ReportData d = summarise_repository(c.repo);
-  return {{"metrics_computed", r.computed},
-          {"metrics_present", r.skipped},
-          {"source_passing_filter", d.source.passing_filter},
-          {"source_measured", d.source.with_metrics},
-          {"transferred_passing_filter", d.transferred.passing_filter},
-          {"transferred_measured", d.transferred.with_metrics}};
+  return quality_stage_counts(c.repo, r);
 }
 
 json stage_gen(const Context& c) {
@@ -473,71 +474,25 @@ BuildReport run_build(const BuildOptions& options) {
         std::to_string(o.grasps_per_intent) + " source grasps per intent, DeepSDF " + std::to_string(o.deepsdf_steps) +
         " steps, into " + repo.root());
   }
-  Context c{o, repo, {}, {}, {}};
-  if (!o.objects_from.empty()) {
-    c.scans = list_scans(o.objects_from, o.object_categories, oak::Taxonomy::builtin());
-    log("  and " + std::to_string(c.scans.size()) + " scans from " + o.objects_from);
-  }
-  for (const auto& cat : o.categories) c.categories.push_back(repo.taxonomy().at(cat).name);
-  if (o.intents.empty()) {
-    c.intents = {"use", "hold", "lift-up", "hand-out"};
-  } else {
-    for (const auto& name : o.intents) {
-      const ink::Intent i = ink::parse_intent(name);
-      c.intents.insert(ink::intent_name(i == ink::Intent::Receive ? ink::Intent::HandOut : i));
-    }
-  }
+  Context c{o, repo, build_categories(o, repo), build_scans(o)};
+  if (!c.scans.empty()) log("  and " + std::to_string(c.scans.size()) + " scans from " + o.objects_from);
+  repo.set_info(kBuildOptionsKey, build_options_json(o).dump());
   // What each stage depends on; a stage's fingerprint chains the earlier ones.
-  std::vector<std::string> sorted = c.categories;
-  std::sort(sorted.begin(), sorted.end());
-  const json base{
-      {"categories", sorted}, {"objects_per_category", o.objects_per_category}, {"seed", o.seed}, {"model", o.model}};
-  // The scans (when any) join the oak stage's fingerprint: their files, categories and how
-  // their parts are found (which trains the category models there).
-  json oak_params = json::object();
-  if (!c.scans.empty()) {
-    json scans = json::array();
-    for (const auto& s : c.scans) {
-      std::error_code ec;
-      const auto bytes = fs::file_size(s.path, ec);
-      scans.push_back({{"id", s.id}, {"category", s.category}, {"file", fs::absolute(s.path).string()},
-                       {"bytes", ec ? 0 : bytes}, {"sidecar_parts", s.has_parts}});
-    }
-    oak_params = {{"scans", scans},
-                  {"label_sources", o.label_sources},
-                  {"deepsdf", {o.deepsdf_steps, o.deepsdf_width, o.deepsdf_depth, o.deepsdf_code, o.sdf_samples}}};
-  }
-  const std::vector<json> params{
-      oak_params,
-      {{"grasps_per_intent", o.grasps_per_intent},
-       {"intents", std::vector<std::string>(c.intents.begin(), c.intents.end())},
-       {"synthesis_pitch_mm", o.synthesis_pitch_mm}},
-      {{"deepsdf_steps", o.deepsdf_steps},
-       {"deepsdf_width", o.deepsdf_width},
-       {"deepsdf_depth", o.deepsdf_depth},
-       {"deepsdf_code", o.deepsdf_code},
-       {"sdf_samples", o.sdf_samples},
-       {"path_count", o.path_count},
-       {"path_resolution", o.path_resolution}},
-      json::object(),
-      {{"gen_epochs", o.gen_epochs}, {"gen_batch", o.gen_batch}, {"gen_points", o.gen_points}},
-      json::object(),
-  };
+  const std::vector<std::string> chain = stage_chain(o, c.categories, c.scans);
   using StageFn = json (*)(const Context&);
   const std::vector<StageFn> fns{stage_oak, stage_ink, stage_tink, stage_quality, stage_gen, stage_report};
 
   BuildReport report;
   report.repo_dir = repo.root();
   report.report_html = (fs::path(repo.root()) / "report" / "index.html").string();
-  std::string chain = fingerprint(base);
   bool forced = false;
   const std::size_t n = build_stages().size();
-  for (std::size_t k = 0; k < n; ++k) {
+  const std::size_t last = o.last_stage.empty() ? n - 1 : stage_index(o.last_stage);
+  for (std::size_t k = 0; k <= last; ++k) {
     const std::string& name = build_stages()[k];
     StageResult s;
     s.name = name;
-    chain = fingerprint({{"previous", chain}, {"stage", name}, {"params", params[k]}});
-    s.fingerprint = chain;
+    s.fingerprint = chain[k];
     char tag_buf[64];
     std::snprintf(tag_buf, sizeof tag_buf, "[%zu/%zu] %s", k + 1, n, name.c_str());
     const std::string tag = tag_buf;
@@ -547,7 +502,7 @@ BuildReport run_build(const BuildOptions& options) {
       if (const auto rec = repo.info(key)) {
         const json j = json::parse(*rec, nullptr, false);
         const bool output_there = name != "report" || fs::exists(report.report_html);
-        if (j.is_object() && j.value("fingerprint", std::string()) == chain && output_there) {
+        if (j.is_object() && j.value("fingerprint", std::string()) == chain[k] && output_there) {
           s.skipped = true;
           s.seconds = j.value("seconds", 0.0);
           if (j.contains("counts")) s.counts = j["counts"];
@@ -561,13 +516,7 @@ BuildReport run_build(const BuildOptions& options) {
     const auto ts = Clock::now();
     s.counts = fns[k](c);
     s.seconds = seconds_since(ts);
-    repo.set_info(key, json{{"fingerprint", chain},
-                            {"seconds", s.seconds},
-                            {"finished_at", repo::utc_now()},
-                            {"size", build_size_name(o.size)},
-                            {"params", params[k]},
-                            {"counts", s.counts}}
-                           .dump());
+    record_stage(repo, o, name, s.counts, s.seconds);
     char b[64];
     std::snprintf(b, sizeof b, "%.1f s", s.seconds);
     std::string detail;
@@ -579,6 +528,197 @@ BuildReport run_build(const BuildOptions& options) {
   }
   report.seconds = seconds_since(t0);
   return report;
+}
+
+// ------------------------------------------------------------------ the stages' work
+
+std::string library_object_id(const std::string& category, std::uint64_t seed, int index) {
+  char id[160];
+  std::snprintf(id, sizeof id, "proc-%s-s%llu-%04d", oak::slug(category).c_str(), static_cast<unsigned long long>(seed),
+                index);
+  return id;
+}
+
+std::vector<std::string> build_categories(const BuildOptions& options, const repo::Repository& repo) {
+  std::vector<std::string> out;
+  for (const auto& cat : options.categories) out.push_back(repo.taxonomy().at(cat).name);
+  return out;
+}
+
+std::vector<std::string> build_intents(const BuildOptions& options) {
+  std::set<std::string> intents;
+  if (options.intents.empty()) {
+    intents = {"use", "hold", "lift-up", "hand-out"};
+  } else {
+    for (const auto& name : options.intents) {
+      const ink::Intent i = ink::parse_intent(name);
+      intents.insert(ink::intent_name(i == ink::Intent::Receive ? ink::Intent::HandOut : i));
+    }
+  }
+  return {intents.begin(), intents.end()};  // sorted: as the fingerprints have them
+}
+
+std::vector<SynthBatchOptions> ink_stage_calls(const BuildOptions& o, const repo::Repository& repo) {
+  const std::vector<std::string> intents = build_intents(o);
+  const std::vector<ScanInput> scans = build_scans(o);
+  std::vector<SynthBatchOptions> calls;
+  for (const auto& cat : build_categories(o, repo)) {
+    std::vector<std::string> objects{library_object_id(cat, o.seed, 0)};  // the source object, then its scans
+    for (const auto& s : scans)
+      if (s.category == cat) objects.push_back(s.id);
+    // Each intent with its own seed: intents that aim at the same part would otherwise start
+    // from the same draw and end in the same grasp. "hand-out" gives the handover pairs.
+    const std::vector<std::string> all{"use", "hold", "lift-up", "hand-out"};
+    for (std::size_t i = 0; i < all.size(); ++i) {
+      if (std::find(intents.begin(), intents.end(), all[i]) == intents.end()) continue;
+      for (const auto& id : objects) {
+        SynthBatchOptions s;
+        s.category = cat;
+        s.object_ids = {id};
+        s.intents = {all[i]};
+        s.per_object = o.grasps_per_intent;
+        s.seed = o.seed + i;
+        s.model = o.model;
+        s.progress = o.progress;
+        s.threads = o.threads;
+        if (o.synthesis_pitch_mm > 0) s.synthesis.sdf_pitch_m = o.synthesis_pitch_mm / 1000.0;
+        calls.push_back(std::move(s));
+      }
+    }
+  }
+  return calls;
+}
+
+TrainCategoryOptions train_stage_options(const BuildOptions& o, const std::string& category) {
+  TrainCategoryOptions t;
+  t.category = category;
+  t.decoder.width = o.deepsdf_width;
+  t.decoder.depth = o.deepsdf_depth;
+  t.decoder.code_size = o.deepsdf_code;
+  t.train.steps = o.deepsdf_steps;
+  t.train.seed = o.seed;
+  t.samples_per_shape = o.sdf_samples;
+  t.progress = o.progress;
+  return t;
+}
+
+TinkRunOptions tink_stage_options(const BuildOptions& o, const repo::Repository& repo, const std::string& category) {
+  TinkRunOptions r;
+  r.category = category;
+  // The grasps of the source object go to every other object (the scans' own grasps stay
+  // where they were synthesised).
+  repo::InteractionQuery sq;
+  sq.object_id = library_object_id(category, o.seed, 0);
+  for (const auto& x : repo.find_interactions(sq))
+    if (x.provenance.kind != ink::ProvenanceKind::Transferred) r.sources.push_back(x.id);
+  r.transfer.path.count = o.path_count;
+  r.transfer.path.reconstruct.resolution = o.path_resolution;
+  r.threads = o.threads;
+  r.model = o.model;
+  r.progress = o.progress;
+  return r;
+}
+
+MetricsBatchOptions quality_stage_options(const BuildOptions& o) {
+  MetricsBatchOptions m;
+  m.threads = o.threads;
+  m.progress = o.progress;
+  m.model = o.model;
+  return m;
+}
+
+json quality_stage_counts(const repo::Repository& repo, const MetricsBatchReport& r) {
+  const ReportData d = summarise_repository(repo);
+  return {{"metrics_computed", r.computed},
+          {"metrics_present", r.skipped},
+          {"source_passing_filter", d.source.passing_filter},
+          {"source_measured", d.source.with_metrics},
+          {"transferred_passing_filter", d.transferred.passing_filter},
+          {"transferred_measured", d.transferred.with_metrics}};
+}
+
+std::string stage_fingerprint(const BuildOptions& o, const repo::Repository& repo, const std::string& stage) {
+  return stage_chain(o, build_categories(o, repo), build_scans(o))[stage_index(stage)];
+}
+
+void record_stage(repo::Repository& repo, const BuildOptions& o, const std::string& stage, const json& counts,
+                  double seconds) {
+  const std::size_t k = stage_index(stage);
+  const std::vector<ScanInput> scans = build_scans(o);
+  repo.set_info("build.stage." + stage, json{{"fingerprint", stage_chain(o, build_categories(o, repo), scans)[k]},
+                                             {"seconds", seconds},
+                                             {"finished_at", repo::utc_now()},
+                                             {"size", build_size_name(o.size)},
+                                             {"params", stage_params(o, scans)[k]},
+                                             {"counts", counts}}
+                                            .dump());
+}
+
+// ------------------------------------------------------------------ recorded options
+
+json build_options_json(const BuildOptions& o) {
+  return {{"size", build_size_name(o.size)},
+          {"categories", o.categories},
+          {"objects_per_category", o.objects_per_category},
+          {"grasps_per_intent", o.grasps_per_intent},
+          {"intents", o.intents},
+          {"synthesis_pitch_mm", o.synthesis_pitch_mm},
+          {"deepsdf", {{"steps", o.deepsdf_steps}, {"width", o.deepsdf_width}, {"depth", o.deepsdf_depth},
+                       {"code", o.deepsdf_code}, {"sdf_samples", o.sdf_samples}}},
+          {"path_count", o.path_count},
+          {"path_resolution", o.path_resolution},
+          {"seed", o.seed},
+          {"model", o.model},
+          {"objects_from", o.objects_from},
+          {"object_categories", o.object_categories},
+          {"label_sources", o.label_sources},
+          {"gen", {{"epochs", o.gen_epochs}, {"batch", o.gen_batch}, {"points", o.gen_points}}}};
+}
+
+BuildOptions build_options_from_json(const json& j) {
+  BuildOptions o;
+  try {
+    const std::string size = j.at("size").get<std::string>();
+    o.size = size == "quick" ? BuildSize::Quick : size == "full" ? BuildSize::Full : BuildSize::Default;
+    o.categories = j.at("categories").get<std::vector<std::string>>();
+    o.objects_per_category = j.at("objects_per_category").get<int>();
+    o.grasps_per_intent = j.at("grasps_per_intent").get<int>();
+    o.intents = j.at("intents").get<std::vector<std::string>>();
+    o.synthesis_pitch_mm = j.at("synthesis_pitch_mm").get<double>();
+    const json& d = j.at("deepsdf");
+    o.deepsdf_steps = d.at("steps").get<int>();
+    o.deepsdf_width = d.at("width").get<int>();
+    o.deepsdf_depth = d.at("depth").get<int>();
+    o.deepsdf_code = d.at("code").get<int>();
+    o.sdf_samples = d.at("sdf_samples").get<int>();
+    o.path_count = j.at("path_count").get<int>();
+    o.path_resolution = j.at("path_resolution").get<int>();
+    o.seed = j.at("seed").get<std::uint64_t>();
+    o.model = j.at("model").get<std::string>();
+    o.objects_from = j.at("objects_from").get<std::string>();
+    o.object_categories = j.at("object_categories").get<std::map<std::string, std::string>>();
+    o.label_sources = j.at("label_sources").get<int>();
+    const json& g = j.at("gen");
+    o.gen_epochs = g.at("epochs").get<int>();
+    o.gen_batch = g.at("batch").get<int>();
+    o.gen_points = g.at("points").get<int>();
+  } catch (const json::exception& e) {
+    throw InvalidInputError(std::string("build options: ") + e.what());
+  }
+  return o;
+}
+
+BuildOptions recorded_build_options(const repo::Repository& repo) {
+  const auto rec = repo.info(kBuildOptionsKey);
+  if (!rec)
+    throw ConsistencyError("the repository " + repo.root() +
+                           " records no build options; run `oakink build-repo --repo " + repo.root() +
+                           " --until oak` (with the size and options wanted) first");
+  const json j = json::parse(*rec, nullptr, false);
+  if (j.is_discarded()) throw ConsistencyError("the repository's build options (info " + std::string(kBuildOptionsKey) + ") are not JSON");
+  BuildOptions o = build_options_from_json(j);
+  o.repo_dir = repo.root();
+  return o;
 }
 
 }  // namespace oakink::pipeline

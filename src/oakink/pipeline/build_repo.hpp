@@ -26,6 +26,14 @@
 #include <string>
 #include <vector>
 
+#include "oakink/pipeline/metrics_batch.hpp"
+#include "oakink/pipeline/synth_batch.hpp"
+#include "oakink/pipeline/tink_batch.hpp"
+
+namespace oakink::repo {
+class Repository;
+}
+
 namespace oakink::pipeline {
 
 enum class BuildSize { Quick, Default, Full };
@@ -61,6 +69,7 @@ struct BuildOptions {
   int threads = 2;
   bool progress = true;                   // progress bars of the stages on stderr
   std::vector<std::string> force_stages;  // rerun these even when recorded (and the ones after)
+  std::string last_stage;                 // stop after this stage ("oak" ... "report"); "": all
   // Stage lines ("[2/6] ink: ..."), one per start and end of a stage; default: none.
   std::function<void(const std::string&)> log;
   // Test seam: called after each unit of work of a stage (a category of oak / ink / tink, a
@@ -70,6 +79,44 @@ struct BuildOptions {
 
 // The options with every preset default filled in, as recorded in the stage fingerprints.
 BuildOptions resolve_build_options(const BuildOptions& options);
+
+// The resolved options a build recorded in its repository (info "build.options", written when
+// the build starts), as JSON and back: what `oakink shard plan` and `oakink slurm submit` build
+// with. Fields that do not change the result (threads, progress, log, seams) are not recorded.
+nlohmann::json build_options_json(const BuildOptions& resolved);
+BuildOptions build_options_from_json(const nlohmann::json& j);  // InvalidInputError when malformed
+inline constexpr const char* kBuildOptionsKey = "build.options";
+// The recorded options; ConsistencyError naming the command to run when there are none.
+BuildOptions recorded_build_options(const repo::Repository& repo);
+
+// ------------------------------------------------------------------ the stages' work
+// What the stages run, unit by unit, so that another runner (the cluster module's shards)
+// runs exactly the calls run_build makes. \pre options resolved (resolve_build_options)
+
+// "proc-<slug>-s<seed>-<index>": the library's object ids; index 0 is the category's source.
+std::string library_object_id(const std::string& category, std::uint64_t seed, int index);
+// The build's categories (canonical names) and ink intents (use, hold, lift-up, hand-out).
+std::vector<std::string> build_categories(const BuildOptions& options, const repo::Repository& repo);
+std::vector<std::string> build_intents(const BuildOptions& options);
+// ink: one synthesis call per (category, object, intent): the category's source object and
+// its scans, each intent with its own seed (seed + the intent's index in use, hold, lift-up,
+// hand-out). `threads` and `progress` come from the options.
+std::vector<SynthBatchOptions> ink_stage_calls(const BuildOptions& options, const repo::Repository& repo);
+// tink: the category model's training (also the oak stage's, for label transfer) and the
+// transfer run of a category's source grasps (every non-transferred interaction of its source
+// object) to every other object; `sources` empty when the category has none.
+TrainCategoryOptions train_stage_options(const BuildOptions& options, const std::string& category);
+TinkRunOptions tink_stage_options(const BuildOptions& options, const repo::Repository& repo, const std::string& category);
+// quality: the metrics of every interaction still without them.
+MetricsBatchOptions quality_stage_options(const BuildOptions& options);
+// The fingerprint a stage's record carries for these options (it chains the earlier stages').
+std::string stage_fingerprint(const BuildOptions& options, const repo::Repository& repo, const std::string& stage);
+// Records the stage as run_build does (info "build.stage.<name>"): a later build with the same
+// options skips it.
+void record_stage(repo::Repository& repo, const BuildOptions& options, const std::string& stage,
+                  const nlohmann::json& counts, double seconds);
+// The counts of the quality stage's record (filter pass counts over the repository).
+nlohmann::json quality_stage_counts(const repo::Repository& repo, const MetricsBatchReport& metrics);
 
 struct StageResult {
   std::string name;

@@ -330,9 +330,10 @@ TinkRunReport run_tink(repo::Repository& repo, const TinkRunOptions& options) {
   // Jobs, grouped by (source object, target object) in sorted order: deterministic.
   std::map<std::pair<std::string, std::string>, Group> by_pair;
   std::vector<std::string> all_ids;
+  const std::set<std::pair<std::string, std::string>> only(options.object_pairs.begin(), options.object_pairs.end());
   for (const ink::Interaction& s : sources)
     for (const std::string& t : targets) {
-      if (t == s.object_id) continue;
+      if (t == s.object_id || (!only.empty() && !only.count({s.object_id, t}))) continue;
       Group& g = by_pair[{s.object_id, t}];
       g.source_object = s.object_id;
       g.target_object = t;

@@ -74,6 +74,9 @@ struct TinkRunOptions {
   std::string model = "open";           // hand model spec
   bool progress = true;
   std::size_t max_pairs = 0;            // 0: all
+  // Only these (source object, target object) pairs of the sources x targets; empty: all. A
+  // pair's grasps share one interpolation path and run together (a cluster shard's unit).
+  std::vector<std::pair<std::string, std::string>> object_pairs;
   metrics::MetricsOptions metrics = repository_metrics_options();  // of the new results (compute_metrics)
   learn::FitOptions fit;                // codes of target objects the model was not trained on
   // Called after each pair's result is committed (under the store lock) with its id;
