@@ -237,6 +237,21 @@ TEST(Report, WritesEverySectionAndValidPictures) {
   EXPECT_EQ(res.images.size(), 10u);
 }
 
+// The embedding is exact (O(n^2)): more sources than its budget are subsampled too (a
+// repository of 12,500 source grasps held the report in t-SNE for minutes and gigabytes).
+TEST(Report, TsneKeepsToItsBudgetWhenTheSourcesExceedIt) {
+  const std::string tmp = oakink::testing::temp_dir();
+  const std::string dir = fill_repository(tmp);  // 6 sources, 4 transfers
+  const repo::Repository r = repo::Repository::open(dir);
+  ReportOptions o;
+  o.tile_px = 64;
+  o.tsne_iterations = 50;
+  o.max_tsne_points = 5;
+  const ReportResult res = write_report(r, tmp + "/report", o);
+  const std::string md = oakink::testing::read_text(res.markdown_path);
+  EXPECT_NE(md.find(") of 5 hand poses"), std::string::npos) << md.substr(md.find("t-SNE (perplexity"), 200);
+}
+
 TEST(Report, EmptyRepositorySaysSo) {
   const std::string dir = oakink::testing::temp_dir() + "/empty";
   { repo::Repository::open(dir, repo::OpenMode::Create); }

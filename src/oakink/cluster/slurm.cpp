@@ -117,6 +117,9 @@ bool valid_time(const std::string& t) {
   return std::isdigit(static_cast<unsigned char>(t.front())) && std::isdigit(static_cast<unsigned char>(t.back()));
 }
 
+// State of each job id, defined with the status below.
+std::map<std::string, std::string> job_states(const std::vector<std::string>& ids);
+
 }  // namespace
 
 std::vector<std::string> expand_slurm_stages(const std::vector<std::string>& stages) {
@@ -211,6 +214,20 @@ SubmitReport slurm_submit(const SlurmOptions& o) {
   if (o.resume && fs::exists(L.jobs())) record = json::parse(read_file(L.jobs().string(), "job record"), nullptr, false);
   if (!record.is_array()) record = json::array();
   const int batch = int(record.size());
+  // Jobs of the earlier submission still waiting (on a dependency that failed, they would wait
+  // forever) are cancelled: what they would do is submitted again below.
+  if (o.resume && !o.dry_run && !record.empty()) {
+    std::vector<std::string> ids;
+    std::set<std::string> waiting;  // a job, or the array of a waiting task ("<array>_<task>")
+    for (const json& j : record) ids.push_back(j.value("job_id", std::string()));
+    for (const auto& [id, state] : job_states(ids))
+      if (state == "PENDING") waiting.insert(id.substr(0, id.find('_')));
+    if (!waiting.empty()) {
+      std::vector<std::string> argv{"scancel"};
+      argv.insert(argv.end(), waiting.begin(), waiting.end());
+      (void)run_program(argv);
+    }
+  }
   auto submit = [&](SlurmJob job, const std::string& text) {
     job.script = (L.scripts() / (std::to_string(batch + int(report.jobs.size())) + "-" + job.stage + "-" + job.kind + ".sbatch")).string();
     job.depends_on = previous;
@@ -278,6 +295,7 @@ SubmitReport slurm_submit(const SlurmOptions& o) {
 namespace {
 
 // State of each job id (array tasks: "<array id>_<task>") from squeue, then sacct or scontrol.
+// Missing programs (a machine without Slurm) give no states.
 std::map<std::string, std::string> job_states(const std::vector<std::string>& ids) {
   std::map<std::string, std::string> states;
   if (ids.empty()) return states;

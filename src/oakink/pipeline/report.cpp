@@ -442,6 +442,14 @@ void section_t_sne(ReportContext& ctx) {
     } else if (room > 0) {
       for (std::size_t k = 0; k < room; ++k) pts.push_back(transferred[k * transferred.size() / room]);
     }
+    // More sources than the budget (the embedding is exact, O(n^2) in time and memory: 12,500
+    // points took minutes and gigabytes): those too are subsampled evenly.
+    const std::size_t cap = std::size_t(std::max(5, options.max_tsne_points));
+    if (pts.size() > cap) {
+      std::vector<const ink::Interaction*> kept;
+      for (std::size_t k = 0; k < cap; ++k) kept.push_back(pts[k * pts.size() / cap]);
+      pts.swap(kept);
+    }
     if (pts.size() >= 5) {
       // The palette has kPaletteSize colours: that many sources, taken from the categories in
       // turn, get one each; the other sources and their transfers are grey.
