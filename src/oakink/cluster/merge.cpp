@@ -42,7 +42,10 @@ struct Loaded {
   bool already = false;
 };
 
-Loaded load_shard(repo::Repository& main, const std::string& main_id, const std::string& dir) {
+// `inputs`: the fingerprints of the plans checked so far (the shards of one plan share theirs;
+// computing it reads every interaction the plan names).
+Loaded load_shard(repo::Repository& main, const std::string& main_id, const std::string& dir,
+                  std::map<std::string, std::string>& inputs) {
   if (!fs::exists(fs::path(dir) / repo::kDatabaseFile))
     throw ConsistencyError(dir + " is not a shard folder (no " + repo::kDatabaseFile + "; `oakink shard run` writes one)");
   repo::Repository r = repo::Repository::open(dir, repo::OpenMode::ReadOnly);
@@ -68,8 +71,9 @@ Loaded load_shard(repo::Repository& main, const std::string& main_id, const std:
   if (plan.schema_version != main.schema_version())
     throw ConsistencyError(dir + " was planned at schema " + std::to_string(plan.schema_version) + ", " + main.root() +
                            " has schema " + std::to_string(main.schema_version()));
-  const std::string inputs = stage_inputs_fingerprint(main, plan.stage, plan.units);
-  if (inputs != plan.inputs)
+  auto known = inputs.find(plan.id);
+  if (known == inputs.end()) known = inputs.emplace(plan.id, stage_inputs_fingerprint(main, plan.stage, plan.units)).first;
+  if (known->second != plan.inputs)
     throw ConsistencyError(dir + " is a shard of plan " + plan.id + ", made on another state of " + main.root() +
                            " (what stage " + plan.stage + " reads has changed since); plan and run the stage again");
   Loaded l{dir, std::move(r), std::move(plan), index, json::parse(*fin), false};
@@ -92,9 +96,10 @@ MergeReport merge_shards(const std::string& repo_dir, const std::vector<std::str
   std::vector<Loaded> shards;
   std::map<std::string, std::string> plan_of_stage;
   std::set<std::pair<std::string, int>> seen;
+  std::map<std::string, std::string> inputs;
   MergeReport report;
   for (const std::string& dir : shard_dirs) {
-    Loaded l = load_shard(main, *main_id, dir);
+    Loaded l = load_shard(main, *main_id, dir, inputs);
     auto [it, fresh] = plan_of_stage.emplace(l.plan.stage, l.plan.id);
     if (!fresh && it->second != l.plan.id)
       throw ConsistencyError("the shards given belong to two plans of stage " + l.plan.stage + " (" + it->second +
