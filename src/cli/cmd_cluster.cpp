@@ -18,7 +18,6 @@ struct ClusterArgs {
   std::vector<std::string> dirs;
   bool no_progress = false, json = false;
   cluster::SlurmOptions slurm;
-  std::string stages = "ink,tink,metrics";
 };
 
 void run_plan(const ClusterArgs& a) {
@@ -55,22 +54,8 @@ void run_compare(const ClusterArgs& a) {
   throw ConsistencyError("the repositories differ (" + std::to_string(diff.size()) + " differences shown)");
 }
 
-std::vector<std::string> split(const std::string& s) {
-  std::vector<std::string> out;
-  std::size_t b = 0;
-  while (b <= s.size()) {
-    const std::size_t e = s.find(',', b);
-    const std::string part = s.substr(b, e == std::string::npos ? std::string::npos : e - b);
-    if (!part.empty()) out.push_back(part);
-    if (e == std::string::npos) break;
-    b = e + 1;
-  }
-  return out;
-}
-
 void run_submit(ClusterArgs& a) {
   a.slurm.repo_dir = a.repo;
-  a.slurm.stages = split(a.stages);
   a.slurm.shards = a.shards;
   const cluster::SubmitReport r = cluster::slurm_submit(a.slurm);
   if (a.slurm.dry_run) std::cout << r.scripts;
@@ -113,7 +98,8 @@ void add_cluster_commands(CLI::App& app) {
   slurm->require_subcommand(1);
   auto* submit = slurm->add_subcommand("submit", "Write the sbatch scripts under <repo>/cluster and submit them");
   submit->add_option("--repo", a.repo, "Repository on a file system every node sees (its oak stage done)");
-  submit->add_option("--stages", a.stages, "Comma separated: ink, tink (= tink-train + tink), metrics");
+  submit->add_option("--stages", a.slurm.stages, "Comma separated: ink, tink (= tink-train + tink), metrics")
+      ->delimiter(',');
   submit->add_option("--shards", a.shards, "Array tasks per stage")->check(CLI::Range(1, 100000));
   submit->add_option("--partition", a.slurm.partition, "Slurm partition (default: the cluster's)");
   submit->add_option("--time", a.slurm.time, "Time limit per task, HH:MM:SS");

@@ -171,9 +171,7 @@ MergeReport merge_shards(const std::string& repo_dir, const std::vector<std::str
     for (const auto& [k, v] : merged) {
       const json rec = json::parse(v);
       seconds += rec.at("counts").value("seconds", 0.0);
-      const json shard_counts = rec.at("counts").value("counts", json::object());
-      for (const auto& [ck, cv] : shard_counts.items())
-        if (cv.is_number()) counts[ck] = counts.value(ck, 0.0) + cv.get<double>();
+      add_counts(counts, rec.at("counts").value("counts", json::object()));
     }
     if (stage == "quality") {
       pipeline::MetricsBatchReport m;

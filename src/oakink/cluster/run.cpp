@@ -31,14 +31,14 @@ std::string ShardRunReport::summary() const {
   return b;
 }
 
-namespace {
-
-using Clock = std::chrono::steady_clock;
-
 void add_counts(json& total, const json& more) {
   for (const auto& [k, v] : more.items())
     if (v.is_number()) total[k] = total.value(k, 0.0) + v.get<double>();
 }
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
 
 // Checks that the main repository is the plan's and still in the state it was planned on.
 void check_main(repo::Repository& main, const ShardPlan& plan) {

@@ -16,6 +16,9 @@ inline constexpr const char* kShardFinishedKey = "shard.finished";  // counts, s
 // Key of the main repository's record of a merged shard: shard.merged.<plan id>.<index>.
 std::string merged_key(const std::string& plan_id, int index);
 
+// Adds the numeric fields of `more` into `total` (the counts of units, and of shards).
+void add_counts(nlohmann::json& total, const nlohmann::json& more);
+
 std::string unit_key_ink(const std::string& object, const std::string& intent);
 // Fingerprint of what the units read in the repository (objects, source interactions, models):
 // unchanged by the stage's own results.

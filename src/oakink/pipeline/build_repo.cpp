@@ -232,11 +232,10 @@ std::vector<json> stage_params(const BuildOptions& o, const std::vector<ScanInpu
 
 // The fingerprint chain: one per stage, each covering the earlier ones.
 std::vector<std::string> stage_chain(const BuildOptions& o, const std::vector<std::string>& categories,
-                                     const std::vector<ScanInput>& scans) {
+                                     const std::vector<json>& params) {
   std::vector<std::string> sorted = categories;
   std::sort(sorted.begin(), sorted.end());
   const json base{{"categories", sorted}, {"objects_per_category", o.objects_per_category}, {"seed", o.seed}, {"model", o.model}};
-  const std::vector<json> params = stage_params(o, scans);
   std::vector<std::string> chain;
   std::string previous = fingerprint(base);
   for (std::size_t k = 0; k < build_stages().size(); ++k) {
@@ -478,7 +477,7 @@ BuildReport run_build(const BuildOptions& options) {
   if (!c.scans.empty()) log("  and " + std::to_string(c.scans.size()) + " scans from " + o.objects_from);
   repo.set_info(kBuildOptionsKey, build_options_json(o).dump());
   // What each stage depends on; a stage's fingerprint chains the earlier ones.
-  const std::vector<std::string> chain = stage_chain(o, c.categories, c.scans);
+  const std::vector<std::string> chain = stage_chain(o, c.categories, stage_params(o, c.scans));
   using StageFn = json (*)(const Context&);
   const std::vector<StageFn> fns{stage_oak, stage_ink, stage_tink, stage_quality, stage_gen, stage_report};
 
@@ -638,18 +637,18 @@ json quality_stage_counts(const repo::Repository& repo, const MetricsBatchReport
 }
 
 std::string stage_fingerprint(const BuildOptions& o, const repo::Repository& repo, const std::string& stage) {
-  return stage_chain(o, build_categories(o, repo), build_scans(o))[stage_index(stage)];
+  return stage_chain(o, build_categories(o, repo), stage_params(o, build_scans(o)))[stage_index(stage)];
 }
 
 void record_stage(repo::Repository& repo, const BuildOptions& o, const std::string& stage, const json& counts,
                   double seconds) {
   const std::size_t k = stage_index(stage);
-  const std::vector<ScanInput> scans = build_scans(o);
-  repo.set_info("build.stage." + stage, json{{"fingerprint", stage_chain(o, build_categories(o, repo), scans)[k]},
+  const std::vector<json> params = stage_params(o, build_scans(o));
+  repo.set_info("build.stage." + stage, json{{"fingerprint", stage_chain(o, build_categories(o, repo), params)[k]},
                                              {"seconds", seconds},
                                              {"finished_at", repo::utc_now()},
                                              {"size", build_size_name(o.size)},
-                                             {"params", stage_params(o, scans)[k]},
+                                             {"params", params[k]},
                                              {"counts", counts}}
                                             .dump());
 }
