@@ -3,6 +3,7 @@
 // another repository, of another state of it or of an edited plan are refused.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 
@@ -47,6 +48,24 @@ std::vector<std::string> shard_dirs(const std::string& root, const std::string& 
   return d;
 }
 
+// Copies of the repository's first three source grasps without metrics, under new ids: work
+// for the metrics stage (synthesis and Tink measure what they make).
+void add_unmeasured(const std::string& dir) {
+  repo::Repository r = repo::Repository::open(dir, repo::OpenMode::ReadWrite);
+  repo::InteractionQuery q;
+  q.provenance = "synthesised";
+  std::vector<ink::Interaction> xs = r.find_interactions(q);  // by id: insertion orders differ
+  std::sort(xs.begin(), xs.end(), [](const auto& a, const auto& b) { return a.id < b.id; });
+  xs.resize(3);
+  int k = 0;
+  for (ink::Interaction x : xs) {
+    x.id = "unmeasured-" + std::to_string(k++);
+    x.quality.reset();
+    x.review = {};
+    r.add_interaction(x);
+  }
+}
+
 ShardRunOptions quiet() {
   ShardRunOptions o;
   o.progress = false;
@@ -58,6 +77,9 @@ ShardRunOptions quiet() {
 TEST(Shard, StagesRunInShardsEqualTheSingleMachineBuild) {
   const std::string t = oakink::testing::temp_dir();
   pipeline::BuildOptions single = small(t + "/single");
+  single.last_stage = "tink";
+  pipeline::run_build(single);
+  add_unmeasured(t + "/single");
   single.last_stage = "quality";
   pipeline::run_build(single);
 
@@ -67,7 +89,13 @@ TEST(Shard, StagesRunInShardsEqualTheSingleMachineBuild) {
   const int n = 3;
   for (const std::string& stage : shard_stages()) {
     SCOPED_TRACE(stage);
+    if (stage == "metrics") add_unmeasured(t + "/sharded");
     const ShardPlan plan = make_plan(t + "/sharded", stage, n);
+    if (stage == "metrics") {
+      std::size_t items = 0;
+      for (const ShardUnit& u : plan.units) items += u.work.at("interactions").size();
+      EXPECT_EQ(items, 3u) << "the three interactions without metrics";
+    }
     // Planning is deterministic.
     EXPECT_EQ(make_plan(t + "/sharded", stage, n).id, plan.id);
     write_plan(plan, t + "/" + stage + ".json");
@@ -95,6 +123,7 @@ TEST(Shard, StagesRunInShardsEqualTheSingleMachineBuild) {
     }
     const MergeReport m = merge_shards(t + "/sharded", dirs);
     EXPECT_EQ(m.shards_merged, n);
+    if (stage == "metrics") EXPECT_EQ(m.interactions_completed, 3) << "their metrics came back";
     ASSERT_EQ(m.stages_completed.size(), 1u);
     // Merging again changes nothing.
     const std::size_t count = repo::Repository::open(t + "/sharded").count_interactions();
