@@ -33,6 +33,8 @@ if(sources)
   target_link_libraries(test_cli PRIVATE oakink_all oakink_testing GTest::gtest_main oakink_warnings)
   gtest_discover_tests(test_cli DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endif()
+# Tests remove their temporary folders (testing::temp_dir, testing::process_temp_dir).
+add_test(NAME tests_leave_no_files COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/testing/no_leftovers.sh $<TARGET_FILE:test_repo>)
 # The sharded stages through a real one-node Slurm cluster (skipped without slurm-wlm or root).
 add_test(NAME cluster_slurm COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cluster/slurm_cluster.sh $<TARGET_FILE:oakink>)
 set_tests_properties(cluster_slurm PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77)

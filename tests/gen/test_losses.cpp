@@ -323,18 +323,14 @@ std::vector<geom::MatX3d> point_sets(const NpyArray& a) {
 TEST(Losses, MatchGrabNetsLossCodeInPyTorch) {
   const auto python = test::find_python("import torch");
   if (!python) GTEST_SKIP() << "python3 with torch (Debian python3-torch) not found: the PyTorch reference is made at test time";
-  const std::string dir =
-      (std::filesystem::temp_directory_path() / ("oakink_gen_losses_" + std::to_string(::getpid()))).string();
-  std::filesystem::create_directories(dir);
+  const std::string dir = oakink::testing::temp_dir();
   const std::string cmd = "'" + *python + "' '" + oakink::testing::source_dir() + "/tests/gen/make_reference_losses.py' '" +
                           dir + "' >'" + dir + "/log.txt' 2>&1";
   if (std::system(cmd.c_str()) != 0) {
     ADD_FAILURE() << "make_reference_losses.py failed: " << oakink::testing::read_text(dir + "/log.txt");
-    std::filesystem::remove_all(dir);
     return;
   }
   const auto ref = read_npz(dir + "/reference.npz");
-  std::filesystem::remove_all(dir);
   auto scalar = [&](const std::string& k) { return ref.at(k).values.at(0); };
   // The case exercises every o2h weight.
   for (const char* k : {"count_far", "count_band", "count_inside", "count_inside_over_far"}) EXPECT_GT(scalar(k), 10) << k;

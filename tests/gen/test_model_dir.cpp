@@ -34,14 +34,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// The test's own folder (testing::temp_dir, removed when the test passes).
 struct TempDir {
-  fs::path path;
-  explicit TempDir(const std::string& name)
-      : path(fs::temp_directory_path() / ("oakink_model_dir_" + name + "_" + std::to_string(::getpid()))) {
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() { fs::remove_all(path); }
+  fs::path path = oakink::testing::temp_dir();
   std::string operator/(const std::string& f) const { return (path / f).string(); }
 };
 
@@ -86,7 +81,7 @@ TEST(ZipWriter, ArchivesReadBackWithAlignedMembersAndNothingAfterFinish) {
 }
 
 TEST(Npy, WrittenFilesReadBackExactly) {
-  TempDir t("npy");
+  TempDir t;
   const std::vector<double> v{1.5, -2.25, 1e-300, 3.141592653589793, 0, 7};
   write_npy(t / "a.npy", {2, 3}, v);
   const NpyArray a = read_npy(t / "a.npy");
@@ -100,7 +95,7 @@ TEST(Npy, WrittenFilesReadBackExactly) {
 }
 
 TEST(StateDictWriter, NetworksRoundTripExactlyInReferenceOrder) {
-  TempDir t("sd");
+  TempDir t;
   const CoarseNet net(CoarseNetConfig{Variant::IntGen, 4, 1}, 5);
   write_state_dict(net.state_dict(), t / "c.pt", net.state_dict_keys());
   const StateDict back = read_state_dict(t / "c.pt");
@@ -133,7 +128,7 @@ TEST(StateDictWriter, NetworksRoundTripExactlyInReferenceOrder) {
 TEST(StateDictWriter, PyTorchLoadsTheFilesAndComputesTheSameOutputs) {
   const auto python = test::find_python("import torch");
   if (!python) GTEST_SKIP() << "python3 with torch (Debian python3-torch) not found";
-  TempDir t("py");
+  TempDir t;
   for (const auto& [variant, name, intents] :
        {std::tuple{Variant::GraspGen, "grasp", 2}, std::tuple{Variant::IntGen, "intent", 4}}) {
     SCOPED_TRACE(name);
@@ -207,7 +202,7 @@ GenModel small_model(Variant v, int intents, std::uint64_t seed) {
 }
 
 TEST(ModelDir, SavesAndLoadsTheSameNetworksAndDescription) {
-  TempDir t("save");
+  TempDir t;
   const GenModel m = small_model(Variant::IntGen, 4, 3);
   save_model(t / "m", m.coarse, m.refine, m.info, m.basis);
   for (const char* f : {"model.json", "coarsenet.pt", "refinenet.pt", "bps_basis.npy"}) EXPECT_TRUE(fs::exists(t / ("m/" + std::string(f)))) << f;
@@ -231,7 +226,7 @@ TEST(ModelDir, SavesAndLoadsTheSameNetworksAndDescription) {
 }
 
 TEST(ModelDir, RefusesAnotherTaskAnotherHandAReplacedBasisAndNonModels) {
-  TempDir t("refuse");
+  TempDir t;
   const GenModel m = small_model(Variant::GraspGen, 0, 3);
   save_model(t / "m", m.coarse, m.refine, m.info, m.basis);
   try {
@@ -390,7 +385,7 @@ TEST(Sample, HoverGenSamplesReceiversForTheGiversHand) {
 TEST(Sample, NumpyZIsNumpysLegacyNormalStream) {
   const auto py = test::find_python("import numpy");
   if (!py) GTEST_SKIP() << "python3 with numpy not found (python3-numpy)";
-  TempDir t("numpy");
+  TempDir t;
   for (std::uint32_t seed : {0u, 23u, 4294967295u}) {
     const std::string out = t / ("z" + std::to_string(seed) + ".txt");
     const std::string cmd = "'" + *py + "' -c 'import numpy as np; np.random.seed(" + std::to_string(seed) +
@@ -430,7 +425,7 @@ TEST(ImportModel, ReferenceStateDictsBecomeAModelFolderThatSamples) {
   if (!python) GTEST_SKIP() << "python3 with torch (Debian python3-torch) not found";
   const auto mano = hand::test::mano_fixture_dir();
   if (!mano) GTEST_SKIP() << "python3 with numpy not found: no MANO-structured fixture";
-  TempDir t("import");
+  TempDir t;
   const std::string cmd = "'" + *python + "' '" + oakink::testing::source_dir() + "/tests/gen/make_reference_nets.py' '" +
                           t.path.string() + "' >'" + (t / "log.txt") + "' 2>&1";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << oakink::testing::read_text(t / "log.txt");

@@ -80,9 +80,7 @@ class Reference : public ::testing::Test {
   static bool make(const std::string& part) {
     part_ = part;
     if (dirs_.count(part)) return arrays_.count(part) > 0;
-    const std::string dir = (std::filesystem::temp_directory_path() /
-                             ("oakink_gen_ref_" + std::to_string(::getpid()) + "_" + part)).string();
-    std::filesystem::create_directories(dir);
+    const std::string dir = oakink::testing::process_temp_dir("gen_ref_" + part);
     dirs_[part] = dir;
     const std::string cmd = "'" + *python_ + "' '" + oakink::testing::source_dir() + "/tests/gen/make_reference_nets.py' '" +
                             dir + "' " + part + " >'" + dir + "/log.txt' 2>&1";

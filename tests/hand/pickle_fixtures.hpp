@@ -91,28 +91,16 @@ inline int run_generator(const std::string& python, const std::string& args, con
 }
 
 // Runs `make_fixtures.py MODE --out DIR` once per test process into a temporary folder that
-// is removed at exit; nullopt when python3/numpy is missing.
+// is removed at exit (testing::process_temp_dir); nullopt when python3/numpy is missing.
 inline std::optional<std::string> generate_fixtures(const std::string& mode) {
   auto py = python_with_numpy();
   if (!py) return std::nullopt;
   namespace fs = std::filesystem;
-  fs::path d = fs::temp_directory_path() / ("oakink_" + mode + "_fixtures_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
+  const fs::path d = oakink::testing::process_temp_dir(mode + "_fixtures");
   if (run_generator(*py, mode + " --out '" + d.string() + "'", (d / "log.txt").string()) != 0) {
     ADD_FAILURE() << "make_fixtures.py " << mode << " failed; see " << (d / "log.txt").string();
     return std::nullopt;
   }
-  struct Cleanup {
-    fs::path p;
-    ~Cleanup() {
-      std::error_code ec;
-      fs::remove_all(p, ec);
-    }
-  };
-  static std::vector<std::unique_ptr<Cleanup>> cleanups;
-  cleanups.push_back(std::make_unique<Cleanup>());  // a temporary Cleanup{d} would remove d at once
-  cleanups.back()->p = d;
   return d.string();
 }
 

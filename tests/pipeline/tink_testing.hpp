@@ -100,8 +100,7 @@ inline void build_untrained(const std::string& dir) {
 // The trained base repository (built on first use in this process); read it, copy it.
 inline const std::string& base_repository() {
   static const std::string dir = [] {
-    const fs::path d = fs::temp_directory_path() / ("oakink_tink_base_" + std::to_string(::getpid()));
-    fs::remove_all(d);
+    const fs::path d = oakink::testing::process_temp_dir("tink_base");
     build_untrained(d.string());
     auto r = repo::Repository::open(d.string(), repo::OpenMode::ReadWrite);
     pipeline::train_category(r, tiny_training());

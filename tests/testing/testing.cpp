@@ -4,6 +4,8 @@
 
 #include <sys/wait.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -17,14 +19,79 @@ namespace oakink::testing {
 
 std::string source_dir() { return OAKINK_SOURCE_DIR; }
 
+namespace {
+
+// Every folder the helpers made lies under temp_root(); a listener removes a test's folder when
+// the test ends without failing and the process folders when the program ends with every test
+// passed. A failure keeps its folders, and says where they are. (The suite's runs used to leave
+// ~370 MB per generation test behind: a full run filled a small disk.)
+fs::path temp_root() { return fs::temp_directory_path() / ("oakink_test_" + std::to_string(::getpid())); }
+
+void remove_quietly(const fs::path& p) {
+  std::error_code ec;
+  fs::remove_all(p, ec);
+}
+
+class TempCleanup : public ::testing::EmptyTestEventListener {
+ public:
+  std::vector<fs::path> test_dirs, process_dirs;
+
+  void OnTestEnd(const ::testing::TestInfo& info) override {
+    if (info.result()->Failed()) {
+      for (const auto& d : test_dirs) std::printf("[   KEPT   ] %s (the test failed)\n", d.c_str());
+    } else {
+      for (const auto& d : test_dirs) remove_quietly(d);
+    }
+    test_dirs.clear();
+  }
+  void OnTestProgramEnd(const ::testing::UnitTest& unit) override {
+    if (!unit.Failed()) {
+      for (const auto& d : process_dirs) remove_quietly(d);
+    } else {
+      for (const auto& d : process_dirs) std::printf("[   KEPT   ] %s (a test failed)\n", d.c_str());
+    }
+    std::error_code ec;
+    if (fs::is_empty(temp_root(), ec)) fs::remove(temp_root(), ec);
+  }
+};
+
+TempCleanup& cleanup() {
+  // Owned by gtest's listener list once appended (gtest deletes it at exit).
+  static TempCleanup* const listener = [] {
+    auto* l = new TempCleanup;
+    ::testing::UnitTest::GetInstance()->listeners().Append(l);
+    return l;
+  }();
+  return *listener;
+}
+
+// Registered before main runs, so a folder made in a static initialiser is cleaned up too.
+[[maybe_unused]] const bool cleanup_registered = (cleanup(), true);
+
+}  // namespace
+
 std::string temp_dir() {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
   std::string name = info ? std::string(info->test_suite_name()) + "." + info->name() : "oakink";
   for (char& c : name)
     if (c == '/') c = '_';
-  fs::path dir = fs::temp_directory_path() / ("oakink_test_" + std::to_string(::getpid())) / name;
+  fs::path dir = temp_root() / name;
   fs::remove_all(dir);
   fs::create_directories(dir);
+  if (info) {
+    auto& dirs = cleanup().test_dirs;
+    if (std::find(dirs.begin(), dirs.end(), dir) == dirs.end()) dirs.push_back(dir);
+  } else {
+    cleanup().process_dirs.push_back(dir);
+  }
+  return dir.string();
+}
+
+std::string process_temp_dir(const std::string& name) {
+  fs::path dir = temp_root() / ("process." + name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  cleanup().process_dirs.push_back(dir);
   return dir.string();
 }
 

@@ -7,8 +7,12 @@ namespace oakink::testing {
 
 // Project root (the source tree).
 std::string source_dir();
-// A fresh empty temporary directory unique to the calling test.
+// A fresh empty temporary directory unique to the calling test; removed when the test ends
+// unless it failed (then kept, and its path printed).
 std::string temp_dir();
+// A fresh empty temporary directory `name` for the whole test process (fixtures made once and
+// shared by its tests); removed when the program ends unless a test failed.
+std::string process_temp_dir(const std::string& name);
 // ../shared/data next to the project root (or $OAKINK_SHARED_DATA); nullopt when absent.
 std::optional<std::string> shared_data_dir();
 // Path of a YCB scan in shared data, e.g. "011_banana.obj"; nullopt when absent.
