@@ -4,7 +4,7 @@
 // quality group and failure breakdown, one line per grasp, and the time per grasp. Quick to
 // rerun while the synthesis changes; the build-repo report is the measurement of record.
 //   bench_synth_quality [--work DIR] [--categories a,b] [--grasps 3] [--seed 0] [--per-grasp]
-//                       [--candidates N] [--contact-depth-mm D]   (synthesis options to compare)
+//                       [--candidates N] [--max-candidates M] [--contact-depth-mm D]   (synthesis options to compare)
 // DIR (default: a new temporary folder) receives the repository; it must not exist yet.
 #include <unistd.h>
 
@@ -52,6 +52,7 @@ int main(int argc, char** argv) try {
     else if (k == "--seed") seed = std::stoull(next());
     else if (k == "--per-grasp") per_grasp = true;
     else if (k == "--candidates") synthesis.candidates = std::stoi(next());
+    else if (k == "--max-candidates") synthesis.max_candidates = std::stoi(next());
     else if (k == "--contact-depth-mm") synthesis.contact_depth_m = std::stod(next()) / 1000;
     else throw std::runtime_error("unknown option " + k);
   }

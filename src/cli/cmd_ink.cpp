@@ -61,6 +61,7 @@ struct InkArgs {
   int threads = 0;
   double sdf_pitch_mm = 2;
   int candidates = 4;
+  int max_candidates = 12;
 };
 
 ink::ContactOptions contact_options(const std::string& method) {
@@ -237,6 +238,8 @@ void run_synth(const InkArgs& a) {
   o.synthesis.sdf_pitch_m = a.sdf_pitch_mm / 1000;
   require(a.candidates >= 1, "--candidates must be at least 1");
   o.synthesis.candidates = a.candidates;
+  require(a.max_candidates >= 1, "--max-candidates must be at least 1");
+  o.synthesis.max_candidates = a.max_candidates;
   const pipeline::SynthBatchReport report = pipeline::synthesise_into(r, o);
   if (report.objects == 0)
     throw ConsistencyError("category '" + a.category + "' has no objects in " + a.repo +
@@ -423,6 +426,8 @@ void add_ink_commands(CLI::App& app) {
   syn->add_option("--threads", a.threads, "Metrics threads (0: all cores)");
   syn->add_option("--candidates", a.candidates,
                   "Starts per grasp, the best kept by the grasp metrics (default 4; 1: the optimiser alone, no simulation)");
+  syn->add_option("--max-candidates", a.max_candidates,
+                  "Starts per grasp in all while none has passed the filter (default 12; --candidates or fewer: no extra starts)");
   syn->add_option("--sdf-pitch-mm", a.sdf_pitch_mm, "Object SDF grid pitch of the optimiser (default 2; 4 prepares 8x faster)")
       ->check(CLI::Range(0.5, 10.0));
   syn->add_flag("--no-metrics", a.no_metrics, "Do not compute contact and metrics of the new grasps");

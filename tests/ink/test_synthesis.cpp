@@ -218,7 +218,8 @@ TEST(Synthesis, CandidatesAreRankedByTheGraspMetrics) {
   SynthesisOptions one = fast_options(21, 3);
   SynthesisOptions many = one;
   many.candidates = 4;
-  many.good_displacement_cm = -1;  // never good enough: all three are measured
+  many.max_candidates = 4;         // no extra starts (their own test below)
+  many.good_displacement_cm = -1;  // never good enough: all four are measured
   const metrics::GraspEvaluator evaluator(can().mesh, SynthesisOptions::z_up_metrics());
   const auto first = GraspSynthesizer(right_layer(), can(), one).synthesise(Intent::Hold);
   const GraspSynthesizer synth(right_layer(), can(), many);
@@ -243,6 +244,37 @@ TEST(Synthesis, CandidatesAreRankedByTheGraspMetrics) {
   // Deterministic.
   const auto again = synth.synthesise(Intent::Hold);
   for (std::size_t k = 0; k < best.size(); ++k) EXPECT_EQ(again[k].interaction, best[k].interaction);
+}
+
+TEST(Synthesis, ExtraStartsAreTriedOnlyWhileNoneHasPassedTheFilter) {
+  SynthesisOptions o = fast_options(21, 3);
+  o.candidates = 2;
+  o.max_candidates = 5;
+  o.good_displacement_cm = -1;  // no early stop within the first two
+  // A filter nothing passes: every grasp gets all five starts.
+  SynthesisOptions impossible = o;
+  impossible.filter_max_displacement_cm = -1;
+  for (const auto& r : GraspSynthesizer(right_layer(), can(), impossible).synthesise(Intent::Hold)) {
+    EXPECT_EQ(r.report.candidates_tried, 5);
+    EXPECT_EQ(r.interaction.provenance.settings.at("max_candidates"), 5);
+  }
+  // The real filter: a grasp whose first two starts include a passing one stops at two; one
+  // that went on either passed with a later start or used all five.
+  int stopped_at_two = 0;
+  for (const auto& r : GraspSynthesizer(right_layer(), can(), o).synthesise(Intent::Hold)) {
+    const metrics::GraspMetrics& m = *r.report.metrics;
+    const bool passes = r.report.success && m.in_contact && m.penetration_depth_cm <= 0.5 && m.sim_displacement_cm <= 2.0;
+    if (r.report.candidates_tried == 2) {
+      ++stopped_at_two;
+      EXPECT_TRUE(passes) << "stopped at two starts without a passing one";
+    } else {
+      if (passes)
+        EXPECT_GE(r.report.candidate, 2) << "went on although an early start passed";
+      else
+        EXPECT_EQ(r.report.candidates_tried, 5) << "stopped early without a passing start";
+    }
+  }
+  EXPECT_GT(stopped_at_two, 0) << "no grasp of the can passed within two starts: the case does not exercise the stop";
 }
 
 TEST(Synthesis, OneGraspAloneEqualsItsPlaceInTheBatch) {

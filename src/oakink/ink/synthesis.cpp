@@ -382,7 +382,9 @@ SynthesisResult GraspSynthesizer::synthesise_one(Intent intent, int k, const Syn
   std::optional<SynthesisResult> best;
   double best_score = std::numeric_limits<double>::infinity(), time_ms = 0;
   int tried = 0;
-  for (int c = 0; c < C; ++c) {
+  const int most = std::max(C, o.max_candidates);
+  for (int c = 0; c < most; ++c) {
+    if (c >= C && best_score < 1000) break;  // the extra starts only while none passes
     const auto t0 = std::chrono::steady_clock::now();
     SynthesisResult r = optimise(intent, k, c, obstacle);
     r.report.metrics = evaluator().evaluate(hand_mesh(layer_, r.interaction.hand));
@@ -399,6 +401,7 @@ SynthesisResult GraspSynthesizer::synthesise_one(Intent intent, int k, const Syn
   best->report.time_ms = time_ms;
   best->interaction.provenance.settings["candidate"] = best->report.candidate;
   best->interaction.provenance.settings["candidates"] = C;
+  best->interaction.provenance.settings["max_candidates"] = most;
   return std::move(*best);
 }
 
@@ -668,7 +671,7 @@ SynthesisResult GraspSynthesizer::optimise(Intent intent, int k, int candidate, 
     in.hand.tsl = x.tail<3>();
     in.provenance.kind = ProvenanceKind::Synthesised;
     in.provenance.settings = {
-        {"generator", "oakink.synthesis/3"},
+        {"generator", "oakink.synthesis/4"},
         {"seed", o.seed},
         {"index", k},
         {"num_grasps", o.num_grasps},

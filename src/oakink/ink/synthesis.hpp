@@ -63,6 +63,9 @@ struct SynthesisOptions {
   // penetration depth, each over its OakInk-Shape figure (0.94 cm, 0.62 cm^3, 0.11 cm). The
   // search stops at the first candidate below `good_*`. 1: no ranking, no metrics.
   int candidates = 4;
+  // While none of the first `candidates` passes the checks and the filter, further starts are
+  // tried, up to `max_candidates` in all (the hard cases get more, the easy ones no more).
+  int max_candidates = 12;
   metrics::MetricsOptions ranking = z_up_metrics();  // how candidates are measured
   double filter_max_penetration_cm = 0.5;            // the automatic filter's limits
   double filter_max_displacement_cm = 2.0;
