@@ -6,6 +6,38 @@
 
 namespace oakink {
 
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Shared by every bar of the process: when a log line was last written, and the interval.
+std::mutex log_mutex;
+Clock::time_point last_log_line{};
+double log_interval = 5.0;
+
+// Whether a log line may be written now (and if so, marks it written).
+bool take_log_slot(Clock::time_point now) {
+  std::lock_guard<std::mutex> lock(log_mutex);
+  if (last_log_line != Clock::time_point{} &&
+      std::chrono::duration<double>(now - last_log_line).count() < log_interval)
+    return false;
+  last_log_line = now;
+  return true;
+}
+
+}  // namespace
+
+void Progress::set_log_interval_s(double seconds) {
+  std::lock_guard<std::mutex> lock(log_mutex);
+  log_interval = seconds;
+  last_log_line = Clock::time_point{};
+}
+
+double Progress::log_interval_s() {
+  std::lock_guard<std::mutex> lock(log_mutex);
+  return log_interval;
+}
+
 Progress::Progress(std::string label, std::size_t total, bool enabled)
     : label_(std::move(label)),
       total_(total),
@@ -26,12 +58,9 @@ void Progress::advance(std::size_t n, const std::string& status) {
       last_draw_ = now;
       draw(false);
     }
-  } else if (total_ > 0) {
-    std::size_t pct = done_ * 100 / total_;
-    if (pct >= last_reported_pct_ + 5 && done_ < total_) {
-      last_reported_pct_ = pct;
-      draw(false);
-    }
+  } else if (enabled_ && done_ < total_ && take_log_slot(now)) {
+    wrote_line_ = true;
+    draw(false);
   }
 }
 
@@ -39,6 +68,13 @@ void Progress::finish() {
   std::lock_guard<std::mutex> lock(mutex_);
   if (finished_) return;
   finished_ = true;
+  if (!tty_ && !wrote_line_) {
+    // A bar that wrote nothing yet: its final line only when it ran a log interval itself.
+    const auto now = Clock::now();
+    if (std::chrono::duration<double>(now - start_).count() < log_interval_s()) return;
+    std::lock_guard<std::mutex> log_lock(log_mutex);
+    last_log_line = now;
+  }
   draw(true);
 }
 

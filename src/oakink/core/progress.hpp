@@ -8,9 +8,17 @@
 
 namespace oakink {
 
+// A progress bar on stderr. On a terminal it redraws in place (at most every 0.1 s). In a log
+// (stderr not a terminal) it writes whole lines, at most one every log_interval_s() seconds
+// for all bars of the process together, and a bar's final line only when the bar wrote a line
+// before or ran that long itself: a log of a long build has a line every few seconds, not one
+// per item or per bar.
 class Progress {
  public:
   Progress(std::string label, std::size_t total, bool enabled = true);
+  // The seconds between lines in a log (default 5); for tests.
+  static void set_log_interval_s(double seconds);
+  static double log_interval_s();
   ~Progress();
   // Thread-safe: adds n finished items and redraws when due.
   void advance(std::size_t n = 1, const std::string& status = {});
@@ -25,8 +33,8 @@ class Progress {
   bool enabled_;
   bool tty_;
   bool finished_ = false;
+  bool wrote_line_ = false;  // in a log: this bar has written a line
   std::string status_;
-  std::size_t last_reported_pct_ = 0;
   std::chrono::steady_clock::time_point start_, last_draw_;
   std::mutex mutex_;
 };

@@ -314,7 +314,10 @@ void section_scans(ReportContext& ctx) {
   std::vector<const oak::Object*> scans;
   for (const auto& o : ctx.objects)
     if (o.source != oak::Source::Procedural) scans.push_back(&o);
-  if (scans.empty()) return;
+  if (scans.empty()) {
+    ctx.progress.advance(1, "scans");  // none: the section is done
+    return;
+  }
   Document& doc = ctx.doc;
   const int px = ctx.options.tile_px;
   doc.heading("Scans (objects not from the library)");
