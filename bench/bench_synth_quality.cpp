@@ -5,17 +5,27 @@
 // rerun while the synthesis changes; the build-repo report is the measurement of record.
 //   bench_synth_quality [--work DIR] [--categories a,b] [--grasps 3] [--seed 0] [--per-grasp]
 //                       [--candidates N] [--max-candidates M] [--contact-depth-mm D]   (synthesis options to compare)
+//                       [--shift-um U]
+// --shift-um U (default 1; 0: off): every grasp simulated again with its hand moved U um along
+// x, y and z in turn. The simulation is chaotic for a marginal grasp (1 um can turn 1.9 cm
+// into 5.7 cm), and the ranking of candidates keeps the best of several simulations, so the
+// pass rate of the shifted hands says how much of the stored one is luck.
 // DIR (default: a new temporary folder) receives the repository; it must not exist yet.
 #include <unistd.h>
 
 #include <chrono>
 #include <cmath>
+#include <array>
 #include <cstdio>
+#include <map>
 #include <filesystem>
 #include <string>
 #include <vector>
 
 #include "bench_args.hpp"
+#include "oakink/ink/posed_hand.hpp"
+#include "oakink/metrics/evaluator.hpp"
+#include "oakink/pipeline/metrics_batch.hpp"
 #include "oakink/pipeline/report.hpp"
 #include "oakink/pipeline/synth_batch.hpp"
 #include "oakink/repo/importers.hpp"
@@ -39,6 +49,7 @@ int main(int argc, char** argv) try {
   int grasps = 3;
   std::uint64_t seed = 0;
   bool per_grasp = false;
+  double shift_um = 1;
   ink::SynthesisOptions synthesis;
   for (int i = 1; i < argc; ++i) {
     const std::string k = argv[i];
@@ -54,6 +65,7 @@ int main(int argc, char** argv) try {
     else if (k == "--candidates") synthesis.candidates = std::stoi(next());
     else if (k == "--max-candidates") synthesis.max_candidates = std::stoi(next());
     else if (k == "--contact-depth-mm") synthesis.contact_depth_m = std::stod(next()) / 1000;
+    else if (k == "--shift-um") shift_um = std::stod(next());
     else throw std::runtime_error("unknown option " + k);
   }
   if (work.empty()) work = (fs::temp_directory_path() / ("oakink-synth-quality-" + std::to_string(getpid()))).string();
@@ -112,6 +124,38 @@ int main(int argc, char** argv) try {
               count(g.failed_criteria, "displacement"), count(g.synthesis_rejected, "penetrates"),
               count(g.synthesis_rejected, "too few contacts"), count(g.synthesis_rejected, "joint limits"),
               count(g.synthesis_rejected, "hands too close"), count(g.synthesis_rejected, "other"));
+  if (shift_um > 0) {
+    // Per category: grasps, passing as stored, passing shifted (mean over x, y, z), mean shifted displacement.
+    std::map<std::string, std::array<double, 4>> per_category;
+    const ink::OwnedHandLayers hands = ink::hand_layers_from_spec("open");
+    for (const auto& listed : r.find_objects()) {
+      const oak::Object o = r.load_object(listed.id);
+      const metrics::GraspEvaluator evaluator(o.mesh, pipeline::repository_metrics_options());
+      for (const auto& x : r.find_interactions({.object_id = o.id, .category = "", .intent = "", .provenance = "synthesised"})) {
+        if (!x.quality) continue;
+        const geom::Mesh hand = ink::hand_mesh(hands.get().get(x.hand.side), x.hand);
+        auto& c = per_category[o.category];
+        c[0] += 1;
+        c[1] += pipeline::filter_failure(*x.quality).empty();
+        for (int axis = 0; axis < 3; ++axis) {
+          geom::Mesh moved = hand;
+          moved.V.col(axis).array() += shift_um * 1e-6;
+          const metrics::GraspMetrics m = evaluator.evaluate(moved);
+          c[2] += (m.in_contact && m.penetration_depth_cm <= 0.5 && m.sim_displacement_cm <= 2.0) / 3.0;
+          c[3] += m.sim_displacement_cm / 3.0;
+        }
+      }
+    }
+    std::array<double, 4> all{};
+    std::printf("\nthe hands moved %g um along x, y, z in turn (means over the three):\n", shift_um);
+    std::printf("| category | grasps | passing as stored | passing moved | displacement moved (cm) |\n|---|---|---|---|---|\n");
+    for (const auto& [cat, c] : per_category) {
+      std::printf("| %s | %.0f | %.0f | %.1f | %.2f |\n", cat.c_str(), c[0], c[1], c[2], c[3] / c[0]);
+      for (int i = 0; i < 4; ++i) all[std::size_t(i)] += c[std::size_t(i)];
+    }
+    std::printf("| all | %.0f | %.0f (%.1f%%) | %.1f (%.1f%%) | %.2f |\n", all[0], all[1], 100 * all[1] / all[0], all[2],
+                100 * all[2] / all[0], all[3] / all[0]);
+  }
   std::printf("time: %d grasps synthesised, %.1f ms per grasp (synthesis), metrics %.1f s, all %.1f s; repository %s\n",
               synthesised, synthesised ? synth_ms / synthesised : 0.0, metrics_s, seconds, work.c_str());
   return 0;
