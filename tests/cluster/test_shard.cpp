@@ -123,7 +123,9 @@ TEST(Shard, StagesRunInShardsEqualTheSingleMachineBuild) {
     }
     const MergeReport m = merge_shards(t + "/sharded", dirs);
     EXPECT_EQ(m.shards_merged, n);
-    if (stage == "metrics") EXPECT_EQ(m.interactions_completed, 3) << "their metrics came back";
+    if (stage == "metrics") {
+      EXPECT_EQ(m.interactions_completed, 3) << "their metrics came back";
+    }
     ASSERT_EQ(m.stages_completed.size(), 1u);
     // Merging again changes nothing.
     const std::size_t count = repo::Repository::open(t + "/sharded").count_interactions();

@@ -238,7 +238,9 @@ TEST(Synthesis, CandidatesAreRankedByTheGraspMetrics) {
     EXPECT_LE(rank_score(best[k], mb), rank_score(first[k], m0));
     improved += rank_score(best[k], mb) < rank_score(first[k], m0);
     // Candidate 0 of the ranked search is the single start.
-    if (best[k].report.candidate == 0) EXPECT_EQ(best[k].interaction.hand, first[k].interaction.hand);
+    if (best[k].report.candidate == 0) {
+      EXPECT_EQ(best[k].interaction.hand, first[k].interaction.hand);
+    }
   }
   EXPECT_GT(improved, 0) << "no other start was better: the ranking is not exercised";
   // Deterministic.
@@ -268,10 +270,11 @@ TEST(Synthesis, ExtraStartsAreTriedOnlyWhileNoneHasPassedTheFilter) {
       ++stopped_at_two;
       EXPECT_TRUE(passes) << "stopped at two starts without a passing one";
     } else {
-      if (passes)
+      if (passes) {
         EXPECT_GE(r.report.candidate, 2) << "went on although an early start passed";
-      else
+      } else {
         EXPECT_EQ(r.report.candidates_tried, 5) << "stopped early without a passing start";
+      }
     }
   }
   EXPECT_GT(stopped_at_two, 0) << "no grasp of the can passed within two starts: the case does not exercise the stop";

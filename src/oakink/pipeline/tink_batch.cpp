@@ -290,46 +290,50 @@ struct Group {  // jobs sharing (source object, target object): one interpolatio
   std::vector<Job> jobs;
 };
 
-}  // namespace
-
-TinkRunReport run_tink(repo::Repository& repo, const TinkRunOptions& options) {
-  const auto t0 = Clock::now();
-  require(repo.writable(), "run_tink: the repository must be opened writable");
-  require(options.threads >= 1, "run_tink: threads must be at least 1");
-  const std::string category = canonical_category(repo, options.category);
-  const learn::DeepSdf model = load_category_model(repo, category);
-  TinkRunReport report;
-
-  // Sources: every non-transferred, non-generated, non-rejected interaction of the category
-  // (or the given ones).
+// Every non-transferred, non-generated, non-rejected interaction of the category (or the
+// given ones, checked to be of it).
+std::vector<ink::Interaction> tink_sources(const repo::Repository& repo, const std::string& category,
+                                           const TinkRunOptions& options) {
   std::vector<ink::Interaction> sources;
   if (options.sources.empty()) {
     for (ink::Interaction& x : repo.find_interactions(interactions_of(category)))
       if (x.provenance.kind != ink::ProvenanceKind::Transferred && x.provenance.kind != ink::ProvenanceKind::Generated &&
           x.review.status != ink::ReviewStatus::Rejected)
         sources.push_back(std::move(x));
-  } else {
-    for (const std::string& id : options.sources) {
-      ink::Interaction x = repo.load_interaction(id);
-      if (x.category != category)
-        throw InvalidInputError("source interaction " + id + " is on a " + x.category + ", not a " + category);
-      sources.push_back(std::move(x));
-    }
+    return sources;
   }
+  for (const std::string& id : options.sources) {
+    ink::Interaction x = repo.load_interaction(id);
+    if (x.category != category)
+      throw InvalidInputError("source interaction " + id + " is on a " + x.category + ", not a " + category);
+    sources.push_back(std::move(x));
+  }
+  return sources;
+}
+
+// Every object of the category (or the given ones, checked to be of it).
+std::vector<std::string> tink_targets(const repo::Repository& repo, const std::string& category,
+                                      const TinkRunOptions& options) {
   std::vector<std::string> targets = options.targets;
   if (targets.empty()) {
     for (const oak::Object& o : repo.find_objects(objects_of(category))) targets.push_back(o.id);
-  } else {
-    for (const std::string& t : targets) {
-      const auto o = repo.find_object(t);
-      if (!o) throw ConsistencyError("unknown target object '" + t + "'");
-      if (o->category != category) throw InvalidInputError("target object " + t + " is a " + o->category + ", not a " + category);
-    }
+    return targets;
   }
+  for (const std::string& t : targets) {
+    const auto o = repo.find_object(t);
+    if (!o) throw ConsistencyError("unknown target object '" + t + "'");
+    if (o->category != category) throw InvalidInputError("target object " + t + " is a " + o->category + ", not a " + category);
+  }
+  return targets;
+}
 
-  // Jobs, grouped by (source object, target object) in sorted order: deterministic.
+// The pairs still to transfer, grouped by (source object, target object) in sorted order
+// (deterministic), at most options.max_pairs of them; `all_ids` gets every pair's id, stored
+// or not, and the report the totals.
+std::vector<Group> plan_groups(const repo::Repository& repo, const std::vector<ink::Interaction>& sources,
+                               const std::vector<std::string>& targets, const TinkRunOptions& options,
+                               std::vector<std::string>& all_ids, TinkRunReport& report, std::size_t& todo) {
   std::map<std::pair<std::string, std::string>, Group> by_pair;
-  std::vector<std::string> all_ids;
   const std::set<std::pair<std::string, std::string>> only(options.object_pairs.begin(), options.object_pairs.end());
   for (const ink::Interaction& s : sources)
     for (const std::string& t : targets) {
@@ -340,7 +344,7 @@ TinkRunReport run_tink(repo::Repository& repo, const TinkRunOptions& options) {
       g.jobs.push_back({tink_interaction_id(s.id, t), &s, t});
     }
   std::vector<Group> groups;
-  std::size_t todo = 0;
+  todo = 0;
   for (auto& [key, g] : by_pair) {
     Group pending{g.source_object, g.target_object, {}};
     for (Job& j : g.jobs) {
@@ -355,108 +359,111 @@ TinkRunReport run_tink(repo::Repository& repo, const TinkRunOptions& options) {
     }
     if (!pending.jobs.empty()) groups.push_back(std::move(pending));
   }
+  return groups;
+}
 
-  // Inputs of the pairs to do, prepared on this thread: meshes, codes (fitted ones stored).
-  std::map<std::string, oak::Object> objects;
-  std::map<std::string, std::vector<float>> codes;
-  for (const Group& g : groups)
-    for (const std::string& id : {g.source_object, g.target_object}) {
-      if (objects.count(id)) continue;
-      objects.emplace(id, repo.load_object(id));
-      bool fitted = false;
-      codes.emplace(id, latent_code(repo, model, id, options.fit, &fitted));
-      if (fitted) ++report.codes_fitted;
-    }
-  const ink::OwnedHandLayers layers = ink::hand_layers_from_spec(options.model);
-  tink::TransferOptions topt = options.transfer;
-  if (topt.path.cache_dir.empty()) topt.path.cache_dir = (fs::path(repo.root()) / "cache").string();
-  topt.path.reconstruct.threads = 1;  // one torch thread per worker (docs/learn.md)
-
+// What the workers share: the inputs, prepared on the calling thread, and the store.
+struct TinkBatch {
+  repo::Repository& repo;
+  const TinkRunOptions& options;
+  const learn::DeepSdf& model;
+  const std::vector<Group>& groups;
+  std::map<std::string, oak::Object> objects;        // meshes of every object of the groups
+  std::map<std::string, std::vector<float>> codes;   // their latent codes (fitted ones stored)
+  ink::OwnedHandLayers layers;
+  tink::TransferOptions transfer;
+  TinkRunReport& report;
+  Progress& progress;
   std::mutex store_mutex;  // the repository, the report and the progress bar
   std::atomic<std::size_t> next_group{0};
   std::atomic<bool> stop{false};
   double pair_seconds = 0;
-  Progress progress("tink " + category, todo, options.progress);
-  auto worker = [&] {
+
+  TinkBatch(repo::Repository& r, const TinkRunOptions& o, const learn::DeepSdf& m, const std::vector<Group>& g,
+            TinkRunReport& rep, Progress& p)
+      : repo(r), options(o), model(m), groups(g), layers(ink::hand_layers_from_spec(o.model)), transfer(o.transfer),
+        report(rep), progress(p) {
+    if (transfer.path.cache_dir.empty()) transfer.path.cache_dir = (fs::path(repo.root()) / "cache").string();
+    transfer.path.reconstruct.threads = 1;  // one torch thread per worker (docs/learn.md)
+  }
+
+  // One group: its path (decoded and cached, then read back from the cache, so a result does
+  // not depend on whether its path was decoded in this run or an earlier one), the contact
+  // mapper along it and a refiner per hand side, once for all its grasps; each result stored
+  // in a transaction of its own.
+  void run_group(const Group& g) {
+    const geom::Mesh& src_mesh = objects.at(g.source_object).mesh;
+    const geom::Mesh& tgt_mesh = objects.at(g.target_object).mesh;
+    std::string path_error;
+    std::optional<learn::ShapePath> path;
+    std::optional<tink::ContactMapper> mapper;
+    std::optional<tink::Refiner> refiners[2];
+    int empty_shapes = 0;
+    double path_seconds = 0;
+    try {
+      const auto tp = Clock::now();
+      const std::vector<float>& src_code = codes.at(g.source_object);
+      const std::vector<float>& tgt_code = codes.at(g.target_object);
+      path = learn::interpolation_path(model, src_code, tgt_code, transfer.path);
+      if (!path->from_cache) path = learn::interpolation_path(model, src_code, tgt_code, transfer.path);
+      path_seconds = seconds_since(tp);
+      mapper.emplace(src_mesh, tink::nonempty_shapes(path->meshes, &empty_shapes), tgt_mesh, transfer.mapping);
+    } catch (const Error& e) {
+      path_error = e.what();
+    }
+    for (const Job& job : g.jobs) {
+      if (stop) return;
+      std::string failure = path_error;
+      if (failure.empty()) {
+        try {
+          const ink::Side side = job.source->hand.side;
+          auto& refiner = refiners[side == ink::Side::Left ? 1 : 0];
+          if (!refiner) refiner.emplace(layers.get().get(side), tgt_mesh, transfer.refine);
+          tink::TransferResult r = tink::transfer(layers.get(), *job.source, src_mesh, *mapper, *refiner, empty_shapes,
+                                                  job.target, job.id, transfer);
+          tink::record_path(r, *path, model, path_seconds);
+          store(job, r);
+          continue;
+        } catch (const Error& e) {
+          failure = e.what();
+        }
+      }
+      std::lock_guard<std::mutex> lock(store_mutex);
+      ++report.pairs_failed;
+      report.failures.push_back(job.source->id + " -> " + job.target + ": " + failure);
+      progress.advance(1, job.id + " failed");
+    }
+  }
+
+  void store(const Job& job, const tink::TransferResult& r) {
+    repo::MappedContact mc{job.id, r.mapped.points, r.mapped.region, r.mapped.contactness,
+                           tink::mapping_method_name(transfer.mapping.method)};
+    std::lock_guard<std::mutex> lock(store_mutex);
+    if (stop) return;
+    repo::Transaction tx(repo);
+    tx.add_interaction(r.interaction);
+    tx.store_mapped_contact(job.id, mc);
+    tx.commit();
+    ++report.pairs_done;
+    report.ids.push_back(job.id);
+    pair_seconds += r.total_seconds;
+    progress.advance(1, job.id);
+    if (options.on_pair_done && !options.on_pair_done(job.id)) stop = true;
+  }
+
+  void work() {
     while (!stop) {
       const std::size_t gi = next_group++;
       if (gi >= groups.size()) return;
-      const Group& g = groups[gi];
-      const geom::Mesh& src_mesh = objects.at(g.source_object).mesh;
-      const geom::Mesh& tgt_mesh = objects.at(g.target_object).mesh;
-      const std::vector<float>& src_code = codes.at(g.source_object);
-      const std::vector<float>& tgt_code = codes.at(g.target_object);
-      // Per pair, once for all its grasps: the path (decoded and cached, then read back from the
-      // cache, so a result does not depend on whether its path was decoded in this run or an
-      // earlier one), the contact mapper along it and a refiner per hand side.
-      std::string path_error;
-      std::optional<learn::ShapePath> path;
-      std::optional<tink::ContactMapper> mapper;
-      std::optional<tink::Refiner> refiners[2];
-      int empty_shapes = 0;
-      double path_seconds = 0;
-      try {
-        const auto tp = std::chrono::steady_clock::now();
-        path = learn::interpolation_path(model, src_code, tgt_code, topt.path);
-        if (!path->from_cache) path = learn::interpolation_path(model, src_code, tgt_code, topt.path);
-        path_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - tp).count();
-        mapper.emplace(src_mesh, tink::nonempty_shapes(path->meshes, &empty_shapes), tgt_mesh, topt.mapping);
-      } catch (const Error& e) {
-        path_error = e.what();
-      }
-      for (const Job& job : g.jobs) {
-        if (stop) return;
-        std::string failure = path_error;
-        if (failure.empty()) {
-          try {
-            const ink::Side side = job.source->hand.side;
-            auto& refiner = refiners[side == ink::Side::Left ? 1 : 0];
-            if (!refiner) refiner.emplace(layers.get().get(side), tgt_mesh, topt.refine);
-            tink::TransferResult r = tink::transfer(layers.get(), *job.source, src_mesh, *mapper, *refiner, empty_shapes,
-                                                    job.target, job.id, topt);
-            tink::record_path(r, *path, model, path_seconds);
-            repo::MappedContact mc{job.id, r.mapped.points, r.mapped.region, r.mapped.contactness,
-                                   tink::mapping_method_name(topt.mapping.method)};
-            std::lock_guard<std::mutex> lock(store_mutex);
-            if (stop) return;
-            repo::Transaction tx(repo);
-            tx.add_interaction(r.interaction);
-            tx.store_mapped_contact(job.id, mc);
-            tx.commit();
-            ++report.pairs_done;
-            report.ids.push_back(job.id);
-            pair_seconds += r.total_seconds;
-            progress.advance(1, job.id);
-            if (options.on_pair_done && !options.on_pair_done(job.id)) stop = true;
-            continue;
-          } catch (const Error& e) {
-            failure = e.what();
-          }
-        }
-        std::lock_guard<std::mutex> lock(store_mutex);
-        ++report.pairs_failed;
-        report.failures.push_back(job.source->id + " -> " + job.target + ": " + failure);
-        progress.advance(1, job.id + " failed");
-      }
+      run_group(groups[gi]);
     }
-  };
-  const int nthreads = std::max(1, std::min<int>(options.threads, int(groups.size())));
-  std::vector<std::thread> pool;
-  for (int i = 1; i < nthreads; ++i) pool.emplace_back(worker);
-  worker();
-  for (std::thread& t : pool) t.join();
-  progress.finish();
-  std::sort(report.ids.begin(), report.ids.end());
-  std::sort(report.failures.begin(), report.failures.end());
-  report.mean_pair_seconds = report.pairs_done > 0 ? pair_seconds / report.pairs_done : 0.0;
-  report.stopped = stop;
-  if (report.stopped) {
-    report.seconds = seconds_since(t0);
-    return report;
   }
+};
 
-  // Metrics of every stored result of these pairs that has none yet (also those a killed
-  // earlier run left), then the filter on the pending ones.
+// Metrics of every stored result of these pairs that has none yet (also those a killed
+// earlier run left), then the filter on the pending ones.
+void measure_and_filter(repo::Repository& repo, const std::vector<std::string>& all_ids, const TinkRunOptions& options,
+                        TinkRunReport& report) {
   std::vector<std::string> stored, unmeasured;
   for (const std::string& id : all_ids)
     if (auto x = repo.find_interaction(id)) {
@@ -476,6 +483,45 @@ TinkRunReport run_tink(repo::Repository& repo, const TinkRunOptions& options) {
     if (!repo.load_interaction(id).quality) continue;
     ++(apply_filter(repo, id, options.filter).empty() ? report.passed_filter : report.failed_filter);
   }
+}
+
+}  // namespace
+
+TinkRunReport run_tink(repo::Repository& repo, const TinkRunOptions& options) {
+  const auto t0 = Clock::now();
+  require(repo.writable(), "run_tink: the repository must be opened writable");
+  require(options.threads >= 1, "run_tink: threads must be at least 1");
+  const std::string category = canonical_category(repo, options.category);
+  const learn::DeepSdf model = load_category_model(repo, category);
+  TinkRunReport report;
+  const std::vector<ink::Interaction> sources = tink_sources(repo, category, options);
+  const std::vector<std::string> targets = tink_targets(repo, category, options);
+  std::vector<std::string> all_ids;
+  std::size_t todo = 0;
+  const std::vector<Group> groups = plan_groups(repo, sources, targets, options, all_ids, report, todo);
+
+  Progress progress("tink " + category, todo, options.progress);
+  TinkBatch batch(repo, options, model, groups, report, progress);
+  for (const Group& g : groups)
+    for (const std::string& id : {g.source_object, g.target_object}) {
+      if (batch.objects.count(id)) continue;
+      batch.objects.emplace(id, repo.load_object(id));
+      bool fitted = false;
+      batch.codes.emplace(id, latent_code(repo, model, id, options.fit, &fitted));
+      if (fitted) ++report.codes_fitted;
+    }
+
+  const int nthreads = std::max(1, std::min<int>(options.threads, int(groups.size())));
+  std::vector<std::thread> pool;
+  for (int i = 1; i < nthreads; ++i) pool.emplace_back([&] { batch.work(); });
+  batch.work();
+  for (std::thread& t : pool) t.join();
+  progress.finish();
+  std::sort(report.ids.begin(), report.ids.end());
+  std::sort(report.failures.begin(), report.failures.end());
+  report.mean_pair_seconds = report.pairs_done > 0 ? batch.pair_seconds / report.pairs_done : 0.0;
+  report.stopped = batch.stop;
+  if (!report.stopped) measure_and_filter(repo, all_ids, options, report);
   report.seconds = seconds_since(t0);
   return report;
 }
