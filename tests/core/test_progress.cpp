@@ -2,7 +2,6 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
-#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <string>
@@ -30,31 +29,38 @@ std::string capture_stderr(F body) {
   return oakink::testing::read_text(path);
 }
 
-int lines(const std::string& s) { return int(std::count(s.begin(), s.end(), '\n')); }
-
 TEST(Progress, ALogGetsALineEveryIntervalNotOnePerItemOrBar) {
-  Progress::set_log_interval_s(0.2);
-  const std::string out = capture_stderr([] {
-    // Fifty quick bars of ten items, together under the interval: only the first bar writes
-    // (its first line, then its final line, since it wrote one).
+  const double interval = 0.2;
+  Progress::set_log_interval_s(interval);
+  double quick_s = 0, slow_s = 0;  // how long each part took here (a busy machine may stretch it)
+  const std::string out = capture_stderr([&] {
+    // Fifty quick bars of ten items, together well under the interval: only the first bar
+    // writes (its first line, then its final line, since it wrote one).
+    auto t = std::chrono::steady_clock::now();
     for (int b = 0; b < 50; ++b) {
       Progress p("quick", 10);
       for (int i = 0; i < 10; ++i) p.advance();
     }
-    // One bar of 1.2 s: about one line per 0.2 s, and its final line.
+    quick_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+    // One bar of 12 items 0.1 s apart: a line per interval, and its final line.
+    t = std::chrono::steady_clock::now();
     Progress slow("slow", 12);
     for (int i = 0; i < 12; ++i) {
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
       slow.advance(1, "item " + std::to_string(i));
     }
+    slow.finish();
+    slow_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
   });
   Progress::set_log_interval_s(5);
-  EXPECT_LE(lines(out), 10) << out;  // 1.2 s / 0.2 s = 6 lines, the final one, the first quick bar's 2
-  EXPECT_GE(lines(out), 4) << out;  // but it does report
-  EXPECT_NE(out.find("slow [############################] 12/12"), std::string::npos) << out;
-  std::size_t quick = 0;
+  // At most one line per interval that passed (plus the bars' final lines), never one per item.
+  std::size_t quick = 0, slow = 0;
   for (std::size_t at = out.find("quick ["); at != std::string::npos; at = out.find("quick [", at + 1)) ++quick;
-  EXPECT_LE(quick, 2u) << "a line per quick bar:\n" << out;
+  for (std::size_t at = out.find("slow ["); at != std::string::npos; at = out.find("slow [", at + 1)) ++slow;
+  EXPECT_LE(quick, 2 + 2 * std::size_t(quick_s / interval)) << "a line per quick bar:\n" << out;
+  EXPECT_LE(slow, 2 + std::size_t(slow_s / interval)) << out;
+  EXPECT_GE(slow, 3u) << "a bar of 1.2 s in a log said nothing:\n" << out;
+  EXPECT_NE(out.find("slow [############################] 12/12"), std::string::npos) << out;
   EXPECT_EQ(out.find('\r'), std::string::npos) << "terminal redraws in a log";
 }
 
