@@ -13,12 +13,12 @@
 // DIR (default: a new temporary folder) receives the repository; it must not exist yet.
 #include <unistd.h>
 
+#include <array>
 #include <chrono>
 #include <cmath>
-#include <array>
 #include <cstdio>
-#include <map>
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -141,7 +141,7 @@ int main(int argc, char** argv) try {
           geom::Mesh moved = hand;
           moved.V.col(axis).array() += shift_um * 1e-6;
           const metrics::GraspMetrics m = evaluator.evaluate(moved);
-          c[2] += (m.in_contact && m.penetration_depth_cm <= 0.5 && m.sim_displacement_cm <= 2.0) / 3.0;
+          c[2] += pipeline::filter_failure(pipeline::to_quality(m)).empty() / 3.0;
           c[3] += m.sim_displacement_cm / 3.0;
         }
       }

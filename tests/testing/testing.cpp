@@ -68,31 +68,27 @@ TempCleanup& cleanup() {
 // Registered before main runs, so a folder made in a static initialiser is cleaned up too.
 [[maybe_unused]] const bool cleanup_registered = (cleanup(), true);
 
+// `dir`, emptied, recorded in `owners` (once) for the listener to remove.
+std::string fresh_dir(const fs::path& dir, std::vector<fs::path>& owners) {
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  if (std::find(owners.begin(), owners.end(), dir) == owners.end()) owners.push_back(dir);
+  return dir.string();
+}
+
 }  // namespace
 
 std::string temp_dir() {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  std::string name = info ? std::string(info->test_suite_name()) + "." + info->name() : "oakink";
+  if (!info) return process_temp_dir("outside-a-test");  // a static initialiser, a suite set-up
+  std::string name = std::string(info->test_suite_name()) + "." + info->name();
   for (char& c : name)
     if (c == '/') c = '_';
-  fs::path dir = temp_root() / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  if (info) {
-    auto& dirs = cleanup().test_dirs;
-    if (std::find(dirs.begin(), dirs.end(), dir) == dirs.end()) dirs.push_back(dir);
-  } else {
-    cleanup().process_dirs.push_back(dir);
-  }
-  return dir.string();
+  return fresh_dir(temp_root() / name, cleanup().test_dirs);
 }
 
 std::string process_temp_dir(const std::string& name) {
-  fs::path dir = temp_root() / ("process." + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  cleanup().process_dirs.push_back(dir);
-  return dir.string();
+  return fresh_dir(temp_root() / ("process." + name), cleanup().process_dirs);
 }
 
 std::optional<std::string> shared_data_dir() {

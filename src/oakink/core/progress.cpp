@@ -15,10 +15,11 @@ std::mutex log_mutex;
 Clock::time_point last_log_line{};
 double log_interval = 5.0;
 
-// Whether a log line may be written now (and if so, marks it written).
-bool take_log_slot(Clock::time_point now) {
+// Whether a log line may be written now; `force`: it will be (a final line). Either way a
+// line written is marked, so the next one waits a whole interval.
+bool take_log_slot(Clock::time_point now, bool force = false) {
   std::lock_guard<std::mutex> lock(log_mutex);
-  if (last_log_line != Clock::time_point{} &&
+  if (!force && last_log_line != Clock::time_point{} &&
       std::chrono::duration<double>(now - last_log_line).count() < log_interval)
     return false;
   last_log_line = now;
@@ -72,8 +73,7 @@ void Progress::finish() {
     // A bar that wrote nothing yet: its final line only when it ran a log interval itself.
     const auto now = Clock::now();
     if (std::chrono::duration<double>(now - start_).count() < log_interval_s()) return;
-    std::lock_guard<std::mutex> log_lock(log_mutex);
-    last_log_line = now;
+    take_log_slot(now, true);
   }
   draw(true);
 }

@@ -332,7 +332,7 @@ std::vector<std::string> tink_targets(const repo::Repository& repo, const std::s
 // or not, and the report the totals.
 std::vector<Group> plan_groups(const repo::Repository& repo, const std::vector<ink::Interaction>& sources,
                                const std::vector<std::string>& targets, const TinkRunOptions& options,
-                               std::vector<std::string>& all_ids, TinkRunReport& report, std::size_t& todo) {
+                               std::vector<std::string>& all_ids, TinkRunReport& report) {
   std::map<std::pair<std::string, std::string>, Group> by_pair;
   const std::set<std::pair<std::string, std::string>> only(options.object_pairs.begin(), options.object_pairs.end());
   for (const ink::Interaction& s : sources)
@@ -344,7 +344,7 @@ std::vector<Group> plan_groups(const repo::Repository& repo, const std::vector<i
       g.jobs.push_back({tink_interaction_id(s.id, t), &s, t});
     }
   std::vector<Group> groups;
-  todo = 0;
+  std::size_t todo = 0;
   for (auto& [key, g] : by_pair) {
     Group pending{g.source_object, g.target_object, {}};
     for (Job& j : g.jobs) {
@@ -497,8 +497,9 @@ TinkRunReport run_tink(repo::Repository& repo, const TinkRunOptions& options) {
   const std::vector<ink::Interaction> sources = tink_sources(repo, category, options);
   const std::vector<std::string> targets = tink_targets(repo, category, options);
   std::vector<std::string> all_ids;
+  const std::vector<Group> groups = plan_groups(repo, sources, targets, options, all_ids, report);
   std::size_t todo = 0;
-  const std::vector<Group> groups = plan_groups(repo, sources, targets, options, all_ids, report, todo);
+  for (const Group& g : groups) todo += g.jobs.size();
 
   Progress progress("tink " + category, todo, options.progress);
   TinkBatch batch(repo, options, model, groups, report, progress);

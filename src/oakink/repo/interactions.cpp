@@ -3,28 +3,15 @@
 #include "oakink/repo/store.hpp"
 
 #include <sqlite3.h>
-#include <unistd.h>
 
-#include <algorithm>
-#include <cmath>
 #include <bit>
-#include <cctype>
-#include <chrono>
-#include <cstdio>
-#include <cstdlib>
+#include <cmath>
 #include <cstring>
-#include <ctime>
-#include <filesystem>
-#include <map>
 #include <nlohmann/json.hpp>
-#include <set>
 
 #include "oakink/core/errors.hpp"
-#include "oakink/geom/io.hpp"
 #include "oakink/hand/regions.hpp"
 #include "oakink/repo/store_impl.hpp"
-
-namespace fs = std::filesystem;
 
 namespace oakink::repo {
 
@@ -108,16 +95,9 @@ std::string side_name(ink::Side side) { return side == ink::Side::Left ? "left" 
 
 }  // namespace
 
-std::size_t Repository::count_interactions() const {
-  Stmt s(impl_->db, "SELECT COUNT(*) FROM interactions", impl_->where);
-  return s.step() ? std::size_t(s.int64(0)) : 0;
-}
+std::size_t Repository::count_interactions() const { return impl_->count_rows("interactions"); }
 
-bool Repository::contains_interaction(const std::string& id) const {
-  Stmt s(impl_->db, "SELECT 1 FROM interactions WHERE id = ?", impl_->where);
-  s.bind(1, id);
-  return s.step();
-}
+bool Repository::contains_interaction(const std::string& id) const { return impl_->has_row("interactions", id); }
 
 std::vector<ink::Interaction> Repository::find_interactions(const InteractionQuery& q) const {
   std::string sql = std::string("SELECT ") + kInteractionColumns + " FROM interactions i JOIN objects o ON o.id = i.object_id WHERE 1";
@@ -317,11 +297,7 @@ std::string Transaction::add_interaction(const ink::Interaction& x) {
       throw ConsistencyError(what + " names category '" + x.category + "' but object '" + x.object_id + "' is a '" +
                              category + "'");
   }
-  {
-    Stmt s(impl.db, "SELECT 1 FROM interactions WHERE id = ?", impl.where);
-    s.bind(1, x.id);
-    if (s.step()) throw ConsistencyError(what + " already exists in " + impl.where);
-  }
+  if (impl.has_row("interactions", x.id)) throw ConsistencyError(what + " already exists in " + impl.where);
   if (x.provenance.kind == ink::ProvenanceKind::Transferred && x.provenance.source_interaction == x.id)
     throw InvalidInputError(what + " names itself as its transfer source");
   Stmt s(impl.db,
@@ -483,9 +459,7 @@ void Transaction::set_info(const std::string& key, const std::string& value) {
 namespace {
 
 void require_interaction(Repository::Impl& impl, const std::string& id, const std::string& what) {
-  Stmt s(impl.db, "SELECT 1 FROM interactions WHERE id = ?", impl.where);
-  s.bind(1, id);
-  if (!s.step()) throw ConsistencyError(what + ": no such interaction in " + impl.where);
+  if (!impl.has_row("interactions", id)) throw ConsistencyError(what + ": no such interaction in " + impl.where);
 }
 
 }  // namespace

@@ -1,25 +1,17 @@
 #include "oakink/repo/store.hpp"
 
 #include <sqlite3.h>
-#include <unistd.h>
 
 #include <algorithm>
-#include <cmath>
-#include <bit>
-#include <cctype>
-#include <chrono>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <ctime>
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
-#include <set>
 
 #include "oakink/core/errors.hpp"
 #include "oakink/geom/io.hpp"
-#include "oakink/hand/regions.hpp"
 #include "oakink/repo/store_impl.hpp"
 
 namespace fs = std::filesystem;
@@ -188,16 +180,9 @@ bool Repository::writable() const { return impl_->writable; }
 const oak::Taxonomy& Repository::taxonomy() const { return impl_->taxonomy; }
 const oak::Vocabulary& Repository::vocabulary() const { return impl_->vocabulary; }
 
-std::size_t Repository::count_objects() const {
-  Stmt s(impl_->db, "SELECT COUNT(*) FROM objects", impl_->where);
-  return s.step() ? std::size_t(s.int64(0)) : 0;
-}
+std::size_t Repository::count_objects() const { return impl_->count_rows("objects"); }
 
-bool Repository::contains(const std::string& id) const {
-  Stmt s(impl_->db, "SELECT 1 FROM objects WHERE id = ?", impl_->where);
-  s.bind(1, id);
-  return s.step();
-}
+bool Repository::contains(const std::string& id) const { return impl_->has_row("objects", id); }
 
 std::string Repository::mesh_path(const std::string& id) const {
   return (fs::path(impl_->root) / kMeshDir / (id + ".ply")).string();
@@ -483,11 +468,7 @@ std::string Transaction::add_object(const oak::Object& object) {
   if (object.mesh.num_vertices() == 0)
     throw InvalidInputError("object '" + object.id + "' has no mesh; the repository stores every object's mesh");
   oak::Object o = kb_->check_object(object);
-  {
-    Stmt s(impl.db, "SELECT 1 FROM objects WHERE id = ?", impl.where);
-    s.bind(1, o.id);
-    if (s.step()) throw ConsistencyError("object id '" + o.id + "' already exists in " + impl.where);
-  }
+  if (impl.has_row("objects", o.id)) throw ConsistencyError("object id '" + o.id + "' already exists in " + impl.where);
   // The mesh goes to the incoming folder first; commit() moves it into place.
   std::error_code ec;
   fs::path dir = incoming_root(impl.root);

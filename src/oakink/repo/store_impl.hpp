@@ -4,6 +4,7 @@
 // store (store.cpp: opening, objects, transactions; interactions.cpp: the Ink tables).
 #include <sqlite3.h>
 
+#include <cstddef>
 #include <string>
 #include <utility>
 #include <vector>
@@ -25,6 +26,17 @@ struct Repository::Impl {
 
   ~Impl() {
     if (db) sqlite3_close_v2(db);
+  }
+
+  // Rows of `table` (a table of the schema, never user input), and whether one has this id.
+  std::size_t count_rows(const char* table) const {
+    detail::Stmt s(db, std::string("SELECT COUNT(*) FROM ") + table, where);
+    return s.step() ? std::size_t(s.int64(0)) : 0;
+  }
+  bool has_row(const char* table, const std::string& id) const {
+    detail::Stmt s(db, std::string("SELECT 1 FROM ") + table + " WHERE id = ?", where);
+    s.bind(1, id);
+    return s.step();
   }
 
   void load_extensions() {
