@@ -31,18 +31,22 @@ add_library(oakink_warnings INTERFACE)
 target_compile_options(oakink_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
   -Wno-unused-parameter)
 
-# oakink_add_module(NAME SOURCES... DEPS ... [PRIVATE_DEPS ...] [PACKAGES "<find_package args>"...]):
+# oakink_add_module(NAME [INTERNAL] SOURCES... DEPS ... [PRIVATE_DEPS ...] [PACKAGES "<find_package args>"...]):
 # one library target per module folder, oakink_NAME, alias and exported name oakink::NAME.
+# INTERNAL: part of the program only, not of the installed C++ package.
 # PACKAGES are what an installed copy needs found to link the module (docs/cpp-package.md):
 # a static library's private dependencies are linked by its user too.
 function(oakink_add_module name)
-  cmake_parse_arguments(M "" "" "SOURCES;DEPS;PRIVATE_DEPS;PACKAGES" ${ARGN})
+  cmake_parse_arguments(M "INTERNAL" "" "SOURCES;DEPS;PRIVATE_DEPS;PACKAGES" ${ARGN})
   add_library(oakink_${name} STATIC ${M_SOURCES})
   target_include_directories(oakink_${name} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>
                                                    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(oakink_${name} PUBLIC ${M_DEPS} PRIVATE $<BUILD_INTERFACE:oakink_warnings> ${M_PRIVATE_DEPS})
   add_library(oakink::${name} ALIAS oakink_${name})
   set_target_properties(oakink_${name} PROPERTIES EXPORT_NAME ${name})
+  if(M_INTERNAL)
+    return()
+  endif()
   # For the package's config file: the modules this one needs, and its packages.
   set(module_deps "")
   foreach(d ${M_DEPS} ${M_PRIVATE_DEPS})
@@ -59,7 +63,7 @@ include(GNUInstallDirs)
 configure_file(src/oakink/core/version.hpp.in ${PROJECT_BINARY_DIR}/generated/oakink/core/version.hpp)
 
 # Modules, in the order the data flows: objects -> knowledge -> interactions -> transfer.
-foreach(module core geom render hand oak repo metrics ink learn tink annotate gen pipeline cluster fit)
+foreach(module core geom render hand oak repo metrics ink learn tink annotate gen pipeline cluster fit serve)
   if(EXISTS ${PROJECT_SOURCE_DIR}/src/oakink/${module}/CMakeLists.txt)
     add_subdirectory(src/oakink/${module})
   endif()
@@ -69,7 +73,7 @@ include(cmake/install.cmake)
 oakink_install_modules()
 # Everything at once, for the program, benchmarks and integration tests.
 add_library(oakink_all INTERFACE)
-foreach(module core geom render hand oak repo metrics ink learn tink annotate gen pipeline cluster fit)
+foreach(module core geom render hand oak repo metrics ink learn tink annotate gen pipeline cluster fit serve)
   if(TARGET oakink_${module})
     target_link_libraries(oakink_all INTERFACE oakink_${module})
   endif()

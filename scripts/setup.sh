@@ -22,13 +22,29 @@ PKGS=(
   pybind11-dev python3-pybind11 python3-dev  # the Python module oakink (python/)
   python3-pytest         # the Python module's tests
   slurm-wlm munge        # only in tests: a one-node Slurm cluster for `oakink slurm` (tests/cluster)
+  libcpp-httplib-dev     # the HTTP server of `oakink serve` (serve)
+  chromium               # only in tests: the viewer tested in a real browser, headless (tests/serve)
 )
+# Node.js and npm install the web app's packages (three.js; puppeteer-core for the browser
+# tests): Debian's nodejs + npm unless a node with npm is already on the PATH.
+if ! command -v npm >/dev/null 2>&1; then PKGS+=(nodejs npm); fi
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
+# The web app's npm packages (src/oakink/serve/web/package-lock.json), installed with `npm ci`
+# when node_modules is missing or older than the lock file. Nothing of them is committed.
+web_packages() {
+  local web
+  web="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)/src/oakink/serve/web"
+  if [[ ! -f "$web/node_modules/.package-lock.json" || "$web/package-lock.json" -nt "$web/node_modules/.package-lock.json" ]]; then
+    echo "setup: npm ci in $web"
+    (cd "$web" && npm ci --no-audit --no-fund --loglevel=error)
+  fi
+}
 if ((${#missing[@]} == 0)); then
-  echo "setup: all ${#PKGS[@]} dependencies are installed"
+  echo "setup: all ${#PKGS[@]} Debian dependencies are installed"
+  web_packages
   exit 0
 fi
 if [[ $(id -u) -ne 0 ]]; then
@@ -38,3 +54,4 @@ fi
 echo "setup: installing ${missing[*]}"
 apt-get update
 DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends "${missing[@]}"
+web_packages

@@ -12,15 +12,16 @@ target_compile_definitions(oakink_testing PRIVATE
 add_dependencies(oakink_testing oakink)
 
 # One test program per module folder: tests/<module>/*.cpp -> test_<module>.
-foreach(module core geom render hand oak repo ink metrics learn tink annotate gen pipeline cluster fit)
+foreach(module core geom render hand oak repo ink metrics learn tink annotate gen pipeline cluster fit serve)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp)
   if(sources AND TARGET oakink_${module})
     add_executable(test_${module} ${sources})
     target_link_libraries(test_${module} PRIVATE oakink_${module} oakink_testing GTest::gtest_main oakink_warnings)
-    if(module STREQUAL "learn")
-      # Its tests share a model trained once per process: one ctest entry, not one per test.
-      add_test(NAME test_learn COMMAND test_learn)
-      set_tests_properties(test_learn PROPERTIES TIMEOUT 600)
+    if(module STREQUAL "learn" OR module STREQUAL "serve")
+      # Their tests share a fixture made once per process (learn: a trained model; serve: a
+      # quick repository): one ctest entry, not one per test.
+      add_test(NAME test_${module} COMMAND test_${module})
+      set_tests_properties(test_${module} PROPERTIES TIMEOUT 600)
     else()
       gtest_discover_tests(test_${module} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
     endif()
@@ -57,11 +58,24 @@ add_test(NAME cpp_package
                  ${package_python} $<TARGET_FILE:oakink>)
 set_tests_properties(cpp_package PROPERTIES TIMEOUT 600)
 if(OAKINK_TEST_MARGINS)
-  foreach(module core geom render hand oak repo ink metrics learn tink annotate gen pipeline cluster fit cli)
+  foreach(module core geom render hand oak repo ink metrics learn tink annotate gen pipeline cluster fit serve cli)
     if(TARGET test_${module})
       target_compile_options(test_${module} PRIVATE -include ${CMAKE_CURRENT_SOURCE_DIR}/testing/margins.hpp)
     endif()
   endforeach()
+endif()
+# The server's tests also speak HTTP to it (cpp-httplib's client).
+if(TARGET test_serve)
+  target_link_libraries(test_serve PRIVATE PkgConfig::HTTPLIB)
+endif()
+# The viewer in a real browser (Debian chromium + puppeteer-core, tests/serve/browser_test.mjs);
+# skipped (77) when either is missing. Screenshots of every view: <build>/screenshots/serve.
+find_program(OAKINK_NODE node)
+if(OAKINK_NODE)
+  add_test(NAME serve_browser
+           COMMAND ${OAKINK_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/serve/browser_test.mjs --oakink $<TARGET_FILE:oakink>
+                   --out ${PROJECT_BINARY_DIR}/screenshots/serve)
+  set_tests_properties(serve_browser PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
 endif()
 # The hand command tests read the rendered PNGs back.
 if(TARGET test_hand)

@@ -4,3 +4,7 @@ file(GLOB CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(oakink ${CLI_SOURCES})
 target_link_libraries(oakink PRIVATE oakink_all CLI11::CLI11 nlohmann_json::nlohmann_json oakink_warnings)
 set_target_properties(oakink PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+# `oakink serve` serves the web app assembled beside the program (build/web).
+if(TARGET oakink_web)
+  add_dependencies(oakink oakink_web)
+endif()

@@ -270,7 +270,7 @@ void run_review(const TinkArgs& a) {
   if (a.pending) {
     auto r = repo::Repository::open(a.repo, repo::OpenMode::ReadOnly);
     const auto pending = pipeline::pending_transfers(r, a.category);
-    const int required = a.required > 0 ? a.required : pipeline::required_reviewers(r);
+    const int required = a.required > 0 ? a.required : repo::required_reviewers(r);
     std::optional<ink::OwnedHandLayers> layers;
     if (!a.pictures.empty()) {
       fs::create_directories(a.pictures);
@@ -306,7 +306,7 @@ void run_review(const TinkArgs& a) {
   const bool accept = !a.accept.empty();
   json out = json::array();
   for (const std::string& id : accept ? a.accept : a.reject) {
-    const pipeline::VoteResult v = pipeline::cast_vote(r, id, a.reviewer, accept, a.comment, a.required);
+    const repo::VoteResult v = repo::cast_vote(r, id, a.reviewer, accept, a.comment, a.required);
     out.push_back({{"id", v.id}, {"status", ink::review_status_name(v.status)}, {"accepts", v.accepts},
                    {"rejects", v.rejects}, {"required", v.required}});
     if (!a.json)

@@ -78,43 +78,43 @@ TEST(TinkFilter, ThresholdsGiveTheReason) {
 
 TEST(TinkReview, FullConsensusOfTheRequiredReviewers) {
   using S = ink::ReviewStatus;
-  EXPECT_EQ(pipeline::review_decision({}, 2).status, S::Pending);
-  EXPECT_EQ(pipeline::review_decision({vote("a", true)}, 2).status, S::Pending);
-  const ink::Review ok = pipeline::review_decision({vote("a", true, "fine"), vote("b", true)}, 2);
+  EXPECT_EQ(repo::review_decision({}, 2).status, S::Pending);
+  EXPECT_EQ(repo::review_decision({vote("a", true)}, 2).status, S::Pending);
+  const ink::Review ok = repo::review_decision({vote("a", true, "fine"), vote("b", true)}, 2);
   EXPECT_EQ(ok.status, S::Accepted);
   EXPECT_EQ(ok.reviewer, "a, b");
   EXPECT_EQ(ok.comment, "a: fine");
-  const ink::Review no = pipeline::review_decision({vote("a", true), vote("b", false, "thumb inside"), vote("c", true)}, 2);
+  const ink::Review no = repo::review_decision({vote("a", true), vote("b", false, "thumb inside"), vote("c", true)}, 2);
   EXPECT_EQ(no.status, S::Rejected);
   EXPECT_EQ(no.reviewer, "b");
   EXPECT_EQ(no.comment, "thumb inside");
-  EXPECT_THROW(pipeline::review_decision({}, 0), InvalidInputError);
+  EXPECT_THROW(repo::review_decision({}, 0), InvalidInputError);
 }
 
 TEST(TinkReview, VotesAreStoredAndDecide) {
   const std::string dir = oakink::testing::temp_dir() + "/repo";
   tink_testing::build_untrained(dir);
   auto r = repo::Repository::open(dir, repo::OpenMode::ReadWrite);
-  EXPECT_EQ(pipeline::required_reviewers(r), 5);
+  EXPECT_EQ(repo::required_reviewers(r), 5);
   r.set_info("review.required", "2");
-  EXPECT_EQ(pipeline::required_reviewers(r), 2);
+  EXPECT_EQ(repo::required_reviewers(r), 2);
   const std::string id = "src/e1/hold";
-  auto v = pipeline::cast_vote(r, id, "ann", true);
+  auto v = repo::cast_vote(r, id, "ann", true);
   EXPECT_EQ(v.status, ink::ReviewStatus::Pending);
   EXPECT_EQ(v.required, 2);
-  v = pipeline::cast_vote(r, id, "ann", true);  // the same reviewer again: still one vote
+  v = repo::cast_vote(r, id, "ann", true);  // the same reviewer again: still one vote
   EXPECT_EQ(v.accepts, 1);
-  v = pipeline::cast_vote(r, id, "bob", true, "good");
+  v = repo::cast_vote(r, id, "bob", true, "good");
   EXPECT_EQ(v.status, ink::ReviewStatus::Accepted);
   EXPECT_EQ(r.load_interaction(id).review.status, ink::ReviewStatus::Accepted);
-  v = pipeline::cast_vote(r, id, "cat", false, "fingers float");
+  v = repo::cast_vote(r, id, "cat", false, "fingers float");
   EXPECT_EQ(v.status, ink::ReviewStatus::Rejected);
   EXPECT_EQ(r.load_interaction(id).review.comment, "fingers float");
   EXPECT_EQ(r.review_votes(id).size(), 3u);
-  EXPECT_THROW(pipeline::cast_vote(r, "nope", "ann", true), ConsistencyError);
-  EXPECT_THROW(pipeline::cast_vote(r, id, "", true), InvalidInputError);
+  EXPECT_THROW(repo::cast_vote(r, "nope", "ann", true), ConsistencyError);
+  EXPECT_THROW(repo::cast_vote(r, id, "", true), InvalidInputError);
   r.set_info("review.required", "many");
-  EXPECT_THROW(pipeline::required_reviewers(r), ConsistencyError);
+  EXPECT_THROW(repo::required_reviewers(r), ConsistencyError);
 }
 
 TEST(TinkTrain, ModelIsSavedRecordedReusedAndResumable) {
@@ -219,7 +219,7 @@ TEST(TinkRun, PartialAndInterruptedRunsEqualOneFullRun) {
     const std::string reason = pipeline::filter_failure(*x.quality);
     EXPECT_EQ(x.review.status, reason.empty() ? ink::ReviewStatus::Pending : ink::ReviewStatus::Rejected) << id;
     if (!reason.empty()) {
-      EXPECT_EQ(x.review.reviewer, pipeline::kFilterReviewer);
+      EXPECT_EQ(x.review.reviewer, repo::kFilterReviewer);
       EXPECT_EQ(x.review.comment, reason);
     }
   }

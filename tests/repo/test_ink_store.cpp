@@ -106,7 +106,7 @@ TEST(InkStore, MigrationFourRebuildsInteractionsKeepingWhatReferencesThem) {
     EXPECT_THROW(r.add_interaction(generated), oakink::ConsistencyError);  // version 3's CHECK
   }
   auto r = repo::Repository::open(dir, repo::OpenMode::ReadWrite);
-  EXPECT_EQ(r.schema_version(), 4);
+  EXPECT_EQ(r.schema_version(), repo::latest_schema_version());
   EXPECT_EQ(r.count_interactions(), 3u);
   EXPECT_EQ(r.load_interaction("g0"), [&] {
     ink::Interaction g = grasp("g0", "b0");

@@ -1,9 +1,11 @@
 #include "oakink/learn/interpolation.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <nlohmann/json.hpp>
 
 #include "oakink/core/errors.hpp"
@@ -51,6 +53,36 @@ std::string shape_file(int i) {
 }
 }  // namespace
 
+std::optional<ShapePath> read_cached_path(const std::string& cache_dir, const std::string& key) {
+  const bool hex = key.size() == 16 && std::all_of(key.begin(), key.end(), [](char ch) {
+    return (ch >= '0' && ch <= '9') || (ch >= 'a' && ch <= 'f');
+  });
+  if (!hex) throw InvalidInputError("a shape path key is 16 lowercase hex digits, not '" + key + "'");
+  const fs::path dir = fs::path(cache_dir) / ("path-" + key);
+  if (!fs::exists(dir / "path.json")) return std::nullopt;
+  nlohmann::json meta;
+  try {
+    std::ifstream in(dir / "path.json");
+    meta = nlohmann::json::parse(in);
+  } catch (const std::exception& e) {
+    throw IOError((dir / "path.json").string() + ": damaged cache entry (" + e.what() + "); delete the folder");
+  }
+  ShapePath path;
+  path.key = key;
+  path.from_cache = true;
+  const int count = meta.value("count", -1);
+  if (count < 1 || count > 1000)
+    throw IOError((dir / "path.json").string() + ": damaged cache entry (count " + std::to_string(count) +
+                  "); delete the folder");
+  try {
+    path.weights = meta.at("weights").get<std::vector<double>>();
+  } catch (const std::exception&) {
+    path.weights = interpolation_weights(count);
+  }
+  for (int i = 0; i < count; ++i) path.meshes.push_back(geom::read_mesh((dir / shape_file(i)).string()));
+  return path;
+}
+
 ShapePath interpolation_path(const DeepSdf& model, const std::vector<float>& source,
                              const std::vector<float>& target, const PathOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -64,17 +96,12 @@ ShapePath interpolation_path(const DeepSdf& model, const std::vector<float>& sou
   path.key = path_key(model, source, target, o);
 
   const fs::path dir = o.cache_dir.empty() ? fs::path() : fs::path(o.cache_dir) / ("path-" + path.key);
-  if (!dir.empty() && fs::exists(dir / "path.json")) {
-    nlohmann::json meta;
-    try {
-      std::ifstream in(dir / "path.json");
-      meta = nlohmann::json::parse(in);
-    } catch (const std::exception& e) {
-      throw IOError((dir / "path.json").string() + ": damaged cache entry (" + e.what() + "); delete the folder");
-    }
-    if (meta.value("count", -1) != o.count)
+  std::optional<ShapePath> cached;
+  if (!dir.empty()) cached = read_cached_path(o.cache_dir, path.key);
+  if (cached) {
+    if (int(cached->meshes.size()) != o.count)
       throw IOError((dir / "path.json").string() + ": damaged cache entry (wrong count); delete the folder");
-    for (int i = 0; i < o.count; ++i) path.meshes.push_back(geom::read_mesh((dir / shape_file(i)).string()));
+    path.meshes = std::move(cached->meshes);
     path.from_cache = true;
   } else {
     for (const std::vector<float>& code : path.codes) path.meshes.push_back(reconstruct_mesh(model, code, o.reconstruct));

@@ -1,6 +1,7 @@
 #pragma once
 // Tink's implicit shape interpolation (paper Sec. 3.3): N intermediate shapes between a source
 // and a target object, decoded from linearly interpolated latent codes, cached on disk.
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -36,6 +37,10 @@ struct ShapePath {
 // count and resolution, and a second call with the same inputs reads them back.
 // Throws InvalidInputError for mismatched codes or count < 1, IOError when the cache cannot
 // be written or holds a damaged entry.
+// The cached path of that key under cache_dir (weights, meshes, key; no codes), without the
+// model, or nullopt when there is none. Throws InvalidInputError for a key that is not 16
+// hex digits, IOError for a damaged entry.
+std::optional<ShapePath> read_cached_path(const std::string& cache_dir, const std::string& key);
 ShapePath interpolation_path(const DeepSdf& model, const std::vector<float>& source,
                              const std::vector<float>& target, const PathOptions& options = {});
 

@@ -255,8 +255,8 @@ std::string apply_filter(repo::Repository& repo, const std::string& interaction_
   if (reason.empty() || x.review.status != ink::ReviewStatus::Pending) return reason;
   const std::string now = repo::utc_now();
   repo::Transaction tx(repo);
-  tx.add_review_vote({interaction_id, kFilterReviewer, false, reason, now});
-  tx.set_review(interaction_id, {ink::ReviewStatus::Rejected, kFilterReviewer, now, reason});
+  tx.add_review_vote({interaction_id, repo::kFilterReviewer, false, reason, now});
+  tx.set_review(interaction_id, {ink::ReviewStatus::Rejected, repo::kFilterReviewer, now, reason});
   tx.commit();
   return reason;
 }
@@ -528,64 +528,6 @@ TinkRunReport run_tink(repo::Repository& repo, const TinkRunOptions& options) {
 }
 
 // ------------------------------------------------------------------ review
-
-int required_reviewers(const repo::Repository& repo) {
-  if (auto v = repo.info("review.required")) {
-    try {
-      std::size_t used = 0;
-      const int n = std::stoi(*v, &used);
-      if (used == v->size() && n >= 1) return n;
-    } catch (const std::exception&) {
-    }
-    throw ConsistencyError("repository info review.required is '" + *v + "', not a positive integer");
-  }
-  return kDefaultRequiredReviewers;
-}
-
-ink::Review review_decision(const std::vector<repo::ReviewVote>& votes, int required) {
-  require(required >= 1, "the number of required reviewers must be at least 1");
-  ink::Review r;
-  std::vector<const repo::ReviewVote*> accepts;
-  for (const repo::ReviewVote& v : votes) {
-    if (!v.accept) {  // any rejection decides (full consensus needed to accept)
-      r.status = ink::ReviewStatus::Rejected;
-      r.reviewer = v.reviewer;
-      r.time = v.time;
-      r.comment = v.comment;
-      return r;
-    }
-    accepts.push_back(&v);
-  }
-  if (int(accepts.size()) < required) return r;
-  r.status = ink::ReviewStatus::Accepted;
-  std::string comments;
-  for (const repo::ReviewVote* v : accepts) {
-    r.reviewer += (r.reviewer.empty() ? "" : ", ") + v->reviewer;
-    r.time = std::max(r.time, v->time);
-    if (!v->comment.empty()) comments += (comments.empty() ? "" : "; ") + v->reviewer + ": " + v->comment;
-  }
-  r.comment = comments;
-  return r;
-}
-
-VoteResult cast_vote(repo::Repository& repo, const std::string& interaction_id, const std::string& reviewer, bool accept,
-                     const std::string& comment, int required) {
-  require(!reviewer.empty(), "a reviewer name is required");
-  if (!repo.contains_interaction(interaction_id))
-    throw ConsistencyError("unknown interaction '" + interaction_id + "'");
-  VoteResult out;
-  out.id = interaction_id;
-  out.required = required > 0 ? required : required_reviewers(repo);
-  repo::Transaction tx(repo);
-  tx.add_review_vote({interaction_id, reviewer, accept, comment, repo::utc_now()});
-  tx.commit();
-  const std::vector<repo::ReviewVote> votes = repo.review_votes(interaction_id);
-  for (const repo::ReviewVote& v : votes) ++(v.accept ? out.accepts : out.rejects);
-  const ink::Review decision = review_decision(votes, out.required);
-  out.status = decision.status;
-  if (repo.load_interaction(interaction_id).review != decision) repo.set_review(interaction_id, decision);
-  return out;
-}
 
 std::vector<ink::Interaction> pending_transfers(const repo::Repository& repo, const std::string& category) {
   repo::InteractionQuery q;

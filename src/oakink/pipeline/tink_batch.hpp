@@ -16,6 +16,7 @@
 #include "oakink/pipeline/metrics_batch.hpp"
 #include "oakink/render/camera.hpp"
 #include "oakink/render/image.hpp"
+#include "oakink/repo/review.hpp"
 #include "oakink/repo/store.hpp"
 #include "oakink/tink/transfer.hpp"
 
@@ -114,28 +115,7 @@ std::vector<float> latent_code(repo::Repository& repo, const learn::DeepSdf& mod
                                const learn::FitOptions& fit = {}, bool* fitted = nullptr);
 
 // ------------------------------------------------------------------ review
-// Votes are per reviewer (repo::ReviewVote); the decision follows from all votes of an
-// interaction: rejected as soon as any reviewer rejects (the automatic filter votes as
-// "oakink-filter"), accepted when at least `required` reviewers accepted and none rejected
-// (the paper: 5 volunteers, full consensus), else pending.
-inline constexpr const char* kFilterReviewer = "oakink-filter";
-inline constexpr int kDefaultRequiredReviewers = 5;
-
-// repo info "review.required" when set (a positive integer), else kDefaultRequiredReviewers.
-int required_reviewers(const repo::Repository& repo);
-// The decision for these votes. \pre required >= 1
-ink::Review review_decision(const std::vector<repo::ReviewVote>& votes, int required);
-
-struct VoteResult {
-  std::string id;
-  ink::ReviewStatus status = ink::ReviewStatus::Pending;
-  int accepts = 0, rejects = 0, required = 0;
-};
-// Records the vote and stores the resulting decision (one transaction). required <= 0: from
-// required_reviewers(). Throws ConsistencyError for an unknown interaction, InvalidInputError
-// for an empty reviewer name.
-VoteResult cast_vote(repo::Repository& repo, const std::string& interaction_id, const std::string& reviewer, bool accept,
-                     const std::string& comment = {}, int required = 0);
+// The votes and their consensus rule are the store's (repo/review.hpp).
 
 // Transferred interactions still pending review (all, or of one category), in insertion order.
 std::vector<ink::Interaction> pending_transfers(const repo::Repository& repo, const std::string& category = {});

@@ -51,14 +51,38 @@ Color Image::get(int u, int v) const {
   return Color(p[0] / 255.0f, p[1] / 255.0f, p[2] / 255.0f);
 }
 
-void write_png(const std::string& path, const Image& image) {
-  if (image.empty()) throw IOError("cannot write PNG '" + path + "': the image is empty.");
+namespace {
+
+// Why `image` cannot be a PNG ("" when it can).
+std::string png_problem(const Image& image) {
+  if (image.empty()) return "the image is empty.";
   if (image.channels != 1 && image.channels != 3 && image.channels != 4)
-    throw IOError("cannot write PNG '" + path + "': " + std::to_string(image.channels) +
-                  " channels (need 1, 3 or 4).");
+    return std::to_string(image.channels) + " channels (need 1, 3 or 4).";
   if (image.data.size() != std::size_t(image.width) * image.height * image.channels)
-    throw IOError("cannot write PNG '" + path + "': the pixel buffer does not hold " + std::to_string(image.width) +
-                  "x" + std::to_string(image.height) + " pixels.");
+    return "the pixel buffer does not hold " + std::to_string(image.width) + "x" + std::to_string(image.height) +
+           " pixels.";
+  return {};
+}
+
+}  // namespace
+
+std::string encode_png(const Image& image) {
+  if (const std::string problem = png_problem(image); !problem.empty())
+    throw InvalidInputError("cannot encode a PNG: " + problem);
+  std::string out;
+  auto append = [](void* context, void* data, int size) {
+    static_cast<std::string*>(context)->append(static_cast<const char*>(data), std::size_t(size));
+  };
+  if (!stbi_write_png_to_func(append, &out, image.width, image.height, image.channels, image.data.data(),
+                              image.width * image.channels))
+    throw InvalidInputError("cannot encode a PNG of " + std::to_string(image.width) + "x" +
+                            std::to_string(image.height) + " pixels");
+  return out;
+}
+
+void write_png(const std::string& path, const Image& image) {
+  if (const std::string problem = png_problem(image); !problem.empty())
+    throw IOError("cannot write PNG '" + path + "': " + problem);
   int ok = stbi_write_png(path.c_str(), image.width, image.height, image.channels, image.data.data(),
                           image.width * image.channels);
   if (!ok) {

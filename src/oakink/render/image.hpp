@@ -45,6 +45,8 @@ struct DepthMap {
 
 // Writes a PNG (1, 3 or 4 channels); throws IOError naming the file when it cannot be written.
 void write_png(const std::string& path, const Image& image);
+// The PNG file's bytes, in memory (InvalidInputError for an image write_png refuses).
+std::string encode_png(const Image& image);
 // Reads a PNG; channels = 0 keeps the file's (grey+alpha becomes RGBA), else converts to
 // 1, 3 or 4. Throws IOError naming the file and stb's reason.
 Image read_png(const std::string& path, int channels = 0);

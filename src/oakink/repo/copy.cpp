@@ -35,6 +35,7 @@ void copy_attachments(const Repository& from, Transaction& tx, const std::string
     tx.add_review_vote(v);
     ++r.votes;
   }
+  for (const SurveyRating& v : from.survey_ratings(id)) tx.add_survey_rating(v);
 }
 
 }  // namespace

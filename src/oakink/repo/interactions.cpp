@@ -255,6 +255,14 @@ std::vector<ReviewVote> Repository::review_votes(const std::string& interaction_
   return out;
 }
 
+std::vector<ReviewVote> Repository::all_review_votes() const {
+  Stmt s(impl_->db, "SELECT interaction_id, reviewer, accept, comment, voted_at FROM review_votes ORDER BY voted_at, rowid",
+         impl_->where);
+  std::vector<ReviewVote> out;
+  while (s.step()) out.push_back({s.text(0), s.text(1), s.int64(2) != 0, s.text(3), s.text(4)});
+  return out;
+}
+
 std::optional<std::string> Repository::info(const std::string& key) const {
   Stmt s(impl_->db, "SELECT value FROM repository_info WHERE key = ?", impl_->where);
   s.bind(1, key);
@@ -362,13 +370,6 @@ void Transaction::store_contact(const std::string& interaction_id, const ink::Co
   s.bind_blob(5, cb.data(), cb.size()).bind(6, utc_now()).run();
 }
 
-namespace {
-
-// Throws ConsistencyError unless the interaction is stored.
-void require_interaction(Repository::Impl& impl, const std::string& id, const std::string& what);
-
-}  // namespace
-
 void Transaction::set_quality(const std::string& interaction_id, const ink::QualityMetrics& quality) {
   require(active_, "the transaction is no longer active");
   auto& impl = *repo_.impl_;
@@ -378,7 +379,7 @@ void Transaction::set_quality(const std::string& interaction_id, const ink::Qual
     if (!std::isfinite(m.value))
       throw InvalidInputError(what + ": '" + m.name + "' is not a finite number (leave it out instead)");
   }
-  require_interaction(impl, interaction_id, what);
+  impl.require_interaction(interaction_id, what);
   Stmt s(impl.db, "UPDATE interactions SET metrics = ? WHERE id = ?", impl.where);
   s.bind(1, nlohmann::json(quality).dump()).bind(2, interaction_id).run();
 }
@@ -387,7 +388,7 @@ void Transaction::set_review(const std::string& interaction_id, const ink::Revie
   require(active_, "the transaction is no longer active");
   auto& impl = *repo_.impl_;
   const std::string what = "review of interaction '" + interaction_id + "'";
-  require_interaction(impl, interaction_id, what);
+  impl.require_interaction(interaction_id, what);
   Stmt s(impl.db,
          "UPDATE interactions SET review_status = ?, reviewer = ?, reviewed_at = ?, review_comment = ? WHERE id = ?",
          impl.where);
@@ -422,7 +423,7 @@ void Transaction::store_mapped_contact(const std::string& interaction_id, const 
     }
     region[i] = char(static_cast<signed char>(r));
   }
-  require_interaction(impl, interaction_id, what);
+  impl.require_interaction(interaction_id, what);
   const std::string pb = doubles_blob(pts.data(), pts.size());
   const std::string cb = doubles_blob(contact.contactness.data(), n);
   Stmt s(impl.db,
@@ -438,7 +439,7 @@ void Transaction::add_review_vote(const ReviewVote& vote) {
   auto& impl = *repo_.impl_;
   const std::string what = "review vote on interaction '" + vote.interaction_id + "'";
   if (vote.reviewer.empty()) throw InvalidInputError(what + ": no reviewer name (--reviewer or $OAKINK_USER)");
-  require_interaction(impl, vote.interaction_id, what);
+  impl.require_interaction(vote.interaction_id, what);
   Stmt s(impl.db,
          "INSERT OR REPLACE INTO review_votes (interaction_id, reviewer, accept, comment, voted_at) VALUES (?, ?, ?, ?, ?)",
          impl.where);
@@ -455,14 +456,6 @@ void Transaction::set_info(const std::string& key, const std::string& value) {
   Stmt s(impl.db, "INSERT OR REPLACE INTO repository_info (key, value) VALUES (?, ?)", impl.where);
   s.bind(1, key).bind(2, value).run();
 }
-
-namespace {
-
-void require_interaction(Repository::Impl& impl, const std::string& id, const std::string& what) {
-  if (!impl.has_row("interactions", id)) throw ConsistencyError(what + ": no such interaction in " + impl.where);
-}
-
-}  // namespace
 
 void Transaction::add_handover_pair(const ink::HandoverPair& pair) {
   require(active_, "the transaction is no longer active");

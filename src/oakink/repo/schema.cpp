@@ -177,6 +177,18 @@ CREATE INDEX interactions_by_object ON interactions (object_id);
 CREATE INDEX interactions_by_intent ON interactions (intent);
 CREATE INDEX interactions_by_provenance ON interactions (provenance);
 )SQL", true},
+      {5, "review: perceptual survey ratings (1-5 per reviewer and interaction)", R"SQL(
+-- The perceptual survey (paper supplementary D): a reviewer's 1-5 Likert answer to "the hand
+-- is interacting naturally with the object"; a later answer of the same reviewer replaces
+-- the earlier one.
+CREATE TABLE survey_ratings (
+  interaction_id TEXT NOT NULL REFERENCES interactions (id) ON DELETE CASCADE,
+  reviewer       TEXT NOT NULL CHECK (reviewer <> ''),
+  score          INTEGER NOT NULL CHECK (score BETWEEN 1 AND 5),
+  rated_at       TEXT NOT NULL,
+  PRIMARY KEY (interaction_id, reviewer)
+);
+)SQL"},
   };
   return m;
 }

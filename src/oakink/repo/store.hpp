@@ -31,7 +31,7 @@ inline constexpr int kApplicationId = 0x4F414B4E;
 // Version 2 adds the Ink tables (interactions, contacts, handover_pairs), referencing
 // objects(id); version 3 Tink's (mapped_contacts, review_votes); version 4 the provenance
 // 'generated' (the interactions table rebuilt: SQLite cannot alter a CHECK constraint);
-// docs/ink.md describes them.
+// version 5 the perceptual survey's ratings (survey_ratings); docs/ink.md describes them.
 struct Migration {
   int version = 0;
   std::string name;  // one line, recorded in repository_info as "migration.<version>"
@@ -99,6 +99,24 @@ struct ReviewVote {
   std::string time;  // ISO 8601 UTC; set by the store when empty
 };
 
+// One reviewer's answer in the perceptual survey (paper supplementary D): how much they agree
+// that "the hand is interacting naturally with the object", 1 (strongly disagree) to 5
+// (strongly agree). repo/review.hpp has the rules around it.
+struct SurveyRating {
+  std::string interaction_id;
+  std::string reviewer;
+  int score = 0;     // 1..5
+  std::string time;  // ISO 8601 UTC; set by the store when empty
+};
+// The survey's answers on the interactions of one provenance (the paper's Table 6, last row).
+struct RatingSummary {
+  std::string provenance;        // "recorded", "synthesised", "transferred", "imported", "generated"
+  std::size_t ratings = 0;       // answers
+  std::size_t interactions = 0;  // interactions with at least one answer
+  std::size_t reviewers = 0;     // distinct reviewers
+  double mean_score = 0;         // mean of the answers (1..5)
+};
+
 class Transaction;
 
 class Repository {
@@ -159,6 +177,19 @@ class Repository {
   // Review votes of an interaction, in the order cast (one per reviewer; a later vote of the
   // same reviewer replaces the earlier one).
   std::vector<ReviewVote> review_votes(const std::string& interaction_id) const;
+  // Every vote at once, in the order cast, for listings.
+  std::vector<ReviewVote> all_review_votes() const;
+  // Survey ratings of an interaction, in the order given (one per reviewer). Empty on a
+  // repository opened read-only at a schema before version 5.
+  std::vector<SurveyRating> survey_ratings(const std::string& interaction_id) const;
+  // Every rating at once (interaction id, reviewer, score, time), for listings.
+  std::vector<SurveyRating> all_survey_ratings() const;
+  // The mean answer per provenance, for the provenances with answers, in provenance order.
+  std::vector<RatingSummary> rating_summary() const;
+  // SQLite's PRAGMA data_version of this connection: it changes when another connection
+  // (another process, or another Repository object) commits, so a reader can tell that what
+  // it cached is stale. The connection's own commits do not change it.
+  std::int64_t data_version() const;
   // Free key / value facts about the repository (the repository_info table), e.g. pipeline
   // stage records. Keys "migration.*" and "application" are the store's own.
   std::optional<std::string> info(const std::string& key) const;
@@ -172,6 +203,7 @@ class Repository {
   void set_review(const std::string& interaction_id, const ink::Review& review);
   void store_mapped_contact(const std::string& interaction_id, const MappedContact& contact);
   void add_review_vote(const ReviewVote& vote);
+  void add_survey_rating(const SurveyRating& rating);
   void set_info(const std::string& key, const std::string& value);
   void add_category(const oak::Category& category, const std::string& user = {});
   void add_phrase(const oak::Phrase& phrase, const std::string& user = {});
@@ -224,6 +256,9 @@ class Transaction {
   void store_mapped_contact(const std::string& interaction_id, const MappedContact& contact);
   // Records (or replaces) a reviewer's vote; the reviewer name must be non-empty.
   void add_review_vote(const ReviewVote& vote);
+  // Records (or replaces) a reviewer's survey rating: a non-empty reviewer, score 1..5, a
+  // stored interaction (InvalidInputError / ConsistencyError naming the interaction).
+  void add_survey_rating(const SurveyRating& rating);
   // Sets a repository_info entry (not the store's own keys: "migration.*", "application").
   void set_info(const std::string& key, const std::string& value);
   std::size_t interactions_added() const { return interactions_added_; }

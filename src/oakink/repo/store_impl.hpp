@@ -9,6 +9,7 @@
 #include <utility>
 #include <vector>
 
+#include "oakink/core/errors.hpp"
 #include "oakink/repo/sqlite.hpp"
 #include "oakink/repo/store.hpp"
 
@@ -37,6 +38,11 @@ struct Repository::Impl {
     detail::Stmt s(db, std::string("SELECT 1 FROM ") + table + " WHERE id = ?", where);
     s.bind(1, id);
     return s.step();
+  }
+
+  // Throws ConsistencyError unless the interaction is stored.
+  void require_interaction(const std::string& id, const std::string& what) const {
+    if (!has_row("interactions", id)) throw ConsistencyError(what + ": no such interaction in " + where);
   }
 
   void load_extensions() {
