@@ -7,3 +7,7 @@ foreach(src ${bench_sources})
   target_link_libraries(${name} PRIVATE oakink_all benchmark::benchmark oakink_warnings)
   target_compile_definitions(${name} PRIVATE OAKINK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endforeach()
+# bench_serve speaks HTTP to the server (cpp-httplib's client).
+if(TARGET bench_serve)
+  target_link_libraries(bench_serve PRIVATE PkgConfig::HTTPLIB)
+endif()

@@ -204,7 +204,7 @@ TEST(Report, WritesEverySectionAndValidPictures) {
   const std::string html = oakink::testing::read_text(res.html_path),
                     md = oakink::testing::read_text(res.markdown_path);
   for (const std::string section : {"Dataset", "Grasp quality", "Objects, coloured by part", "Source grasps per intent",
-                                    "Tink transfers (source beside target)", "Contact heat maps per category",
+                                    "Tink transfers (source beside target)", "Perceptual review", "Contact heat maps per category",
                                     "Hand poses (t-SNE)", "Timing per stage"}) {
     EXPECT_NE(html.find("<h2>" + section + "</h2>"), std::string::npos) << section;
     EXPECT_NE(md.find("## " + section), std::string::npos) << section;
@@ -235,6 +235,30 @@ TEST(Report, WritesEverySectionAndValidPictures) {
     EXPECT_NE(md.find("(images/" + name + ")"), std::string::npos) << name;
   }
   EXPECT_EQ(res.images.size(), 10u);
+}
+
+TEST(Report, PerceptualScoresPerProvenanceAsTableSixsLastRow) {
+  const std::string tmp = oakink::testing::temp_dir();
+  const std::string dir = fill_repository(tmp);
+  {
+    auto w = repo::Repository::open(dir, repo::OpenMode::ReadWrite);
+    std::string source, transferred;
+    for (const auto& x : w.find_interactions())
+      (x.provenance.kind == oakink::ink::ProvenanceKind::Transferred ? transferred : source) = x.id;
+    ASSERT_FALSE(source.empty());
+    ASSERT_FALSE(transferred.empty());
+    w.add_survey_rating({source, "ann", 5, ""});
+    w.add_survey_rating({source, "bob", 4, ""});
+    w.add_survey_rating({transferred, "ann", 2, ""});
+  }
+  const repo::Repository r = repo::Repository::open(dir);
+  ReportOptions o;
+  o.tile_px = 64;
+  o.tsne_iterations = 100;
+  const std::string md = oakink::testing::read_text(write_report(r, tmp + "/report", o).markdown_path);
+  EXPECT_NE(md.find("| transferred | 2.00 | 1 | 1 | 1 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| 4.50 | 2 | 1 | 2 |"), std::string::npos);
+  EXPECT_NE(md.find("Tink's review of the transferred grasps"), std::string::npos);
 }
 
 // The embedding is exact (O(n^2)): more sources than its budget are subsampled too (a

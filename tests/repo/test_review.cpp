@@ -114,3 +114,23 @@ TEST(Review, VoteStateCountsWithoutVoting) {
   EXPECT_EQ(repo::vote_state(r, "t0", 3).status, ink::ReviewStatus::Pending);
   EXPECT_EQ(r.load_interaction("t0").review.status, ink::ReviewStatus::Accepted);
 }
+
+TEST(Review, ListingsCanLeaveTheSettingsOut) {
+  const std::string dir = oakink::testing::temp_dir() + "/repo";
+  auto r = repo::Repository::open(dir, repo::OpenMode::Create);
+  r.add_object(repo_testing::box_object("b0", "box"));
+  ink::Interaction t = grasp("t0", "b0", ink::ProvenanceKind::Transferred);
+  t.provenance.settings = {{"refine", {{"iterations", 30}}}};
+  r.add_interaction(t);
+  t.category = "box";  // records come back with their object's category
+  repo::InteractionQuery q;
+  EXPECT_EQ(r.find_interactions(q).at(0), t);
+  q.with_settings = false;
+  ink::Interaction light = r.find_interactions(q).at(0);
+  EXPECT_EQ(light.provenance.settings, nlohmann::json::object());
+  light.provenance.settings = t.provenance.settings;
+  EXPECT_EQ(light, t);  // everything else as stored
+  EXPECT_EQ(r.all_review_votes().size(), 0u);
+  r.add_review_vote({"t0", "ann", true, "", ""});
+  EXPECT_EQ(r.all_review_votes().at(0).reviewer, "ann");
+}

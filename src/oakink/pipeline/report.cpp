@@ -20,6 +20,7 @@
 #include "oakink/pipeline/synth_batch.hpp"
 #include "oakink/pipeline/tsne.hpp"
 #include "oakink/render/render.hpp"
+#include "oakink/repo/review.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -548,6 +549,46 @@ void section_generation(ReportContext& ctx) {
   }
 }
 
+// The perceptual survey's answers per provenance (`oakink serve --review NAME`), as the last
+// row of the paper's Table 6, and the state of Tink's review.
+void section_review(ReportContext& ctx) {
+  Document& doc = ctx.doc;
+  doc.heading("Perceptual review");
+  const std::vector<repo::RatingSummary> rows = ctx.repo.rating_summary();
+  std::map<std::string, int> transfer_status;
+  for (const ink::Interaction& x : ctx.interactions)
+    if (is_transferred(x)) ++transfer_status[ink::review_status_name(x.review.status)];
+  if (rows.empty()) {
+    doc.paragraph("No survey answers yet. `oakink serve --repo " + ctx.repo.root() +
+                  " --review NAME` shows each grasp in four views and in 3D and asks how much the reviewer agrees "
+                  "that \"the hand is interacting naturally with the object\" (1 strongly disagree to 5 strongly "
+                  "agree, the paper's supplementary D).");
+  } else {
+    doc.paragraph("Mean answer (1 strongly disagree to 5 strongly agree) to \"the hand is interacting naturally with "
+                  "the object\", per provenance: the last row of the paper's Table 6. The paper's scores (3.66 "
+                  "GrabNet, 4.03 HoverGen, 3.86 to 3.98 IntGen, on OakInk-Shape with its own volunteers) are "
+                  "typed in for comparison only.");
+    Table t{{"provenance", "mean score (1-5)", "answers", "grasps rated", "reviewers"}, {}};
+    for (const repo::RatingSummary& r : rows)
+      t.rows.push_back({r.provenance, fmt(r.mean_score), std::to_string(r.ratings), std::to_string(r.interactions),
+                        std::to_string(r.reviewers)});
+    doc.table(t);
+  }
+  if (!transfer_status.empty()) {
+    std::string required = std::to_string(repo::kDefaultRequiredReviewers);
+    try {
+      required = std::to_string(repo::required_reviewers(ctx.repo));
+    } catch (const ConsistencyError& e) {
+      required += " (" + std::string(e.what()) + ")";
+    }
+    std::string text = "Tink's review of the transferred grasps (rejected by the automatic filter or a reviewer; "
+                       "accepted by " + required + " reviewers with no rejection):";
+    for (const auto& [status, n] : transfer_status) text += " " + status + " " + std::to_string(n) + ",";
+    text.back() = '.';
+    doc.paragraph(text);
+  }
+}
+
 void section_timing(ReportContext& ctx) {
   Document& doc = ctx.doc;
   const ReportData& d = ctx.data;
@@ -607,6 +648,7 @@ ReportResult write_report(const repo::Repository& repo, const std::string& out_d
   section_source_grasps(ctx);
   section_transfers(ctx);
   section_generation(ctx);
+  section_review(ctx);
   section_scans(ctx);
   section_heat_maps(ctx);
   section_t_sne(ctx);

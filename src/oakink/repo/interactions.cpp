@@ -61,7 +61,7 @@ constexpr const char* kInteractionColumns =
     "i.provenance, i.source_interaction, i.provenance_path, i.source_sequence, i.settings, i.metrics, "
     "i.review_status, i.reviewer, i.reviewed_at, i.review_comment";
 
-ink::Interaction read_interaction(const Stmt& s) {
+ink::Interaction read_interaction(const Stmt& s, bool with_settings = true) {
   ink::Interaction x;
   x.id = s.text(0);
   x.object_id = s.text(1);
@@ -82,7 +82,7 @@ ink::Interaction read_interaction(const Stmt& s) {
   x.provenance.source_interaction = s.text(10);
   x.provenance.path = s.text(11);
   x.provenance.source_sequence = s.text(12);
-  x.provenance.settings = nlohmann::json::parse(s.text(13));
+  x.provenance.settings = with_settings ? nlohmann::json::parse(s.text(13)) : nlohmann::json::object();
   if (!s.is_null(14)) x.quality = nlohmann::json::parse(s.text(14)).get<ink::QualityMetrics>();
   x.review.status = ink::parse_review_status(s.text(15));
   x.review.reviewer = s.text(16);
@@ -123,7 +123,7 @@ std::vector<ink::Interaction> Repository::find_interactions(const InteractionQue
   Stmt s(impl_->db, sql, impl_->where);
   for (std::size_t i = 0; i < args.size(); ++i) s.bind(int(i + 1), args[i]);
   std::vector<ink::Interaction> out;
-  while (s.step()) out.push_back(read_interaction(s));
+  while (s.step()) out.push_back(read_interaction(s, q.with_settings));
   return out;
 }
 

@@ -68,6 +68,9 @@ struct InteractionQuery {
   std::string intent;      // any spelling ink::parse_intent accepts
   std::string provenance;  // "recorded", "synthesised", "transferred", "imported"
   std::size_t limit = 0;   // 0: all
+  // false: provenance.settings come back as an empty object (a listing that does not show
+  // them reads 10,000 interactions 2.5x as fast: bench_serve, 695 -> 273 ms).
+  bool with_settings = true;
 };
 
 // A contact map as stored: per object vertex the hand region (-1 none) and contactness. The

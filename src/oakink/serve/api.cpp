@@ -165,7 +165,9 @@ std::shared_ptr<const Index> Api::Impl::current_index() {
   Lease r = reader();
   std::unordered_map<std::string, std::string> object_names;
   for (const oak::Object& o : r->find_objects()) object_names[o.id] = o.name;
-  for (ink::Interaction& x : r->find_interactions()) {
+  repo::InteractionQuery everything;
+  everything.with_settings = false;
+  for (ink::Interaction& x : r->find_interactions(everything)) {
     Summary s;
     s.id = x.id;
     s.object_id = x.object_id;

@@ -3,6 +3,8 @@
 #include "oakink/serve/server.hpp"
 
 #include <httplib.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
 #include <sys/socket.h>
 
 #include <atomic>
@@ -66,10 +68,13 @@ Server::Server(Api& api, const WebRoot* web, ServerOptions options)
   auto& http = impl_->http;
   // SO_REUSEADDR only: a restarted server can take its port at once, but a second server on
   // a port in use fails to bind (the library's default, SO_REUSEPORT, lets both listen and
-  // share the requests).
+  // share the requests). TCP_NODELAY (inherited by the accepted connections): the headers and
+  // the body go out as separate writes, and Nagle's algorithm held the body back for the
+  // client's delayed ACK, 40 ms on every answer over a kept-alive connection.
   http.set_socket_options([](socket_t sock) {
     int yes = 1;
     setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+    setsockopt(sock, IPPROTO_TCP, TCP_NODELAY, &yes, sizeof yes);
   });
   http.set_payload_max_length(impl_->options.max_body_bytes);
   auto handler = [this](const httplib::Request& in, httplib::Response& out) { impl_->answer(in, out); };
