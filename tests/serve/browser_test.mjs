@@ -162,10 +162,19 @@ async function main() {
   check(changed(withHand, withoutHand) > 0.01 * withHand.total,
     `the hand is drawn: hiding it changes ${changed(withHand, withoutHand)} px`);
   await page.click('#show-hand');
+  // Orbit: dragging turns the view.
+  const box = await (await page.$('#main-view canvas')).boundingBox();
+  await page.mouse.move(box.x + box.width / 2, box.y + box.height / 2);
+  await page.mouse.down();
+  await page.mouse.move(box.x + box.width / 2 + 140, box.y + box.height / 2 + 30, { steps: 8 });
+  await page.mouse.up();
+  const turned = await pixels('#main-view canvas');
+  check(changed(withHand, turned) > 0.02 * withHand.total, `dragging turns the view (${changed(withHand, turned)} px change)`);
+  await shot('interaction-turned.png');
   await page.select('#color-by', 'contact');
   await new Promise((r) => setTimeout(r, 500));
   const byContact = await pixels('#main-view canvas');
-  check(changed(withHand, byContact) > 0.01 * withHand.total, `colour by contactness repaints the object (${changed(withHand, byContact)} px)`);
+  check(changed(turned, byContact) > 0.01 * withHand.total, `colour by contactness repaints the object (${changed(turned, byContact)} px)`);
   await shot('interaction.png');
 
   // ---- a transfer: source beside it, the path slider to the target

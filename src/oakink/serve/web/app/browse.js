@@ -82,14 +82,27 @@ function card(x, units) {
     h('div', { class: 'sub' }, `review: ${x.review}`, x.rating && x.rating.count ? ` · score ${fmt(x.rating.mean, 1)} (${x.rating.count})` : ''));
 }
 
+// The repository's grasp generator (the gen stage), when it has one.
+function generation(gen) {
+  if (!gen.stage && !gen.models.length && !gen.generated_interactions) return null;
+  const c = (gen.stage && gen.stage.counts) || {};
+  return h('p', { id: 'generation' }, h('b', {}, 'Grasp generation: '),
+    gen.models.length ? `model folders ${gen.models.join(', ')}` : 'no model folder',
+    c.train_grasps ? ` · trained on ${c.train_grasps} grasps for ${c.epochs} epochs` : '',
+    'generated_penetration_cm' in c ? ` · on held-out objects: penetration ${fmt(c.generated_penetration_cm)} cm, ` +
+      `volume ${fmt(c.generated_volume_cm3)} cm³, displacement ${fmt(c.generated_sim_displacement_cm)} cm (the report has the Table 6 rows)` : '',
+    gen.generated_interactions ? ` · ${gen.generated_interactions} generated grasps stored (filter provenance: generated)` : '');
+}
+
 export async function browseView({ main, info }) {
-  const cats = await getJSON('/api/categories');
+  const [cats, gen] = await Promise.all([getJSON('/api/categories'), getJSON('/api/generation')]);
   const list = interactionList(info);
   main.replaceChildren(
     h('h1', {}, 'Categories'),
     h('div', { class: 'cats' }, cats.map((c) => h('a', { class: 'cat', href: hashLink('category', c.name), dataset: { category: c.name } },
       h('b', {}, c.name), h('div', { class: 'sub' }, `${c.objects} objects · ${c.interactions} interactions`),
       h('div', { class: 'sub' }, c.top_class)))),
+    generation(gen),
     h('h2', {}, 'All interactions'), list);
   await list.ready;
 }
