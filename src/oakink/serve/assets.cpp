@@ -1,6 +1,7 @@
 // Binary answers and pictures: object and hand meshes, contact per object vertex, Tink's
 // mapped contact and interpolation path, thumbnails and the survey's four views.
 #include <filesystem>
+#include <functional>
 
 #include "oakink/learn/interpolation.hpp"
 #include "oakink/render/image.hpp"
@@ -202,38 +203,40 @@ Response route_path_contact(Api::Impl& impl, const Request& req) {
   });
 }
 
-Response route_thumbnail(Api::Impl& impl, const Request& req) {
+namespace {
+
+// A picture of an interaction's grasp (object and posed hand), cached per id and size.
+Response grasp_picture(Api::Impl& impl, const Request& req, const std::string& kind, int default_size, int min_size,
+                       const std::function<render::Image(const geom::Mesh& object, const geom::Mesh& hand, int size)>& draw) {
   const std::string id = Api::Impl::id_param(req);
-  const int size = int(int_param(req, "size", 160, 32, 1024));
+  const int size = int(int_param(req, "size", default_size, min_size, 1024));
   impl.summary(*impl.current_index(), id);
-  return impl.cached("thumb|" + id + "|" + std::to_string(size), req, [&] {
+  return impl.cached(kind + "|" + id + "|" + std::to_string(size), req, [&] {
     auto r = impl.reader();
     const ink::Interaction x = r->load_interaction(id);
     const oak::Object o = load_object(*r, x.object_id);
     const geom::Mesh hand = ink::hand_mesh(impl.hand_layers().get(x.hand.side), x.hand);
     Response out;
     out.content_type = "image/png";
-    out.body = render::encode_png(render::hand_object_view(o.mesh, &hand, size));
+    out.body = render::encode_png(draw(o.mesh, hand, size));
     return out;
   });
 }
 
+}  // namespace
+
+Response route_thumbnail(Api::Impl& impl, const Request& req) {
+  return grasp_picture(impl, req, "thumb", 160, 32, [](const geom::Mesh& object, const geom::Mesh& hand, int size) {
+    return render::hand_object_view(object, &hand, size);
+  });
+}
+
 Response route_views(Api::Impl& impl, const Request& req) {
-  const std::string id = Api::Impl::id_param(req);
-  const int size = int(int_param(req, "size", 256, 64, 1024));
-  impl.summary(*impl.current_index(), id);
-  return impl.cached("views|" + id + "|" + std::to_string(size), req, [&] {
-    auto r = impl.reader();
-    const ink::Interaction x = r->load_interaction(id);
-    const oak::Object o = load_object(*r, x.object_id);
-    const geom::Mesh hand = ink::hand_mesh(impl.hand_layers().get(x.hand.side), x.hand);
-    // The survey's four views (supplementary D): around the object, a quarter turn apart.
+  // The survey's four views (supplementary D): around the object, a quarter turn apart.
+  return grasp_picture(impl, req, "views", 256, 64, [](const geom::Mesh& object, const geom::Mesh& hand, int size) {
     std::vector<render::Image> views;
-    for (double az : {30.0, 120.0, 210.0, 300.0}) views.push_back(render::hand_object_view(o.mesh, &hand, size, "", az));
-    Response out;
-    out.content_type = "image/png";
-    out.body = render::encode_png(render::tile(views, 2, render::Color(1, 1, 1), 2));
-    return out;
+    for (double az : {30.0, 120.0, 210.0, 300.0}) views.push_back(render::hand_object_view(object, &hand, size, "", az));
+    return render::tile(views, 2, render::Color(1, 1, 1), 2);
   });
 }
 
