@@ -16,6 +16,19 @@ option(OAKINK_BUILD_BENCH "Build the Google Benchmark programs" ON)
 # (tests/testing/margins.hpp): an audit for thresholds that another machine would miss.
 option(OAKINK_TEST_MARGINS "Report test comparisons that pass by a narrow margin" OFF)
 
+# Developer builds with sanitizers: -DOAKINK_SANITIZE=address,undefined (scripts/sanitize.sh,
+# the whole suite under ASan + UBSan) and -DOAKINK_FUZZ=ON (clang; the libFuzzer targets of
+# fuzz/, scripts/fuzz.sh). CI builds neither.
+set(OAKINK_SANITIZE "" CACHE STRING "Sanitizers for every target, e.g. address,undefined")
+option(OAKINK_FUZZ "Build the libFuzzer targets of fuzz/ (clang; modules with ASan + UBSan + coverage)" OFF)
+if(OAKINK_FUZZ)
+  add_compile_options(-fsanitize=address,undefined,fuzzer-no-link -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+elseif(OAKINK_SANITIZE)
+  add_compile_options(-fsanitize=${OAKINK_SANITIZE} -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=${OAKINK_SANITIZE})
+endif()
+
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 # Eigen sizes the blocks of its matrix products from the cache sizes it reads with cpuid at run
 # time, so the same binary summed in another order on another CPU and gave other last bits
@@ -91,4 +104,7 @@ if(OAKINK_BUILD_TESTS)
 endif()
 if(OAKINK_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(OAKINK_FUZZ)
+  add_subdirectory(fuzz)
 endif()

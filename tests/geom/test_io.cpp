@@ -382,3 +382,25 @@ TEST(MeshIO, YcbBananaParsesToItsKnownSize) {
   EXPECT_GT(length, 0.15);
   EXPECT_LT(length, 0.25);
 }
+
+// Inputs found by fuzzing (scripts/fuzz.sh; fixtures/fuzz/), each once a crash or undefined
+// behaviour: they must read, or be refused with an oakink::Error.
+TEST(MeshIO, FuzzFindingsReadOrAreRefused) {
+  const std::string dir = oakink::testing::source_dir() + "/tests/geom/fixtures/fuzz";
+  // weld_vertices converted a cell index of 5.6e30 / 1e-9 to long (UBSan: outside the range).
+  const std::string text = oakink::testing::read_text(dir + "/weld-huge-coordinate.obj");
+  ASSERT_FALSE(text.empty());
+  oakink::geom::ReadOptions weld;
+  weld.weld = true;
+  const oakink::geom::Mesh m = oakink::geom::parse_obj(text, "weld-huge-coordinate.obj", weld);
+  EXPECT_GT(m.num_vertices(), 0);
+  EXPECT_GT(m.num_faces(), 0);
+  // Far vertices stay apart, near ones still weld.
+  oakink::geom::Mesh far;
+  far.V.resize(4, 3);
+  far.V << 5.5e30, 0, 0, 5.5e30, 0, 0, -5.5e30, 0, 0, 1e-3, 0, 0;
+  far.F.resize(1, 3);
+  far.F << 0, 2, 3;
+  EXPECT_EQ(oakink::geom::weld_vertices(far, 1e-9), 1);
+  EXPECT_EQ(far.num_vertices(), 3);
+}

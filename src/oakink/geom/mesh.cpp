@@ -116,6 +116,14 @@ int weld_vertices(Mesh& mesh, double tol_m) {
   auto key = [&](long x, long y, long z) {
     return (std::uint64_t(x) * 73856093ULL) ^ (std::uint64_t(y) * 19349663ULL) ^ (std::uint64_t(z) * 83492791ULL);
   };
+  // A coordinate's cell, clamped so that the conversion and the neighbour offsets stay defined
+  // for every value (found by fuzzing: a vertex at 5.6e18 m over the 1e-12 m cell of a zero
+  // tolerance overflowed the conversion to long).
+  auto cell_index = [&](double v) {
+    constexpr double kMax = 4.0e18;  // below 2^62, so that +-1 cannot overflow
+    const double c = std::floor(v / cell);
+    return c >= kMax ? long(kMax) : c <= -kMax ? long(-kMax) : c == c ? long(c) : 0L;
+  };
   std::unordered_multimap<std::uint64_t, int> grid;
   grid.reserve(std::size_t(n) * 2);
   std::vector<int> rep(n, -1);
@@ -124,7 +132,7 @@ int weld_vertices(Mesh& mesh, double tol_m) {
   const double tol2 = tol_m * tol_m;
   for (int i = 0; i < n; ++i) {
     Vec3 p = mesh.vertex(i);
-    long cx = long(std::floor(p.x() / cell)), cy = long(std::floor(p.y() / cell)), cz = long(std::floor(p.z() / cell));
+    const long cx = cell_index(p.x()), cy = cell_index(p.y()), cz = cell_index(p.z());
     int found = -1;
     for (long dx = -1; dx <= 1 && found < 0; ++dx)
       for (long dy = -1; dy <= 1 && found < 0; ++dy)
