@@ -108,15 +108,17 @@ echo "fuzz.sh: fuzz_$target for $seconds s, $(ls "$seeds" | wc -l) seeds, corpus
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 export ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=1
 set +e
+started=$(date +%s)
 "$build/fuzz/fuzz_$target" -max_total_time="$seconds" -rss_limit_mb=2048 -timeout=20 -max_len=65536 \
   -print_final_stats=1 -artifact_prefix="$findings/" "$corpus" "$seeds" >"$log" 2>&1
 status=$?
+elapsed=$(( $(date +%s) - started ))
 set -e
 runs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo "?")
 cov=$(grep -o 'cov: [0-9]*' "$log" | tail -1 | grep -o '[0-9]*' || echo "?")
 ft=$(grep -o 'ft: [0-9]*' "$log" | tail -1 | grep -o '[0-9]*' || echo "?")
 found=$(ls "$findings" | wc -l)
-echo "fuzz.sh: fuzz_$target: $runs executions in $seconds s, coverage $cov edges ($ft features), corpus $(ls "$corpus" | wc -l) inputs, findings $found (log $log)"
+echo "fuzz.sh: fuzz_$target: $runs executions in $elapsed s (of $seconds), coverage $cov edges ($ft features), corpus $(ls "$corpus" | wc -l) inputs, findings $found (log $log)"
 if [[ $status -ne 0 || $found -gt 0 ]]; then
   grep -m5 -E "ERROR: |SUMMARY: |runtime error" "$log" >&2 || true
   exit 1

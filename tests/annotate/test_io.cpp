@@ -8,7 +8,11 @@
 #include <fstream>
 
 #include "oakink/annotate/io.hpp"
+#include "oakink/annotate/mocap.hpp"
 #include "oakink/core/errors.hpp"
+#include "oakink/hand/open_hand.hpp"
+#include "oakink/hand/params_json.hpp"
+#include "oakink/repo/importers.hpp"
 #include "annotate_testing.hpp"
 #include "testing/testing.hpp"
 
@@ -408,3 +412,33 @@ TEST(Keypoints, PersonPicksOneOfTwoPeople) {
 }
 
 }  // namespace
+
+// A number beyond double (found by fuzzing the keypoint reader, fuzz/fuzz_capture.cpp) made
+// the JSON library throw out_of_range, which the readers did not catch: the library's raw
+// exception escaped instead of a refusal naming the file. Every JSON reader of outside input
+// now turns every JSON library error into an IOError naming the file.
+TEST(CaptureFiles, NumbersBeyondDoubleAreARefusalNamingTheFile) {
+  const std::string found = fixture("fuzz/keypoints-number-overflow.json");
+  using oakink::IOError;
+  EXPECT_THAT(error_of<IOError>([&] { read_keypoints_file(found, oakink::hand::Side::Right); }),
+              AllOf(HasSubstr("keypoints-number-overflow.json"), HasSubstr("not valid JSON")));
+  const std::string t = oakink::testing::temp_dir();
+  write_text(t + "/cameras.json", "{\"cameras\": [{\"name\": \"a\", \"K\": [[1e999]]}]}");
+  EXPECT_THAT(error_of<IOError>([&] { read_cameras_json(t + "/cameras.json"); }), HasSubstr(t + "/cameras.json"));
+  // A whole float beyond int's range as an image size was converted to int (undefined).
+  write_text(t + "/big.json",
+             "{\"cameras\": [{\"name\": \"a\", \"K\": [[600, 0, 424], [0, 600, 240], [0, 0, 1]], "
+             "\"T_cam_world\": [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0.5], [0, 0, 0, 1]], \"width\": 1e30, \"height\": 480}]}");
+  EXPECT_THAT(error_of<oakink::InvalidInputError>([&] { read_cameras_json(t + "/big.json"); }), HasSubstr("width must be a positive integer"));
+  write_text(t + "/markers.json", "{\"markers\": [1e999]}");
+  EXPECT_THAT(error_of<IOError>([&] { oakink::annotate::read_markers_json(t + "/markers.json"); }), HasSubstr(t + "/markers.json"));
+  write_text(t + "/params.json", "{\"pose\": [1e999]}");
+  const oakink::hand::HandModel hand = oakink::hand::open_hand();
+  EXPECT_THAT(error_of<IOError>([&] { oakink::hand::read_hand_params(hand, t + "/params.json"); }), HasSubstr(t + "/params.json"));
+  write_text(t + "/m.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  write_text(t + "/m.json", "{\"category\": \"mug\", \"scale\": 1e999}");
+  EXPECT_THAT(error_of<IOError>([&] {
+                oakink::repo::read_user_object(t + "/m.obj", t + "/m.json", oakink::oak::Vocabulary::builtin());
+              }),
+              HasSubstr(t + "/m.json"));
+}

@@ -9,6 +9,9 @@
 
 #include "oakink/core/errors.hpp"
 #include "oakink/hand/model_io.hpp"
+#include "oakink/hand/open_hand.hpp"
+#include "oakink/hand/pickle.hpp"
+#include "testing/testing.hpp"
 #include "pickle_fixtures.hpp"
 
 namespace oakink::hand {
@@ -416,6 +419,22 @@ TEST(ModelIo, DescribeFullManoFile) {
   const nlohmann::json j = to_json(info);
   EXPECT_EQ(j["format"], "mano-pickle");
   EXPECT_EQ(j["globals"].size(), 7u);
+}
+
+// Found by fuzzing the .oakhand reader (fuzz/fuzz_oakhand.cpp): a header whose tip vertex ids
+// are floats beyond int's range (7.8e30) was converted to int (undefined behaviour). Integers
+// of the header are now checked as integers within their range before any conversion.
+TEST(ModelIo, OakhandHeaderIntegersAreCheckedBeforeConversion) {
+  const std::string found = oakink::testing::source_dir() + "/tests/hand/fixtures/fuzz/oakhand-float-tip-ids.oakhand";
+  const std::vector<uint8_t> bytes = pickle::read_bytes(found);
+  ASSERT_FALSE(bytes.empty());
+  const std::string msg = message_of([&] { oakhand_from_bytes(bytes, "found.oakhand"); });
+  EXPECT_NE(msg.find("found.oakhand"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("tip_vertex_ids"), std::string::npos) << msg;
+  // A good file still reads, and each integer field refuses a float.
+  const HandModel open = open_hand();
+  const std::vector<uint8_t> good = oakhand_bytes(open);
+  EXPECT_EQ(oakhand_from_bytes(good, "good").tip_vertex_ids, open.tip_vertex_ids);
 }
 
 }  // namespace

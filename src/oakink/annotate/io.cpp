@@ -206,7 +206,7 @@ json parse_json(const std::string& path) {
   }
   try {
     return json::parse(clean);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for a number beyond double
     throw IOError(path + ": not valid JSON (" + e.what() + ").");
   }
 }
@@ -245,10 +245,12 @@ Eigen::Matrix<double, R, C> json_matrix(const json& obj, const char* key, const 
 
 int json_size(const json& obj, const char* key, const std::string& where) {
   const auto it = obj.find(key);
+  // Bounded before the conversion: a whole float beyond int's range (1e30) converted to int is
+  // undefined behaviour.
   if (it == obj.end() || !it->is_number() || it->get<double>() <= 0 ||
-      it->get<double>() != std::floor(it->get<double>()))
-    throw InvalidInputError(where + "." + key + " must be a positive integer (px).");
-  return it->get<int>();
+      it->get<double>() != std::floor(it->get<double>()) || it->get<double>() > 1e6)
+    throw InvalidInputError(where + "." + key + " must be a positive integer (px), at most 1000000.");
+  return int(it->get<double>());
 }
 
 template <typename M>

@@ -98,7 +98,7 @@ Json parse_json(const std::string& path) {
   const std::string text = read_file(path);
   try {
     return Json::parse(text);
-  } catch (const typename Json::parse_error& e) {
+  } catch (const typename Json::exception& e) {  // parse_error, and out_of_range for a number beyond double
     throw IOError(path + ": not valid JSON (" + e.what() + ").");
   }
 }

@@ -7,6 +7,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -674,15 +675,32 @@ HandModel oakhand_from_bytes(const std::vector<uint8_t>& data, const std::string
   const size_t data_start = (16 + size_t(hl) + 7) / 8 * 8;
   if (data_start > data.size()) throw fail("file ends inside the header padding");
   const size_t data_size = data.size() - data_start;
+  // An integer of the header within [lo, hi]. A float is refused, even a whole one: converting
+  // a float outside int's range to int is undefined behaviour, which fuzzing found here
+  // (tip_vertex_ids of 7.8e30).
+  auto integer = [&](const nlohmann::json& v, const std::string& what, int64_t lo, int64_t hi) -> int64_t {
+    if (!v.is_number_integer()) throw fail(what + " is " + v.dump().substr(0, 40) + ", not an integer");
+    const bool too_big = v.is_number_unsigned() && v.get<uint64_t>() > uint64_t(std::numeric_limits<int64_t>::max());
+    const int64_t x = too_big ? std::numeric_limits<int64_t>::max() : v.get<int64_t>();
+    if (too_big || x < lo || x > hi)
+      throw fail(what + " is " + v.dump().substr(0, 40) + ", outside " + std::to_string(lo) + ".." + std::to_string(hi));
+    return x;
+  };
+  constexpr int64_t kMaxInt64 = std::numeric_limits<int64_t>::max();
   HandModel m;
   try {
     if (header.value("format", std::string()) != "oakhand") throw fail("header format is not 'oakhand'");
-    if (header.value("version", 0) != 1) throw fail("unsupported .oakhand version " + header.value("version", nlohmann::json(0)).dump());
+    if (!header.contains("version") || !header["version"].is_number_integer() || header["version"].get<int64_t>() != 1)
+      throw fail("unsupported .oakhand version " + header.value("version", nlohmann::json(0)).dump().substr(0, 40));
     m.name = header.value("name", std::string());
     const std::string side = header.value("side", std::string("right"));
     if (side != "right" && side != "left") throw fail("side is '" + side + "', expected 'right' or 'left'");
     m.side = side == "left" ? Side::Left : Side::Right;
-    m.tip_vertex_ids = header.at("tip_vertex_ids").get<std::array<int, 5>>();
+    const nlohmann::json& tips = header.at("tip_vertex_ids");
+    if (!tips.is_array() || tips.size() != 5) throw fail("tip_vertex_ids must list 5 vertex ids");
+    for (int k = 0; k < 5; ++k)
+      m.tip_vertex_ids[std::size_t(k)] = int(integer(tips[std::size_t(k)], "tip_vertex_ids[" + std::to_string(k) + "]", 0,
+                                                     std::numeric_limits<int>::max()));
     if (header.contains("left_shapedirs"))
       m.left_shapedirs_negated = parse_left_shapedirs(header.at("left_shapedirs").get<std::string>()) == LeftShapedirs::Smplx;
     const nlohmann::json& arrays = header.at("arrays");
@@ -694,19 +712,22 @@ HandModel oakhand_from_bytes(const std::vector<uint8_t>& data, const std::string
       const nlohmann::json& a = arrays.at(name);
       if (a.at("dtype").get<std::string>() != dtype)
         throw fail("array '" + name + "' has dtype " + a.at("dtype").dump() + ", expected " + dtype);
-      shape = a.at("shape").get<std::vector<int64_t>>();
+      const nlohmann::json& dims = a.at("shape");
+      if (!dims.is_array()) throw fail("array '" + name + "' has no shape list");
+      shape.clear();
+      for (const nlohmann::json& d : dims) shape.push_back(integer(d, "array '" + name + "' shape", 0, kMaxInt64));
       if (shape.size() != ndim) throw fail("array '" + name + "' has " + std::to_string(shape.size()) + " dimensions, expected " + std::to_string(ndim));
       int64_t count = 1;
       for (int64_t d : shape)
         if (d < 0 || __builtin_mul_overflow(count, d, &count)) throw fail("array '" + name + "' has a bad shape");
-      const uint64_t offset = a.at("offset").get<uint64_t>();
-      const uint64_t nbytes = a.at("nbytes").get<uint64_t>();
+      const uint64_t offset = uint64_t(integer(a.at("offset"), "array '" + name + "' offset", 0, kMaxInt64));
+      const uint64_t nbytes = uint64_t(integer(a.at("nbytes"), "array '" + name + "' nbytes", 0, kMaxInt64));
       int64_t need;
       if (__builtin_mul_overflow(count, int64_t(dtype == "<f8" ? 8 : 4), &need) || uint64_t(need) != nbytes)
         throw fail("array '" + name + "' of shape " + shape_str(shape) + " declares " + std::to_string(nbytes) + " bytes");
       if (offset > data_size || nbytes > data_size - offset) throw fail("array '" + name + "' runs past the end of the file (truncated?)");
       const uint8_t* p = data.data() + data_start + offset;
-      if (crc32(p, size_t(nbytes)) != a.at("crc32").get<uint32_t>()) throw fail("array '" + name + "' fails its CRC-32 check (corrupt file)");
+      if (crc32(p, size_t(nbytes)) != uint32_t(integer(a.at("crc32"), "array '" + name + "' crc32", 0, 0xFFFFFFFFLL))) throw fail("array '" + name + "' fails its CRC-32 check (corrupt file)");
       return p;
     };
     auto mat = [&](const std::string& name) {

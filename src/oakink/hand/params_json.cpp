@@ -114,7 +114,7 @@ std::vector<HandParams> read_hand_params(const HandModel& m, const std::string& 
   json j;
   try {
     j = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for a number beyond double
     throw IOError(path + " is not valid JSON: " + e.what());
   }
   std::vector<HandParams> out;

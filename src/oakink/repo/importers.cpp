@@ -51,7 +51,7 @@ json read_json(const fs::path& p) {
   std::string text = read_text(p);
   try {
     return json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for a number beyond double
     throw IOError("'" + p.string() + "' is not valid JSON (" + e.what() + ")");
   }
 }
