@@ -4,6 +4,8 @@
 #include <chrono>
 #include <cstdio>
 #include <optional>
+#include <utility>
+#include <vector>
 
 #include "oakink/core/errors.hpp"
 #include "oakink/core/progress.hpp"
@@ -193,14 +195,17 @@ SynthBatchReport synthesise_into(repo::Repository& repo, const SynthBatchOptions
       }
       if (!object) object = repo.load_object(oid);
       try {
-        repo::Transaction tx(repo, kSynthesisReviewer);
+        // Every grasp of the object and intent is synthesised first and stored afterwards in
+        // one transaction, so the write lock is held for the writes alone: another writer of the
+        // repository (a second `ink synth` on another category) waits milliseconds, not the
+        // synthesis' seconds, and does not run into the store's busy timeout.
+        std::vector<std::pair<ink::SynthesisResult, std::string>> results;
+        std::vector<ink::HandoverPair> pairs;
         for (int k : missing) {
           if (!handover) {
-            const ink::SynthesisResult r = synthesiser(hand::Side::Right).synthesise_one(intent, k);
+            ink::SynthesisResult r = synthesiser(hand::Side::Right).synthesise_one(intent, k);
             batch.count(r);
-            const std::string id = synth_interaction_id(oid, intent, options.seed, k);
-            batch.store(tx, r, id, *object);
-            batch.all_ids.push_back(id);
+            results.emplace_back(std::move(r), synth_interaction_id(oid, intent, options.seed, k));
             continue;
           }
           // Handover pair k: the giver's hand-out grasp, then the receiver's receive grasp
@@ -208,7 +213,7 @@ SynthBatchReport synthesise_into(repo::Repository& repo, const SynthBatchOptions
           const std::string gid = synth_interaction_id(oid, ink::Intent::HandOut, options.seed, k);
           const std::string rid = synth_interaction_id(oid, ink::Intent::Receive, options.seed, k);
           const bool giver_stored = repo.contains_interaction(gid), receiver_stored = repo.contains_interaction(rid);
-          const ink::SynthesisResult g = synthesiser(hand::Side::Right).synthesise_one(ink::Intent::HandOut, k);
+          ink::SynthesisResult g = synthesiser(hand::Side::Right).synthesise_one(ink::Intent::HandOut, k);
           batch.count(g);
           ink::SynthesisObstacle obstacle = options.receiver_clearance;
           obstacle.mesh = ink::hand_mesh(*layers.right, g.interaction.hand);
@@ -225,22 +230,22 @@ SynthBatchReport synthesise_into(repo::Repository& repo, const SynthBatchOptions
                                 "the receiver's hand touches the giver's (" + check.summary() + ")";
           }
           // Ids already stored were counted as existing above; store the others.
-          if (!giver_stored) {
-            batch.store(tx, g, gid, *object);
-            batch.all_ids.push_back(gid);
-          }
-          if (!receiver_stored) {
-            batch.store(tx, r, rid, *object);
-            batch.all_ids.push_back(rid);
-          }
-          const auto pairs = repo.handover_pairs(oid);
-          const bool paired = std::any_of(pairs.begin(), pairs.end(), [&](const ink::HandoverPair& p) {
+          if (!giver_stored) results.emplace_back(std::move(g), gid);
+          if (!receiver_stored) results.emplace_back(std::move(r), rid);
+          const auto stored_pairs = repo.handover_pairs(oid);
+          const bool paired = std::any_of(stored_pairs.begin(), stored_pairs.end(), [&](const ink::HandoverPair& p) {
             return p.giver == gid || p.receiver == rid;
           });
-          if (!paired) {
-            tx.add_handover_pair({gid, rid});
-            ++report.handover_pairs;
-          }
+          if (!paired) pairs.push_back({gid, rid});
+        }
+        repo::Transaction tx(repo, kSynthesisReviewer);
+        for (const auto& [r, id] : results) {
+          batch.store(tx, r, id, *object);
+          batch.all_ids.push_back(id);
+        }
+        for (const ink::HandoverPair& p : pairs) {
+          tx.add_handover_pair(p);
+          ++report.handover_pairs;
         }
         tx.commit();
       } catch (const InvalidInputError& e) {

@@ -184,6 +184,28 @@ std::size_t Repository::count_objects() const { return impl_->count_rows("object
 
 bool Repository::contains(const std::string& id) const { return impl_->has_row("objects", id); }
 
+std::vector<std::string> Repository::check_integrity(std::size_t max_problems) const {
+  std::vector<std::string> out;
+  auto note = [&](const std::string& line) {
+    if (out.size() < max_problems) out.push_back(line);
+  };
+  {
+    Stmt s(impl_->db, "PRAGMA integrity_check(" + std::to_string(std::max<std::size_t>(1, max_problems)) + ")", impl_->where);
+    while (s.step())
+      if (s.text(0) != "ok") note("integrity_check: " + s.text(0));
+  }
+  {
+    Stmt s(impl_->db, "PRAGMA foreign_key_check", impl_->where);
+    while (s.step())
+      note("foreign key: a row of " + s.text(0) + " (rowid " + std::to_string(s.int64(1)) + ") refers to a missing row of " +
+           s.text(2));
+  }
+  std::error_code ec;
+  for (const oak::Object& o : find_objects())
+    if (!fs::is_regular_file(mesh_path(o.id), ec)) note("object '" + o.id + "' has no mesh file " + mesh_path(o.id));
+  return out;
+}
+
 std::string Repository::mesh_path(const std::string& id) const {
   return (fs::path(impl_->root) / kMeshDir / (id + ".ply")).string();
 }

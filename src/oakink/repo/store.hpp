@@ -155,6 +155,9 @@ class Repository {
   // The record plus its mesh and part vertex sets. Throws ConsistencyError for an unknown id,
   // IOError when the mesh file is missing or unreadable.
   oak::Object load_object(const std::string& id) const;
+  // What is wrong with the store, at most `max_problems` lines, empty when nothing is:
+  // SQLite's PRAGMA integrity_check and foreign_key_check, and objects without a mesh file.
+  std::vector<std::string> check_integrity(std::size_t max_problems = 20) const;
   // Path of the object's mesh file (whether or not it exists).
   std::string mesh_path(const std::string& id) const;
   // Every object as a record, for graph queries (similarity, clusters, intents).
