@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <nlohmann/json.hpp>
 
+#include "fuzz_json.hpp"
 #include "oakink/core/errors.hpp"
 #include "oakink/oak/phrases.hpp"
 #include "oakink/repo/importers.hpp"
@@ -24,12 +25,9 @@ oakink::geom::Mesh box() {
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static const oakink::oak::Vocabulary vocabulary = oakink::oak::Vocabulary::builtin();
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(reinterpret_cast<const char*>(data), reinterpret_cast<const char*>(data) + size);
-  } catch (const nlohmann::json::exception&) {
-    return 0;
-  }
+  const auto parsed = fuzz_json(data, size);
+  if (!parsed) return 0;
+  const nlohmann::json& j = *parsed;
   try {
     (void)oakink::repo::make_user_object(box(), j, "fuzz.json", "fuzz.ply", "fuzz", vocabulary);
   } catch (const oakink::Error&) {

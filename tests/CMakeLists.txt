@@ -32,7 +32,11 @@ file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 if(sources)
   add_executable(test_cli ${sources})
   target_link_libraries(test_cli PRIVATE oakink_all oakink_testing GTest::gtest_main oakink_warnings)
-  gtest_discover_tests(test_cli DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  gtest_discover_tests(test_cli DISCOVERY_TIMEOUT 60 TEST_FILTER "-CrashTest.*" PROPERTIES TIMEOUT 600)
+  # The crash and concurrency tests (about 10 minutes on one core): one entry, started first
+  # (COST) so that the rest of the suite runs beside it.
+  add_test(NAME cli_crash COMMAND test_cli --gtest_filter=CrashTest.*)
+  set_tests_properties(cli_crash PROPERTIES TIMEOUT 1800 COST 10000)
 endif()
 # Tests remove their temporary folders (testing::temp_dir, testing::process_temp_dir).
 add_test(NAME tests_leave_no_files COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/testing/no_leftovers.sh $<TARGET_FILE:test_repo>)

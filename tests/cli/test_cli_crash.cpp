@@ -67,6 +67,16 @@ std::vector<std::string> whole_rows(const oakink::repo::Repository& r) {
   return out;
 }
 
+// Every object of the repository as a mesh + sidecar in `dir` (m0.ply, m1.ply, ...), as a user
+// would bring them to `oak add`.
+void export_objects(const std::string& repo, const std::string& dir) {
+  fs::create_directories(dir);
+  const auto r = oakink::repo::Repository::open(repo);
+  int i = 0;
+  for (const auto& o : r.find_objects())
+    ASSERT_EQ(run_oakink("oak export --repo " + repo + " " + o.id + " " + dir + "/m" + std::to_string(i++) + ".ply").code, 0);
+}
+
 std::vector<std::string> object_ids(const oakink::repo::Repository& r) {
   std::vector<std::string> ids;
   for (const auto& o : r.find_objects()) ids.push_back(o.id);
@@ -86,13 +96,7 @@ TEST(CrashTest, KilledCommandsLeaveAWholeRepositoryAndRerunToTheSameResult) {
   copy_repo(oak, trained);
   ASSERT_EQ(run_oakink("ink synth --repo " + trained + " --category mug --no-progress").code, 0);
   ASSERT_EQ(run_oakink("tink train --repo " + trained + " --category mug").code, 0);
-  fs::create_directories(meshes);
-  {
-    const auto r = oakink::repo::Repository::open(oak);
-    int i = 0;
-    for (const auto& o : r.find_objects())
-      ASSERT_EQ(run_oakink("oak export --repo " + oak + " " + o.id + " " + meshes + "/m" + std::to_string(i++) + ".ply").code, 0);
-  }
+  ASSERT_NO_FATAL_FAILURE(export_objects(oak, meshes));
   oakink::repo::Repository::open(empty, oakink::repo::OpenMode::Create);
   std::vector<Command> commands = {
       {"build-repo --quick", "", "build-repo --quick --categories mug --no-progress --repo {R}"},
@@ -179,13 +183,7 @@ TEST(CrashTest, AWriteTheDiskRefusesLeavesTheRepositoryAsItWas) {
   const std::string t = oakink::testing::temp_dir();
   const std::string src = t + "/src", r = t + "/r", meshes = t + "/meshes";
   ASSERT_EQ(run_oakink("build-repo --quick --categories mug --no-progress --until oak --repo " + src).code, 0);
-  fs::create_directories(meshes);
-  {
-    const auto s = oakink::repo::Repository::open(src);
-    int i = 0;
-    for (const auto& o : s.find_objects())
-      ASSERT_EQ(run_oakink("oak export --repo " + src + " " + o.id + " " + meshes + "/m" + std::to_string(i++) + ".ply").code, 0);
-  }
+  ASSERT_NO_FATAL_FAILURE(export_objects(src, meshes));
   oakink::repo::Repository::open(r, oakink::repo::OpenMode::Create);
   const std::size_t files_before = std::distance(fs::directory_iterator(r + "/meshes"), fs::directory_iterator());
   // ulimit -f: files may not grow past 64 KiB; with SIGXFSZ ignored a write past it fails with
