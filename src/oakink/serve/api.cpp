@@ -183,6 +183,7 @@ std::shared_ptr<const Index> Api::Impl::current_index() {
         next->metric_units.emplace(m.name, m.unit);
       }
     next->by_id.emplace(s.id, next->items.size());
+    ++next->per_object[s.object_id];
     next->items.push_back(std::move(s));
   }
   for (const repo::ReviewVote& v : r->all_review_votes())

@@ -37,6 +37,7 @@ struct Summary {
 struct Index {
   std::vector<Summary> items;                           // insertion order
   std::unordered_map<std::string, std::size_t> by_id;
+  std::unordered_map<std::string, std::size_t> per_object;  // object id -> its interactions
   std::map<std::string, std::string> metric_units;      // every metric name seen -> unit
   std::int64_t version = -1;
   double build_ms = 0;

@@ -17,8 +17,8 @@ nlohmann::json object_json(const oak::Object& o, const Index& index) {
   for (std::size_t i = 0; i < o.parts.size(); ++i)
     parts.push_back({{"index", i}, {"name", o.parts[i].name}, {"phrases", o.parts[i].phrases},
                      {"vertices", o.parts[i].vertex_count}});
-  std::size_t interactions = 0;
-  for (const Summary& s : index.items) interactions += s.object_id == o.id;
+  const auto it = index.per_object.find(o.id);
+  const std::size_t interactions = it == index.per_object.end() ? 0 : it->second;
   return {{"id", o.id},
           {"name", o.name},
           {"category", o.category},
