@@ -1,5 +1,5 @@
 // Hand layer speed: forward pass per hand at batch 1 and batch 1024, with and without
-// Jacobians, the backward pass (reverse pass vs Jacobian contraction), on one core and on two threads; for the open hand (no pose blend shapes,
+// Jacobians, the many-hands path (forward_many, float64 and float32), the backward pass (reverse pass vs Jacobian contraction), on one core and on two threads; for the open hand (no pose blend shapes,
 // ~1.75k vertices) and a MANO-sized model (778 vertices, dense posedirs, 10 shape
 // components, sparse skinning like MANO's). Reference: manotorch's forward pass takes
 // about 550 us per hand on this machine (FACTS.md section 4).
@@ -127,6 +127,37 @@ BENCHMARK(BM_ForwardBatch)
     ->ArgsProduct({{0, 1}, {0, 1}, {1, 2}})
     ->ArgNames({"model", "jac", "threads"})
     ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// HandLayer::forward_many (blocks of 16 hands as one matrix product, the hands as SIMD lanes)
+// into one output array. args: model, precision (0 float64, 1 float32), batch, threads.
+// Time is per batch; items_per_second hands per second.
+template <class T>
+void forward_many(benchmark::State& state, const HandLayer& l, int B, int threads) {
+  const auto poses = random_params(B, 48, 0.6, 5), shapes = random_params(B, 10, 1.0, 6), tsls = random_params(B, 3, 0.1, 7);
+  std::vector<T> verts(std::size_t(B) * l.num_vertices() * 3), kps(std::size_t(B) * 63);
+  for (auto _ : state) {
+    l.forward_many(B, poses.data(), shapes.data(), tsls.data(), verts.data(), kps.data(), threads);
+    benchmark::DoNotOptimize(verts.data());
+    benchmark::ClobberMemory();
+  }
+}
+void BM_ForwardMany(benchmark::State& state) {
+  const HandLayer& l = layer(int(state.range(0)));
+  const bool f32 = state.range(1) != 0;
+  const int B = int(state.range(2)), threads = int(state.range(3));
+  if (f32)
+    forward_many<float>(state, l, B, threads);
+  else
+    forward_many<double>(state, l, B, threads);
+  state.SetItemsProcessed(state.iterations() * B);
+  state.SetLabel(std::string(state.range(0) == 0 ? "open hand" : "MANO-sized") + ", " + (f32 ? "float32" : "float64") +
+                 ", batch " + std::to_string(B) + ", " + std::to_string(threads) + " thread" + (threads > 1 ? "s" : ""));
+}
+BENCHMARK(BM_ForwardMany)
+    ->ArgsProduct({{0, 1}, {0, 1}, {1, 1024}, {1, 2}})
+    ->ArgNames({"model", "f32", "batch", "threads"})
+    ->Unit(benchmark::kMicrosecond)
     ->UseRealTime();
 
 }  // namespace

@@ -70,13 +70,15 @@ class NumpyMano:
         return v, joints
 
 
-def torch_mano(torch, m):
+def torch_mano(torch, m, dtype=None):
+    """manotorch's forward formula in torch ops, in float64 (default) or the given torch dtype."""
+    dtype = dtype or torch.float64
     V, S = m.v_template.shape[0], m.num_shape
-    vt = torch.from_numpy(m.v_template)
-    sd = torch.from_numpy(m.shapedirs.reshape(V, 3, S).copy())
-    pd = torch.from_numpy(m.posedirs.copy())
-    Jr = torch.from_numpy(m.J_regressor.copy())
-    W = torch.from_numpy(m.weights.copy())
+    vt = torch.from_numpy(m.v_template).to(dtype)
+    sd = torch.from_numpy(m.shapedirs.reshape(V, 3, S).copy()).to(dtype)
+    pd = torch.from_numpy(m.posedirs.copy()).to(dtype)
+    Jr = torch.from_numpy(m.J_regressor.copy()).to(dtype)
+    W = torch.from_numpy(m.weights.copy()).to(dtype)
     parents, tips = m.parents, m.tip_vertex_ids
 
     def rod(r):

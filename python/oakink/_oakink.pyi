@@ -37,6 +37,10 @@ class hand:
     def forward(model: "hand.HandModel", pose: np.ndarray, shape: Optional[np.ndarray] = None,
                 tsl: Optional[np.ndarray] = None, jacobians: bool = False, threads: int = 0
                 ) -> Tuple[np.ndarray, np.ndarray, Optional[np.ndarray], Optional[np.ndarray], Optional[np.ndarray]]: ...
+    @staticmethod
+    def forward32(model: "hand.HandModel", pose: np.ndarray, shape: Optional[np.ndarray] = None,
+                  tsl: Optional[np.ndarray] = None, threads: int = 0
+                  ) -> Tuple[np.ndarray, np.ndarray, Optional[np.ndarray]]: ...
     class Tape:
         def vjp(self, grad_verts: Optional[np.ndarray] = None, grad_joints: Optional[np.ndarray] = None,
                 grad_anchors: Optional[np.ndarray] = None, threads: int = 0) -> np.ndarray: ...

@@ -6,7 +6,7 @@
 
 Joints are the 21 keypoints in the OpenPose order (wrist, then thumb, index, middle, ring,
 little from root to tip; manotorch's order). The batch runs on all cores with the GIL
-released; float32 input gives float32 output (computed in float64).
+released; float32 input gives float32 output, computed in float32 (HandLayer::forward_many).
 """
 from typing import NamedTuple, Optional, Union
 
@@ -97,12 +97,17 @@ class HandLayer:
     def __call__(self, pose, shape=None, tsl=None) -> HandOutput:
         """The layer on a batch: pose (B, pose_dim) rad, shape (B, S) or None (zeros), tsl (B, 3) m or
         None. Returns HandOutput(verts (B, V, 3), joints (B, 21, 3), anchors (B, 32, 3) or None,
-        center_joint (B, 1, 3) or None), metres, in the input's float dtype; all cores, GIL released."""
+        center_joint (B, 1, 3) or None), metres, in the input's float dtype: float32 poses are computed in
+        float32 (about 1e-7 m from float64, twice as fast at batch), anything else in float64; all cores,
+        GIL released."""
         dtype = np.float32 if np.asarray(pose).dtype == np.float32 else np.float64
         p = self.pose48(pose)
         B = p.shape[0]
         s = None if shape is None else _rows(shape, self.model.num_shape, B, "shape")
-        verts, joints, anchors, _, _ = _core.forward(self.model, p, s, None, False, self.threads)
+        if dtype == np.float32:  # computed in float32 (the layer's float32 mode)
+            verts, joints, anchors = _core.forward32(self.model, p, s, None, self.threads)
+        else:
+            verts, joints, anchors, _, _ = _core.forward(self.model, p, s, None, False, self.threads)
         center = None
         if self.center_idx is not None:
             center = joints[:, self.center_idx:self.center_idx + 1].copy()

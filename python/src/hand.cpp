@@ -116,7 +116,12 @@ py::tuple forward(const PyHandModel& m, const Array& pose, const std::optional<A
   double* ao = anchors ? anc.mutable_data() : nullptr;
   double* dvo = jacobians ? dv.mutable_data() : nullptr;
   double* djo = jacobians ? dj.mutable_data() : nullptr;
-  {
+  if (!jacobians) {  // the many-hands path, straight into the arrays
+    py::gil_scoped_release release;
+    L.forward_many(int(B), pp, sp, tp, vo, jo, threads);
+    if (ao)
+      for (py::ssize_t b = 0; b < B; ++b) hand::anchor_positions(L.model(), vo + b * 3 * V, ao + b * 3 * hand::kNumAnchors);
+  } else {
     // One output buffer per worker, copied out hand by hand: a batch of any size touches only
     // as much workspace as there are threads.
     py::gil_scoped_release release;
@@ -139,6 +144,36 @@ py::tuple forward(const PyHandModel& m, const Array& pose, const std::optional<A
   }
   return py::make_tuple(verts, joints, anchors ? py::object(anc) : py::none(), jacobians ? py::object(dv) : py::none(),
                         jacobians ? py::object(dj) : py::none());
+}
+
+// forward32(pose48 (B, 48), shape (B, S) | None, tsl (B, 3) | None, threads) -> (verts (B, V, 3),
+// joints (B, 21, 3), anchors (B, 32, 3) | None) as float32, computed in float32
+// (HandLayer::forward_many; the inputs are read as float64, the chain runs in float64).
+py::tuple forward32(const PyHandModel& m, const Array& pose, const std::optional<Array>& shape,
+                    const std::optional<Array>& tsl, int threads) {
+  const hand::HandLayer& L = *m.layer;
+  const py::ssize_t B = batch_of(pose, 48, "pose");
+  const int S = L.num_shape(), V = L.num_vertices();
+  if (shape && batch_of(*shape, S, "shape") != B)
+    throw InvalidInputError("shape has " + std::to_string(shape->ndim() == 1 ? 1 : shape->shape(0)) +
+                            " rows for a batch of " + std::to_string(B) + " poses");
+  if (tsl && batch_of(*tsl, 3, "tsl") != B)
+    throw InvalidInputError("tsl has " + std::to_string(tsl->ndim() == 1 ? 1 : tsl->shape(0)) + " rows for a batch of " +
+                            std::to_string(B) + " poses");
+  const bool anchors = L.model().anchor_vertices.size() == std::size_t(hand::kNumAnchors);
+  py::array_t<float> verts({B, py::ssize_t(V), py::ssize_t(3)}), joints({B, py::ssize_t(21), py::ssize_t(3)}), anc;
+  if (anchors) anc = py::array_t<float>({B, py::ssize_t(hand::kNumAnchors), py::ssize_t(3)});
+  const double* sp = shape ? shape->data() : nullptr;
+  const double* tp = tsl ? tsl->data() : nullptr;
+  float* vo = verts.mutable_data();
+  float* ao = anchors ? anc.mutable_data() : nullptr;
+  {
+    py::gil_scoped_release release;
+    L.forward_many(int(B), pose.data(), sp, tp, vo, joints.mutable_data(), threads);
+    if (ao)
+      for (py::ssize_t b = 0; b < B; ++b) hand::anchor_positions(L.model(), vo + b * 3 * V, ao + b * 3 * hand::kNumAnchors);
+  }
+  return py::make_tuple(verts, joints, anchors ? py::object(anc) : py::none());
 }
 
 // What a forward pass leaves for its backward pass (oakink.torch): the layer's outputs with
@@ -305,6 +340,11 @@ void bind_hand(py::module_ m) {
         "tsl (B, 3) (m). Returns (verts (B, V, 3), joints (B, 21, 3) OpenPose order, anchors "
         "(B, 32, 3) or None, d_verts (B, 3V, P) or None, d_joints (B, 63, P) or None), metres; "
         "Jacobian columns [pose 48 | shape S | tsl 3]. Releases the GIL; threads 0 = all cores.");
+  m.def("forward32", &forward32, py::arg("model"), py::arg("pose"), py::arg("shape") = py::none(),
+        py::arg("tsl") = py::none(), py::arg("threads") = 0,
+        "forward() in float32: (verts (B, V, 3), joints (B, 21, 3), anchors (B, 32, 3) or None) as float32 "
+        "arrays, the blend shapes and skinning computed in single precision (about 1e-7 m from float64). "
+        "Releases the GIL.");
   py::class_<Tape, std::shared_ptr<Tape>>(m, "Tape", "A forward pass kept for its backward pass (forward_tape)")
       .def("vjp", &tape_vjp, py::arg("grad_verts") = py::none(), py::arg("grad_joints") = py::none(),
            py::arg("grad_anchors") = py::none(), py::arg("threads") = 0,

@@ -39,7 +39,8 @@ HandModel resolve_model(const std::string& spec, const std::string& assets_dir) 
 using ParamSet = HandParams;
 std::vector<ParamSet> read_params(const HandModel& m, const std::string& path) { return read_hand_params(m, path); }
 
-json rows_json(const double* data, int rows) {
+template <class T>
+json rows_json(const T* data, int rows) {
   json a = json::array();
   for (int r = 0; r < rows; ++r) a.push_back({data[3 * r], data[3 * r + 1], data[3 * r + 2]});
   return a;
@@ -52,46 +53,79 @@ std::string ply_path(const std::string& path, int b, int B) {
   return (p.parent_path() / (p.stem().string() + "_" + std::to_string(b) + ".ply")).string();
 }
 
+// The sets in chunks of kChunk through forward_many in precision T, each chunk's hands written
+// out before the next is computed: memory stays at one chunk's vertices however many sets the
+// file holds (100,000 sets as HandOutputs were 12 GB).
+template <class T>
+void forward_sets(const HandModel& m, const std::vector<ParamSet>& sets, std::ostream& out, const std::string& ply) {
+  constexpr int kChunk = 1024;
+  const HandLayer layer(m);
+  const int B = int(sets.size()), S = m.num_shape(), V = m.num_vertices();
+  const bool anchors = m.anchor_vertices.size() == std::size_t(kNumAnchors);
+  std::vector<double> poses, shapes, tsls, a(3 * kNumAnchors), vd;
+  std::vector<T> verts, kps;
+  out << "[";
+  for (int b0 = 0; b0 < B; b0 += kChunk) {
+    const int n = std::min(kChunk, B - b0);
+    poses.resize(std::size_t(n) * 48), shapes.resize(std::size_t(n) * S), tsls.resize(std::size_t(n) * 3);
+    for (int i = 0; i < n; ++i) {
+      const ParamSet& p = sets[b0 + i];
+      std::copy(p.pose.data(), p.pose.data() + 48, poses.begin() + 48 * i);
+      std::copy(p.shape.data(), p.shape.data() + S, shapes.begin() + std::ptrdiff_t(S) * i);
+      std::copy(p.tsl.data(), p.tsl.data() + 3, tsls.begin() + 3 * i);
+    }
+    verts.resize(std::size_t(n) * V * 3), kps.resize(std::size_t(n) * 63);
+    layer.forward_many(n, poses.data(), shapes.data(), tsls.data(), verts.data(), kps.data());
+    for (int i = 0; i < n; ++i) {
+      const T* v = verts.data() + std::size_t(i) * V * 3;
+      vd.assign(v, v + std::size_t(V) * 3);
+      json e;
+      e["verts_m"] = rows_json(v, V);
+      e["joints21_m"] = rows_json(kps.data() + std::size_t(63) * i, 21);
+      if (anchors) {
+        anchor_positions(m, vd.data(), a.data());
+        std::vector<T> at(a.begin(), a.end());
+        e["anchors_m"] = rows_json(at.data(), kNumAnchors);
+      }
+      out << (b0 + i ? "," : "") << e.dump();
+      if (!ply.empty()) {  // the posed mesh, labelled by region, for `oakink render`
+        geom::Mesh mesh;
+        mesh.V = Eigen::Map<const RowMatXd>(vd.data(), V, 3);
+        mesh.F = m.faces;
+        mesh.labels = m.vertex_regions;
+        geom::write_mesh(ply_path(ply, b0 + i, B), mesh);
+      }
+    }
+  }
+  out << "]\n";
+}
+
 void hand_forward(const std::string& model_spec, const std::string& assets, const std::string& params_path,
-                  const std::string& out_path, const std::string& ply) {
+                  const std::string& out_path, const std::string& ply, const std::string& precision) {
+  const Precision prec = parse_precision(precision);
   const HandModel m = resolve_model(model_spec, assets);
   const std::vector<ParamSet> sets = read_params(m, params_path);
-  const HandLayer layer(m);
-  const int B = int(sets.size()), S = m.num_shape();
-  std::vector<double> poses(std::size_t(B) * 48), shapes(std::size_t(B) * S), tsls(std::size_t(B) * 3);
-  for (int b = 0; b < B; ++b) {
-    std::copy(sets[b].pose.data(), sets[b].pose.data() + 48, poses.begin() + 48 * b);
-    std::copy(sets[b].shape.data(), sets[b].shape.data() + S, shapes.begin() + std::ptrdiff_t(S) * b);
-    std::copy(sets[b].tsl.data(), sets[b].tsl.data() + 3, tsls.begin() + 3 * b);
-  }
-  std::vector<HandOutput> outs;
-  layer.forward_batch(B, poses.data(), shapes.data(), tsls.data(), outs);
+  const int B = int(sets.size());
   const bool anchors = m.anchor_vertices.size() == std::size_t(kNumAnchors);
-  json result = json::array();
-  std::vector<double> a(3 * kNumAnchors);
-  for (int b = 0; b < B; ++b) {
-    json e;
-    e["verts_m"] = rows_json(outs[b].verts.data(), m.num_vertices());
-    e["joints21_m"] = rows_json(outs[b].keypoints.data(), 21);
-    if (anchors) {
-      anchor_positions(m, outs[b].verts.data(), a.data());
-      e["anchors_m"] = rows_json(a.data(), kNumAnchors);
-    }
-    result.push_back(std::move(e));
-    if (!ply.empty()) {  // the posed mesh, labelled by region, for `oakink render`
-      geom::Mesh mesh;
-      mesh.V = outs[b].verts;
-      mesh.F = m.faces;
-      mesh.labels = m.vertex_regions;
-      geom::write_mesh(ply_path(ply, b, B), mesh);
+  const std::string tmp = out_path + ".tmp";  // renamed onto out_path when whole
+  {
+    std::ofstream out(tmp);
+    if (!out) throw IOError("cannot write " + out_path + ".");
+    if (prec == Precision::Float32)
+      forward_sets<float>(m, sets, out, ply);
+    else
+      forward_sets<double>(m, sets, out, ply);
+    out.close();
+    if (!out) {
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      throw IOError("failed writing " + out_path + " (is the disk full?).");
     }
   }
-  std::ofstream out(out_path);
-  if (!out) throw IOError("cannot write " + out_path + ".");
-  out << result.dump() << "\n";
-  if (!out) throw IOError("failed writing " + out_path + ".");
+  fs::rename(tmp, out_path);
   std::cerr << "wrote " << out_path << ": " << B << " hand" << (B == 1 ? "" : "s") << " of " << m.num_vertices()
-            << " vertices" << (anchors ? " with 32 anchors" : " (no anchors: pass --assets DIR for a MANO file)") << "\n";
+            << " vertices in " << precision_name(prec)
+            << (anchors ? " with 32 anchors" : " (no anchors: pass --assets DIR for a MANO file)") << "\n";
 }
 
 json open_hand_info(const HandModel& m) {
@@ -220,7 +254,7 @@ void add_hand_commands(CLI::App& app) {
   exp->callback([] { hand_export_open(exp_dir); });
 
   auto* fwd = hand->add_subcommand("forward", "Posed vertices, 21 keypoints and anchors (m) of parameter sets");
-  static std::string fwd_model = "open", fwd_params, fwd_out, fwd_assets, fwd_ply;
+  static std::string fwd_model = "open", fwd_params, fwd_out, fwd_assets, fwd_ply, fwd_precision = "float64";
   fwd->add_option("--model", fwd_model, model_help)->capture_default_str();
   fwd->add_option("--params", fwd_params,
                   "JSON list of {\"pose\": 48 | \"quat\": 64 | \"pca\": N (+ \"root\": 3), \"shape\": 10, \"tsl\": 3, "
@@ -231,7 +265,12 @@ void add_hand_commands(CLI::App& app) {
                                           "merged_vertex_assignment.txt) for a MANO model");
   fwd->add_option("--ply", fwd_ply, "Also write each posed mesh as PLY with a per-vertex region `label` (PATH for one "
                                     "set, PATH-stem_<i>.ply for several), e.g. for `oakink render`");
-  fwd->callback([] { hand_forward(fwd_model, fwd_assets, fwd_params, fwd_out, fwd_ply); });
+  fwd->add_option("--precision", fwd_precision,
+                  "float64, or float32: blend shapes and skinning in single precision (about 1e-7 m from float64; "
+                  "the output's numbers are floats)")
+      ->check(CLI::IsMember({"float64", "float32"}))
+      ->capture_default_str();
+  fwd->callback([] { hand_forward(fwd_model, fwd_assets, fwd_params, fwd_out, fwd_ply, fwd_precision); });
 
   auto* info = hand->add_subcommand("info", "What a hand model file holds (keys, shapes, side, tips) as JSON");
   static std::string info_model = "open";

@@ -11,6 +11,7 @@
 
 #include "commands.hpp"
 #include "oakink/core/errors.hpp"
+#include "oakink/core/progress.hpp"
 #include "oakink/geom/io.hpp"
 #include "oakink/hand/layer.hpp"
 #include "oakink/hand/params_json.hpp"
@@ -74,19 +75,31 @@ void metrics_grasp(const GraspArgs& a) {
   const hand::HandModel model = hand::model_from_spec(a.model);
   const std::vector<hand::HandParams> sets = hand::read_hand_params(model, a.params);
   const hand::HandLayer layer(model);
-  std::vector<geom::Mesh> hands(sets.size());
-  hand::HandOutput out = layer.make_output();
-  for (std::size_t i = 0; i < sets.size(); ++i) {
-    layer.forward(sets[i].pose, sets[i].shape, sets[i].tsl, out);
-    hands[i].V = out.verts;
-    hands[i].F = model.faces;
-  }
 
   geom::ReadOptions ro;
   ro.weld = true;  // scans split vertices at texture seams
   const geom::Mesh object = geom::read_mesh(a.object, ro);
   const GraspEvaluator evaluator(object, o);
-  const std::vector<GraspMetrics> results = evaluator.evaluate(hands, a.threads);
+  // The hands are posed and scored kChunk at a time: memory stays at one chunk's meshes however
+  // many sets the file holds (100,000 hand meshes at once were 8 GB).
+  constexpr std::size_t kChunk = 256;
+  std::vector<GraspMetrics> results;
+  results.reserve(sets.size());
+  std::vector<geom::Mesh> hands;
+  hand::HandOutput out = layer.make_output();
+  Progress progress("grasps", sets.size(), sets.size() > 1);
+  for (std::size_t c0 = 0; c0 < sets.size(); c0 += kChunk) {
+    const std::size_t n = std::min(kChunk, sets.size() - c0);
+    hands.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      layer.forward(sets[c0 + i].pose, sets[c0 + i].shape, sets[c0 + i].tsl, out);
+      hands[i].V = out.verts;
+      hands[i].F = model.faces;
+    }
+    for (GraspMetrics& g : evaluator.evaluate(hands, a.threads)) results.push_back(std::move(g));
+    progress.advance(n);
+  }
+  progress.finish();
   const MetricsSummary summary = summarize(results);
   std::cerr << evaluator.report().summary() << "\n";
 

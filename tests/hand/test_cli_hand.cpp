@@ -153,6 +153,42 @@ TEST(CliHand, ForwardPoseQuatPcaAndTranslation) {
   EXPECT_LT(std::abs(out[3]["joints21_m"][0][0].get<double>() - o.joints(0, 0)), 1e-12);
 }
 
+// --precision float32, and a file of more sets than one chunk (1,024): every set in order.
+TEST(CliHand, ForwardInFloat32AndOverSeveralChunks) {
+  const std::string dir = oakink::testing::temp_dir();
+  const HandModel m = open_hand(Side::Right);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> U(-0.6, 0.6);
+  const int B = 1030;
+  std::vector<std::vector<double>> poses(B, std::vector<double>(48));
+  json params = json::array();
+  for (auto& p : poses) {
+    for (double& x : p) x = U(rng);
+    params.push_back({{"pose", p}, {"tsl", {0.01, 0.02, 0.03}}});
+  }
+  std::ofstream(dir + "/p.json") << params.dump();
+  CliRun r = run_oakink("hand forward --params " + dir + "/p.json --out " + dir + "/o32.json --precision float32");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("in float32"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/o32.json.tmp"));
+  const json out = read_json(dir + "/o32.json");
+  ASSERT_EQ(out.size(), std::size_t(B));
+  const HandLayer layer(m);
+  HandOutput o = layer.make_output();
+  const double tsl[3] = {0.01, 0.02, 0.03};
+  double worst = 0;
+  for (int b : {0, 1, 1023, 1024, B - 1}) {
+    layer.forward(poses[b].data(), nullptr, tsl, o);
+    worst = std::max(worst, max_diff(flat(out[b]["verts_m"]), std::vector<double>(o.verts.data(), o.verts.data() + o.verts.size())));
+    worst = std::max(worst, max_diff(flat(out[b]["joints21_m"]), std::vector<double>(o.keypoints.data(), o.keypoints.data() + 63)));
+  }
+  EXPECT_LT(worst, 1e-6);  // float32 rounding (about 1e-7 m), with every set in its place
+  EXPECT_GT(worst, 0.0);   // and computed in float32, not float64
+  r = run_oakink("hand forward --params " + dir + "/p.json --out " + dir + "/o.json --precision half");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.err.find("precision"), std::string::npos) << r.err;
+}
+
 TEST(CliHand, ForwardOnAManoFileUsesManotorchTipsAndAssets) {
   OAKINK_REQUIRE_MANO_FIXTURES(mano);
   const std::string dir = oakink::testing::temp_dir();

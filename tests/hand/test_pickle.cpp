@@ -12,6 +12,7 @@
 #include "oakink/core/errors.hpp"
 #include "oakink/hand/model_io.hpp"
 #include "oakink/hand/pickle.hpp"
+#include "testing/testing.hpp"
 #include "pickle_fixtures.hpp"
 
 namespace oakink::hand {
@@ -196,6 +197,40 @@ TEST(Pickle, MalformedInputThrowsIOErrorWithOffset) {
   } catch (const IOError& e) {
     EXPECT_NE(std::string(e.what()).find("ends before its STOP opcode (truncated file?) at byte 5"), std::string::npos)
         << e.what();
+  }
+}
+
+// Files that are not pickles at all are named for what they are, with the conversion.
+TEST(Pickle, OtherFormatsAreNamedWithTheirConversion) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {std::string("PK\x03\x04\x14\0\0\0", 8), "zip archive (a PyTorch torch.save file"},
+      {std::string("\x93NUMPY\x01\0v\0", 10), "NumPy .npy array"},
+      {std::string("\x1f\x8b\x08\0", 4), "gzip-compressed"},
+      {std::string("\x80\x02\x8a\x0a\x6c\xfc\x9c\x46\xf9\x20\x6a\xa8\x50\x19.", 15), "legacy (pre-1.6)"},
+      {std::string(), "the file is empty"},
+  };
+  for (const auto& [bytes, what] : cases) {
+    SCOPED_TRACE(what);
+    try {
+      parse_bytes(bytes);
+      ADD_FAILURE() << "no exception";
+    } catch (const IOError& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  }
+  // A real torch.save file, when python3-torch is there (the adversarial run's case: it was
+  // "persistent ids are not supported").
+  const std::string dir = oakink::testing::temp_dir();
+  const std::string pt = dir + "/hand_param.pkl";
+  if (std::system(("/usr/bin/python3 -c \"import torch; torch.save({'pose': torch.zeros(48)}, '" + pt + "')\" 2>/dev/null").c_str()) != 0) {
+    GTEST_SKIP() << "python3-torch not available to write a torch.save file";
+  }
+  try {
+    read_hand_params(pt);
+    ADD_FAILURE() << "no exception";
+  } catch (const IOError& e) {
+    EXPECT_NE(std::string(e.what()).find("torch.save file"), std::string::npos) << e.what();
+    EXPECT_EQ(std::string(e.what()).find("persistent ids"), std::string::npos) << e.what();
   }
 }
 

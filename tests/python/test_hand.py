@@ -40,6 +40,12 @@ def test_shapes_dtypes_and_batch_equals_single(layer):
         assert np.abs(one.verts[0] - out.verts[b]).max() < 1e-12
     f32 = layer(pose.astype(np.float32), shape, tsl)
     assert f32.verts.dtype == np.float32 and np.abs(f32.verts - out.verts).max() < 1e-5
+    # float32 poses are computed in float32: against float64 on the same (rounded) poses the
+    # difference is float32 rounding, not zero and below a micrometre.
+    ref = layer(pose.astype(np.float32).astype(np.float64), shape, tsl)
+    d = np.abs(f32.verts.astype(np.float64) - ref.verts).max()
+    assert 0 < d < 1e-6, d
+    assert np.abs(f32.joints.astype(np.float64) - ref.joints).max() < 1e-6
 
 
 def test_rest_pose_is_the_template(layer):

@@ -210,6 +210,18 @@ HandLayer::HandLayer(HandModel model) : model_(std::move(model)) {
       if (model_.weights(v, j) != 0.0) joint_skin_vertex_.push_back(v), joint_skin_weight_.push_back(model_.weights(v, j));
   }
   joint_skin_begin_[16] = int(joint_skin_vertex_.size());
+  // forward_many's blend matrix [shapedirs | posedirs] and its float32 copies.
+  blend_cols_ = S_ + (has_posedirs_ ? 135 : 0);
+  const std::size_t M = std::size_t(3) * V_;
+  blend64_.resize(M * blend_cols_);
+  for (std::size_t i = 0; i < M; ++i) {
+    for (int s = 0; s < S_; ++s) blend64_[s * M + i] = model_.shapedirs(Eigen::Index(i), s);
+    if (has_posedirs_)
+      for (int k = 0; k < 135; ++k) blend64_[(S_ + k) * M + i] = model_.posedirs(Eigen::Index(i), k);
+  }
+  blend32_.assign(blend64_.begin(), blend64_.end());
+  v_template32_.assign(model_.v_template.data(), model_.v_template.data() + 3 * V_);
+  skin_weight32_.assign(skin_weight_.begin(), skin_weight_.end());
 }
 
 HandOutput HandLayer::make_output(bool jac) const {
@@ -249,6 +261,27 @@ void HandLayer::prepare(HandOutput& out, bool jac) const {
     for (int k = 0; k < 21; ++k)
       for (int c = 0; c < 3; ++c) out.d_keypoints(3 * k + c, t0 + c) = 1.0;
     out.pattern_ready = true;
+  }
+}
+
+// Kinematic chain: G_j = G_parent [R_j | J_j - J_parent].
+void HandLayer::chain(const std::array<Eigen::Matrix3d, 16>& R, const Mat16x3& J, Mat16x3& origin,
+                      std::array<Eigen::Matrix<double, 3, 4>, 16>& A) const {
+  std::array<Eigen::Matrix3d, 16> Grot;
+  for (int j = 0; j < 16; ++j) {
+    const int p = model_.parents[j];
+    const Eigen::Vector3d Jj = J.row(j).transpose();
+    Eigen::Vector3d t;
+    if (p < 0) {
+      Grot[j] = R[j];
+      t = Jj;
+    } else {
+      Grot[j].noalias() = Grot[p] * R[j];
+      t = origin.row(p).transpose() + Grot[p] * (Jj - J.row(p).transpose());
+    }
+    origin.row(j) = t.transpose();
+    A[j].leftCols<3>() = Grot[j];
+    A[j].col(3) = t - Grot[j] * Jj;
   }
 }
 
@@ -299,27 +332,14 @@ void HandLayer::forward(const double* pose, const double* shape, const double* t
     vp = out.v_posed.data();
   }
 
-  // Kinematic chain: G_j = G_parent [R_j | J_j - J_parent].
-  std::array<Eigen::Matrix3d, 16> Grot;
+  chain(out.R, out.J, out.origin, out.A);
   for (int j = 0; j < 16; ++j) {
-    const int p = model_.parents[j];
-    const Eigen::Vector3d Jj = out.J.row(j).transpose();
-    Eigen::Vector3d t;
-    if (p < 0) {
-      Grot[j] = out.R[j];
-      t = Jj;
-    } else {
-      Grot[j].noalias() = Grot[p] * out.R[j];
-      t = out.origin.row(p).transpose() + Grot[p] * (Jj - out.J.row(p).transpose());
-    }
-    out.origin.row(j) = t.transpose();
-    out.A[j].leftCols<3>() = Grot[j];
-    out.A[j].col(3) = t - Grot[j] * Jj;
+    const Eigen::Vector3d t = out.origin.row(j).transpose() + tsl;
     Eigen::Matrix4d& T = out.transforms[j];
     T.setIdentity();
-    T.topLeftCorner<3, 3>() = Grot[j];
-    T.block<3, 1>(0, 3) = t + tsl;
-    out.joints.row(j) = (t + tsl).transpose();
+    T.topLeftCorner<3, 3>() = out.A[j].leftCols<3>();
+    T.block<3, 1>(0, 3) = t;
+    out.joints.row(j) = t.transpose();
   }
 
   // Linear blend skinning over the nonzero weights.

@@ -6,6 +6,7 @@
 // Parameters: pose = 16 x 3 axis-angle (root first, 48 values, radians), shape = #S, tsl = 3 (m).
 // The layer allocates nothing per call: HandOutput holds every buffer and is reused.
 #include <array>
+#include <string>
 #include <vector>
 
 #include "oakink/hand/model.hpp"
@@ -78,6 +79,16 @@ struct ForwardOptions {
   bool jacobians = false;  // fill d_verts, d_joints, d_keypoints
 };
 
+// The floating-point type of a many-hands forward pass (HandLayer::forward_many). float64
+// equals the one-hand path to rounding (1e-12 m is tested); float32 runs the blend shapes and
+// the skinning in single precision (the chain stays in float64): half the memory traffic and
+// twice the SIMD lanes, with an error against float64 of about 1e-7 m on a hand of 10 cm
+// (tests/hand/test_batch.cpp measures it; docs/benchmarks.md has the figures).
+enum class Precision { Float64, Float32 };
+// "float64" | "float32" (InvalidInputError naming both otherwise).
+Precision parse_precision(const std::string& name);
+const char* precision_name(Precision p);
+
 struct BatchOptions {
   bool jacobians = false;
   int threads = 0;  // 0 = all hardware threads
@@ -117,12 +128,33 @@ class HandLayer {
   void vjp(const double* pose48, HandOutput& out, const double* grad_verts, const double* grad_keypoints,
            double* grad) const;
 
+  // B hands without Jacobians, written straight into the caller's arrays (no HandOutput per
+  // hand): verts B x #V x 3, keypoints B x 21 x 3 (kKeypointOrder), row-major, metres;
+  // either may be nullptr. poses B x 48, shapes B x #S or nullptr, tsls B x 3 or nullptr.
+  // Blocks of 16 hands run their shape and pose blend shapes as one matrix-matrix product
+  // ([shapedirs | posedirs] x 16 columns of [beta; lrotmin]: posedirs is read once per block,
+  // not once per hand) and their skinning with the 16 hands as SIMD lanes; a block of fewer
+  // than 4 hands runs hand by hand. Kernels are compiled for AVX-512, AVX2 + FMA and the
+  // baseline, chosen at load time by the CPU. threads: 0 = all hardware threads; blocks are
+  // handed out dynamically. The same bits for any thread count.
+  void forward_many(int B, const double* poses, const double* shapes, const double* tsls, double* verts,
+                    double* keypoints, int threads = 0) const;
+  void forward_many(int B, const double* poses, const double* shapes, const double* tsls, float* verts,
+                    float* keypoints, int threads = 0) const;
+
   // B hands split statically over threads. poses: B x 48, shapes: B x #S (or nullptr),
   // tsls: B x 3 (or nullptr), row-major. outs is resized to B and reused across calls.
   void forward_batch(int B, const double* poses, const double* shapes, const double* tsls,
                      std::vector<HandOutput>& outs, const BatchOptions& options = {}) const;
 
  private:
+  template <class T>
+  void forward_many_impl(int B, const double* poses, const double* shapes, const double* tsls, T* verts,
+                         T* keypoints, int threads) const;
+  // The kinematic chain of one hand from its local rotations R and rest joints J: the posed
+  // joint origins (without tsl) and A_j = G_j [I | -J_j].
+  void chain(const std::array<Eigen::Matrix3d, 16>& R, const Mat16x3& J, Mat16x3& origin,
+             std::array<Eigen::Matrix<double, 3, 4>, 16>& A) const;
   void prepare(HandOutput& out, bool jacobians) const;
   void jacobians(HandOutput& out) const;
   // D_j = d(G_j.t)/dbeta into out.D (rows 3j..3j+2), from its parent's (\pre parents done).
@@ -144,6 +176,11 @@ class HandLayer {
   // Joints whose rotation moves vertex v (ancestors of its weighted joints, and those).
   std::vector<int> active_begin_, active_joint_;
   std::array<std::array<bool, 16>, 16> in_subtree_{};  // in_subtree_[k][j]: j is k or below k
+  // [shapedirs | posedirs] transposed (blend_cols_ x 3#V, row-major; posedirs only when it is
+  // not all zero) in both precisions, and the template and weights in float32, for forward_many.
+  int blend_cols_ = 0;
+  std::vector<double> blend64_;
+  std::vector<float> blend32_, v_template32_, skin_weight32_;
 };
 
 }  // namespace oakink::hand

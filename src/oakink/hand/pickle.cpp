@@ -1068,7 +1068,32 @@ class Parser {
   std::unordered_map<uint64_t, Value*> memo_;
 };
 
+namespace {
+// Files people pass for a pickle that are something else, named by their first bytes, with the
+// conversion that makes them one.
+void refuse_other_formats(std::span<const uint8_t> d, const std::string& source) {
+  auto starts = [&](std::string_view magic) {
+    return d.size() >= magic.size() && std::equal(magic.begin(), magic.end(), d.begin(),
+                                                  [](char a, uint8_t b) { return uint8_t(a) == b; });
+  };
+  const std::string head = "pickle '" + source + "': ";
+  if (d.empty()) throw IOError(head + "the file is empty.");
+  if (starts("PK\x03\x04") || starts("PK\x05\x06"))
+    throw IOError(head + "this is a zip archive (a PyTorch torch.save file, or an .npz), not a pickle. In Python, "
+                  "convert it with pickle.dump({k: v.numpy() for k, v in torch.load(f).items()}, open(out, 'wb')), "
+                  "or numpy.load for an .npz.");
+  if (starts("\x93NUMPY"))
+    throw IOError(head + "this is a NumPy .npy array, not a pickle; pickle.dump(numpy.load(f), ...) makes one.");
+  if (starts("\x1f\x8b"))
+    throw IOError(head + "this is gzip-compressed; decompress it first (gunzip, or gzip.open in Python).");
+  if (starts("\x80\x02\x8a\x0a\x6c\xfc\x9c\x46\xf9\x20\x6a\xa8"))
+    throw IOError(head + "this is a PyTorch file in the legacy (pre-1.6) format; load it with torch.load and save "
+                  "the tensors as numpy arrays with pickle.dump.");
+}
+}  // namespace
+
 Document parse(std::span<const uint8_t> data, const std::string& source, const ParseOptions& options) {
+  refuse_other_formats(data, source);
   Document doc;
   Parser p(data, source, options, doc);
   p.run();

@@ -70,17 +70,23 @@ void require_anchors(const HandModel& m) {
 }
 }  // namespace
 
-void anchor_positions(const HandModel& m, const double* verts, double* out) {
+namespace {
+template <class T>
+void anchors_of(const HandModel& m, const T* verts, T* out) {
   require_anchors(m);
   for (int a = 0; a < kNumAnchors; ++a) {
     const auto& id = m.anchor_vertices[a];
-    const double w1 = m.anchor_weights[a][0], w2 = m.anchor_weights[a][1];
+    const T w1 = T(m.anchor_weights[a][0]), w2 = T(m.anchor_weights[a][1]);
     for (int c = 0; c < 3; ++c) {
-      const double v0 = verts[3 * id[0] + c];
+      const T v0 = verts[3 * id[0] + c];
       out[3 * a + c] = v0 + w1 * (verts[3 * id[1] + c] - v0) + w2 * (verts[3 * id[2] + c] - v0);
     }
   }
 }
+}  // namespace
+
+void anchor_positions(const HandModel& m, const double* verts, double* out) { anchors_of(m, verts, out); }
+void anchor_positions(const HandModel& m, const float* verts, float* out) { anchors_of(m, verts, out); }
 
 void add_anchor_gradient(const HandModel& m, const double* ga, double* gv) {
   require_anchors(m);

@@ -27,6 +27,7 @@ bool is_tip_region(int region);
 RowMatXd anchor_positions(const HandModel& model, const RowMatXd& verts);
 // Same into a preallocated buffer: verts = #V*3 doubles, out = 96 doubles (no allocation).
 void anchor_positions(const HandModel& model, const double* verts, double* out);
+void anchor_positions(const HandModel& model, const float* verts, float* out);  // float32 hands
 // The transpose (the backward pass): grad_verts (#V*3) += d(anchors)/d(verts)^T grad_anchors (96).
 void add_anchor_gradient(const HandModel& model, const double* grad_anchors, double* grad_verts);
 // d(anchors)/d(params) (96 x P) from the vertex Jacobian d_verts (3#V x P, HandOutput).
