@@ -152,7 +152,7 @@ void run_build(const OakArgs& a) {
   p.progress = !a.no_progress && !a.json;
   auto report = repo::import_procedural(r, p);
   if (a.json) {
-    print_line(json{{"repo", r.root()}, {"added", report.added}, {"per_category", report.per_category}, {"seconds", report.seconds},
+    print_line(json{{"repo", r.root()}, {"added", report.added}, {"already_present", report.already_present}, {"per_category", report.per_category}, {"seconds", report.seconds},
                     {"objects_in_repo", r.count_objects()}}
                    .dump());
   } else {
@@ -347,7 +347,7 @@ void run_import_oakbase(const OakArgs& a) {
   auto report = repo::import_oakbase(r, a.path, o);
   for (const auto& w : report.warnings) std::cerr << "oakink: warning: " << w << "\n";
   if (a.json)
-    print_line(json{{"added", report.added}, {"per_category", report.per_category}, {"warnings", report.warnings}}.dump());
+    print_line(json{{"added", report.added}, {"already_present", report.already_present}, {"per_category", report.per_category}, {"warnings", report.warnings}}.dump());
   else
     print_line(report.summary());
 }
@@ -407,7 +407,8 @@ void add_oak_commands(CLI::App& app) {
   };
   auto json_flag = [](CLI::App* c) { c->add_flag("--json", a.json, "Print JSON instead of text"); };
 
-  auto* build = oak_cmd->add_subcommand("build", "Build (or extend) a repository with the procedural object library");
+  auto* build = oak_cmd->add_subcommand("build", "Build (or extend) a repository with the procedural object library; instances it holds already "
+                                                      "are kept, the others added");
   build->add_option("--out,--repo", a.repo, "Repository directory (created when absent or empty)");
   build->add_option("--per-category", a.per_category, "Instances per category")->check(CLI::Range(0, 100000));
   build->add_option("--seed", a.seed, "Library seed: instance i of category c uses instance_seed(seed, c, i)");

@@ -198,4 +198,18 @@ TEST(CrashTest, AWriteTheDiskRefusesLeavesTheRepositoryAsItWas) {
   EXPECT_EQ(after.count_objects(), 0u);
   EXPECT_TRUE(after.check_integrity().empty());
   EXPECT_EQ(std::size_t(std::distance(fs::directory_iterator(r + "/meshes"), fs::directory_iterator())), files_before);
+
+  // The same limit where SQLite itself writes (ink synth adds rows, no files): the write-ahead
+  // log cannot grow, and the refusal says so in words, not "disk I/O error" alone.
+  const std::string synth = "(trap '' XFSZ; ulimit -f 64; " + oakink::testing::oakink_exe() + " ink synth --repo " + src +
+                            " --category mug --no-progress > " + t + "/out2.txt 2> " + t + "/err2.txt; echo $? > " + t +
+                            "/code2.txt)";
+  ASSERT_EQ(std::system(synth.c_str()), 0);
+  const std::string err2 = oakink::testing::read_text(t + "/err2.txt");
+  EXPECT_EQ(oakink::testing::read_text(t + "/code2.txt"), "1\n") << err2;
+  EXPECT_EQ(std::count(err2.begin(), err2.end(), '\n'), 1) << err2;
+  EXPECT_NE(err2.find("full disk"), std::string::npos) << err2;
+  const auto src_after = oakink::repo::Repository::open(src);
+  EXPECT_EQ(src_after.count_interactions(), 0u);
+  EXPECT_TRUE(src_after.check_integrity().empty());
 }

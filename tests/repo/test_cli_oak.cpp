@@ -2,6 +2,7 @@
 // additions exit non-zero and leave the store byte-for-byte as it was.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -136,6 +137,37 @@ TEST(OakCli, RefusedAdditionsExitNonZeroAndLeaveTheStoreByteForByte) {
   EXPECT_EQ(into.code, 1);
   EXPECT_NE(into.err.find("not an oakink repository"), std::string::npos) << into.err;
   EXPECT_EQ(repo_testing::differences(notes, snapshot(dir + "/notes")), "");
+  // A folder whose database is a directory: named as such (SQLite said "unable to open database file").
+  fs::create_directories(dir + "/odd/oakink.sqlite");
+  for (const char* cmd : {"oak build --out odd --per-category 1 --categories box --no-progress",
+                          "ink synth --repo odd --category box --no-progress", "report --repo odd"}) {
+    CliRun odd = run_oakink(cmd, dir);
+    EXPECT_EQ(odd.code, 1) << cmd;
+    EXPECT_NE(odd.err.find("is a directory, not a repository's database"), std::string::npos) << cmd << ": " << odd.err;
+    EXPECT_EQ(std::count(odd.err.begin(), odd.err.end(), '\n'), 1) << odd.err;
+  }
+}
+
+// `oak build` run again extends, as its help says: what is there is kept (not an "already
+// exists" refusal), what is new is added, and a second identical run adds nothing.
+TEST(OakCli, BuildRunTwiceExtendsTheRepository) {
+  REQUIRE_OAKINK();
+  const std::string dir = oakink::testing::temp_dir();
+  ASSERT_EQ(run_oakink("oak build --out lib --per-category 1 --categories box --no-progress", dir).code, 0);
+  auto before = snapshot(dir + "/lib");
+  CliRun again = run_oakink("oak build --out lib --per-category 1 --categories box --no-progress --json", dir);
+  ASSERT_EQ(again.code, 0) << again.err;
+  const auto j = nlohmann::json::parse(again.out);
+  EXPECT_EQ(j.at("added"), 0);
+  EXPECT_EQ(j.at("already_present"), 1);
+  EXPECT_EQ(repo_testing::differences(before, snapshot(dir + "/lib")), "");
+  CliRun more = run_oakink("oak build --out lib --per-category 2 --categories box,mug --no-progress", dir);
+  ASSERT_EQ(more.code, 0) << more.err;
+  EXPECT_NE(more.out.find("imported 3 objects (box 1, mug 2); 1 already in the repository, kept"), std::string::npos)
+      << more.out;
+  const auto r = oakink::repo::Repository::open(dir + "/lib");
+  EXPECT_EQ(r.count_objects(), 4u);
+  EXPECT_TRUE(r.contains("proc-box-s0-0000") && r.contains("proc-box-s0-0001") && r.contains("proc-mug-s0-0001"));
 }
 
 TEST(OakCli, AnotherProcessReadsTheLastCommitWhileAWriterHoldsTheLock) {

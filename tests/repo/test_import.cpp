@@ -37,17 +37,20 @@ TEST(ImportProcedural, BuildsTheRequestedInstancesDeterministically) {
   EXPECT_EQ(o.provenance.seed, oak::instance_seed(9, "donut", 1));
   EXPECT_EQ(o.mesh.V, oak::generate_object("donut", o.provenance.seed).mesh.V);
   EXPECT_TRUE(geom::check_topology(o.mesh).watertight);
-  // The same build again collides on ids: refused, unchanged; another seed adds.
+  // The same build again extends: every instance is there already and is kept, the store
+  // unchanged; another seed adds.
   const auto before = snapshot(base + "/r");
-  EXPECT_THROW(repo::import_procedural(r, p), oakink::ConsistencyError);
+  const auto again = repo::import_procedural(r, p);
+  EXPECT_EQ(again.added, 0u);
+  EXPECT_EQ(again.already_present, 4u);
   EXPECT_EQ(r.count_objects(), 4u);
+  EXPECT_EQ(repo_testing::differences(before, snapshot(base + "/r")), "");
   p.seed = 10;
   p.categories = {"box"};
   EXPECT_EQ(repo::import_procedural(r, p).added, 2u);
   p.categories = {"spatula"};  // every taxonomy category has a generator; this is none
   EXPECT_THROW(repo::import_procedural(r, p), oakink::InvalidInputError);
   EXPECT_EQ(r.count_objects(), 6u);
-  (void)before;
 }
 
 namespace {

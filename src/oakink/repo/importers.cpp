@@ -36,6 +36,7 @@ std::string ImportReport::summary() const {
     }
     s << ")";
   }
+  if (already_present) s << "; " << already_present << " already in the repository, kept";
   char buf[64];
   std::snprintf(buf, sizeof buf, " in %.2f s", seconds);
   s << buf;
@@ -329,6 +330,13 @@ ImportReport import_procedural(Repository& repo, const ProceduralImport& options
     for (int i = 0; i < options.per_category; ++i) {
       char id[160];
       std::snprintf(id, sizeof id, "proc-%s-s%llu-%04d", oak::slug(c).c_str(), static_cast<unsigned long long>(options.seed), i);
+      // Extending: instance i of c under this seed is the same object every time, so one the
+      // repository holds already is kept, not generated again.
+      if (repo.contains(id)) {
+        ++report.already_present;
+        progress.advance(1, c);
+        continue;
+      }
       oak::GenerateOptions g;
       g.id = id;
       oak::Object o = oak::generate_object(c, oak::instance_seed(options.seed, c, i), g);

@@ -17,6 +17,7 @@ namespace oakink::repo {
 // What an import did.
 struct ImportReport {
   std::size_t added = 0;
+  std::size_t already_present = 0;  // oak build: instances the repository held before, kept as they were
   std::map<std::string, std::size_t> per_category;
   std::vector<std::string> ids;
   std::vector<std::string> warnings;

@@ -12,6 +12,35 @@
 
 namespace oakink::repo::detail {
 
+// SQLite's result codes as the sentence a user can act on; SQLite's own text in brackets
+// after it, for a bug report. BUSY / LOCKED and CONSTRAINT are handled where they arise.
+inline std::string explain(int rc, sqlite3* db) {
+  const std::string raw = db ? sqlite3_errmsg(db) : sqlite3_errstr(rc);
+  switch (rc & 0xff) {
+    case SQLITE_FULL:
+      return "the disk is full, so the write was refused and this transaction rolled back (SQLite: " + raw + ")";
+    case SQLITE_READONLY:
+      return "the repository cannot be written (a read-only file, folder or file system) (SQLite: " + raw + ")";
+    case SQLITE_CANTOPEN:
+      return "the database file cannot be opened (missing, a directory, or not permitted) (SQLite: " + raw + ")";
+    case SQLITE_CORRUPT:
+      return "the repository file is damaged; restore it from a copy, or read what is left with `sqlite3 FILE "
+             ".recover` (SQLite: " + raw + ")";
+    case SQLITE_NOTADB: return "the file is not an SQLite database (SQLite: " + raw + ")";
+    case SQLITE_IOERR: {
+      const int ext = db ? sqlite3_extended_errcode(db) : rc;
+      if (ext == SQLITE_IOERR_WRITE || ext == SQLITE_IOERR_FSYNC || ext == SQLITE_IOERR_TRUNCATE)
+        return "writing to the disk failed (a full disk or a file-size limit?), so this transaction rolled back "
+               "(SQLite: " + raw + ")";
+      return "reading or writing the disk failed (SQLite: " + raw + ")";
+    }
+    case SQLITE_NOMEM: return "out of memory (SQLite: " + raw + ")";
+    case SQLITE_PERM: return "the operating system refused access to the file (SQLite: " + raw + ")";
+    case SQLITE_TOOBIG: return "a value is larger than SQLite stores (SQLite: " + raw + ")";
+    default: return raw;
+  }
+}
+
 class Stmt {
  public:
   Stmt(sqlite3* db, const std::string& sql, const std::string& where) : db_(db), where_(where) {
@@ -50,7 +79,8 @@ class Stmt {
     if (rc == SQLITE_BUSY || rc == SQLITE_LOCKED)
       throw IOError(where_ + ": the repository is busy (another process is writing); try again");
     if (rc == SQLITE_CONSTRAINT) throw ConsistencyError(where_ + ": " + sqlite3_errmsg(db_));
-    throw IOError(where_ + ": " + sqlite3_errmsg(db_));
+    if ((rc & 0xff) == SQLITE_CORRUPT || (rc & 0xff) == SQLITE_NOTADB) throw ConsistencyError(where_ + ": " + explain(rc, db_));
+    throw IOError(where_ + ": " + explain(rc, db_));
   }
   void run() {
     while (step()) {
@@ -91,7 +121,8 @@ inline void exec(sqlite3* db, const std::string& sql, const std::string& where) 
     if (rc == SQLITE_BUSY || rc == SQLITE_LOCKED)
       throw IOError(where + ": the repository is locked by another writer; try again when it has finished");
     if (rc == SQLITE_NOTADB) throw ConsistencyError(where + ": not an SQLite database");
-    throw IOError(where + ": " + msg);
+    if ((rc & 0xff) == SQLITE_CORRUPT) throw ConsistencyError(where + ": " + explain(rc, db));
+    throw IOError(where + ": " + ((rc & 0xff) == SQLITE_ERROR ? msg : explain(rc, db)));
   }
 }
 

@@ -104,9 +104,13 @@ Repository Repository::open(const std::string& dir, OpenMode mode, const std::ve
     int flags = SQLITE_OPEN_READWRITE;
     if (fresh) flags |= SQLITE_OPEN_CREATE;
     if (mode == OpenMode::ReadOnly && ::access(db_path.c_str(), W_OK) != 0) flags = SQLITE_OPEN_READONLY;
+    if (!fresh && fs::exists(db_path, ec) && !fs::is_regular_file(db_path, ec))
+      throw ConsistencyError("'" + db_path.string() + "' is " + (fs::is_directory(db_path, ec) ? "a directory" : "not a file") +
+                             ", not a repository's database, so '" + dir + "' is not an oakink repository; it was left "
+                             "untouched");
     int rc = sqlite3_open_v2(db_path.c_str(), &impl->db, flags | SQLITE_OPEN_NOMUTEX, nullptr);
     if (rc != SQLITE_OK)
-      throw IOError("cannot open '" + db_path.string() + "': " + (impl->db ? sqlite3_errmsg(impl->db) : "out of memory"));
+      throw IOError("cannot open '" + db_path.string() + "': " + (impl->db ? explain(rc, impl->db) : "out of memory"));
     sqlite3_busy_timeout(impl->db, 10000);
     if (!fresh) {
       std::int64_t app = 0, version = 0;
