@@ -311,6 +311,39 @@ TEST(HandLayer, VjpEqualsJacobianTransposeTimesGradient) {
   EXPECT_EQ(checked, 4);
 }
 
+// vertex_jacobians_on_demand: d_joints / d_keypoints as the full pass, and vertex_jacobian(v)
+// writes exactly the rows the full pass writes, for any vertex, in any order, repeatedly.
+TEST(HandLayer, VertexJacobiansOnDemandEqualTheFullPass) {
+  std::mt19937 rng(23);
+  int checked = 0;
+  for (bool blends : {false, true})
+    for (bool dense : {false, true}) {
+      const HandLayer layer(random_model(47, 60 + checked, blends, dense));
+      HandOutput full = layer.make_output(true), lazy = layer.make_output(true);
+      for (int round = 0; round < 2; ++round) {
+        Eigen::VectorXd x(layer.num_params());
+        x.head<48>() = random_pose(rng, 1.0);
+        x.segment(48, 10) = random_vec(rng, 10, 1.5);
+        x.tail<3>() = random_vec(rng, 3, 0.2);
+        layer.forward(x.data(), x.data() + 48, x.data() + 58, full, {true});
+        layer.forward(x.data(), x.data() + 48, x.data() + 58, lazy, {true, true});
+        EXPECT_EQ(lazy.verts, full.verts);
+        EXPECT_EQ(lazy.d_joints, full.d_joints);
+        EXPECT_EQ(lazy.d_keypoints, full.d_keypoints);
+        for (int v : {46, 0, 13, 13, 30}) {
+          layer.vertex_jacobian(lazy, v);
+          EXPECT_EQ(lazy.d_verts.middleRows(3 * v, 3), full.d_verts.middleRows(3 * v, 3)) << "vertex " << v;
+        }
+      }
+      EXPECT_THROW(layer.vertex_jacobian(lazy, 47), oakink::InvalidInputError);
+      HandOutput plain = layer.make_output();
+      layer.forward(Pose48::Zero().eval().data(), nullptr, nullptr, plain);
+      EXPECT_THROW(layer.vertex_jacobian(plain, 0), oakink::InvalidInputError);
+      ++checked;
+    }
+  EXPECT_EQ(checked, 4);
+}
+
 TEST(HandLayer, OutputBuffersAreReused) {
   const HandModel m = random_model(50, 8, true, false);
   const HandLayer layer(m);

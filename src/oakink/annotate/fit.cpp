@@ -93,7 +93,13 @@ double evaluate(const FrameProblem& pr, const hand::Pose48& pose, const Vec3& ts
   const int S = cx.S;
   hand::ForwardOptions fo;
   fo.jacobians = lsq != nullptr;
+  fo.vertex_jacobians_on_demand = true;  // rows for the silhouette and penetrating vertices only
   cx.layer.forward(pose.data(), pr.shape->data(), tsl.data(), out, fo);
+  std::vector<char> have(lsq ? std::size_t(out.verts.rows()) : 0, 0);
+  auto vertex_block = [&](int v) {
+    if (!have[std::size_t(v)]) cx.layer.vertex_jacobian(out, v), have[std::size_t(v)] = 1;
+    return frame_block(out.d_verts, v, S);
+  };
   double E = 0;
   if (pr.k3d) {
     for (int j = 0; j < 21; ++j) {
@@ -149,7 +155,7 @@ double evaluate(const FrameProblem& pr, const hand::Pose48& pose, const Vec3& ts
           E += r * r;
           if (lsq && g.squaredNorm() > 0) {
             const Eigen::Matrix<double, 1, kP> J =
-                (g.transpose() * Jp * cam.R * frame_block(out.d_verts, v, S)) / o.sigma_sh_px;
+                (g.transpose() * Jp * cam.R * vertex_block(v)) / o.sigma_sh_px;
             lsq->add(J, Eigen::Matrix<double, 1, 1>(r));
           }
         }
@@ -171,7 +177,7 @@ double evaluate(const FrameProblem& pr, const hand::Pose48& pose, const Vec3& ts
         const double r = -sdf / o.sigma_intp_m;
         E += r * r;
         if (lsq) {
-          const Eigen::Matrix<double, 1, kP> J = (-(g.transpose() * R) * frame_block(out.d_verts, v, S)) / o.sigma_intp_m;
+          const Eigen::Matrix<double, 1, kP> J = (-(g.transpose() * R) * vertex_block(v)) / o.sigma_intp_m;
           lsq->add(J, Eigen::Matrix<double, 1, 1>(r));
         }
       }
@@ -374,6 +380,7 @@ Eigen::VectorXd shape_from_bones(const Context& cx, const std::vector<Triangulat
   auto energy = [&](const Eigen::VectorXd& b, Eigen::MatrixXd* JtJ, Eigen::VectorXd* Jtr) {
     hand::ForwardOptions fo;
     fo.jacobians = JtJ != nullptr;
+    fo.vertex_jacobians_on_demand = true;  // the keypoints' rows only
     cx.layer.forward(zero.data(), b.data(), nullptr, out, fo);
     double E = (b / cx.o.sigma_shape).squaredNorm();
     if (JtJ) {
@@ -418,6 +425,7 @@ Eigen::VectorXd refine_shape(const Context& cx, const std::vector<FrameFit>& fit
       hand::HandOutput& out = outs[w];
       hand::ForwardOptions fo;
       fo.jacobians = JtJ != nullptr;
+      fo.vertex_jacobians_on_demand = true;  // the keypoints' rows only
       cx.layer.forward(fits[f].pose.data(), b.data(), fits[f].tsl.data(), out, fo);
       for_each_label(cx, f, out.keypoints, [&](const CaptureCamera& cam, const Vec2& label, int j, double conf,
                                                const Vec3& Xc) {

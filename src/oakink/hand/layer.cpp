@@ -369,7 +369,7 @@ void HandLayer::forward(const double* pose, const double* shape, const double* t
       out.keypoints.row(k) = out.verts.row(model_.tip_vertex_ids[src - 16]);
   }
   out.has_jacobians = jac;
-  if (jac) jacobians(out);
+  if (jac) jacobians(out, !options.vertex_jacobians_on_demand);
 }
 
 // Derivation (see layer.hpp for the forward equations).
@@ -396,8 +396,7 @@ void HandLayer::shape_derivative_of_joint(HandOutput& out, int j) const {
   }
 }
 
-void HandLayer::jacobians(HandOutput& out) const {
-  const int s0 = kPoseDim;
+void HandLayer::jacobians(HandOutput& out, bool all_vertices) const {
   // W_k = G_k.R Jr(r_k); forward() left Jr(r_k) in W_k.
   for (int k = 0; k < 16; ++k) out.W[k] = out.A[k].leftCols<3>() * Eigen::Matrix3d(out.W[k]);
   // Shape: D_j, E_j (3 x #S each).
@@ -411,55 +410,21 @@ void HandLayer::jacobians(HandOutput& out) const {
       Ej.noalias() -= Eigen::Matrix3d(out.A[j].leftCols<3>()) * dJj;
     }
   }
-
-  const double* vp = has_posedirs_ ? out.v_posed.data() : out.v_shaped.data();
   // dvec(R_k)/dr_k as 9 x 3 (row-major vec), for the pose blend term.
-  std::array<Eigen::Matrix<double, 9, 3>, 16> dvecR;
   if (has_posedirs_)
     for (int k = 1; k < 16; ++k)
       for (int c = 0; c < 3; ++c)
         for (int a = 0; a < 3; ++a)
-          for (int b = 0; b < 3; ++b) dvecR[k](3 * a + b, c) = out.dR[k][c](a, b);
+          for (int b = 0; b < 3; ++b) out.dvecR[k](3 * a + b, c) = out.dR[k][c](a, b);
 
-  std::array<Eigen::Vector3d, 16> y;  // A_j p for this vertex's weighted joints
-  for (int v = 0; v < V_; ++v) {
-    const Eigen::Vector3d p(vp[3 * v], vp[3 * v + 1], vp[3 * v + 2]);
-    Eigen::Matrix3d TR = Eigen::Matrix3d::Zero();
-    const int n0 = skin_begin_[v], n1 = skin_begin_[v + 1];
-    for (int n = n0; n < n1; ++n) {
-      const int j = skin_joint_[n];
-      y[n - n0] = out.A[j].leftCols<3>() * p + out.A[j].col(3);
-      TR += skin_weight_[n] * out.A[j].leftCols<3>();
-    }
-    auto rows = out.d_verts.middleRows(3 * v, 3);
-    if (has_posedirs_) rows.leftCols<kPoseDim>().setZero();
-    for (int a = active_begin_[v]; a < active_begin_[v + 1]; ++a) {
-      const int k = active_joint_[a];
-      Eigen::Vector3d q = Eigen::Vector3d::Zero();
-      double wsum = 0;
-      for (int n = n0; n < n1; ++n) {
-        if (!in_subtree_[k][skin_joint_[n]]) continue;
-        q += skin_weight_[n] * y[n - n0];
-        wsum += skin_weight_[n];
-      }
-      q -= wsum * out.origin.row(k).transpose();
-      rows.middleCols<3>(3 * k) = -skew(q) * out.W[k];
-    }
-    if (has_posedirs_) {
-      const auto Pv = model_.posedirs.middleRows(3 * v, 3);  // 3 x 135
-      for (int k = 1; k < 16; ++k) {
-        const Eigen::Matrix3d blend = Pv.middleCols<9>(9 * (k - 1)) * dvecR[k];
-        rows.middleCols<3>(3 * k).noalias() += TR * blend;
-      }
-    }
-    if (S_ > 0) {
-      auto sh = rows.middleCols(s0, S_);
-      sh.noalias() = TR * model_.shapedirs.middleRows(3 * v, 3);
-      for (int n = n0; n < n1; ++n) sh += skin_weight_[n] * out.E.middleRows(3 * skin_joint_[n], 3);
-    }
+  if (all_vertices) {
+    for (int v = 0; v < V_; ++v) vertex_rows(out, v);
+  } else {
+    for (int t : model_.tip_vertex_ids) vertex_rows(out, t);  // for d_keypoints below
   }
 
   // Joints: o_j moves with every strict ancestor k: do_j/dr_k = -[o_j - o_k]x W_k.
+  const int s0 = kPoseDim;
   for (int j = 0; j < 16; ++j) {
     auto rows = out.d_joints.middleRows(3 * j, 3);
     for (int k = model_.parents[j]; k != -1; k = model_.parents[k])
@@ -473,6 +438,53 @@ void HandLayer::jacobians(HandOutput& out) const {
     else
       out.d_keypoints.middleRows(3 * k, 3) = out.d_verts.middleRows(3 * model_.tip_vertex_ids[src - 16], 3);
   }
+}
+
+void HandLayer::vertex_rows(HandOutput& out, int v) const {
+  const int s0 = kPoseDim;
+  const double* vp = has_posedirs_ ? out.v_posed.data() : out.v_shaped.data();
+  std::array<Eigen::Vector3d, 16> y;  // A_j p for this vertex's weighted joints
+  const Eigen::Vector3d p(vp[3 * v], vp[3 * v + 1], vp[3 * v + 2]);
+  Eigen::Matrix3d TR = Eigen::Matrix3d::Zero();
+  const int n0 = skin_begin_[v], n1 = skin_begin_[v + 1];
+  for (int n = n0; n < n1; ++n) {
+    const int j = skin_joint_[n];
+    y[n - n0] = out.A[j].leftCols<3>() * p + out.A[j].col(3);
+    TR += skin_weight_[n] * out.A[j].leftCols<3>();
+  }
+  auto rows = out.d_verts.middleRows(3 * v, 3);
+  if (has_posedirs_) rows.leftCols<kPoseDim>().setZero();
+  for (int a = active_begin_[v]; a < active_begin_[v + 1]; ++a) {
+    const int k = active_joint_[a];
+    Eigen::Vector3d q = Eigen::Vector3d::Zero();
+    double wsum = 0;
+    for (int n = n0; n < n1; ++n) {
+      if (!in_subtree_[k][skin_joint_[n]]) continue;
+      q += skin_weight_[n] * y[n - n0];
+      wsum += skin_weight_[n];
+    }
+    q -= wsum * out.origin.row(k).transpose();
+    rows.middleCols<3>(3 * k) = -skew(q) * out.W[k];
+  }
+  if (has_posedirs_) {
+    const auto Pv = model_.posedirs.middleRows(3 * v, 3);  // 3 x 135
+    for (int k = 1; k < 16; ++k) {
+      const Eigen::Matrix3d blend = Pv.middleCols<9>(9 * (k - 1)) * out.dvecR[k];
+      rows.middleCols<3>(3 * k).noalias() += TR * blend;
+    }
+  }
+  if (S_ > 0) {
+    auto sh = rows.middleCols(s0, S_);
+    sh.noalias() = TR * model_.shapedirs.middleRows(3 * v, 3);
+    for (int n = n0; n < n1; ++n) sh += skin_weight_[n] * out.E.middleRows(3 * skin_joint_[n], 3);
+  }
+}
+
+void HandLayer::vertex_jacobian(HandOutput& out, int v) const {
+  if (!out.has_jacobians) throw InvalidInputError("vertex_jacobian: the forward pass ran without jacobians.");
+  if (v < 0 || v >= V_)
+    throw InvalidInputError("vertex_jacobian: vertex " + std::to_string(v) + " outside 0.." + std::to_string(V_ - 1) + ".");
+  vertex_rows(out, v);
 }
 
 // Reverse mode of the derivation above. With g_v the gradient of vertex v, y_vj = A_j p_v and

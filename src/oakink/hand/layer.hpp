@@ -71,12 +71,18 @@ struct HandOutput {
   std::array<Eigen::Matrix<double, 3, 4>, 16> A;  // G_j [I | -J_j] (without tsl)
   std::array<Eigen::Matrix3d, 16> W;              // world angular velocity per dr_j: G_j.R * Jr(r_j)
   RowMatXd D, E;                                  // 48 x #S: d(G_j.t)/dbeta and d(A_j.t)/dbeta
+  std::array<Eigen::Matrix<double, 9, 3>, 16> dvecR;  // dvec(R_k)/dr_k (pose blend term)
   Eigen::VectorXd adjoint_rest;                   // 3#V: T_v.R^T g_v (vjp)
   bool pattern_ready = false;                   // constant Jacobian entries written
 };
 
 struct ForwardOptions {
   bool jacobians = false;  // fill d_verts, d_joints, d_keypoints
+  // With jacobians: fill d_joints and d_keypoints, and leave the rows of d_verts to
+  // HandLayer::vertex_jacobian() for the vertices a solver needs this iteration (anchors,
+  // penetrating vertices, contacts), instead of all #V (most of the Jacobians' time). The
+  // rows of other vertices are then stale.
+  bool vertex_jacobians_on_demand = false;
 };
 
 // The floating-point type of a many-hands forward pass (HandLayer::forward_many). float64
@@ -117,6 +123,10 @@ class HandLayer {
   void forward(const Pose48& pose, const Eigen::VectorXd& shape, const Eigen::Vector3d& tsl, HandOutput& out,
                const ForwardOptions& options = {}) const;
 
+  // Fills rows 3v .. 3v+2 of out.d_verts, for `out` filled by forward() with jacobians (and
+  // vertex_jacobians_on_demand): the same values forward() writes when it fills all rows.
+  void vertex_jacobian(HandOutput& out, int v) const;
+
   // Reverse mode (the backward pass of a training loop): grad (num_params() values,
   // [pose 48 | shape #S | tsl 3]) = d/d params of <grad_verts, verts> + <grad_keypoints, keypoints>,
   // for `out` filled by forward() of the same pose48 (shape and tsl enter through `out`).
@@ -156,7 +166,8 @@ class HandLayer {
   void chain(const std::array<Eigen::Matrix3d, 16>& R, const Mat16x3& J, Mat16x3& origin,
              std::array<Eigen::Matrix<double, 3, 4>, 16>& A) const;
   void prepare(HandOutput& out, bool jacobians) const;
-  void jacobians(HandOutput& out) const;
+  void jacobians(HandOutput& out, bool all_vertices) const;
+  void vertex_rows(HandOutput& out, int v) const;  // rows 3v..3v+2 of d_verts (\pre jacobians' prologue)
   // D_j = d(G_j.t)/dbeta into out.D (rows 3j..3j+2), from its parent's (\pre parents done).
   void shape_derivative_of_joint(HandOutput& out, int j) const;
 

@@ -240,7 +240,14 @@ struct Problem {
   SynthesisEnergy evaluate(const Eigen::VectorXd& x, hand::HandOutput& out, Eigen::MatrixXd* H,
                            Eigen::VectorXd* g, double* mean_target_m = nullptr) const {
     const bool jac = H != nullptr;
-    layer.forward(x.data(), x.data() + 48, x.data() + 48 + S, out, hand::ForwardOptions{jac});
+    // Vertex Jacobian rows only for the vertices a term uses (the anchors' and the penetrating
+    // or obstructed ones), not all #V.
+    layer.forward(x.data(), x.data() + 48, x.data() + 48 + S, out, hand::ForwardOptions{jac, true});
+    std::vector<char> have(jac ? std::size_t(out.verts.rows()) : 0, 0);
+    auto vertex_rows = [&](int v) {
+      if (!have[std::size_t(v)]) layer.vertex_jacobian(out, v), have[std::size_t(v)] = 1;
+      return out.d_verts.middleRows(3 * v, 3);
+    };
     SynthesisEnergy e;
     if (jac) {
       H->setZero(P, P);
@@ -258,7 +265,11 @@ struct Problem {
     double anchors[96];
     hand::anchor_positions(model, out.verts.data(), anchors);
     hand::RowMatXd dA;
-    if (jac) dA = hand::anchor_jacobian(model, out.d_verts);
+    if (jac) {
+      for (const auto& id : model.anchor_vertices)
+        for (int v : id) vertex_rows(v);
+      dA = hand::anchor_jacobian(model, out.d_verts);  // reads the anchors' vertex rows only
+    }
     double dist_sum = 0;
     int dist_n = 0;
     for (int a = 0; a < hand::kNumAnchors; ++a) {
@@ -298,7 +309,7 @@ struct Problem {
       const double r = o.penetration_weight * s;
       if (jac) {
         const Eigen::RowVectorXd row =
-            o.penetration_weight * (grad.transpose() * out.d_verts.middleRows(3 * v, 3));
+            o.penetration_weight * (grad.transpose() * vertex_rows(v));
         add_row(r, row, e.penetration);
       } else {
         e.penetration += r * r;
@@ -313,7 +324,7 @@ struct Problem {
         const double r = obstacle_weight * (obstacle_clearance - cp.distance);
         if (jac) {
           const geom::Vec3 n = cp.distance > 1e-9 ? geom::Vec3((p - cp.point) / cp.distance) : geom::Vec3::UnitZ();
-          const Eigen::RowVectorXd row = -obstacle_weight * (n.transpose() * out.d_verts.middleRows(3 * v, 3));
+          const Eigen::RowVectorXd row = -obstacle_weight * (n.transpose() * vertex_rows(v));
           add_row(r, row, e.penetration);
         } else {
           e.penetration += r * r;

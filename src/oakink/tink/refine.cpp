@@ -150,7 +150,15 @@ struct Refiner::Impl {
     const int S = layer->num_shape();
     const int P = layer->num_params();
     const bool jac = g != nullptr;
-    layer->forward(x.data(), x.data() + 48, x.data() + 48 + S, out, hand::ForwardOptions{jac});
+    // Vertex Jacobian rows only for the vertices a term uses this time (the target anchors'
+    // 3 vertices each, penetrating vertices, the hand vertices under object samples): a few
+    // hundred of the #V.
+    layer->forward(x.data(), x.data() + 48, x.data() + 48 + S, out, hand::ForwardOptions{jac, true});
+    std::vector<char> have(jac ? std::size_t(out.verts.rows()) : 0, 0);
+    auto vertex_rows = [&](int v) {
+      if (!have[std::size_t(v)]) layer->vertex_jacobian(out, v), have[std::size_t(v)] = 1;
+      return out.d_verts.middleRows(3 * v, 3);
+    };
     RefineEnergy e;
     if (H) H->setZero(P, P);
     if (jac) g->setZero(P);
@@ -163,15 +171,21 @@ struct Refiner::Impl {
     const auto& model = layer->model();
     double anchors[96];
     hand::anchor_positions(model, out.verts.data(), anchors);
-    hand::RowMatXd dA;
-    if (jac) dA = hand::anchor_jacobian(model, out.d_verts);
     double dist = 0;
+    hand::RowMatXd dA(3, P);
     for (const auto& t : targets) {
       const geom::Vec3 A(anchors[3 * t.anchor], anchors[3 * t.anchor + 1], anchors[3 * t.anchor + 2]);
       dist += (A - t.centre).norm();
+      if (jac) {  // the anchor's rows: v0 + w1 (v1 - v0) + w2 (v2 - v0), as hand::anchor_jacobian
+        const auto& id = model.anchor_vertices[std::size_t(t.anchor)];
+        const double w1 = model.anchor_weights[std::size_t(t.anchor)][0], w2 = model.anchor_weights[std::size_t(t.anchor)][1];
+        dA = (1 - w1 - w2) * vertex_rows(id[0]);
+        dA += w1 * vertex_rows(id[1]);
+        dA += w2 * vertex_rows(id[2]);
+      }
       for (int c = 0; c < 3; ++c) {
         const double r = t.scale * (A[c] - t.centre[c]);
-        if (jac) add_row(r, t.scale * dA.row(3 * t.anchor + c), e.contact);
+        if (jac) add_row(r, t.scale * dA.row(c), e.contact);
         else e.contact += r * r;
       }
     }
@@ -186,7 +200,7 @@ struct Refiner::Impl {
       deepest = std::max(deepest, -s);
       const double w = penetration_scale * o.penetration_weight;
       const double r = w * s;
-      if (jac) add_row(r, w * (grad.transpose() * out.d_verts.middleRows(3 * v, 3)), e.penetration);
+      if (jac) add_row(r, w * (grad.transpose() * vertex_rows(v)), e.penetration);
       else e.penetration += r * r;
     }
     if (penetration_mm) *penetration_mm = 1000 * deepest;
@@ -249,7 +263,7 @@ struct Refiner::Impl {
               const geom::Vec3 dq = q - verts.row(nn[k]).transpose();
               const geom::Vec3 n = normals.row(nn[k]).transpose();
               const geom::Vec3 dv = -n + (dq.dot(n) - depth) * (2.0 / (kSpread * kSpread)) * dq;
-              row += (w * wk[k] / wsum) * (dv.transpose() * out.d_verts.middleRows(3 * nn[k], 3));
+              row += (w * wk[k] / wsum) * (dv.transpose() * vertex_rows(nn[k]));
             }
             add_row(r, row, e.penetration);
           } else {
