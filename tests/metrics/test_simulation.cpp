@@ -1,5 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <limits>
+#include <string>
+
+#include "oakink/core/errors.hpp"
 #include "oakink/metrics/convex_decomposition.hpp"
 #include "oakink/metrics/simulation.hpp"
 #include "shapes.hpp"
@@ -48,6 +52,32 @@ TEST(Simulation, PinchedBallStaysAndAFreeOneFalls) {
   EXPECT_LT(held.displacement_cm, 0.5) << held.displacement_cm;
   const auto loose = sim.simulate(plates(0.035));
   EXPECT_NEAR(loose.displacement_cm, free_fall_displacement_cm(z_up()), 1e-6);
+}
+
+// Non-finite or absurd options are refused (gravity 1e308 or NaN gave a displacement of NaN,
+// reported as a result with exit status 0).
+TEST(Simulation, RefusesNonFiniteAndAbsurdOptions) {
+  const ConvexDecomposition ball = convex_decomposition(testing::sphere(Vec3(0, 0, 0), 0.03, 2));
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  for (const Vec3& g : {Vec3(nan, 0, 0), Vec3(0, 1e308, 0), Vec3(0, 0, -inf), Vec3(2000, 0, 0)}) {
+    SimulationOptions o;
+    o.gravity = g;
+    try {
+      GraspSimulator sim(ball, o);
+      ADD_FAILURE() << "gravity " << g.transpose() << " accepted";
+    } catch (const InvalidInputError& e) {
+      EXPECT_NE(std::string(e.what()).find("gravity must be finite"), std::string::npos) << e.what();
+    }
+  }
+  SimulationOptions o;
+  o.object_mass_kg = inf;
+  EXPECT_THROW(GraspSimulator(ball, o), InvalidInputError);
+  o = SimulationOptions{};
+  o.object_friction = nan;
+  EXPECT_THROW(GraspSimulator(ball, o), InvalidInputError);
+  o = SimulationOptions{};
+  o.gravity = Vec3(0, 0, -98.0);  // 10 g is a legitimate stress test
+  EXPECT_NO_THROW(GraspSimulator(ball, o));
 }
 
 TEST(Simulation, IsDeterministic) {

@@ -192,6 +192,17 @@ GraspSimulator::GraspSimulator(const ConvexDecomposition& object, const Simulati
   require(options.steps >= 0 && options.time_step_s > 0 && options.solver_iterations > 0 &&
               options.object_mass_kg > 0 && options.collision_margin_m >= 0,
           "GraspSimulator: steps >= 0, time step, solver iterations and mass > 0 and margin >= 0 are needed.");
+  // Absurd values made a simulation of NaN that was reported as a result (gravity 1e308 or NaN).
+  require(options.gravity.allFinite() && options.gravity.norm() <= 1e3,
+          "GraspSimulator: gravity must be finite and at most 1000 m/s^2 (about 100 g); got (" +
+              std::to_string(options.gravity.x()) + ", " + std::to_string(options.gravity.y()) + ", " +
+              std::to_string(options.gravity.z()) + ").");
+  for (const double v : {options.time_step_s, options.object_mass_kg, options.object_friction, options.hand_friction,
+                         options.object_restitution, options.hand_restitution, options.collision_margin_m,
+                         options.constraint_force_mixing})
+    require(std::isfinite(v) && v >= 0 && v <= 1e6, "GraspSimulator: every option must be a finite number in [0, 1e6].");
+  require(options.time_step_s <= 1 && options.steps <= 100000,
+          "GraspSimulator: the time step must be at most 1 s and the steps at most 100,000.");
   require(object.inertia_per_kg.allFinite() && object.center_of_mass.allFinite(),
           "GraspSimulator: the object's mass properties are not finite.");
   auto& m = *impl_;
