@@ -76,7 +76,7 @@ include(GNUInstallDirs)
 configure_file(src/oakink/core/version.hpp.in ${PROJECT_BINARY_DIR}/generated/oakink/core/version.hpp)
 
 # Modules, in the order the data flows: objects -> knowledge -> interactions -> transfer.
-foreach(module core geom render hand oak repo metrics ink learn tink annotate gen pipeline cluster fit serve)
+foreach(module core geom render hand oak repo metrics ink learn tink annotate image gen pipeline cluster fit serve)
   if(EXISTS ${PROJECT_SOURCE_DIR}/src/oakink/${module}/CMakeLists.txt)
     add_subdirectory(src/oakink/${module})
   endif()
@@ -86,7 +86,7 @@ include(cmake/install.cmake)
 oakink_install_modules()
 # Everything at once, for the program, benchmarks and integration tests.
 add_library(oakink_all INTERFACE)
-foreach(module core geom render hand oak repo metrics ink learn tink annotate gen pipeline cluster fit serve)
+foreach(module core geom render hand oak repo metrics ink learn tink annotate image gen pipeline cluster fit serve)
   if(TARGET oakink_${module})
     target_link_libraries(oakink_all INTERFACE oakink_${module})
   endif()

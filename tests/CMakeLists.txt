@@ -12,7 +12,7 @@ target_compile_definitions(oakink_testing PRIVATE
 add_dependencies(oakink_testing oakink)
 
 # One test program per module folder: tests/<module>/*.cpp -> test_<module>.
-foreach(module core geom render hand oak repo ink metrics learn tink annotate gen pipeline cluster fit serve)
+foreach(module core geom render hand oak repo ink metrics learn tink annotate image gen pipeline cluster fit serve)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp)
   if(sources AND TARGET oakink_${module})
     add_executable(test_${module} ${sources})
@@ -62,7 +62,7 @@ add_test(NAME cpp_package
                  ${package_python} $<TARGET_FILE:oakink>)
 set_tests_properties(cpp_package PROPERTIES TIMEOUT 600)
 if(OAKINK_TEST_MARGINS)
-  foreach(module core geom render hand oak repo ink metrics learn tink annotate gen pipeline cluster fit serve cli)
+  foreach(module core geom render hand oak repo ink metrics learn tink annotate image gen pipeline cluster fit serve cli)
     if(TARGET test_${module})
       target_compile_options(test_${module} PRIVATE -include ${CMAKE_CURRENT_SOURCE_DIR}/testing/margins.hpp)
     endif()
