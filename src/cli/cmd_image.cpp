@@ -10,6 +10,7 @@
 #include "oakink/core/progress.hpp"
 #include "oakink/image/layout.hpp"
 #include "oakink/image/metrics.hpp"
+#include "oakink/image/splits.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -170,6 +171,36 @@ void add_image_commands(CLI::App& app) {
   info->add_option("DIR", info_dir, "The dataset (the folder holding image/, or image/ itself)")->required();
   info->add_flag("--json", info_json, "JSON output");
   info->callback([] { run_info(info_dir, info_json); });
+
+  auto* split = img->add_subcommand("split", "Write a benchmark split by the paper's rules (SP0: a random camera per "
+                                             "sequence to test; SP1: by subject; SP2: by object; SP0-HO: SP0 with the "
+                                             "hand within 5 mm of the object)");
+  static std::string split_dir, split_protocol;
+  static std::uint64_t split_seed = 0;
+  static bool split_json = false;
+  split->add_option("--data", split_dir, "The dataset (the folder holding image/)")->required();
+  split->add_option("--protocol", split_protocol, "SP0, SP1, SP2 or SP0-HO")
+      ->required()
+      ->check(CLI::IsMember({"SP0", "SP1", "SP2", "SP0-HO"}));
+  split->add_option("--seed", split_seed, "Seed of the random choices (the same seed, the same split)")->capture_default_str();
+  split->add_flag("--json", split_json, "JSON output");
+  split->callback([] {
+    const image::Dataset data(split_dir);
+    image::SplitOptions o;
+    o.seed = split_seed;
+    const image::Split s = image::make_split(data, split_protocol, o);
+    image::write_split(data, s);
+    if (split_json) {
+      print_line(s.to_json().dump(2));
+    } else {
+      print_line(split_protocol + ": " + std::to_string(s.train.size()) + " train, " + std::to_string(s.val.size()) +
+                 " val, " + std::to_string(s.test.size()) + " test samples written to " + data.image_root() +
+                 "/anno/split/" + image::split_folder(split_protocol) + " (left out: " +
+                 std::to_string(s.dropped_outside_image) + " with under half the joints in the image, " +
+                 std::to_string(s.dropped_overlap) + " across subject parts, " + std::to_string(s.dropped_far) +
+                 " with the hand over 5 mm from the object)");
+    }
+  });
 
   auto* bench = app.add_subcommand("bench", "The image benchmarks' evaluators: hand mesh recovery (hmr) and "
                                             "hand-object pose (hope) on a split's test samples (docs/image.md)");

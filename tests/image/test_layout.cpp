@@ -3,12 +3,17 @@
 // (fixtures/make_dataset.py).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
+#include <map>
+#include <set>
 
 #include "oakink/core/errors.hpp"
 #include "oakink/image/layout.hpp"
 #include "oakink/image/metrics.hpp"
+#include "oakink/image/splits.hpp"
 #include "testing/testing.hpp"
 
 using namespace oakink;
@@ -57,7 +62,7 @@ TEST_F(ImageDataset, ReadsTheReleasedPicklesAndSplits) {
   const Dataset d(*dir_);
   EXPECT_EQ(d.protocols(), (std::vector<std::string>{"SP0", "SP0-HO"}));
   const auto test = d.split("SP0", "test"), train = d.split("SP0", "train");
-  EXPECT_EQ(test.size() + train.size(), 3u * 3 * 4);  // 3 hands (1 + a pair) x 3 frames x 4 cameras
+  EXPECT_EQ(test.size() + train.size(), 6u * 3 * 4);  // 6 hands (4 + a pair) x 3 frames x 4 cameras
   const auto truth = nlohmann::json::parse(std::ifstream(*dir_ + "/truth.json"));
   ASSERT_EQ(test[0].stem(), truth["stem"].get<std::string>());
   const Joints21 j = d.hand_joints(test[0]);
@@ -127,8 +132,8 @@ TEST_F(ImageDataset, BenchCommandsScoreTheSplitAsTheLibrary) {
   EXPECT_NEAR(got["per_category"]["knife"]["mpcpe_mm"].get<double>(), want_h.per_category.at("knife").mpcpe_mm, 1e-9);
   r = run_oakink("image info " + *dir_);
   ASSERT_EQ(r.code, 0) << r.err;
-  // 24 images for 36 samples: the two hands of the handover share their frames.
-  EXPECT_NE(r.out.find("2 sequences, 24 images, 2 objects"), std::string::npos) << r.out;
+  // 60 images for 72 samples: the two hands of the handover share their frames.
+  EXPECT_NE(r.out.find("5 sequences, 60 images, 2 objects"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("SP0: "), std::string::npos) << r.out;
 }
 
@@ -156,6 +161,116 @@ TEST_F(ImageDataset, BadPredictionsAreOneSentenceNamingTheSample) {
   const auto r = run_oakink("bench hmr --data " + t + " --pred " + t + "/p.json");
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.err.find("is not an OakInk-Image dataset"), std::string::npos) << r.err;
+}
+
+}  // namespace
+
+namespace {
+
+// A copy of the fixture to write splits into.
+std::string writable_copy(const std::string& from) {
+  const std::string to = oakink::testing::temp_dir() + "/data";
+  std::filesystem::copy(from, to, std::filesystem::copy_options::recursive);
+  return to;
+}
+
+std::set<std::string> subjects_of(const std::vector<SampleKey>& v) {
+  std::set<std::string> s;
+  for (const auto& k : v) {
+    const SequenceId q = SequenceId::parse(k.seq_id());
+    s.insert(q.subject);
+    if (!q.receiver.empty()) s.insert(q.receiver);
+  }
+  return s;
+}
+
+bool disjoint(const std::set<std::string>& a, const std::set<std::string>& b) {
+  for (const auto& x : a)
+    if (b.count(x)) return false;
+  return true;
+}
+
+TEST_F(ImageDataset, SplitsKeepThePromisesOfEachProtocol) {
+  const Dataset d(*dir_);
+  const Split sp0 = make_split(d, "SP0");
+  // The six hands' samples of camera 2, frame 1 (twelve joints outside) were left out.
+  EXPECT_EQ(sp0.dropped_outside_image, 6);
+  EXPECT_EQ(long(sp0.train.size() + sp0.val.size() + sp0.test.size()), 72 - 6);
+  // SP0: one camera per sequence in test, and no (sequence, camera) in two parts.
+  std::map<std::string, std::set<int>> test_cams, other_cams;
+  for (const auto& k : sp0.test) test_cams[k.seq_ts].insert(k.camera);
+  for (const auto* part : {&sp0.train, &sp0.val})
+    for (const auto& k : *part) other_cams[k.seq_ts].insert(k.camera);
+  EXPECT_EQ(test_cams.size(), 5u);
+  for (const auto& [seq, cams] : test_cams) {
+    EXPECT_EQ(cams.size(), 1u) << seq;
+    EXPECT_EQ(other_cams[seq].count(*cams.begin()), 0u) << seq;
+  }
+  // Deterministic from the seed, and the seed matters.
+  const Split again = make_split(d, "SP0");
+  EXPECT_EQ(again.test, sp0.test);
+  std::set<std::string> distinct;
+  for (std::uint64_t seed = 0; seed < 8; ++seed) {
+    std::string stems;
+    for (const auto& k : make_split(d, "SP0", {seed}).test) stems += k.stem() + ";";
+    distinct.insert(stems);
+  }
+  EXPECT_GT(distinct.size(), 1u);
+  // SP1: no subject in two parts; the handover's pair is dropped unless both fall together.
+  const Split sp1 = make_split(d, "SP1");
+  EXPECT_TRUE(disjoint(subjects_of(sp1.test), subjects_of(sp1.train)));
+  EXPECT_TRUE(disjoint(subjects_of(sp1.test), subjects_of(sp1.val)));
+  EXPECT_TRUE(disjoint(subjects_of(sp1.val), subjects_of(sp1.train)));
+  EXPECT_FALSE(sp1.test.empty());
+  EXPECT_EQ(long(sp1.train.size() + sp1.val.size() + sp1.test.size()) + sp1.dropped_overlap, 66);
+  // SP2: no object in two parts.
+  const Split sp2 = make_split(d, "SP2");
+  std::set<std::string> test_objects, train_objects;
+  for (const auto& k : sp2.test) test_objects.insert(SequenceId::parse(k.seq_id()).object);
+  for (const auto& k : sp2.train) train_objects.insert(SequenceId::parse(k.seq_id()).object);
+  EXPECT_EQ(test_objects.size(), 1u);  // 25 % of two objects, at least one
+  EXPECT_TRUE(disjoint(test_objects, train_objects));
+  // SP0-HO: SP0's samples with the hand within 5 mm of the object, recomputed here.
+  const Split ho = make_split(d, "SP0-HO");
+  EXPECT_EQ(long(ho.train.size() + ho.val.size() + ho.test.size()) + ho.dropped_far, 66);
+  for (const auto& k : ho.test) {
+    EXPECT_NE(std::find(sp0.test.begin(), sp0.test.end(), k), sp0.test.end()) << k.stem();
+    EXPECT_LE(hand_object_distance(d, k), 0.005) << k.stem();
+  }
+  long far = 0;
+  for (const auto* part : {&sp0.train, &sp0.val, &sp0.test})
+    for (const auto& k : *part) far += hand_object_distance(d, k) > 0.005;
+  EXPECT_EQ(far, ho.dropped_far);
+}
+
+TEST_F(ImageDataset, SplitCommandWritesTheReleasedFiles) {
+  const std::string data = writable_copy(*dir_);
+  // Five subjects, two of them a handover pair: a seed that splits the pair and leaves a part
+  // empty is a refusal naming the protocol; the first seed from 1 that works is used.
+  std::uint64_t seed = 1;
+  for (;; ++seed) {
+    ASSERT_LT(seed, 40u);
+    try {
+      make_split(Dataset(data), "SP1", {seed});
+      break;
+    } catch (const InvalidInputError& e) {
+      EXPECT_NE(std::string(e.what()).find("SP1 leaves no"), std::string::npos) << e.what();
+    }
+  }
+  auto r = run_oakink("image split --data " + data + " --protocol SP1 --seed " + std::to_string(seed) + " --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  const Dataset d(data);
+  const auto test = d.split("SP1", "test"), train = d.split("SP1", "train");
+  EXPECT_EQ(long(test.size()), j["test"].get<long>());
+  EXPECT_EQ(long(train.size()), j["train"].get<long>() + j["val"].get<long>());  // train = train + val
+  const Split want = make_split(d, "SP1", {seed});
+  EXPECT_EQ(test, want.test);
+  EXPECT_TRUE(std::filesystem::exists(data + "/image/anno/split_train_val/split1/example_split_val.json"));
+  // The evaluator runs on the new split.
+  r = run_oakink("bench hmr --data " + data + " --split SP1 --pred " + *dir_ + "/pred.json --no-progress");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("HMR on SP1 (test): " + std::to_string(test.size()) + " samples"), std::string::npos) << r.out;
 }
 
 }  // namespace
