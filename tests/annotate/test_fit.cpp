@@ -290,7 +290,8 @@ TEST(Evaluate, ProcrustesRemovesASimilarityTransform) {
   Eigen::MatrixXd G = Eigen::MatrixXd::Random(21, 3);
   const Eigen::Matrix3d R = Eigen::AngleAxisd(0.7, Vec3(1, 2, 3).normalized()).toRotationMatrix();
   const Eigen::MatrixXd P = ((1.3 * G * R.transpose()).rowwise() + Eigen::RowVector3d(0.1, -0.2, 0.3));
-  EXPECT_NEAR(procrustes_error(P, G), 0, 1e-12);
+  // To the reference's 1e-8 on both norms (FreiHAND's align_w_scale, geom::align_similarity).
+  EXPECT_NEAR(procrustes_error(P, G), 0, 1e-8);
   Eigen::MatrixXd Q = P;
   Q(4, 1) += 0.05;
   EXPECT_GT(procrustes_error(Q, G), 1e-4);

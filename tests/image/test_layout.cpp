@@ -243,6 +243,28 @@ TEST_F(ImageDataset, SplitsKeepThePromisesOfEachProtocol) {
   EXPECT_EQ(far, ho.dropped_far);
 }
 
+// A sample without its pickle is read from annotate's JSON twin (anno_json/<stem>.json).
+TEST_F(ImageDataset, ReadsTheJsonTwinWhereThereIsNoPickle) {
+  const std::string data = writable_copy(*dir_);
+  const Dataset d(data);
+  const SampleKey k = d.split("SP0", "test")[0];
+  const Joints21 want = d.hand_joints(k) * 2.0;
+  nlohmann::json rows = nlohmann::json::array();
+  for (int r = 0; r < 21; ++r) rows.push_back({want(r, 0), want(r, 1), want(r, 2)});
+  std::filesystem::create_directories(data + "/image/anno_json");
+  std::ofstream(data + "/image/anno_json/" + k.stem() + ".json") << nlohmann::json{{"hand_j", rows}}.dump();
+  std::filesystem::remove(data + "/image/anno/hand_j/" + k.stem() + ".pkl");
+  EXPECT_EQ(d.hand_joints(k), want);
+  EXPECT_EQ(list_samples(d).size(), 72u);  // still listed, through the twin
+  std::filesystem::remove(data + "/image/anno/hand_v/" + k.stem() + ".pkl");
+  try {
+    d.hand_verts(k);
+    FAIL() << "a twin without hand_v accepted";
+  } catch (const IOError& e) {
+    EXPECT_NE(std::string(e.what()).find("the twin has no \"hand_v\""), std::string::npos) << e.what();
+  }
+}
+
 TEST_F(ImageDataset, SplitCommandWritesTheReleasedFiles) {
   const std::string data = writable_copy(*dir_);
   // Five subjects, two of them a handover pair: a seed that splits the pair and leaves a part

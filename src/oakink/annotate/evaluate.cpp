@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "oakink/core/errors.hpp"
+#include "oakink/geom/procrustes.hpp"
 
 namespace oakink::annotate {
 namespace {
@@ -37,17 +38,9 @@ double mean_distance(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) { retur
 }  // namespace
 
 double procrustes_error(const Eigen::MatrixXd& pred, const Eigen::MatrixXd& gt) {
-  const Eigen::RowVector3d mp = pred.colwise().mean(), mg = gt.colwise().mean();
-  Eigen::MatrixXd P = pred.rowwise() - mp, G = gt.rowwise() - mg;
-  const double np = P.norm(), ng = G.norm();
-  if (np < 1e-12 || ng < 1e-12) return kNaN;
-  P /= np;
-  G /= ng;
-  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(G.transpose() * P, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const Eigen::Matrix3d R = svd.matrixU() * svd.matrixV().transpose();  // scipy orthogonal_procrustes(P, G)^T
-  const double s = svd.singularValues().sum();
-  const Eigen::MatrixXd aligned = ((P * R.transpose()) * s * ng).rowwise() + mg;
-  return mean_distance(aligned, gt);
+  const geom::MatX3d P = pred, G = gt;
+  if ((P.rowwise() - P.colwise().mean()).norm() < 1e-12 || (G.rowwise() - G.colwise().mean()).norm() < 1e-12) return kNaN;
+  return mean_distance(geom::align_similarity(P, G), gt);
 }
 
 SequenceScore score_sequence(const hand::HandLayer& layer, const SimulatedSequence& truth, const FitRecord& fit,

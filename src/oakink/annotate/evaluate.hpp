@@ -51,7 +51,8 @@ struct EvalReport {
 SequenceScore score_sequence(const hand::HandLayer& layer, const SimulatedSequence& truth, const FitRecord& fit,
                              const ObjectModel* object);
 
-// The similarity Procrustes error (m) of OakInk-HMR / FreiHAND (reflections allowed).
+// The similarity Procrustes error (m) of OakInk-HMR / FreiHAND (reflections allowed;
+// geom::align_similarity); NaN when either set is a single point.
 double procrustes_error(const Eigen::MatrixXd& pred, const Eigen::MatrixXd& gt);
 
 // Means of a report (recomputes `overall` from the sequences).

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <filesystem>
 
+#include "oakink/annotate/layout.hpp"
 #include "oakink/core/errors.hpp"
 #include "oakink/core/files.hpp"
 #include "oakink/geom/io.hpp"
@@ -12,12 +13,7 @@ namespace fs = std::filesystem;
 
 namespace oakink::image {
 
-std::string SampleKey::stem() const {
-  std::string s = seq_ts + "__" + std::to_string(subject_flag) + "__" + std::to_string(frame) + "__" + std::to_string(camera);
-  std::string out;
-  for (char c : s) out += c == '/' ? std::string("__") : std::string(1, c);
-  return out;
-}
+std::string SampleKey::stem() const { return annotate::sample_stem({seq_id(), timestamp(), subject_flag, frame, camera}); }
 
 std::string SampleKey::seq_id() const { return seq_ts.substr(0, seq_ts.find('/')); }
 
@@ -130,8 +126,8 @@ std::vector<std::string> Dataset::protocols() const {
 }
 
 std::vector<double> Dataset::read_array(const std::string& folder, const SampleKey& k, std::size_t n) const {
-  const fs::path dir = fs::path(image_) / "anno" / folder;
-  const fs::path pkl = dir / (k.stem() + ".pkl"), js = dir / (k.stem() + ".json");
+  const fs::path pkl = fs::path(image_) / "anno" / folder / (k.stem() + ".pkl");
+  const fs::path js = fs::path(image_) / "anno_json" / (k.stem() + ".json");
   std::vector<double> v;
   std::string src;
   if (fs::exists(pkl)) {
@@ -149,8 +145,9 @@ std::vector<double> Dataset::read_array(const std::string& folder, const SampleK
     } catch (const nlohmann::json::exception& e) {
       throw IOError(src + ": not valid JSON (" + e.what() + ")");
     }
+    if (!j.is_object() || !j.contains(folder)) throw IOError(src + ": the twin has no \"" + folder + "\"");
     // Nested lists of numbers, flattened in order.
-    std::vector<const nlohmann::json*> stack{&j};
+    std::vector<const nlohmann::json*> stack{&j[folder]};
     while (!stack.empty()) {
       const nlohmann::json* x = stack.back();
       stack.pop_back();
@@ -164,7 +161,8 @@ std::vector<double> Dataset::read_array(const std::string& folder, const SampleK
       if (v.size() > n) break;
     }
   } else {
-    throw IOError("sample " + k.stem() + " has no " + folder + " annotation (" + pkl.string() + " or .json)");
+    throw IOError("sample " + k.stem() + " has no " + folder + " annotation (" + pkl.string() + ", or the twin " +
+                  js.string() + ")");
   }
   if (v.size() != n)
     throw IOError(src + ": " + std::to_string(v.size()) + " values where " + folder + " has " + std::to_string(n));
@@ -195,7 +193,7 @@ Eigen::Matrix4d Dataset::object_transform(const SampleKey& k) const {
 
 std::string Dataset::image_path(const SampleKey& k) const {
   return (fs::path(image_) / "stream_release_v2" / k.seq_id() / k.timestamp() /
-          (std::string(kCameraNames[std::size_t(k.camera)]) + "_" + std::to_string(k.frame) + ".png"))
+          (std::string(annotate::kOakInkCameras[std::size_t(k.camera)]) + "_" + std::to_string(k.frame) + ".png"))
       .string();
 }
 

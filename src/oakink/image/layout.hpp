@@ -8,8 +8,9 @@
 // A sample is [seq_id/timestamp, subject flag, frame, camera]; its file stem is the four
 // joined by "__" with "/" replaced by "__". seq_id = <object>_<intent>_<subject>[_<receiver>]
 // with the released intent codes (0001 use, 0002 hold, 0003 lift-up, 0004 hand-out).
-// The annotation files are numpy pickles (read by oakink's pickle reader) or, as oakink's
-// exporter writes beside them, JSON twins <stem>.json; either is read. Camera frame, metres.
+// The annotation files are numpy pickles (read by oakink's pickle reader) or, where a sample
+// has no pickle, the JSON twin anno_json/<stem>.json that annotate/layout.hpp writes beside
+// them (the same keys). Camera frame, metres. Stems and camera names are annotate's.
 #include <array>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -22,15 +23,13 @@
 
 namespace oakink::image {
 
-constexpr int kImageWidth = 848, kImageHeight = 480;
-inline constexpr std::array<const char*, 4> kCameraNames{"north_east_color", "south_east_color", "north_west_color",
-                                                        "south_west_color"};
+constexpr int kImageWidth = 848, kImageHeight = 480;  // the camera names: annotate::kOakInkCameras
 
 struct SampleKey {
   std::string seq_ts;  // "<seq_id>/<timestamp>"
   int subject_flag = 0, frame = 0, camera = 0;
 
-  std::string stem() const;
+  std::string stem() const;  // annotate::sample_stem
   std::string seq_id() const;
   std::string timestamp() const;
   nlohmann::json to_json() const;  // [seq_ts, subject_flag, frame, camera]

@@ -1,6 +1,5 @@
 #include "oakink/image/metrics.hpp"
 
-#include <Eigen/SVD>
 #include <cmath>
 #include <cstdio>
 
@@ -15,23 +14,6 @@ Convention parse_convention(const std::string& name) {
 }
 
 const char* convention_name(Convention c) { return c == Convention::OakInk ? "oakink" : "dexycb"; }
-
-Points align_similarity(const Points& pred, const Points& gt) {
-  require(pred.rows() == gt.rows() && pred.rows() >= 1, "align_similarity: pred and gt need the same rows (>= 1).");
-  const Eigen::RowVector3d t1 = gt.colwise().mean(), t2 = pred.colwise().mean();
-  Points a = gt.rowwise() - t1, b = pred.rowwise() - t2;
-  const double s1 = a.norm() + 1e-8, s2 = b.norm() + 1e-8;
-  a /= s1;
-  b /= s2;
-  // scipy.linalg.orthogonal_procrustes(a, b): u, w, vt = svd(a^T b); R = u vt; scale = sum(w).
-  const Eigen::Matrix3d M = a.transpose() * b;
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const Eigen::Matrix3d R = svd.matrixU() * svd.matrixV().transpose();
-  const double scale = svd.singularValues().sum();
-  Points out = (b * R.transpose()) * (scale * s1);
-  out.rowwise() += t1;
-  return out;
-}
 
 std::vector<double> pck_thresholds(double max_m, int n) {
   require(n >= 2 && max_m > 0, "pck_thresholds: at least 2 thresholds and a positive maximum.");

@@ -21,23 +21,22 @@
 #include <vector>
 
 #include "oakink/geom/mesh.hpp"
+#include "oakink/geom/procrustes.hpp"
 
 namespace oakink::image {
 
 using Joints21 = Eigen::Matrix<double, 21, 3, Eigen::RowMajor>;
 using Corners8 = Eigen::Matrix<double, 8, 3, Eigen::RowMajor>;
-using Points = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+using Points = geom::MatX3d;
 
 enum class Convention { OakInk, DexYcb };
 // "oakink" | "dexycb" (InvalidInputError naming both otherwise).
 Convention parse_convention(const std::string& name);
 const char* convention_name(Convention c);
 
-// pred aligned onto gt by a similarity transform (FreiHAND's align_w_scale): both centred,
-// divided by their Frobenius norms, R and s from scipy's orthogonal_procrustes(gt, pred)
-// (R = U V^T of the SVD of gt^T pred, s = the sum of its singular values; a reflection is
-// allowed), then pred R^T s scaled by |gt| and moved to gt's centroid. \pre same shape, n >= 1.
-Points align_similarity(const Points& pred, const Points& gt);
+// The PA metrics' similarity Procrustes (FreiHAND's align_w_scale with scipy's
+// orthogonal_procrustes, reflections allowed): geom/procrustes.hpp.
+using geom::align_similarity;
 
 // Thresholds of the PCK curve: n values linspace(0, max_m, n). \pre n >= 2
 std::vector<double> pck_thresholds(double max_m, int n);

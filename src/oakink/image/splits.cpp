@@ -70,13 +70,16 @@ nlohmann::json Split::to_json() const {
 }
 
 std::vector<SampleKey> list_samples(const Dataset& data) {
-  const fs::path dir = fs::path(data.image_root()) / "anno" / "hand_j";
-  if (!fs::is_directory(dir)) throw IOError(dir.string() + " is missing: the dataset has no hand annotations");
+  // The pickles of anno/hand_j and the twins of anno_json.
   std::set<std::string> stems;
-  for (const auto& e : fs::directory_iterator(dir)) {
-    const std::string ext = e.path().extension().string();
-    if (e.is_regular_file() && (ext == ".pkl" || ext == ".json")) stems.insert(e.path().stem().string());
+  for (const auto& [folder, ext] : {std::pair<const char*, const char*>{"anno/hand_j", ".pkl"}, {"anno_json", ".json"}}) {
+    const fs::path dir = fs::path(data.image_root()) / folder;
+    if (!fs::is_directory(dir)) continue;
+    for (const auto& e : fs::directory_iterator(dir))
+      if (e.is_regular_file() && e.path().extension() == ext) stems.insert(e.path().stem().string());
   }
+  if (stems.empty())
+    throw IOError(data.image_root() + " has no hand annotations (anno/hand_j/*.pkl or anno_json/*.json)");
   std::vector<SampleKey> out;
   for (const std::string& s : stems) out.push_back(key_of_stem(s));
   return out;
