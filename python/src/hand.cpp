@@ -43,6 +43,19 @@ py::ssize_t batch_of(const Array& a, py::ssize_t n, const char* name) {
                           std::to_string(n) + ",), not " + got + ")");
 }
 
+// The batch size of pose (B, 48), with shape (B, S) and tsl (B, 3) checked against it.
+py::ssize_t checked_batch(const hand::HandLayer& L, const Array& pose, const std::optional<Array>& shape,
+                          const std::optional<Array>& tsl) {
+  const py::ssize_t B = batch_of(pose, 48, "pose");
+  if (shape && batch_of(*shape, L.num_shape(), "shape") != B)
+    throw InvalidInputError("shape has " + std::to_string(shape->ndim() == 1 ? 1 : shape->shape(0)) +
+                            " rows for a batch of " + std::to_string(B) + " poses");
+  if (tsl && batch_of(*tsl, 3, "tsl") != B)
+    throw InvalidInputError("tsl has " + std::to_string(tsl->ndim() == 1 ? 1 : tsl->shape(0)) + " rows for a batch of " +
+                            std::to_string(B) + " poses");
+  return B;
+}
+
 // Output buffers of finished calls, kept for the next ones: a fresh HandOutput per call cost
 // more than the forward pass itself at batch 1 (the allocator gave its pages back and took
 // them again).
@@ -92,14 +105,8 @@ PyHandModel load(const std::string& spec, const std::string& left_shapedirs) {
 py::tuple forward(const PyHandModel& m, const Array& pose, const std::optional<Array>& shape,
                   const std::optional<Array>& tsl, bool jacobians, int threads) {
   const hand::HandLayer& L = *m.layer;
-  const py::ssize_t B = batch_of(pose, 48, "pose");
+  const py::ssize_t B = checked_batch(L, pose, shape, tsl);
   const int S = L.num_shape(), V = L.num_vertices(), P = L.num_params();
-  if (shape && batch_of(*shape, S, "shape") != B)
-    throw InvalidInputError("shape has " + std::to_string(shape->ndim() == 1 ? 1 : shape->shape(0)) +
-                            " rows for a batch of " + std::to_string(B) + " poses");
-  if (tsl && batch_of(*tsl, 3, "tsl") != B)
-    throw InvalidInputError("tsl has " + std::to_string(tsl->ndim() == 1 ? 1 : tsl->shape(0)) + " rows for a batch of " +
-                            std::to_string(B) + " poses");
   const bool anchors = L.model().anchor_vertices.size() == std::size_t(hand::kNumAnchors);
   py::array_t<double> verts({B, py::ssize_t(V), py::ssize_t(3)}), joints({B, py::ssize_t(21), py::ssize_t(3)});
   py::array_t<double> anc, dv, dj;
@@ -152,14 +159,8 @@ py::tuple forward(const PyHandModel& m, const Array& pose, const std::optional<A
 py::tuple forward32(const PyHandModel& m, const Array& pose, const std::optional<Array>& shape,
                     const std::optional<Array>& tsl, int threads) {
   const hand::HandLayer& L = *m.layer;
-  const py::ssize_t B = batch_of(pose, 48, "pose");
-  const int S = L.num_shape(), V = L.num_vertices();
-  if (shape && batch_of(*shape, S, "shape") != B)
-    throw InvalidInputError("shape has " + std::to_string(shape->ndim() == 1 ? 1 : shape->shape(0)) +
-                            " rows for a batch of " + std::to_string(B) + " poses");
-  if (tsl && batch_of(*tsl, 3, "tsl") != B)
-    throw InvalidInputError("tsl has " + std::to_string(tsl->ndim() == 1 ? 1 : tsl->shape(0)) + " rows for a batch of " +
-                            std::to_string(B) + " poses");
+  const py::ssize_t B = checked_batch(L, pose, shape, tsl);
+  const int V = L.num_vertices();
   const bool anchors = L.model().anchor_vertices.size() == std::size_t(hand::kNumAnchors);
   py::array_t<float> verts({B, py::ssize_t(V), py::ssize_t(3)}), joints({B, py::ssize_t(21), py::ssize_t(3)}), anc;
   if (anchors) anc = py::array_t<float>({B, py::ssize_t(hand::kNumAnchors), py::ssize_t(3)});
