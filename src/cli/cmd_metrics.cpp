@@ -86,14 +86,25 @@ void metrics_grasp(const GraspArgs& a) {
   std::vector<GraspMetrics> results;
   results.reserve(sets.size());
   std::vector<geom::Mesh> hands;
-  hand::HandOutput out = layer.make_output();
+  // Posed as the Python layer and `hand forward` pose a batch (HandLayer::forward_many), so the
+  // same parameters give the same bits there and here: the simulation is chaotic for a
+  // marginal grasp, and a last-bit difference of a vertex can move its displacement by mm.
+  const int S = model.num_shape(), V = model.num_vertices();
+  std::vector<double> poses, shapes, tsls, verts;
   Progress progress("grasps", sets.size(), sets.size() > 1);
   for (std::size_t c0 = 0; c0 < sets.size(); c0 += kChunk) {
     const std::size_t n = std::min(kChunk, sets.size() - c0);
+    poses.resize(n * 48), shapes.resize(n * std::size_t(S)), tsls.resize(n * 3), verts.resize(n * std::size_t(V) * 3);
+    for (std::size_t i = 0; i < n; ++i) {
+      const hand::HandParams& p = sets[c0 + i];
+      std::copy(p.pose.data(), p.pose.data() + 48, poses.begin() + std::ptrdiff_t(48 * i));
+      std::copy(p.shape.data(), p.shape.data() + S, shapes.begin() + std::ptrdiff_t(S * i));
+      std::copy(p.tsl.data(), p.tsl.data() + 3, tsls.begin() + std::ptrdiff_t(3 * i));
+    }
+    layer.forward_many(int(n), poses.data(), shapes.data(), tsls.data(), verts.data(), nullptr);
     hands.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
-      layer.forward(sets[c0 + i].pose, sets[c0 + i].shape, sets[c0 + i].tsl, out);
-      hands[i].V = out.verts;
+      hands[i].V = Eigen::Map<const geom::MatX3d>(verts.data() + i * std::size_t(V) * 3, V, 3);
       hands[i].F = model.faces;
     }
     for (GraspMetrics& g : evaluator.evaluate(hands, a.threads)) results.push_back(std::move(g));
