@@ -111,14 +111,23 @@ void hand_forward(const std::string& model_spec, const std::string& assets, cons
   {
     std::ofstream out(tmp);
     if (!out) throw IOError("cannot write " + out_path + ".");
-    if (prec == Precision::Float32)
-      forward_sets<float>(m, sets, out, ply);
-    else
-      forward_sets<double>(m, sets, out, ply);
-    out.close();
-    if (!out) {
+    auto drop_tmp = [&] {
       std::error_code ec;
       fs::remove(tmp, ec);
+    };
+    try {
+      if (prec == Precision::Float32)
+        forward_sets<float>(m, sets, out, ply);
+      else
+        forward_sets<double>(m, sets, out, ply);
+    } catch (...) {  // nothing half written is left behind
+      out.close();
+      drop_tmp();
+      throw;
+    }
+    out.close();
+    if (!out) {
+      drop_tmp();
       throw IOError("failed writing " + out_path + " (is the disk full?).");
     }
   }

@@ -187,6 +187,11 @@ TEST(CliHand, ForwardInFloat32AndOverSeveralChunks) {
   r = run_oakink("hand forward --params " + dir + "/p.json --out " + dir + "/o.json --precision half");
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.err.find("precision"), std::string::npos) << r.err;
+  // A failure half-way (a PLY that cannot be written) leaves neither the output nor its .tmp.
+  r = run_oakink("hand forward --params " + dir + "/p.json --out " + dir + "/o.json --ply " + dir + "/no/such/dir/h.ply");
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/o.json"));
+  EXPECT_FALSE(std::filesystem::exists(dir + "/o.json.tmp"));
 }
 
 TEST(CliHand, ForwardOnAManoFileUsesManotorchTipsAndAssets) {
