@@ -11,7 +11,9 @@
 #include "oakink/hand/open_hand.hpp"
 #include "oakink/hand/regions.hpp"
 
-#if defined(__GLIBC__)
+// Not under AddressSanitizer: it replaces malloc itself, and a second definition here ran
+// before ASan had set up (a segfault in test discovery, found by scripts/sanitize.sh).
+#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__)
 extern "C" void* __libc_malloc(std::size_t size);
 namespace {
 std::atomic<bool> g_counting{false};
@@ -91,5 +93,9 @@ TEST(HandLayerNoAlloc, BatchReusesItsOutputs) {
   layer.forward_batch(B, poses.data(), shapes.data(), tsls.data(), outs, {true, 1});
   const long n = count_allocations([&] { layer.forward_batch(B, poses.data(), shapes.data(), tsls.data(), outs, {true, 1}); });
   EXPECT_EQ(n, 0);
+}
+#else
+TEST(HandLayerNoAlloc, NeedsGlibcMallocWithoutAddressSanitizer) {
+  GTEST_SKIP() << "malloc cannot be counted here (not glibc, or built with AddressSanitizer, which owns malloc)";
 }
 #endif
