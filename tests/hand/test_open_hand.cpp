@@ -371,7 +371,7 @@ TEST(OpenHand, PosePcaComesFromValidPoses) {
   EXPECT_GT(a.pose_angles(mean)[3 * 4 + 2], 20 * kDeg);  // middle PIP bent
   // The first component mostly closes / opens the hand: it moves every finger's bend.
   const Pose48 p1 = pose_from_pca(m, Eigen::Vector3d::Zero(), Eigen::VectorXd::Ones(1), false);
-  const auto d = a.pose_angles(p1) - a.pose_angles(mean);
+  const Eigen::VectorXd d = a.pose_angles(p1) - a.pose_angles(mean);  // not auto: an expression of two temporaries
   for (int j : {1, 2, 4, 5, 7, 8, 10, 11}) EXPECT_GT(std::abs(d[3 * (j - 1) + 2]), 5 * kDeg) << joint_name(j);
   // Small coefficients stay within the limits.
   std::mt19937 rng(5);
