@@ -62,35 +62,27 @@ void forward_sets(const HandModel& m, const std::vector<ParamSet>& sets, std::os
   const HandLayer layer(m);
   const int B = int(sets.size()), S = m.num_shape(), V = m.num_vertices();
   const bool anchors = m.anchor_vertices.size() == std::size_t(kNumAnchors);
-  std::vector<double> poses, shapes, tsls, a(3 * kNumAnchors), vd;
-  std::vector<T> verts, kps;
+  std::vector<double> poses, shapes, tsls;
+  std::vector<T> verts, kps, a(3 * kNumAnchors);
   out << "[";
   for (int b0 = 0; b0 < B; b0 += kChunk) {
     const int n = std::min(kChunk, B - b0);
-    poses.resize(std::size_t(n) * 48), shapes.resize(std::size_t(n) * S), tsls.resize(std::size_t(n) * 3);
-    for (int i = 0; i < n; ++i) {
-      const ParamSet& p = sets[b0 + i];
-      std::copy(p.pose.data(), p.pose.data() + 48, poses.begin() + 48 * i);
-      std::copy(p.shape.data(), p.shape.data() + S, shapes.begin() + std::ptrdiff_t(S) * i);
-      std::copy(p.tsl.data(), p.tsl.data() + 3, tsls.begin() + 3 * i);
-    }
+    pack_hand_params(sets, std::size_t(b0), std::size_t(n), S, poses, shapes, tsls);
     verts.resize(std::size_t(n) * V * 3), kps.resize(std::size_t(n) * 63);
     layer.forward_many(n, poses.data(), shapes.data(), tsls.data(), verts.data(), kps.data());
     for (int i = 0; i < n; ++i) {
       const T* v = verts.data() + std::size_t(i) * V * 3;
-      vd.assign(v, v + std::size_t(V) * 3);
       json e;
       e["verts_m"] = rows_json(v, V);
       e["joints21_m"] = rows_json(kps.data() + std::size_t(63) * i, 21);
       if (anchors) {
-        anchor_positions(m, vd.data(), a.data());
-        std::vector<T> at(a.begin(), a.end());
-        e["anchors_m"] = rows_json(at.data(), kNumAnchors);
+        anchor_positions(m, v, a.data());  // in the output's precision
+        e["anchors_m"] = rows_json(a.data(), kNumAnchors);
       }
       out << (b0 + i ? "," : "") << e.dump();
       if (!ply.empty()) {  // the posed mesh, labelled by region, for `oakink render`
         geom::Mesh mesh;
-        mesh.V = Eigen::Map<const RowMatXd>(vd.data(), V, 3);
+        mesh.V = Eigen::Map<const Eigen::Matrix<T, Eigen::Dynamic, 3, Eigen::RowMajor>>(v, V, 3).template cast<double>();
         mesh.F = m.faces;
         mesh.labels = m.vertex_regions;
         geom::write_mesh(ply_path(ply, b0 + i, B), mesh);

@@ -94,13 +94,8 @@ void metrics_grasp(const GraspArgs& a) {
   Progress progress("grasps", sets.size(), sets.size() > 1);
   for (std::size_t c0 = 0; c0 < sets.size(); c0 += kChunk) {
     const std::size_t n = std::min(kChunk, sets.size() - c0);
-    poses.resize(n * 48), shapes.resize(n * std::size_t(S)), tsls.resize(n * 3), verts.resize(n * std::size_t(V) * 3);
-    for (std::size_t i = 0; i < n; ++i) {
-      const hand::HandParams& p = sets[c0 + i];
-      std::copy(p.pose.data(), p.pose.data() + 48, poses.begin() + std::ptrdiff_t(48 * i));
-      std::copy(p.shape.data(), p.shape.data() + S, shapes.begin() + std::ptrdiff_t(S * i));
-      std::copy(p.tsl.data(), p.tsl.data() + 3, tsls.begin() + std::ptrdiff_t(3 * i));
-    }
+    hand::pack_hand_params(sets, c0, n, S, poses, shapes, tsls);
+    verts.resize(n * std::size_t(V) * 3);
     layer.forward_many(int(n), poses.data(), shapes.data(), tsls.data(), verts.data(), nullptr);
     hands.resize(n);
     for (std::size_t i = 0; i < n; ++i) {

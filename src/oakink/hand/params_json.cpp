@@ -1,5 +1,6 @@
 #include "oakink/hand/params_json.hpp"
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <cmath>
@@ -136,6 +137,17 @@ HandModel model_from_spec(const std::string& spec, const LoadOptions& options) {
     throw IOError("model file " + spec + " does not exist (use a MANO_RIGHT.pkl / MANO_LEFT.pkl, an .oakhand file, "
                   "or 'open' / 'open-left' for the embedded open hand).");
   return load_model(spec, options);
+}
+
+void pack_hand_params(const std::vector<HandParams>& sets, std::size_t begin, std::size_t n, int S,
+                      std::vector<double>& poses, std::vector<double>& shapes, std::vector<double>& tsls) {
+  poses.resize(n * 48), shapes.resize(n * std::size_t(S)), tsls.resize(n * 3);
+  for (std::size_t i = 0; i < n; ++i) {
+    const HandParams& p = sets[begin + i];
+    std::copy(p.pose.data(), p.pose.data() + 48, poses.begin() + std::ptrdiff_t(48 * i));
+    std::copy(p.shape.data(), p.shape.data() + S, shapes.begin() + std::ptrdiff_t(std::size_t(S) * i));
+    std::copy(p.tsl.data(), p.tsl.data() + 3, tsls.begin() + std::ptrdiff_t(3 * i));
+  }
 }
 
 }  // namespace oakink::hand

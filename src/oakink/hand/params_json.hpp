@@ -31,6 +31,10 @@ HandParams parse_hand_params(const HandModel& model, const nlohmann::json& entry
 // All sets of a JSON file (a list, or a single object). Throws IOError (unreadable, not JSON)
 // and InvalidInputError (bad entry, empty list).
 std::vector<HandParams> read_hand_params(const HandModel& model, const std::string& path);
+// Sets [begin, begin + n) as the row-major arrays HandLayer::forward_many takes: poses n x 48,
+// shapes n x S, tsls n x 3 (resized). \pre every set's shape has S values.
+void pack_hand_params(const std::vector<HandParams>& sets, std::size_t begin, std::size_t n, int S,
+                      std::vector<double>& poses, std::vector<double>& shapes, std::vector<double>& tsls);
 
 // "open" / "open-right" / "open-left": the embedded open hand; anything else is a model file
 // (MANO pickle or .oakhand) read with load_model. Throws IOError when the file is missing.

@@ -110,19 +110,21 @@ RowMatXd anchor_positions(const HandModel& m, const RowMatXd& verts) {
   return out;
 }
 
+void anchor_jacobian_rows(const HandModel& m, const RowMatXd& d_verts, int a, Eigen::Ref<RowMatXd> rows) {
+  const auto& id = m.anchor_vertices[std::size_t(a)];
+  const double w1 = m.anchor_weights[std::size_t(a)][0], w2 = m.anchor_weights[std::size_t(a)][1];
+  for (int c = 0; c < 3; ++c)
+    rows.row(c) = (1 - w1 - w2) * d_verts.row(3 * id[0] + c) + w1 * d_verts.row(3 * id[1] + c) +
+                  w2 * d_verts.row(3 * id[2] + c);
+}
+
 RowMatXd anchor_jacobian(const HandModel& m, const RowMatXd& d_verts) {
   require_anchors(m);
   if (d_verts.rows() != 3 * m.num_vertices())
     throw InvalidInputError("anchor_jacobian: vertex Jacobian has " + std::to_string(d_verts.rows()) +
                             " rows, expected " + std::to_string(3 * m.num_vertices()) + ".");
   RowMatXd J(3 * kNumAnchors, d_verts.cols());
-  for (int a = 0; a < kNumAnchors; ++a) {
-    const auto& id = m.anchor_vertices[a];
-    const double w1 = m.anchor_weights[a][0], w2 = m.anchor_weights[a][1];
-    for (int c = 0; c < 3; ++c)
-      J.row(3 * a + c) = (1 - w1 - w2) * d_verts.row(3 * id[0] + c) + w1 * d_verts.row(3 * id[1] + c) +
-                         w2 * d_verts.row(3 * id[2] + c);
-  }
+  for (int a = 0; a < kNumAnchors; ++a) anchor_jacobian_rows(m, d_verts, a, J.middleRows(3 * a, 3));
   return J;
 }
 

@@ -32,6 +32,9 @@ void anchor_positions(const HandModel& model, const float* verts, float* out);  
 void add_anchor_gradient(const HandModel& model, const double* grad_anchors, double* grad_verts);
 // d(anchors)/d(params) (96 x P) from the vertex Jacobian d_verts (3#V x P, HandOutput).
 RowMatXd anchor_jacobian(const HandModel& model, const RowMatXd& d_verts);
+// Rows 3a .. 3a+2 of it into `rows` (3 x P): reads only anchor a's three vertex rows of d_verts
+// (for HandLayer::vertex_jacobian on demand). \pre model has 32 anchors, 0 <= a < 32.
+void anchor_jacobian_rows(const HandModel& model, const RowMatXd& d_verts, int a, Eigen::Ref<RowMatXd> rows);
 
 // manotorch's asset files for MANO (a user's own copy):
 //   face_vertex_idx.txt          32 lines of 3 vertex ids

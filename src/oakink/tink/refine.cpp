@@ -176,12 +176,9 @@ struct Refiner::Impl {
     for (const auto& t : targets) {
       const geom::Vec3 A(anchors[3 * t.anchor], anchors[3 * t.anchor + 1], anchors[3 * t.anchor + 2]);
       dist += (A - t.centre).norm();
-      if (jac) {  // the anchor's rows: v0 + w1 (v1 - v0) + w2 (v2 - v0), as hand::anchor_jacobian
-        const auto& id = model.anchor_vertices[std::size_t(t.anchor)];
-        const double w1 = model.anchor_weights[std::size_t(t.anchor)][0], w2 = model.anchor_weights[std::size_t(t.anchor)][1];
-        dA = (1 - w1 - w2) * vertex_rows(id[0]);
-        dA += w1 * vertex_rows(id[1]);
-        dA += w2 * vertex_rows(id[2]);
+      if (jac) {  // the anchor's rows, from its three vertices' rows
+        for (int v : model.anchor_vertices[std::size_t(t.anchor)]) vertex_rows(v);
+        hand::anchor_jacobian_rows(model, out.d_verts, t.anchor, dA);
       }
       for (int c = 0; c < 3; ++c) {
         const double r = t.scale * (A[c] - t.centre[c]);
