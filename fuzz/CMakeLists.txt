@@ -20,9 +20,6 @@ oakink_fuzz(fuzz_obj LIBS oakink_geom)
 oakink_fuzz(fuzz_ply LIBS oakink_geom)
 oakink_fuzz(fuzz_hand_json LIBS oakink_hand)
 oakink_fuzz(fuzz_oakhand LIBS oakink_hand)
-# The .npy / .npz readers live in the gen module, which links libtorch; the two files they are
-# made of are compiled here on their own.
-oakink_fuzz(fuzz_npy SOURCES ${PROJECT_SOURCE_DIR}/src/oakink/gen/npy.cpp ${PROJECT_SOURCE_DIR}/src/oakink/gen/zip.cpp
-            LIBS oakink_core ZLIB::ZLIB)
+oakink_fuzz(fuzz_npy LIBS oakink_core)
 oakink_fuzz(fuzz_capture LIBS oakink_annotate)
 oakink_fuzz(fuzz_sidecar LIBS oakink_repo)

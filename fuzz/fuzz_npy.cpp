@@ -6,19 +6,19 @@
 #include <vector>
 
 #include "oakink/core/errors.hpp"
-#include "oakink/gen/npy.hpp"
-#include "oakink/gen/zip.hpp"
+#include "oakink/core/npy.hpp"
+#include "oakink/core/zip.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size < 1) return 0;
   try {
     if (data[0] & 1) {
-      (void)oakink::gen::parse_npy(std::span<const std::uint8_t>(data + 1, size - 1), "fuzz.npy");
+      (void)oakink::parse_npy(std::span<const std::uint8_t>(data + 1, size - 1), "fuzz.npy");
     } else {
-      const oakink::gen::ZipArchive zip(std::vector<std::uint8_t>(data + 1, data + size), "fuzz.npz");
+      const oakink::ZipArchive zip(std::vector<std::uint8_t>(data + 1, data + size), "fuzz.npz");
       for (const auto& e : zip.entries()) {
         const std::vector<std::uint8_t> member = zip.read(e);
-        (void)oakink::gen::parse_npy(member, e.name);
+        (void)oakink::parse_npy(member, e.name);
       }
     }
   } catch (const oakink::Error&) {

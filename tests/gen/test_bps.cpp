@@ -9,7 +9,7 @@
 #include <random>
 
 #include "geom/shapes.hpp"
-#include "gen_fixtures.hpp"
+#include "testing/npy_fixtures.hpp"
 #include "oakink/core/errors.hpp"
 #include "oakink/gen/bps.hpp"
 #include "testing/testing.hpp"

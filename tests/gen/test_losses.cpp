@@ -13,10 +13,10 @@
 #include <filesystem>
 #include <string>
 
-#include "gen_fixtures.hpp"
+#include "testing/npy_fixtures.hpp"
 #include "oakink/core/errors.hpp"
 #include "oakink/gen/losses.hpp"
-#include "oakink/gen/npy.hpp"
+#include "oakink/core/npy.hpp"
 #include "oakink/hand/open_hand.hpp"
 #include "testing/testing.hpp"
 

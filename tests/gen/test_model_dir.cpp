@@ -12,18 +12,18 @@
 #include <sstream>
 #include <nlohmann/json.hpp>
 
-#include "gen_fixtures.hpp"
+#include "testing/npy_fixtures.hpp"
 #include "geom/shapes.hpp"
 #include "hand/pickle_fixtures.hpp"
 #include "oakink/core/errors.hpp"
 #include "oakink/gen/bps.hpp"
 #include "oakink/gen/dataset.hpp"
 #include "oakink/gen/model_dir.hpp"
-#include "oakink/gen/npy.hpp"
+#include "oakink/core/npy.hpp"
 #include "oakink/gen/random.hpp"
 #include "oakink/gen/sample.hpp"
 #include "oakink/gen/state_dict.hpp"
-#include "oakink/gen/zip.hpp"
+#include "oakink/core/zip.hpp"
 #include "oakink/hand/layer.hpp"
 #include "oakink/hand/open_hand.hpp"
 #include "oakink/hand/params_json.hpp"

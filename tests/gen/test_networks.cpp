@@ -8,11 +8,11 @@
 #include <filesystem>
 #include <unistd.h>
 
-#include "gen_fixtures.hpp"
+#include "testing/npy_fixtures.hpp"
 #include "oakink/core/errors.hpp"
 #include "oakink/gen/distances.hpp"
 #include "oakink/gen/networks.hpp"
-#include "oakink/gen/npy.hpp"
+#include "oakink/core/npy.hpp"
 #include "oakink/hand/open_hand.hpp"
 #include "testing/testing.hpp"
 

@@ -3,7 +3,7 @@
 // legacy format. Files written by PyTorch itself are read in test_networks.cpp.
 #include <gtest/gtest.h>
 
-#include "gen_fixtures.hpp"
+#include "testing/npy_fixtures.hpp"
 #include "oakink/core/errors.hpp"
 #include "oakink/gen/state_dict.hpp"
 #include "testing/testing.hpp"

@@ -8,7 +8,7 @@
 #include <string>
 
 #include "oakink/core/errors.hpp"
-#include "gen/gen_fixtures.hpp"
+#include "testing/npy_fixtures.hpp"
 #include "oakink/gen/bps.hpp"
 #include "oakink/gen/dataset.hpp"
 #include "oakink/hand/layer.hpp"
@@ -210,10 +210,10 @@ TEST(GenCli, TrainsWithAGivenBasisFile) {
   std::vector<float> values;
   for (Eigen::Index r = 0; r < basis.rows(); ++r)
     for (int c = 0; c < 3; ++c) values.push_back(float(basis(r, c)));
-  gen::test::Bytes data;
-  gen::test::append_values(data, values);
-  const auto npy = gen::test::npy(gen::test::header("<f4", "(4096, 3)"), data);
-  gen::test::write_file(dir + "/bps.npz", gen::test::zip_stored({{"basis.npy", npy}}));
+  oakink::test::Bytes data;
+  oakink::test::append_values(data, values);
+  const auto npy = oakink::test::npy(oakink::test::header("<f4", "(4096, 3)"), data);
+  oakink::test::write_file(dir + "/bps.npz", oakink::test::zip_stored({{"basis.npy", npy}}));
   const auto run = oakink::testing::run_oakink("gen train --repo " + dir + " --category can --batch 2 --points 256 "
                                                "--epochs 1 --json --bps " + dir + "/bps.npz --out " + dir + "/m");
   ASSERT_EQ(run.code, 0) << run.err;

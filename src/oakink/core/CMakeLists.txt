@@ -1,3 +1,6 @@
-oakink_add_module(core SOURCES errors.cpp files.cpp md5.cpp progress.cpp DEPS Eigen3::Eigen Threads::Threads
-  PACKAGES "Eigen3 3.3 NO_MODULE" "Threads")
+# zlib inflates deflated ZIP members (.npz archives, torch.save files; zip.cpp), privately.
+find_package(ZLIB REQUIRED)
+oakink_add_module(core SOURCES errors.cpp files.cpp md5.cpp progress.cpp zip.cpp npy.cpp DEPS Eigen3::Eigen Threads::Threads
+  PRIVATE_DEPS ZLIB::ZLIB
+  PACKAGES "Eigen3 3.3 NO_MODULE" "Threads" "ZLIB")
 target_include_directories(oakink_core PUBLIC $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/generated>)

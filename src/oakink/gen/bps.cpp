@@ -5,7 +5,7 @@
 #include <random>
 
 #include "oakink/core/errors.hpp"
-#include "oakink/gen/npy.hpp"
+#include "oakink/core/npy.hpp"
 
 namespace oakink::gen {
 

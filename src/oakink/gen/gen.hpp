@@ -10,7 +10,7 @@
 #include "oakink/gen/losses.hpp"
 #include "oakink/gen/model_dir.hpp"
 #include "oakink/gen/networks.hpp"
-#include "oakink/gen/npy.hpp"
+#include "oakink/core/npy.hpp"
 #include "oakink/gen/rotation6d.hpp"
 #include "oakink/gen/sample.hpp"
 #include "oakink/gen/state_dict.hpp"

@@ -10,7 +10,7 @@
 #include "oakink/core/errors.hpp"
 #include "oakink/core/files.hpp"
 #include "oakink/gen/bps.hpp"
-#include "oakink/gen/npy.hpp"
+#include "oakink/core/npy.hpp"
 
 namespace oakink::gen {
 namespace {

@@ -10,7 +10,7 @@
 #include <unordered_map>
 
 #include "oakink/core/errors.hpp"
-#include "oakink/gen/zip.hpp"
+#include "oakink/core/zip.hpp"
 
 namespace oakink::gen {
 namespace {

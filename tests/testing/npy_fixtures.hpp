@@ -1,5 +1,5 @@
 #pragma once
-// Byte-level fixtures for the gen tests: .npy files and stored ZIP archives written here, so
+// Byte-level fixtures for the npy / zip and gen tests: .npy files and stored ZIP archives written here, so
 // the readers are tested against bytes whose every field the test chose; and a python3 that
 // imports numpy (and torch) for fixtures written by the real libraries.
 #include <array>
@@ -14,7 +14,7 @@
 
 #include "testing/testing.hpp"
 
-namespace oakink::gen::test {
+namespace oakink::test {
 
 using Bytes = std::vector<std::uint8_t>;
 
@@ -87,4 +87,4 @@ inline void write_file(const std::string& path, const Bytes& b) {
 
 using oakink::testing::find_python;
 
-}  // namespace oakink::gen::test
+}  // namespace oakink::test

@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-namespace oakink::gen {
+namespace oakink {
 
 struct NpyArray {
   std::string dtype;                // as written in the file, e.g. "<f8"
@@ -25,6 +25,20 @@ struct NpyArray {
   std::int64_t size() const;        // number of elements (1 for a 0-d array)
   std::string shape_str() const;    // numpy's spelling, e.g. "(4096, 3)"
 };
+
+// A float32 / float64 .npy array's elements where they are (a mapped file, an archive's
+// stored member): no copy. Valid while those bytes are.
+struct NpyView {
+  std::string dtype;                // "<f4" or "<f8"
+  std::vector<std::int64_t> shape;
+  int itemsize = 8;
+  const std::uint8_t* data = nullptr;
+
+  std::int64_t size() const;
+  double at(std::size_t i) const;   // element i in C order
+};
+// The checks of parse_npy, for float arrays only (an integer array is refused).
+NpyView view_npy(std::span<const std::uint8_t> bytes, const std::string& what);
 
 // Parses the bytes of one .npy file; `what` names it in messages (e.g. "bps.npz:basis").
 NpyArray parse_npy(std::span<const std::uint8_t> bytes, const std::string& what);
@@ -40,7 +54,15 @@ NpyArray read_npz_array(const std::string& path, const std::string& key);
 // and read_npy reads back exactly. \pre values.size() == product of shape. Throws IOError.
 void write_npy(const std::string& path, const std::vector<std::int64_t>& shape, const std::vector<double>& values);
 
+// A stored (uncompressed) .npz of float64 arrays, keys in sorted order, that numpy.load reads
+// (and read_npz), written to path.tmp and renamed. \pre each member's values fit its shape
+struct NpzMember {
+  std::vector<std::int64_t> shape;
+  std::vector<double> values;
+};
+void write_npz(const std::string& path, const std::map<std::string, NpzMember>& arrays);
+
 // Throws IOError "WHAT: expected shape (...), found (...)" unless array.shape == expected.
 void require_shape(const NpyArray& array, const std::vector<std::int64_t>& expected, const std::string& what);
 
-}  // namespace oakink::gen
+}  // namespace oakink

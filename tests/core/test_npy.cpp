@@ -3,14 +3,15 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <filesystem>
 
-#include "gen_fixtures.hpp"
+#include "testing/npy_fixtures.hpp"
 #include "oakink/core/errors.hpp"
-#include "oakink/gen/npy.hpp"
-#include "oakink/gen/zip.hpp"
+#include "oakink/core/npy.hpp"
+#include "oakink/core/zip.hpp"
 #include "testing/testing.hpp"
 
-namespace oakink::gen {
+namespace oakink {
 namespace {
 
 using test::Bytes;
@@ -175,6 +176,33 @@ TEST(Npz, ReadsFilesNumpyWrote) {
   EXPECT_THROW(read_npy(dir + "/fortran.npy"), IOError);
 }
 
+// write_npz: what it writes reads back here exactly and numpy.load reads the same values.
+TEST(Npz, WrittenArchivesReadBackAndNumpyReadsThem) {
+  const std::string dir = oakink::testing::temp_dir();
+  std::vector<double> joints(2 * 21 * 3), corners(2 * 8 * 3);
+  for (std::size_t i = 0; i < joints.size(); ++i) joints[i] = 0.001 * double(i) - 0.05;
+  for (std::size_t i = 0; i < corners.size(); ++i) corners[i] = 1.0 / (1.0 + double(i));
+  write_npz(dir + "/pred.npz", {{"joints", {{2, 21, 3}, joints}}, {"corners", {{2, 8, 3}, corners}}});
+  const auto back = read_npz(dir + "/pred.npz");
+  EXPECT_EQ(back.at("joints").shape, (std::vector<std::int64_t>{2, 21, 3}));
+  EXPECT_EQ(back.at("joints").values, joints);
+  EXPECT_EQ(back.at("corners").values, corners);
+  EXPECT_FALSE(std::filesystem::exists(dir + "/pred.npz.tmp"));
+  EXPECT_THROW(write_npz(dir + "/bad.npz", {{"x", {{2, 3}, {1, 2, 3}}}}), IOError);  // 3 values for 6 elements
+  const auto py = test::find_python("import numpy");
+  if (!py) GTEST_SKIP() << "python3 with numpy not found: numpy.load of the written archive is not checked";
+  const std::string script =
+      "import numpy as np, sys\n"
+      "z = np.load(sys.argv[1] + '/pred.npz')\n"
+      "assert sorted(z.files) == ['corners', 'joints'], z.files\n"
+      "j = z['joints']\n"
+      "assert j.shape == (2, 21, 3) and j.dtype == np.float64\n"
+      "assert (j.ravel() == np.arange(126) * 0.001 - 0.05).all()\n"
+      "assert (z['corners'].ravel() == 1.0 / (1.0 + np.arange(48))).all()\n";
+  test::write_file(dir + "/check.py", Bytes(script.begin(), script.end()));
+  EXPECT_EQ(std::system(("'" + *py + "' '" + dir + "/check.py' '" + dir + "'").c_str()), 0);
+}
+
 TEST(Npy, MissingFileIsAnIOErrorNamingIt) {
   try {
     read_npy("/nonexistent/x.npy");
@@ -185,4 +213,4 @@ TEST(Npy, MissingFileIsAnIOErrorNamingIt) {
 }
 
 }  // namespace
-}  // namespace oakink::gen
+}  // namespace oakink

@@ -1,4 +1,4 @@
-#include "oakink/gen/npy.hpp"
+#include "oakink/core/npy.hpp"
 
 #include <cstring>
 #include <limits>
@@ -6,9 +6,9 @@
 
 #include "oakink/core/errors.hpp"
 #include "oakink/core/files.hpp"
-#include "oakink/gen/zip.hpp"
+#include "oakink/core/zip.hpp"
 
-namespace oakink::gen {
+namespace oakink {
 namespace {
 
 [[noreturn]] void fail(const std::string& what, const std::string& message) {
@@ -151,7 +151,19 @@ std::string NpyArray::shape_str() const {
   return s.str();
 }
 
-NpyArray parse_npy(std::span<const std::uint8_t> b, const std::string& what) {
+namespace {
+
+// The checked header of a .npy file and where its elements are.
+struct Parsed {
+  std::string descr;
+  std::vector<std::int64_t> shape;
+  int itemsize = 0;
+  bool is_float = false, is_signed = false;
+  std::int64_t count = 1;
+  const std::uint8_t* data = nullptr;
+};
+
+Parsed parse_layout(std::span<const std::uint8_t> b, const std::string& what) {
   static const std::uint8_t kMagic[6] = {0x93, 'N', 'U', 'M', 'P', 'Y'};
   if (b.size() < 10 || std::memcmp(b.data(), kMagic, 6) != 0) fail(what, "not a .npy file (no \\x93NUMPY magic)");
   const int major = b[6];
@@ -170,38 +182,72 @@ NpyArray parse_npy(std::span<const std::uint8_t> b, const std::string& what) {
   const std::string_view text(reinterpret_cast<const char*>(b.data() + header_start), header_len);
   const Header h = HeaderParser(text, what).parse();
 
-  NpyArray a;
-  a.dtype = h.descr;
+  Parsed a;
+  a.descr = h.descr;
   a.shape = h.shape;
-  int itemsize = 0;
-  bool is_float = false, is_signed = false;
   const std::string& d = h.descr;
   if (d == "<f4" || d == "<f8") {
-    is_float = true;
-    itemsize = d[2] - '0';
+    a.is_float = true;
+    a.itemsize = d[2] - '0';
   } else if (d.size() == 3 && (d[1] == 'i' || d[1] == 'u') &&
              ((d[0] == '|' && d[2] == '1') || (d[0] == '<' && (d[2] == '2' || d[2] == '4' || d[2] == '8')))) {
-    is_signed = d[1] == 'i';
-    itemsize = d[2] - '0';
+    a.is_signed = d[1] == 'i';
+    a.itemsize = d[2] - '0';
   } else {
     fail(what, "found " + describe_descr(d) +
                    "; only little-endian float32/float64 ('<f4', '<f8') and integer arrays are read");
   }
   if (h.fortran) fail(what, "array is in Fortran (column-major) order; save it in C order (np.ascontiguousarray)");
-
-  std::int64_t count = 1;
   for (std::int64_t dim : a.shape) {
-    if (dim != 0 && count > std::numeric_limits<std::int64_t>::max() / dim) fail(what, "shape too large");
-    count *= dim;
+    if (dim != 0 && a.count > std::numeric_limits<std::int64_t>::max() / dim) fail(what, "shape too large");
+    a.count *= dim;
   }
   const std::size_t data_start = header_start + header_len;
   const std::size_t available = b.size() - data_start;
-  if (std::uint64_t(count) > available / std::size_t(itemsize) || std::size_t(count) * std::size_t(itemsize) != available)
-    fail(what, "data section has " + std::to_string(available) + " bytes, shape " + a.shape_str() + " of '" + d +
-                   "' needs " + std::to_string(std::uint64_t(count) * std::uint64_t(itemsize)));
+  if (std::uint64_t(a.count) > available / std::size_t(a.itemsize) || std::size_t(a.count) * std::size_t(a.itemsize) != available) {
+    NpyArray shown;
+    shown.shape = a.shape;
+    fail(what, "data section has " + std::to_string(available) + " bytes, shape " + shown.shape_str() + " of '" + d +
+                   "' needs " + std::to_string(std::uint64_t(a.count) * std::uint64_t(a.itemsize)));
+  }
+  a.data = b.data() + data_start;
+  return a;
+}
 
+}  // namespace
+
+std::int64_t NpyView::size() const {
+  std::int64_t n = 1;
+  for (std::int64_t d : shape) n *= d;
+  return n;
+}
+
+double NpyView::at(std::size_t i) const {
+  const std::uint8_t* p = data + i * std::size_t(itemsize);
+  return itemsize == 4 ? double(load_le<float>(p)) : load_le<double>(p);
+}
+
+NpyView view_npy(std::span<const std::uint8_t> b, const std::string& what) {
+  const Parsed p = parse_layout(b, what);
+  if (!p.is_float) fail(what, "found '" + p.descr + "'; an array read in place must be float32 or float64 ('<f4', '<f8')");
+  NpyView v;
+  v.dtype = p.descr;
+  v.shape = p.shape;
+  v.itemsize = p.itemsize;
+  v.data = p.data;
+  return v;
+}
+
+NpyArray parse_npy(std::span<const std::uint8_t> b, const std::string& what) {
+  const Parsed pr = parse_layout(b, what);
+  NpyArray a;
+  a.dtype = pr.descr;
+  a.shape = pr.shape;
+  const std::int64_t count = pr.count;
+  const int itemsize = pr.itemsize;
+  const bool is_float = pr.is_float, is_signed = pr.is_signed;
   a.values.resize(std::size_t(count));
-  const std::uint8_t* p = b.data() + data_start;
+  const std::uint8_t* p = pr.data;
   constexpr std::int64_t kExact = std::int64_t(1) << 53;  // integers up to 2^53 are exact doubles
   for (std::int64_t i = 0; i < count; ++i, p += itemsize) {
     double v = 0;
@@ -259,7 +305,7 @@ void require_shape(const NpyArray& array, const std::vector<std::int64_t>& expec
   fail(what, "expected shape " + e.shape_str() + ", found " + array.shape_str());
 }
 
-void write_npy(const std::string& path, const std::vector<std::int64_t>& shape, const std::vector<double>& values) {
+std::string encode_npy(const std::vector<std::int64_t>& shape, const std::vector<double>& values, const std::string& what) {
   std::int64_t n = 1;
   std::string dims;
   for (std::int64_t d : shape) {
@@ -268,7 +314,7 @@ void write_npy(const std::string& path, const std::vector<std::int64_t>& shape, 
   }
   if (shape.size() > 1) dims.pop_back();  // numpy writes (4096, 3) but (5,) for one axis
   if (std::int64_t(values.size()) != n)
-    throw IOError(path + ": write_npy got " + std::to_string(values.size()) + " values for " + std::to_string(n) + " elements");
+    throw IOError(what + ": write_npy got " + std::to_string(values.size()) + " values for " + std::to_string(n) + " elements");
   std::string header = "{'descr': '<f8', 'fortran_order': False, 'shape': (" + dims + "), }";
   // Magic (6) + version (2) + length (2) + header + '\n', padded with spaces to a multiple of 64.
   const std::size_t total = 10 + header.size() + 1;
@@ -280,7 +326,17 @@ void write_npy(const std::string& path, const std::vector<std::int64_t>& shape, 
   const std::size_t at = bytes.size();
   bytes.resize(at + 8 * values.size());
   std::memcpy(bytes.data() + at, values.data(), 8 * values.size());  // little-endian hosts
-  write_file_atomic(path, bytes);
+  return bytes;
 }
 
-}  // namespace oakink::gen
+void write_npy(const std::string& path, const std::vector<std::int64_t>& shape, const std::vector<double>& values) {
+  write_file_atomic(path, encode_npy(shape, values, path));
+}
+
+void write_npz(const std::string& path, const std::map<std::string, NpzMember>& arrays) {
+  ZipWriter zip;
+  for (const auto& [key, a] : arrays) zip.add(key + ".npy", encode_npy(a.shape, a.values, path + ":" + key));
+  zip.write(path);
+}
+
+}  // namespace oakink

@@ -1,4 +1,4 @@
-#include "oakink/gen/zip.hpp"
+#include "oakink/core/zip.hpp"
 
 #include <zlib.h>
 
@@ -11,7 +11,7 @@
 #include "oakink/core/errors.hpp"
 #include "oakink/core/files.hpp"
 
-namespace oakink::gen {
+namespace oakink {
 namespace {
 
 constexpr std::uint32_t kLocalSig = 0x04034b50, kCentralSig = 0x02014b50, kEndSig = 0x06054b50,
@@ -23,7 +23,7 @@ constexpr std::uint64_t kMaxDeflateRatio = 1032;
 // Little-endian field reader over the archive bytes with bounds checks.
 class Cursor {
  public:
-  Cursor(const std::vector<std::uint8_t>& b, const std::string& source) : b_(b), source_(source) {}
+  Cursor(std::span<const std::uint8_t> b, const std::string& source) : b_(b), source_(source) {}
   std::uint64_t u(std::uint64_t at, int n) const {
     if (at > b_.size() || std::uint64_t(n) > b_.size() - at) fail("truncated at byte " + std::to_string(at));
     std::uint64_t v = 0;
@@ -42,7 +42,7 @@ class Cursor {
   }
 
  private:
-  const std::vector<std::uint8_t>& b_;
+  std::span<const std::uint8_t> b_;
   const std::string& source_;
 };
 
@@ -59,8 +59,25 @@ std::vector<std::uint8_t> read_file_bytes(const std::string& path) {
 
 ZipArchive ZipArchive::open(const std::string& path) { return ZipArchive(read_file_bytes(path), path); }
 
-ZipArchive::ZipArchive(std::vector<std::uint8_t> bytes, std::string source)
-    : bytes_(std::move(bytes)), source_(std::move(source)) {
+ZipArchive ZipArchive::map(const std::string& path) {
+  auto file = std::make_shared<const MappedFile>(path, "archive");
+  const std::span<const std::uint8_t> bytes = file->bytes();
+  return ZipArchive(std::move(file), bytes, path);
+}
+
+ZipArchive::ZipArchive(std::vector<std::uint8_t> bytes, std::string source) : source_(std::move(source)) {
+  auto owned = std::make_shared<const std::vector<std::uint8_t>>(std::move(bytes));
+  bytes_ = std::span<const std::uint8_t>(owned->data(), owned->size());
+  owner_ = std::move(owned);
+  parse_directory();
+}
+
+ZipArchive::ZipArchive(std::shared_ptr<const void> owner, std::span<const std::uint8_t> bytes, std::string source)
+    : owner_(std::move(owner)), bytes_(bytes), source_(std::move(source)) {
+  parse_directory();
+}
+
+void ZipArchive::parse_directory() {
   const Cursor c(bytes_, source_);
   const std::uint64_t n = bytes_.size();
   if (n < 22) c.fail("shorter than an end-of-central-directory record (" + std::to_string(n) + " bytes)");
@@ -134,6 +151,14 @@ const ZipEntry* ZipArchive::find(const std::string& name) const {
   return nullptr;
 }
 
+std::span<const std::uint8_t> ZipArchive::stored_view(const ZipEntry& e) const {
+  if (e.method != 0) throw IOError(source_ + ": member '" + e.name + "' is deflated, not stored: it cannot be read in place");
+  const std::span<const std::uint8_t> data = bytes_.subspan(std::size_t(e.data_offset), std::size_t(e.size));
+  if (std::uint32_t(crc32_z(0, data.data(), data.size())) != e.crc32)
+    throw IOError(source_ + ": member '" + e.name + "' fails its CRC-32 check (corrupt archive)");
+  return data;
+}
+
 std::vector<std::uint8_t> ZipArchive::read(const ZipEntry& e) const {
   const std::uint8_t* data = bytes_.data() + e.data_offset;
   std::vector<std::uint8_t> out;
@@ -161,9 +186,9 @@ std::vector<std::uint8_t> ZipArchive::read(const ZipEntry& e) const {
   return out;
 }
 
-}  // namespace oakink::gen
+}  // namespace oakink
 
-namespace oakink::gen {
+namespace oakink {
 namespace {
 
 void put(std::vector<std::uint8_t>& b, std::uint64_t v, int n) {
@@ -244,4 +269,4 @@ void ZipWriter::write(const std::string& path) {
   write_file_atomic(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
 
-}  // namespace oakink::gen
+}  // namespace oakink

@@ -1,16 +1,18 @@
 #pragma once
-// A small strict reader of ZIP archives held in memory, for the two ZIP-based formats the
-// generation module reads: numpy .npz (np.savez / np.savez_compressed) and PyTorch's
-// torch.save files (PyTorch >= 1.6); and a writer of stored (uncompressed) archives, for the
-// state dicts the module writes (write_state_dict). Reads the central directory (ZIP64 included, as numpy
+// A small strict reader of ZIP archives held in memory, for the two ZIP-based formats oakink
+// reads: numpy .npz (np.savez / np.savez_compressed: BPS bases in gen, predictions in image)
+// and PyTorch's torch.save files (PyTorch >= 1.6, gen's state dicts); and a writer of stored
+// (uncompressed) archives, for the state dicts gen writes (write_state_dict). Reads the central directory (ZIP64 included, as numpy
 // writes every member with force_zip64), members stored (method 0) or deflated (method 8,
 // zlib), and checks each member's CRC-32. Encrypted members, other methods, multi-disk
 // archives and inconsistent headers throw oakink::IOError naming the archive and member.
 #include <cstdint>
+#include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
-namespace oakink::gen {
+namespace oakink {
 
 struct ZipEntry {
   std::string name;
@@ -28,16 +30,24 @@ class ZipArchive {
   ZipArchive(std::vector<std::uint8_t> bytes, std::string source);
   // Reads a whole file. Throws IOError naming the path when it cannot be read.
   static ZipArchive open(const std::string& path);
+  // Maps the file instead of reading it (MappedFile): members are then read in place.
+  static ZipArchive map(const std::string& path);
 
   const std::vector<ZipEntry>& entries() const { return entries_; }
   // The entry of that name, or nullptr.
   const ZipEntry* find(const std::string& name) const;
   // The extracted bytes of an entry, CRC-checked. Throws IOError.
   std::vector<std::uint8_t> read(const ZipEntry& entry) const;
+  // The bytes of a stored (method 0) entry in place, CRC-checked, valid while the archive
+  // lives. Throws IOError for a deflated entry (use read) or a failed check.
+  std::span<const std::uint8_t> stored_view(const ZipEntry& entry) const;
   const std::string& source() const { return source_; }
 
  private:
-  std::vector<std::uint8_t> bytes_;
+  ZipArchive(std::shared_ptr<const void> owner, std::span<const std::uint8_t> bytes, std::string source);
+  void parse_directory();
+  std::shared_ptr<const void> owner_;  // what holds the bytes: a vector or a MappedFile
+  std::span<const std::uint8_t> bytes_;
   std::string source_;
   std::vector<ZipEntry> entries_;
 };
@@ -70,4 +80,4 @@ std::vector<std::uint8_t> read_file_bytes(const std::string& path);
 // True when the bytes start like a ZIP archive (a local file header, "PK\3\4").
 bool looks_like_zip(const std::vector<std::uint8_t>& bytes);
 
-}  // namespace oakink::gen
+}  // namespace oakink
