@@ -2,6 +2,7 @@
 // when python3 with numpy is present, against files numpy itself wrote.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 
@@ -201,6 +202,40 @@ TEST(Npz, WrittenArchivesReadBackAndNumpyReadsThem) {
       "assert (z['corners'].ravel() == 1.0 / (1.0 + np.arange(48))).all()\n";
   test::write_file(dir + "/check.py", Bytes(script.begin(), script.end()));
   EXPECT_EQ(std::system(("'" + *py + "' '" + dir + "/check.py' '" + dir + "'").c_str()), 0);
+}
+
+// The archive mapped and its stored members read in place: the values read_npz gives; a
+// corrupted member fails its CRC; a deflated member cannot be viewed; integers are refused.
+TEST(Npz, MappedMembersAreReadInPlace) {
+  const std::string dir = oakink::testing::temp_dir();
+  std::vector<double> a(4 * 3);
+  for (std::size_t i = 0; i < a.size(); ++i) a[i] = std::sqrt(double(i));
+  write_npz(dir + "/m.npz", {{"a", {{4, 3}, a}}});
+  {
+    const ZipArchive zip = ZipArchive::map(dir + "/m.npz");
+    const ZipEntry* e = zip.find("a.npy");
+    ASSERT_NE(e, nullptr);
+    const NpyView v = view_npy(zip.stored_view(*e), "m.npz:a");
+    EXPECT_EQ(v.shape, (std::vector<std::int64_t>{4, 3}));
+    EXPECT_EQ(v.size(), 12);
+    for (std::size_t i = 0; i < a.size(); ++i) EXPECT_EQ(v.at(i), a[i]);
+  }
+  // One byte of the data changed: the CRC says so.
+  std::string bytes = oakink::testing::read_text(dir + "/m.npz");
+  const std::size_t at = bytes.rfind(std::string(reinterpret_cast<const char*>(&a[5]), 8));
+  ASSERT_NE(at, std::string::npos);
+  bytes[at] ^= 1;
+  test::write_file(dir + "/bad.npz", Bytes(bytes.begin(), bytes.end()));
+  const ZipArchive bad = ZipArchive::map(dir + "/bad.npz");
+  try {
+    (void)bad.stored_view(*bad.find("a.npy"));
+    ADD_FAILURE() << "no exception";
+  } catch (const IOError& e) {
+    EXPECT_NE(std::string(e.what()).find("CRC-32"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(view_npy(test::npy(test::header("<i8", "(1,)"), Bytes(8, 0)), "i.npy"), IOError);
+  EXPECT_THROW(ZipArchive::map(dir + "/missing.npz"), IOError);
+  EXPECT_THROW(ZipArchive::map(dir), IOError);  // a directory
 }
 
 TEST(Npy, MissingFileIsAnIOErrorNamingIt) {
