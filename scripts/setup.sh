@@ -11,6 +11,7 @@ PKGS=(
   nlohmann-json3-dev     # JSON input/output
   libcli11-dev           # command-line parsing
   libstb-dev             # PNG writing (stb_image_write)
+  libpng-dev             # 16-bit depth PNGs in millimetres (image export; stb writes 8 bits only)
   libnanoflann-dev       # k-d tree nearest neighbours
   libtorch-dev           # DeepSDF shape models for Tink (learn), generation networks (gen); CPU
   zlib1g-dev             # deflated .npz members (gen: a user's bps.npz)

@@ -1,7 +1,11 @@
 #include "oakink/render/image.hpp"
 
+#include <png.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <limits>
@@ -146,6 +150,54 @@ Image depth_to_grey(const DepthMap& depth, double near_m, double far_m) {
 
 void write_depth_png(const std::string& path, const DepthMap& depth, double near_m, double far_m) {
   write_png(path, depth_to_grey(depth, near_m, far_m));
+}
+
+void write_depth_mm_png(const std::string& path, const DepthMap& depth) {
+  require(depth.width > 0 && depth.height > 0 && depth.z.size() == std::size_t(depth.width) * depth.height,
+          "write_depth_mm_png: an empty or inconsistent depth map");
+  // PNG stores 16-bit samples big-endian.
+  std::vector<png_byte> rows(std::size_t(depth.width) * depth.height * 2);
+  for (std::size_t i = 0; i < depth.z.size(); ++i) {
+    const float z = depth.z[i];
+    const double mm = std::isfinite(z) && z > 0 ? std::round(double(z) * 1000.0) : 0.0;
+    const auto v = static_cast<std::uint16_t>(mm <= 65535.0 ? mm : 0.0);
+    rows[2 * i] = png_byte(v >> 8);
+    rows[2 * i + 1] = png_byte(v & 0xff);
+  }
+  std::FILE* f = std::fopen(path.c_str(), "wb");
+  if (!f) throw IOError("cannot write PNG '" + path + "': " + std::strerror(errno) + ".");
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+  png_infop info = png ? png_create_info_struct(png) : nullptr;
+  volatile bool ok = png && info;  // volatile: read after a longjmp from libpng
+  if (ok && setjmp(png_jmpbuf(png))) ok = false;
+  else if (ok) {
+    png_init_io(png, f);
+    png_set_compression_level(png, 3);
+    png_set_IHDR(png, info, png_uint_32(depth.width), png_uint_32(depth.height), 16, PNG_COLOR_TYPE_GRAY,
+                 PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+    png_write_info(png, info);
+    for (int v = 0; v < depth.height; ++v) png_write_row(png, rows.data() + std::size_t(v) * depth.width * 2);
+    png_write_end(png, nullptr);
+  }
+  png_destroy_write_struct(png ? &png : nullptr, info ? &info : nullptr);
+  const bool closed = std::fclose(f) == 0;
+  if (!ok || !closed) throw IOError("cannot write PNG '" + path + "': the write failed (disk full?).");
+}
+
+DepthMap read_depth_mm_png(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw IOError("cannot read PNG '" + path + "': no such file.");
+  int w = 0, h = 0, c = 0;
+  if (!stbi_info(path.c_str(), &w, &h, &c)) throw IOError("cannot read PNG '" + path + "': " + reason() + ".");
+  if (!stbi_is_16_bit(path.c_str()) || c != 1)
+    throw IOError("cannot read depth PNG '" + path + "': expected a 16-bit grey PNG (millimetres), found " +
+                  std::to_string(c) + " channel(s) of " + (stbi_is_16_bit(path.c_str()) ? "16" : "8") + " bits.");
+  std::uint16_t* px = stbi_load_16(path.c_str(), &w, &h, &c, 1);
+  if (!px) throw IOError("cannot read PNG '" + path + "': " + reason() + ".");
+  DepthMap d(w, h);
+  for (std::size_t i = 0; i < d.z.size(); ++i) d.z[i] = float(px[i] / 1000.0);
+  stbi_image_free(px);
+  return d;
 }
 
 Image downsample(const Image& image, int factor) {

@@ -57,6 +57,12 @@ Image depth_to_grey(const DepthMap& depth, double near_m = 0, double far_m = 0);
 // write_png(path, depth_to_grey(depth, near_m, far_m)).
 void write_depth_png(const std::string& path, const DepthMap& depth, double near_m = 0, double far_m = 0);
 
+// Depth in millimetres as a 16-bit grey PNG (the RealSense / OakInk convention): each pixel
+// round(z * 1000), 0 where empty or beyond 65.535 m. Written with libpng (stb writes 8 bits
+// only); read back with read_depth_mm_png as metres. Throws IOError naming the file.
+void write_depth_mm_png(const std::string& path, const DepthMap& depth);
+DepthMap read_depth_mm_png(const std::string& path);
+
 // Mean of each factor x factor block (box filter). \pre width, height divisible by factor.
 Image downsample(const Image& image, int factor);
 // Lays images out in a grid of `columns` (0: ceil(sqrt(n))) with `gap_px` of background
