@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <fstream>
 #include <iostream>
 #include <random>
 
@@ -141,7 +142,7 @@ TEST(Pickle, ForbiddenGlobalsAreRefusedByName) {
       // Python 3's protocol-2 pickler maps subprocess back to its Python 2 name.
       {"forbidden_in_dict_p2.pkl", "'commands.check_output'"},
       {"forbidden_reconstructor.pkl", "'__builtin__.set'"},
-      {"forbidden_torch.pkl", "'torch._utils._rebuild_tensor_v2'"},
+      {"forbidden_torch.pkl", "'torch.load'"},
   };
   for (const auto& [file, name] : cases) {
     SCOPED_TRACE(file);
@@ -231,6 +232,72 @@ TEST(Pickle, OtherFormatsAreNamedWithTheirConversion) {
   } catch (const IOError& e) {
     EXPECT_NE(std::string(e.what()).find("torch.save file"), std::string::npos) << e.what();
     EXPECT_EQ(std::string(e.what()).find("persistent ids"), std::string::npos) << e.what();
+  }
+}
+
+// PyTorch tensors pickled with pickle.dump (OakInk-Image's general_info files): every protocol,
+// the storage types, a view with an offset and strides, nested in dicts; the values as torch
+// has them. Written by python3-torch at test time.
+TEST(Pickle, TorchTensorsPickledByPythonReadAsArrays) {
+  const std::string dir = oakink::testing::temp_dir();
+  const std::string script = dir + "/make.py";
+  {
+    std::ofstream f(script);
+    f << "import pickle, sys, torch\n"
+         "d = sys.argv[1]\n"
+         "q = torch.arange(64, dtype=torch.float32).reshape(16, 4) / 7\n"
+         "info = {'hand_anno': {'hand_pose': q, 'hand_shape': torch.linspace(-1, 1, 10, dtype=torch.float64),\n"
+         "        'hand_tsl': torch.tensor([0.1, -0.2, 0.3])},\n"
+         "        'cam_extr': torch.eye(4, dtype=torch.float64)[:, [1, 0, 2, 3]],\n"
+         "        'view': torch.arange(30, dtype=torch.int64).reshape(5, 6)[1:4, ::2].t(),\n"
+         "        'flags': torch.tensor([True, False]), 'bytes': torch.tensor([1, 255], dtype=torch.uint8),\n"
+         "        'half': torch.tensor([0.5, -2.0], dtype=torch.float16), 'grad': torch.ones(3, requires_grad=True)}\n"
+         "for p in (2, 3, 4, 5):\n"
+         "    pickle.dump(info, open(d + '/general_info_p%d.pkl' % p, 'wb'), protocol=p)\n"
+         "pickle.dump(torch.zeros(2, 3)[:, 1], open(d + '/column.pkl', 'wb'))\n";
+  }
+  if (std::system(("/usr/bin/python3 " + script + " " + dir + " 2>/dev/null").c_str()) != 0)
+    GTEST_SKIP() << "python3-torch is needed to write the tensor pickles";
+  for (int p = 2; p <= 5; ++p) {
+    SCOPED_TRACE(numbered("protocol ", p));
+    const pickle::Document doc = pickle::parse_file(dir + "/general_info_p" + std::to_string(p) + ".pkl");
+    const Value* ha = doc.root().get("hand_anno");
+    ASSERT_NE(ha, nullptr);
+    const Value* pose = ha->get("hand_pose");
+    ASSERT_EQ(pose->kind, Kind::Array);
+    EXPECT_EQ(pose->array.dtype.str(), "<f4");
+    EXPECT_EQ(pose->array.shape, (std::vector<int64_t>{16, 4}));
+    const std::vector<double> q = pose->array.to_double();
+    for (int i = 0; i < 64; ++i) EXPECT_EQ(q[std::size_t(i)], double(float(i) / 7.0f));
+    const std::vector<double> shape = ha->get("hand_shape")->array.to_double();
+    ASSERT_EQ(shape.size(), 10u);
+    EXPECT_DOUBLE_EQ(shape[0], -1.0);
+    EXPECT_DOUBLE_EQ(shape[9], 1.0);
+    EXPECT_EQ(ha->get("hand_tsl")->array.to_double(), (std::vector<double>{double(0.1f), double(-0.2f), double(0.3f)}));
+    // Columns swapped: a strided view, read in C order.
+    const std::vector<double> extr = doc.root().get("cam_extr")->array.to_double();
+    EXPECT_EQ(extr, (std::vector<double>{0, 1, 0, 0, 1, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1}));
+    // arange(30).reshape(5, 6)[1:4, ::2].t(): an offset, strides (1*... , 2) and a transpose.
+    const Value* view = doc.root().get("view");
+    EXPECT_EQ(view->array.shape, (std::vector<int64_t>{3, 3}));
+    EXPECT_EQ(view->array.to_double(), (std::vector<double>{6, 12, 18, 8, 14, 20, 10, 16, 22}));
+    EXPECT_EQ(doc.root().get("flags")->array.to_double(), (std::vector<double>{1, 0}));
+    EXPECT_EQ(doc.root().get("bytes")->array.to_double(), (std::vector<double>{1, 255}));
+    EXPECT_EQ(doc.root().get("half")->array.to_double(), (std::vector<double>{0.5, -2.0}));
+    EXPECT_EQ(doc.root().get("grad")->array.to_double(), (std::vector<double>{1, 1, 1}));
+    EXPECT_EQ(doc.protocol(), p);
+  }
+  EXPECT_EQ(pickle::parse_file(dir + "/column.pkl").root().array.to_double(), (std::vector<double>{0, 0}));
+  // A storage stream with its element count changed is refused, naming it.
+  std::string bytes = oakink::testing::read_text(dir + "/column.pkl");
+  const std::size_t at = bytes.find(std::string("\x06\x00\x00\x00\x00\x00\x00\x00", 8));
+  ASSERT_NE(at, std::string::npos);
+  bytes[at] = 5;
+  try {
+    parse_bytes(bytes, "column.pkl");
+    ADD_FAILURE() << "no exception";
+  } catch (const IOError& e) {
+    EXPECT_NE(std::string(e.what()).find("storage"), std::string::npos) << e.what();
   }
 }
 

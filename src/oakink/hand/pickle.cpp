@@ -51,7 +51,40 @@ constexpr AllowedGlobal kAllowed[] = {
     {"scipy.sparse.csc", "csc_matrix", GlobalId::CscClass},
     {"scipy.sparse._csc", "csc_matrix", GlobalId::CscClass},
     {"scipy.sparse", "csc_matrix", GlobalId::CscClass},
+    {"torch._utils", "_rebuild_tensor_v2", GlobalId::RebuildTensor},
+    {"torch.storage", "_load_from_bytes", GlobalId::LoadFromBytes},
+    {"collections", "OrderedDict", GlobalId::OrderedDictClass},
+    {"torch", "DoubleStorage", GlobalId::TorchStorage},
+    {"torch", "FloatStorage", GlobalId::TorchStorage},
+    {"torch", "HalfStorage", GlobalId::TorchStorage},
+    {"torch", "LongStorage", GlobalId::TorchStorage},
+    {"torch", "IntStorage", GlobalId::TorchStorage},
+    {"torch", "ShortStorage", GlobalId::TorchStorage},
+    {"torch", "CharStorage", GlobalId::TorchStorage},
+    {"torch", "ByteStorage", GlobalId::TorchStorage},
+    {"torch", "BoolStorage", GlobalId::TorchStorage},
 };
+
+// The element type of a torch storage class ("torch.FloatStorage" -> <f4).
+DType storage_dtype(const std::string& cls) {
+  struct Entry {
+    const char* name;
+    char kind;
+    int size;
+  };
+  static const Entry kTypes[] = {{"torch.DoubleStorage", 'f', 8}, {"torch.FloatStorage", 'f', 4}, {"torch.HalfStorage", 'f', 2},
+                                 {"torch.LongStorage", 'i', 8},   {"torch.IntStorage", 'i', 4},   {"torch.ShortStorage", 'i', 2},
+                                 {"torch.CharStorage", 'i', 1},   {"torch.ByteStorage", 'u', 1},  {"torch.BoolStorage", 'b', 1}};
+  DType d;
+  for (const auto& e : kTypes)
+    if (cls == e.name) {
+      d.kind = e.kind;
+      d.itemsize = e.size;
+      d.byteorder = e.size == 1 ? '|' : '<';
+      d.name = std::string(1, e.kind) + std::to_string(e.size);
+    }
+  return d;
+}
 
 bool is_data_class(GlobalId id) {
   return id == GlobalId::ChClass || id == GlobalId::SelectClass || id == GlobalId::CscClass;
@@ -702,10 +735,122 @@ class Parser {
       case GlobalId::CscClass:
         if (!a.empty()) bad();
         return make_object(fn);
+      case GlobalId::OrderedDictClass:
+        if (!a.empty()) bad();
+        return make(Kind::Dict);
+      case GlobalId::LoadFromBytes:
+        if (a.size() != 1 || a[0]->kind != Kind::Bytes) bad();
+        return load_torch_storage(a[0]->s);
+      case GlobalId::RebuildTensor:
+        return rebuild_tensor(a);
       default:
         bad_call(fn, a.size());
     }
   }
+  // torch.storage._load_from_bytes: a legacy torch.save stream of one storage (torch/serialization.py
+  // _legacy_save): the magic number, the protocol version 1001, system info, the storage's
+  // persistent id ('storage', class, key, location, size, None), the list of keys, then per key
+  // its element count (int64) and elements. Read with a nested parser on the same document.
+  Value* load_torch_storage(const std::string& blob) {
+    const std::span<const uint8_t> b(reinterpret_cast<const uint8_t*>(blob.data()), blob.size());
+    Parser sub(b, doc_.source_, opt_, doc_);
+    sub.storage_mode_ = true;
+    Value* const outer_root = doc_.root_;
+    const int outer_protocol = doc_.protocol_;
+    auto next = [&]() {
+      if (sub.pos_ >= b.size()) fail("a tensor's storage bytes end early");
+      sub.run();
+      return doc_.root_;
+    };
+    const Value* magic = next();
+    // 0x1950a86a20f9469cfc6c, written as LONG1 (little-endian two's complement bytes).
+    static const std::string kMagic("\x6c\xfc\x9c\x46\xf9\x20\x6a\xa8\x50\x19", 10);
+    if (magic->kind != Kind::BigInt || magic->s != kMagic) fail("a tensor's storage is not a legacy torch.save stream");
+    const Value* version = next();
+    if (version->kind != Kind::Int || version->i != 1001)
+      fail("a tensor's storage has torch.save protocol " + (version->kind == Kind::Int ? std::to_string(version->i) : "?") +
+           ", not 1001");
+    const Value* info = next();
+    if (info->kind != Kind::Dict) fail("a tensor's storage has no system info");
+    if (const Value* le = info->get("little_endian"); le && le->kind == Kind::Bool && !le->b)
+      fail("a tensor's storage was written big-endian");
+    Value* storage = next();
+    if (storage->kind != Kind::Array || sub.storages_.size() != 1) fail("a tensor's storage stream holds no single storage");
+    const Value* keys = next();
+    if (keys->kind != Kind::List || keys->items.size() != 1 || !keys->items[0]->is_string())
+      fail("a tensor's storage stream has no key list");
+    sub.op_pos_ = sub.pos_;
+    const int64_t count = int64_t(sub.le(8));
+    NdArray& arr = storage->array;
+    if (arr.shape.size() != 1 || count != arr.shape[0])
+      fail("a tensor's storage holds " + std::to_string(count) + " elements where its header says " +
+           (arr.shape.empty() ? std::string("?") : std::to_string(arr.shape[0])));
+    const Value* data = make_string(Kind::Bytes, sub.take(size_t(count) * size_t(arr.dtype.itemsize)));
+    arr.raw = &data->s;
+    arr.built = true;
+    doc_.root_ = outer_root;
+    doc_.protocol_ = outer_protocol;
+    return storage;
+  }
+
+  // torch._utils._rebuild_tensor_v2(storage, offset, size, stride, requires_grad, hooks[, metadata]):
+  // the C-order array of the view.
+  Value* rebuild_tensor(const std::vector<Value*>& a) {
+    if (a.size() < 6 || a.size() > 7 || a[0]->kind != Kind::Array || !a[0]->array.built)
+      fail("_rebuild_tensor_v2 needs a storage, offset, size, stride, requires_grad and hooks");
+    if (a[5]->kind != Kind::Dict || !a[5]->entries.empty()) fail("a tensor with backward hooks is not supported");
+    const NdArray& st = a[0]->array;
+    int64_t offset = 0;
+    if (!as_int(a[1], offset) || offset < 0) fail("a tensor's storage offset is not a non-negative integer");
+    const std::vector<int64_t> size = shape_of(a[2]), stride = shape_of(a[3]);
+    if (size.size() != stride.size()) fail("a tensor's size and stride differ in length");
+    int64_t last = offset, n = 1;
+    for (std::size_t k = 0; k < size.size(); ++k) {
+      if (stride[k] < 0) fail("a tensor with a negative stride is not supported");
+      if (size[k] == 0) n = 0;
+      else last += (size[k] - 1) * stride[k];
+      n *= size[k];
+    }
+    if (n > 0 && last >= st.shape[0]) fail("a tensor's view runs past its storage");
+    Value* v = make(Kind::Array);
+    v->array.dtype = st.dtype;
+    v->array.shape = size;
+    v->array.built = true;
+    const std::size_t item = std::size_t(st.dtype.itemsize);
+    charge(std::size_t(n) * item);
+    std::string out(std::size_t(n) * item, '\0');
+    std::vector<int64_t> idx(size.size(), 0);
+    for (int64_t e = 0; e < n; ++e) {
+      int64_t at = offset;
+      for (std::size_t k = 0; k < size.size(); ++k) at += idx[k] * stride[k];
+      std::memcpy(out.data() + std::size_t(e) * item, st.raw->data() + std::size_t(at) * item, item);
+      for (std::size_t k = size.size(); k-- > 0;) {
+        if (++idx[k] < size[k]) break;
+        idx[k] = 0;
+      }
+    }
+    const Value* raw = make_string(Kind::Bytes, out);
+    v->array.raw = &raw->s;
+    return v;
+  }
+
+  // BINPERSID inside _load_from_bytes: ('storage', class, key, location, size, view metadata).
+  Value* persistent_storage(const Value* pid) {
+    if (!storage_mode_) fail("persistent ids are not supported");
+    if (pid->kind != Kind::Tuple || pid->items.size() != 6 || !pid->items[0]->is_string() || pid->items[0]->s != "storage" ||
+        pid->items[1]->kind != Kind::Global || pid->items[1]->global != GlobalId::TorchStorage || !pid->items[3]->is_string())
+      fail("a persistent id that is not a torch storage");
+    if (pid->items[3]->s != "cpu") fail("a tensor on '" + pid->items[3]->s.substr(0, 20) + "' (only CPU tensors are read)");
+    int64_t n = 0;
+    if (!as_int(pid->items[4], n) || n < 0) fail("a torch storage with a bad size");
+    if (pid->items[5]->kind != Kind::None) fail("a torch storage view is not supported");
+    Value* v = make(Kind::Array);
+    v->array.dtype = storage_dtype(pid->items[1]->s);
+    v->array.shape = {n};
+    storages_.push_back(v);
+    return v;
+  }
+
   [[noreturn]] void bad_call(const Value* fn, size_t nargs) {
     fail("unsupported call of " + fn->s + " with " + std::to_string(nargs) + " arguments");
   }
@@ -1048,8 +1193,12 @@ class Parser {
         push(call(cls, args));
         return false;
       }
-      case 'P':
-      case 'Q': fail("persistent ids are not supported");
+      case 'P': fail("persistent ids are not supported");
+      case 'Q': {
+        Value* pid = pop();
+        push(persistent_storage(pid));
+        return false;
+      }
       case 0x82:
       case 0x83:
       case 0x84: fail("extension registry codes are not supported");
@@ -1066,6 +1215,8 @@ class Parser {
   std::vector<Value*> stack_;
   std::vector<size_t> marks_;
   std::unordered_map<uint64_t, Value*> memo_;
+  bool storage_mode_ = false;       // inside torch.storage._load_from_bytes: BINPERSID names a storage
+  std::vector<Value*> storages_;    // the storages of that stream
 };
 
 namespace {

@@ -6,8 +6,17 @@
 // executed: a GLOBAL must be one of a fixed list of data classes (numpy arrays, dtypes and
 // scalars, set / frozenset, chumpy Ch / Select, scipy csc_matrix, plus the helpers that
 // Python uses to spell bytes: _codecs.encode, copy_reg._reconstructor of an allowed class),
-// anything else (os.system, builtins.eval, torch, ...) throws oakink::SecurityError naming
-// it. The allowed callables are emulated, never looked up.
+// anything else (os.system, builtins.eval, torch.load, ...) throws oakink::SecurityError
+// naming it. The allowed callables are emulated, never looked up.
+//
+// PyTorch CPU tensors pickled with pickle.dump (as OakInk-Image's general_info files hold
+// them) are read as arrays: torch._utils._rebuild_tensor_v2 of a storage that
+// torch.storage._load_from_bytes spells as a legacy torch.save stream (magic number,
+// protocol 1001, system info, the storage's persistent id, its key, then the raw elements),
+// with collections.OrderedDict for the (empty) backward hooks. Float64 / float32 / float16 /
+// int64 / int32 / int16 / int8 / uint8 / bool storages; the tensor's offset and strides are
+// applied (the array is C order). A tensor with hooks, a non-CPU location, or a torch.save
+// file (a ZIP, refused with its conversion) is not read.
 //
 // Errors: malformed input (truncated, unknown opcode, stack underflow, missing memo entry,
 // a length field longer than the rest of the file, too deep nesting, an ndarray whose byte
@@ -50,7 +59,11 @@ enum class GlobalId {
   ObjectClass,    // __builtin__.object (the base argument of _reconstructor)
   ChClass,        // chumpy.ch.Ch
   SelectClass,    // chumpy.reordering.Select
-  CscClass        // scipy.sparse.csc.csc_matrix (also scipy.sparse._csc)
+  CscClass,       // scipy.sparse.csc.csc_matrix (also scipy.sparse._csc)
+  RebuildTensor,  // torch._utils._rebuild_tensor_v2 (emulated: a view of a storage)
+  LoadFromBytes,  // torch.storage._load_from_bytes (emulated: a legacy torch.save stream of one storage)
+  OrderedDictClass,  // collections.OrderedDict (a tensor's empty backward hooks)
+  TorchStorage    // torch.FloatStorage, DoubleStorage, ... (inside _load_from_bytes only)
 };
 
 // Element type of a numpy array.
