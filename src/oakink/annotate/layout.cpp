@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "oakink/core/errors.hpp"
+#include "oakink/core/files.hpp"
 #include "oakink/hand/pickle.hpp"
 
 namespace oakink::annotate {
@@ -144,7 +145,8 @@ void write_image_anno(const std::string& dir, const ImageSampleAnno& s) {
                        {"cam_intr", json_rows(s.K)},
                        {"obj_anno", json_rows(object_transform(s, false))}};
   j["units"] = "metres; quaternions w, x, y, z";
-  std::ofstream(dir + "/../anno_json/" + stem + ".json") << j.dump() << "\n";
+  // Last and atomic: a whole twin marks a whole sample (image export resumes by it).
+  write_file_atomic(dir + "/../anno_json/" + stem + ".json", j.dump() + "\n");
 }
 
 ImageSampleAnno read_image_anno(const std::string& dir, const std::string& stem) {

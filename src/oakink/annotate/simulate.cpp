@@ -59,7 +59,8 @@ std::vector<int> distortion_map(const CaptureCamera& cam) {
 
 }  // namespace
 
-std::vector<CaptureCamera> capture_rig(std::uint64_t seed) {
+std::vector<CaptureCamera> capture_rig(std::uint64_t seed, bool distortion, double distance) {
+  require(distance > 0 && std::isfinite(distance), "capture rig: the distance must be a positive fraction");
   std::mt19937_64 rng(seed * 7919 + 17);
   std::uniform_real_distribution<double> U(-1, 1);
   const Vec3 eyes[4] = {{0.75, 0.6, 0.7}, {0.75, -0.6, 0.7}, {-0.75, 0.6, 0.7}, {-0.75, -0.6, 0.7}};
@@ -72,7 +73,10 @@ std::vector<CaptureCamera> capture_rig(std::uint64_t seed) {
     const double f = 615 + 5 * U(rng);
     c.K << f, 0, 423.5 + 4 * U(rng), 0, f + 2 * U(rng), 239.5 + 3 * U(rng), 0, 0, 1;
     c.dist = {0.06 * U(rng), 0.02 * U(rng), 0.001 * U(rng), 0.001 * U(rng), 0.0};
-    const render::Camera look = render::look_at(c.render_camera().intrinsics, eyes[i], Vec3(0, 0, 0.12), Vec3::UnitZ());
+    if (!distortion) c.dist = {0, 0, 0, 0, 0};
+    const Vec3 target(0, 0, 0.12);
+    const render::Camera look =
+        render::look_at(c.render_camera().intrinsics, target + distance * (eyes[i] - target), target, Vec3::UnitZ());
     c.R = look.R;
     c.T = look.t;
     cams.push_back(c);
@@ -329,31 +333,39 @@ void write_sequence(const hand::HandLayer& layer, const std::vector<CaptureCamer
 
 }  // namespace
 
-std::vector<SimulatedSequence> simulate_capture(const hand::HandLayer& layer, const std::vector<SimGrasp>& grasps,
-                                                const std::string& dir, const SimulateOptions& o,
-                                                const std::function<void(int, int)>& progress) {
+std::vector<SimulatedSequence> animate_all(const hand::HandLayer& layer, const std::vector<SimGrasp>& grasps,
+                                           const SimulateOptions& o) {
   require(!grasps.empty(), "capture simulate: no grasps to animate");
   require(o.frames >= 3, "capture simulate: at least 3 frames per sequence");
-  const std::vector<CaptureCamera> cams = capture_rig(o.seed);
-  fs::create_directories(dir + "/cameras");
-  write_easymocap_cameras(dir + "/cameras", cams);
-  write_cameras_json(dir + "/cameras/cameras.json", cams);
-  std::vector<std::vector<int>> maps(cams.size());
-  parallel_for(int(cams.size()), o.threads, [&](int c, int) { maps[c] = distortion_map(cams[c]); });
   std::vector<SimulatedSequence> seqs;
-  json list = json::array();
   for (std::size_t i = 0; i < grasps.size(); ++i) {
-    const std::uint64_t seed = o.seed * 1000 + i;
-    SimulatedSequence s = animate(layer, grasps[i], o, seed);
+    SimulatedSequence s = animate(layer, grasps[i], o, o.seed * 1000 + i);
     // Unique names when an object and intent repeat.
     std::string name = s.name;
     for (int k = 1; std::any_of(seqs.begin(), seqs.end(), [&](const auto& q) { return q.name == name; }); ++k)
       name = s.name + "_" + std::to_string(k);
     s.name = name;
-    write_sequence(layer, cams, maps, s, dir + "/" + s.name, o, seed);
-    list.push_back({{"sequence", s.name}, {"interaction_id", s.grasp.interaction_id}, {"frames", s.frames.size()}});
     seqs.push_back(std::move(s));
-    if (progress) progress(int(i + 1), int(grasps.size()));
+  }
+  return seqs;
+}
+
+std::vector<SimulatedSequence> simulate_capture(const hand::HandLayer& layer, const std::vector<SimGrasp>& grasps,
+                                                const std::string& dir, const SimulateOptions& o,
+                                                const std::function<void(int, int)>& progress) {
+  std::vector<SimulatedSequence> seqs = animate_all(layer, grasps, o);
+  const std::vector<CaptureCamera> cams = capture_rig(o.seed, o.distortion, o.rig_distance);
+  fs::create_directories(dir + "/cameras");
+  write_easymocap_cameras(dir + "/cameras", cams);
+  write_cameras_json(dir + "/cameras/cameras.json", cams);
+  std::vector<std::vector<int>> maps(cams.size());
+  parallel_for(int(cams.size()), o.threads, [&](int c, int) { maps[c] = distortion_map(cams[c]); });
+  json list = json::array();
+  for (std::size_t i = 0; i < seqs.size(); ++i) {
+    const SimulatedSequence& s = seqs[i];
+    write_sequence(layer, cams, maps, s, dir + "/" + s.name, o, o.seed * 1000 + i);
+    list.push_back({{"sequence", s.name}, {"interaction_id", s.grasp.interaction_id}, {"frames", s.frames.size()}});
+    if (progress) progress(int(i + 1), int(seqs.size()));
   }
   std::ofstream(dir + "/sequences.json") << json{{"cameras", "cameras"}, {"sequences", list}}.dump(1) << "\n";
   return seqs;

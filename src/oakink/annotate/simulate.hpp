@@ -62,13 +62,16 @@ struct SimulateOptions {
   double marker_dropout = 0.05;
   int markers = 6;
   bool images = false;          // colour images too
+  bool distortion = true;       // lens distortion in the rig (false: pinhole cameras, as OakInk-Image's K)
+  double rig_distance = 1.0;    // the cameras' distance to the desk's centre, as a fraction of the rig's (1.16 m)
   std::uint64_t seed = 1;
   int threads = 0;
   std::string hand_model = "open";  // written into truth.json (for evaluation)
 };
 
-// The capture rig (deterministic for a seed).
-std::vector<CaptureCamera> capture_rig(std::uint64_t seed);
+// The capture rig (deterministic for a seed); `distortion` false gives the same cameras
+// without lens distortion, `distance` < 1 moves them closer to the point they look at.
+std::vector<CaptureCamera> capture_rig(std::uint64_t seed, bool distortion = true, double distance = 1.0);
 
 // Ground truth of one frame (world frame).
 struct TruthFrame {
@@ -92,6 +95,12 @@ struct SimulatedSequence {
 // The frames of one grasp's sequence (no files).
 SimulatedSequence animate(const hand::HandLayer& layer, const SimGrasp& grasp, const SimulateOptions& options,
                           std::uint64_t seed);
+
+// The sequences of `grasps` as simulate_capture animates them: grasp i with seed
+// options.seed * 1000 + i, names made unique with a suffix _1, _2, ... when an object,
+// intent and subject repeat. \throws InvalidInputError for no grasps or under 3 frames
+std::vector<SimulatedSequence> animate_all(const hand::HandLayer& layer, const std::vector<SimGrasp>& grasps,
+                                           const SimulateOptions& options);
 
 // Writes DIR as above; `progress(done, total)` after each sequence. Returns the sequences.
 std::vector<SimulatedSequence> simulate_capture(const hand::HandLayer& layer, const std::vector<SimGrasp>& grasps,
