@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <limits>
 #include <set>
 
 #include "oakink/core/errors.hpp"
@@ -80,6 +81,24 @@ TEST(DepthPng, NearIsWhiteFarIsDarkEmptyIsBlack) {
   const std::string path = oakink::testing::temp_dir() + "/depth.png";
   write_depth_png(path, d);
   EXPECT_EQ(read_png(path).data, g.data);
+}
+
+TEST(DepthPng, MillimetresRoundTripIn16Bits) {
+  const std::string dir = oakink::testing::temp_dir();
+  DepthMap d(5, 2);
+  const float z[10] = {0.0f, 0.4567f, 1.0f, 65.535f, 70.0f, -1.0f, std::numeric_limits<float>::quiet_NaN(), 0.0004f, 0.0006f, 12.3454f};
+  std::copy(z, z + 10, d.z.begin());
+  write_depth_mm_png(dir + "/d.png", d);
+  const DepthMap back = read_depth_mm_png(dir + "/d.png");
+  ASSERT_EQ(back.width, 5);
+  ASSERT_EQ(back.height, 2);
+  // Rounded to the millimetre; empty, negative, not finite and beyond 65.535 m are 0.
+  const float want[10] = {0.0f, 0.457f, 1.0f, 65.535f, 0.0f, 0.0f, 0.0f, 0.0f, 0.001f, 12.345f};
+  for (int i = 0; i < 10; ++i) EXPECT_FLOAT_EQ(back.z[std::size_t(i)], want[i]) << i;
+  // An 8-bit PNG is not a depth map in mm.
+  write_png(dir + "/grey.png", Image(3, 3, 1, 7));
+  EXPECT_THROW(read_depth_mm_png(dir + "/grey.png"), IOError);
+  EXPECT_THROW(write_depth_mm_png(dir + "/no/such/dir/d.png", d), IOError);
 }
 
 TEST(Image, DownsampleIsABoxFilter) {
