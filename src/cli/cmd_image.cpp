@@ -1,16 +1,27 @@
-// `oakink image info` (an OakInk-Image style dataset) and `oakink bench hmr|hope` (the image
-// benchmarks' evaluators, docs/image.md).
+// `oakink image export | show | info | split` (OakInk-Image style datasets) and `oakink bench
+// hmr|hope` (the image benchmarks' evaluators), docs/image.md.
 #include <filesystem>
 #include <iostream>
+#include <optional>
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "oakink/annotate/capture.hpp"
 #include "oakink/core/errors.hpp"
 #include "oakink/core/files.hpp"
+#include "oakink/core/parallel.hpp"
 #include "oakink/core/progress.hpp"
+#include "oakink/image/baseline.hpp"
+#include "oakink/image/export.hpp"
 #include "oakink/image/layout.hpp"
 #include "oakink/image/metrics.hpp"
+#include "oakink/image/overlay.hpp"
+#include "oakink/image/predictions.hpp"
 #include "oakink/image/splits.hpp"
+#include "oakink/ink/posed_hand.hpp"
+#include "oakink/render/image.hpp"
+#include "oakink/render/text.hpp"
+#include "oakink/repo/store.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -25,74 +36,69 @@ struct BenchArgs {
   bool json = false, no_progress = false;
 };
 
-json read_predictions(const std::string& path) {
-  json j;
-  try {
-    j = json::parse(read_file(path, "prediction file"));
-  } catch (const json::exception& e) {
-    throw IOError("prediction file " + path + " is not valid JSON (" + e.what() + ")");
-  }
-  if (!j.is_object())
-    throw InvalidInputError("prediction file " + path + ": expected an object {\"<sample stem>\": {\"joints\": 21 x 3, "
-                            "\"verts\": 778 x 3, \"corners\": 8 x 3}, ...} (camera frame, metres)");
-  return j;
-}
-
-// rows x 3 numbers of a prediction's field; the message names the sample and the field.
-Points rows_of(const json& p, const char* field, int rows, const std::string& stem) {
-  const auto it = p.find(field);
-  if (it == p.end()) throw InvalidInputError("prediction of sample " + stem + " has no \"" + field + "\"");
-  const json& a = *it;
-  if (!a.is_array() || int(a.size()) != rows)
-    throw InvalidInputError("prediction of sample " + stem + ": \"" + field + "\" must be " + std::to_string(rows) +
-                            " x 3 numbers, not " + (a.is_array() ? std::to_string(a.size()) + " rows" : a.type_name()));
-  Points out(rows, 3);
-  for (int r = 0; r < rows; ++r) {
-    if (!a[r].is_array() || a[r].size() != 3)
-      throw InvalidInputError("prediction of sample " + stem + ": \"" + field + "\" row " + std::to_string(r) +
-                              " is not 3 numbers");
-    for (int c = 0; c < 3; ++c) {
-      if (!a[r][c].is_number())
-        throw InvalidInputError("prediction of sample " + stem + ": \"" + field + "\" row " + std::to_string(r) +
-                                " holds " + a[r][c].dump() + ", not a number");
-      out(r, c) = a[r][c].get<double>();
-      if (!std::isfinite(out(r, c)))
-        throw InvalidInputError("prediction of sample " + stem + ": \"" + field + "\" row " + std::to_string(r) +
-                                " is not finite");
-    }
-  }
-  return out;
-}
-
 void run_bench(const BenchArgs& a, bool hope) {
   const image::Dataset data(a.data);
-  const json pred = read_predictions(a.pred);
   const std::vector<image::SampleKey> samples = data.split(a.split, "test");
   if (samples.empty()) throw InvalidInputError("split " + a.split + " has no test samples in " + a.data);
+  const image::Predictions pred(a.pred, samples);
   image::HmrEvaluator hmr(image::parse_convention(a.convention));
   image::HopeEvaluator hope_eval;
   Progress progress(hope ? "bench hope" : "bench hmr", samples.size(), !a.no_progress && !a.json);
-  for (const image::SampleKey& k : samples) {
-    const std::string stem = k.stem();
-    const auto it = pred.find(stem);
-    if (it == pred.end())
-      throw InvalidInputError("prediction file " + a.pred + " has no prediction for sample " + stem + " of split " +
-                              a.split + " (test)");
-    const image::Joints21 pj = rows_of(*it, "joints", 21, stem), gj = data.hand_joints(k);
-    if (hope) {
-      const image::SequenceId seq = image::SequenceId::parse(k.seq_id());
-      const image::Corners8 gc = image::box_corners(data.object_mesh(seq.object), data.object_transform(k));
-      hope_eval.add(stem, data.object_category(seq.object), pj, gj, rows_of(*it, "corners", 8, stem), gc);
-    } else {
-      const auto visible = image::joints_in_image(gj, data.intrinsics(k));
-      if (it->contains("verts")) {
-        const Points pv = rows_of(*it, "verts", 778, stem), gv = data.hand_verts(k);
-        hmr.add(stem, pj, gj, &pv, &gv, visible.data());
+  // Chunks of samples are read on all cores (the files, the checks), then scored in order, so
+  // the sums are those of one sample after the other.
+  struct Read {
+    image::Prediction p;
+    image::Joints21 gj;
+    Points gv;
+    Eigen::Matrix3d K;
+    Eigen::Matrix4d T_co;
+    std::string error;
+  };
+  const std::size_t chunk = 1024;
+  std::vector<Read> reads;
+  for (std::size_t at = 0; at < samples.size(); at += chunk) {
+    const std::size_t n = std::min(chunk, samples.size() - at);
+    reads.assign(n, Read{});
+    parallel_for(int(n), 0, [&](int i, int) {
+      const image::SampleKey& k = samples[at + std::size_t(i)];
+      Read& r = reads[std::size_t(i)];
+      try {  // the first error in sample order is the one reported
+        r.p = pred.get(at + std::size_t(i), k);
+        r.gj = data.hand_joints(k);
+        if (hope) {
+          r.T_co = data.object_transform(k);
+        } else {
+          r.K = data.intrinsics(k);
+          if (r.p.verts) r.gv = data.hand_verts(k);
+        }
+      } catch (const std::exception& e) {
+        r.error = e.what();
+      }
+    });
+    for (std::size_t i = 0; i < n; ++i) {
+      const image::SampleKey& k = samples[at + i];
+      Read& r = reads[i];
+      const std::string stem = k.stem();
+      if (!r.error.empty()) throw InvalidInputError(r.error);
+      if (hope) {
+        if (!r.p.corners)
+          throw InvalidInputError("prediction of sample " + stem + " has no \"corners\" (8 x 3), which HOPE scores");
+        const image::SequenceId seq = image::SequenceId::parse(k.seq_id());
+        const image::Corners8 gc = image::box_corners(data.object_mesh(seq.object), r.T_co);
+        hope_eval.add(stem, data.object_category(seq.object), r.p.joints, r.gj, *r.p.corners, gc);
       } else {
-        hmr.add(stem, pj, gj, nullptr, nullptr, visible.data());
+        const auto visible = image::joints_in_image(r.gj, r.K);
+        if (r.p.verts) {
+          if (r.p.verts->rows() != r.gv.rows())
+            throw InvalidInputError("prediction of sample " + stem + ": \"verts\" has " + std::to_string(r.p.verts->rows()) +
+                                    " rows, the annotation " + std::to_string(r.gv.rows()));
+          hmr.add(stem, r.p.joints, r.gj, &*r.p.verts, &r.gv, visible.data());
+        } else {
+          hmr.add(stem, r.p.joints, r.gj, nullptr, nullptr, visible.data());
+        }
       }
     }
-    progress.advance(1);
+    progress.advance(n);
   }
   progress.finish();
   if (hope) {
@@ -121,6 +127,119 @@ void run_bench(const BenchArgs& a, bool hope) {
       print_line("HMR on " + a.split + " (test): " + s.summary());
     }
   }
+}
+
+struct TrainArgs {
+  std::string data, split = "SP0", out, pred, model = "open";
+  image::BaselineOptions o;
+  bool no_progress = false;
+};
+
+void run_train(const TrainArgs& a) {
+  const image::Dataset data(a.data);
+  const ink::OwnedHandLayers layers = ink::hand_layers_from_spec(a.model);
+  image::BaselineReport rep;
+  {
+    std::optional<Progress> progress;  // made at the first batch, when the number of batches is known
+    rep = image::train_baseline(data, a.split, *layers.right, a.out, a.o, [&](int, int total) {
+      if (!progress) progress.emplace("train-baseline " + a.o.task, std::size_t(total), !a.no_progress);
+      progress->advance(1);
+    });
+    if (progress) progress->finish();
+  }
+  char buf[300];
+  std::snprintf(buf, sizeof buf, "trained the %s baseline on %s (%d samples): epochs %d..%d in %.0f s, loss %.4f -> %.4f; %s/checkpoint.pt",
+                a.o.task.c_str(), a.split.c_str(), rep.train_samples, rep.first_epoch + 1, rep.epochs, rep.seconds,
+                rep.epoch_loss.empty() ? 0.0 : rep.epoch_loss.front(), rep.epoch_loss.empty() ? 0.0 : rep.epoch_loss.back(),
+                a.out.c_str());
+  print_line(buf);
+  if (a.pred.empty()) return;
+  const int n = image::predict_baseline(data, a.split, *layers.right, a.out, a.pred, a.o.threads);
+  print_line("predicted " + std::to_string(n) + " test samples of " + a.split + " into " + a.pred);
+  BenchArgs b;
+  b.data = a.data;
+  b.split = a.split;
+  b.pred = a.pred;
+  b.no_progress = true;
+  run_bench(b, a.o.task == "hope");
+}
+
+struct ExportArgs {
+  std::string repo, out, model = "open";
+  int sequences = 8;
+  image::ExportOptions o;
+  bool no_progress = false, json = false;
+};
+
+void run_export(const ExportArgs& a) {
+  if (a.sequences < 1) throw InvalidInputError("image export: --sequences must be at least 1");
+  const repo::Repository r = repo::Repository::open(a.repo);
+  const std::vector<annotate::SimGrasp> grasps = annotate::grasps_for_simulation(r, a.sequences);
+  const ink::OwnedHandLayers layers = ink::hand_layers_from_spec(a.model);
+  Progress progress("image export", std::size_t(grasps.size()) * std::size_t(a.o.frames) * std::size_t(a.o.views),
+                    !a.no_progress && !a.json);
+  const image::ExportReport rep =
+      image::export_dataset(*layers.right, grasps, a.out, a.o, [&](int, int) { progress.advance(std::size_t(a.o.views)); });
+  progress.finish();
+  const double per_s = rep.written / std::max(rep.seconds, 1e-9);
+  const json j = {{"out", a.out},
+                  {"sequences", rep.sequences},
+                  {"samples", rep.samples},
+                  {"written", rep.written},
+                  {"kept", rep.kept},
+                  {"render_seconds", rep.seconds},
+                  {"images_per_second", per_s},
+                  {"image_folder_bytes", rep.bytes},
+                  {"mb_per_1000_frames", rep.samples ? rep.bytes / 1e6 / rep.samples * 1000 : 0.0},
+                  {"sequence_ids", rep.sequence_ids}};
+  if (a.json) {
+    print_line(j.dump(2));
+    return;
+  }
+  char buf[400];
+  std::snprintf(buf, sizeof buf,
+                "exported %d sequences x %d frames x %d views = %d images into %s/image (%d rendered, %d kept from an "
+                "earlier run; %.1f images/s; %.1f MB, %.0f MB per 1,000 frames)%s",
+                rep.sequences, a.o.frames, a.o.views, rep.samples, a.out.c_str(), rep.written, rep.kept, per_s, rep.bytes / 1e6,
+                rep.samples ? rep.bytes / 1e6 / rep.samples * 1000 : 0.0,
+                a.o.capture ? "; lab inputs in capture/" : "");
+  print_line(buf);
+}
+
+struct ShowArgs {
+  std::string data, out, model = "open", split, pred;
+  int samples = 8;
+};
+
+// A contact sheet of samples spread over the dataset (or a split's test part), each at half
+// size with its annotations drawn (overlay.hpp) and its stem as the caption.
+void run_show(const ShowArgs& a) {
+  if (a.samples < 1) throw InvalidInputError("image show: --samples must be at least 1");
+  const image::Dataset data(a.data);
+  const std::vector<image::SampleKey> all = a.split.empty() ? data.samples() : data.split(a.split, "test");
+  if (all.empty()) throw InvalidInputError(a.data + ": no annotated samples to show");
+  std::optional<image::Predictions> pred;
+  if (!a.pred.empty()) pred.emplace(a.pred, all);
+  const ink::OwnedHandLayers layers = ink::hand_layers_from_spec(a.model);
+  const auto& faces = layers.right->model().faces;
+  std::vector<render::Image> tiles;
+  const int n = std::min<int>(a.samples, int(all.size()));
+  for (int i = 0; i < n; ++i) {
+    const std::size_t at = std::size_t(double(i) * double(all.size()) / n);
+    image::OverlayOptions o;
+    o.hand_faces = &faces;
+    image::Joints21 pj;
+    if (pred) {
+      pj = pred->get(at, all[at]).joints;
+      o.predicted = &pj;
+    }
+    render::Image img = render::downsample(image::sample_overlay(data, all[at], o), 2);
+    render::draw_text(img, 4, 4, all[at].stem(), render::Color(1, 1, 1), 1);
+    tiles.push_back(std::move(img));
+  }
+  render::write_png(a.out, render::tile(tiles, 2));
+  print_line("wrote " + std::to_string(n) + " samples to " + a.out +
+             " (white: the hand mesh's outline; green: hand_j; yellow: the object's box" + (pred ? "; red: the prediction" : "") + ")");
 }
 
 void run_info(const std::string& dir, bool as_json) {
@@ -172,6 +291,40 @@ void add_image_commands(CLI::App& app) {
   info->add_flag("--json", info_json, "JSON output");
   info->callback([] { run_info(info_dir, info_json); });
 
+  auto* ex = img->add_subcommand("export", "Render a repository's grasps as an OakInk-Image style dataset: the capture "
+                                           "simulator's sequences, 848 x 480 colour, masks, depth (mm) and annotations");
+  static ExportArgs ea;
+  ex->add_option("--repo", ea.repo, "Repository whose grasps are animated (accepted right-hand grasps)")->required();
+  ex->add_option("--out", ea.out, "Output folder (image/ and export.json are written in it; run again to resume)")
+      ->required();
+  ex->add_option("--sequences", ea.sequences, "Number of sequences (one grasp each, categories in turn)")
+      ->capture_default_str();
+  ex->add_option("--views", ea.o.views, "Cameras per frame (1-4: north_east, south_east, north_west, south_west)")
+      ->capture_default_str();
+  ex->add_option("--frames", ea.o.frames, "Frames per sequence (approach, grasp, lift)")->capture_default_str();
+  ex->add_option("--subjects", ea.o.subjects, "Subject ids cycle through 0001 .. this")->capture_default_str();
+  ex->add_option("--seed", ea.o.seed, "Random seed (rig, motion, appearance)")->capture_default_str();
+  ex->add_option("--timestamp", ea.o.timestamp, "Timestamp part of every sample id")->capture_default_str();
+  ex->add_option("--model", ea.model, "Hand model (MANO pickle, .oakhand or 'open')")->capture_default_str();
+  ex->add_option("--threads", ea.o.threads, "Worker threads (0: all cores)")->capture_default_str();
+  ex->add_flag("--capture", ea.o.capture, "Also the lab inputs of the same sequences under capture/ (keypoints, masks, "
+                                          "MoCap: `oakink annotate fit --capture OUT/capture`)");
+  ex->add_flag("--json", ea.json, "JSON output");
+  ex->add_flag("--no-progress", ea.no_progress, "No progress bar");
+  ex->callback([] { run_export(ea); });
+
+  auto* show = img->add_subcommand("show", "A picture of samples with their annotations drawn (hand outline, joints, "
+                                            "object box; a prediction's joints in red)");
+  static ShowArgs sh;
+  show->add_option("DIR", sh.data, "The dataset (the folder holding image/)")->required();
+  show->add_option("--out", sh.out, "PNG to write")->required();
+  show->add_option("--samples", sh.samples, "How many samples, spread over the dataset")->capture_default_str();
+  show->add_option("--split", sh.split, "Take them from this split's test part (SP0, SP1, SP2, SP0-HO)");
+  show->add_option("--pred", sh.pred, "Predictions to draw (as bench hmr reads them; with --split)");
+  show->add_option("--model", sh.model, "Hand model whose faces outline hand_v (MANO pickle, .oakhand or 'open')")
+      ->capture_default_str();
+  show->callback([] { run_show(sh); });
+
   auto* split = img->add_subcommand("split", "Write a benchmark split by the paper's rules (SP0: a random camera per "
                                              "sequence to test; SP1: by subject; SP2: by object; SP0-HO: SP0 with the "
                                              "hand within 5 mm of the object)");
@@ -213,8 +366,9 @@ void add_image_commands(CLI::App& app) {
     c->add_option("--data", a.data, "The dataset (the folder holding image/)")->required();
     c->add_option("--split", a.split, "SP0, SP1, SP2 or SP0-HO")->capture_default_str();
     c->add_option("--pred", a.pred,
-                  "Predictions: {\"<sample stem>\": {\"joints\": 21 x 3, \"verts\": 778 x 3, \"corners\": 8 x 3}} in "
-                  "the camera frame, metres")
+                  "Predictions in the camera frame, metres: JSON {\"<sample stem>\": {\"joints\": 21 x 3, \"verts\": V x 3, "
+                  "\"corners\": 8 x 3}}, an .npz (joints (N, 21, 3), verts, corners; rows in the split's test order) or an "
+                  "annotation folder (anno/hand_j, hand_v: e.g. annotate fit's oakink_image/)")
         ->required();
     if (!hope)
       c->add_option("--convention", a.convention,
@@ -226,6 +380,48 @@ void add_image_commands(CLI::App& app) {
     c->add_flag("--no-progress", a.no_progress, "No progress bar");
     c->callback([hope] { run_bench(a, hope); });
   }
+  auto* tb = bench->add_subcommand("train-baseline", "Train the small libtorch HMR or HOPE baseline on a split's train part "
+                                                     "(CPU; checkpoint after every epoch) and score its test part");
+  static TrainArgs ta;
+  tb->add_option("--task", ta.o.task, "hmr or hope")->check(CLI::IsMember({"hmr", "hope"}))->capture_default_str();
+  tb->add_option("--data", ta.data, "The dataset (the folder holding image/, e.g. from `oakink image export`)")->required();
+  tb->add_option("--split", ta.split, "SP0, SP1, SP2 or SP0-HO")->capture_default_str();
+  tb->add_option("--out", ta.out, "Folder of the checkpoint (checkpoint.pt) and baseline.json")->required();
+  tb->add_option("--pred", ta.pred, "Predict the test part into this .npz and score it (as bench hmr|hope)");
+  tb->add_option("--epochs", ta.o.epochs, "Epochs in all (a resumed run goes on to this number)")->capture_default_str();
+  tb->add_option("--batch", ta.o.batch, "Batch size")->capture_default_str();
+  tb->add_option("--lr", ta.o.lr, "Adam learning rate")->capture_default_str();
+  tb->add_option("--crop", ta.o.crop_px, "Crop size in px (the input of the network)")->capture_default_str();
+  tb->add_option("--seed", ta.o.seed, "Random seed")->capture_default_str();
+  tb->add_option("--threads", ta.o.threads, "Threads (0: all cores)")->capture_default_str();
+  tb->add_option("--model", ta.model, "Hand model whose layer makes the vertices (MANO pickle, .oakhand or 'open'; "
+                                      "the one the dataset was exported with)")
+      ->capture_default_str();
+  tb->add_flag("--resume", ta.o.resume, "Go on from OUT/checkpoint.pt");
+  tb->add_flag("--no-progress", ta.no_progress, "No progress bar");
+  tb->callback([] { run_train(ta); });
+  auto* pb = bench->add_subcommand("predict-baseline", "Predict a split's test part with a trained baseline (RUN/checkpoint.pt) "
+                                                       "into an .npz, and score it");
+  static TrainArgs pa;
+  pb->add_option("--data", pa.data, "The dataset (the folder holding image/)")->required();
+  pb->add_option("--split", pa.split, "SP0, SP1, SP2 or SP0-HO")->capture_default_str();
+  pb->add_option("--out", pa.out, "The baseline's folder (checkpoint.pt)")->required();
+  pb->add_option("--pred", pa.pred, "The .npz to write")->required();
+  pb->add_option("--threads", pa.o.threads, "Threads (0: all cores)")->capture_default_str();
+  pb->add_option("--model", pa.model, "Hand model whose layer makes the vertices")->capture_default_str();
+  pb->callback([] {
+    const image::Dataset data(pa.data);
+    const ink::OwnedHandLayers layers = ink::hand_layers_from_spec(pa.model);
+    const int n = image::predict_baseline(data, pa.split, *layers.right, pa.out, pa.pred, pa.o.threads);
+    print_line("predicted " + std::to_string(n) + " test samples of " + pa.split + " into " + pa.pred);
+    BenchArgs b;
+    b.data = pa.data;
+    b.split = pa.split;
+    b.pred = pa.pred;
+    b.no_progress = true;
+    const auto meta = nlohmann::json::parse(read_file(pa.out + "/baseline.json", "baseline description"));
+    run_bench(b, meta.at("signature").at("task") == "hope");
+  });
 }
 
 }  // namespace

@@ -35,6 +35,9 @@ struct SampleKey {
   nlohmann::json to_json() const;  // [seq_ts, subject_flag, frame, camera]
   // \throws InvalidInputError naming `where` for anything but a list of a string and 3 integers
   static SampleKey from_json(const nlohmann::json& j, const std::string& where);
+  // The key of a file stem (<seq_id>__<timestamp>__<flag>__<frame>__<camera>).
+  // \throws InvalidInputError for another form
+  static SampleKey from_stem(const std::string& stem);
   bool operator==(const SampleKey&) const = default;
 };
 
@@ -53,6 +56,20 @@ std::string intent_code(const std::string& intent);
 // "SP0" -> "split0", "SP1" -> "split1", "SP2" -> "split2", "SP0-HO" -> "split0_ho".
 std::string split_folder(const std::string& protocol);
 
+// A sample's general_info: the hand in the world frame, the camera, the object's pose.
+struct GeneralInfo {
+  Eigen::Matrix<double, 16, 4> hand_pose_quat = Eigen::Matrix<double, 16, 4>::Zero();  // w, x, y, z; root in the world
+  Eigen::Matrix<double, 10, 1> hand_shape = Eigen::Matrix<double, 10, 1>::Zero();
+  Eigen::Vector3d hand_tsl = Eigen::Vector3d::Zero();                                   // world (m)
+  Eigen::Matrix4d T_cam_world = Eigen::Matrix4d::Identity();                            // cam_extr
+  Eigen::Matrix3d K = Eigen::Matrix3d::Identity();                                      // cam_intr
+  Eigen::Matrix4d T_world_object = Eigen::Matrix4d::Identity();                         // obj_anno
+  // The 48 axis-angle values of the pose with the root in the world frame, or turned into
+  // the camera frame (R_c = R_cw R_root, as oikit's get_mano_pose).
+  Eigen::Matrix<double, 48, 1> pose_world() const;
+  Eigen::Matrix<double, 48, 1> pose_camera() const;
+};
+
 class Dataset {
  public:
   // `root` holds image/ (or is the image/ folder itself). \throws IOError when there is no anno/.
@@ -62,11 +79,16 @@ class Dataset {
   // The samples of a split part: "train" or "test" (seq_<part>.json of the split folder).
   std::vector<SampleKey> split(const std::string& protocol, const std::string& part) const;
   std::vector<std::string> protocols() const;  // the split folders present, as protocol names
+  // Every annotated sample (anno/hand_j/*.pkl and anno_json/*.json), sorted by stem.
+  std::vector<SampleKey> samples() const;
 
   Eigen::Matrix3d intrinsics(const SampleKey& k) const;  // cam_intr
   Joints21 hand_joints(const SampleKey& k) const;        // hand_j, camera frame
-  Points hand_verts(const SampleKey& k) const;           // hand_v, camera frame
+  Points hand_verts(const SampleKey& k) const;           // hand_v, camera frame: 778 x 3 (MANO), 1,754 x 3 (the open hand)
   Eigen::Matrix4d object_transform(const SampleKey& k) const;  // obj_transf: T_c_o
+  // general_info: numpy arrays or torch tensors (as the release pickles them), or the twin's
+  // "general_info". \throws IOError naming the file and the missing or malformed field
+  GeneralInfo general_info(const SampleKey& k) const;
   std::string image_path(const SampleKey& k) const;
   // The object's mesh (image/obj/<id>.obj or .ply), cached; \throws IOError when absent.
   const geom::Mesh& object_mesh(const std::string& object_id) const;
@@ -75,6 +97,7 @@ class Dataset {
   std::string object_category(const std::string& object_id) const;
 
  private:
+  // `values` numbers, or (0) any positive multiple of 3.
   std::vector<double> read_array(const std::string& folder, const SampleKey& k, std::size_t values) const;
   std::string image_;
   nlohmann::json meta_;
