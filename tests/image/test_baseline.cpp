@@ -130,6 +130,12 @@ TEST(ImageBaseline, TheCommandTrainsPredictsAndScores) {
   EXPECT_NE(r.out.find("trained the hmr baseline on SP0"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("HMR on SP0 (test)"), std::string::npos) << r.out;
   EXPECT_TRUE(fs::exists(run + "/pred.npz"));
+  // predict-baseline with the same checkpoint: the same predictions, bit for bit.
+  r = run_oakink("bench predict-baseline --data " + dataset() + " --split SP0 --out " + run + "/hmr --pred " + run +
+                 "/again.npz --threads 1");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("HMR on SP0 (test)"), std::string::npos) << r.out;
+  EXPECT_EQ(read_npz(run + "/again.npz").at("verts").values, read_npz(run + "/pred.npz").at("verts").values);
   // Again without --resume: refused in one sentence, the checkpoint kept.
   r = run_oakink("bench train-baseline --task hmr --data " + dataset() + " --split SP0 --out " + run +
                  "/hmr --epochs 2 --batch 8 --crop 64 --threads 1 --no-progress");
