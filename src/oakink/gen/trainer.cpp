@@ -650,16 +650,7 @@ void Trainer::save_checkpoint(const std::string& path) const {
   ar.write("refine", r);
   ar.write("adam_coarse", ac);
   ar.write("adam_refine", arr);
-  namespace fs = std::filesystem;
-  const std::string tmp = path + ".tmp";
-  try {
-    ar.save_to(tmp);
-  } catch (const std::exception& e) {
-    throw IOError(path + ": cannot write the checkpoint (" + std::string(e.what()).substr(0, 200) + ")");
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);  // atomic: a kill never leaves half a checkpoint
-  if (ec) throw IOError(path + ": cannot write the checkpoint (" + ec.message() + ")");
+  learn::torch_support::save_checkpoint_atomic(ar, path);
 }
 
 void Trainer::load_checkpoint(const std::string& path) {

@@ -186,15 +186,7 @@ void save(const std::string& path, Net& net, torch::optim::Adam& adam, const jso
   adam.save(a);
   ar.write("net", n);
   ar.write("adam", a);
-  const std::string tmp = path + ".tmp";
-  try {
-    ar.save_to(tmp);
-  } catch (const std::exception& e) {
-    throw IOError(path + ": cannot write the checkpoint (" + std::string(e.what()).substr(0, 200) + ")");
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);  // atomic: a kill never leaves half a checkpoint
-  if (ec) throw IOError(path + ": cannot write the checkpoint (" + ec.message() + ")");
+  learn::torch_support::save_checkpoint_atomic(ar, path);
 }
 
 json load(const std::string& path, Net& net, torch::optim::Adam* adam) {

@@ -351,15 +351,7 @@ TrainReport DeepSdf::train(const std::vector<SdfSamples>& shapes, const Normaliz
     torch::serialize::OutputArchive opt_ar;
     adam.save(opt_ar);
     ar.write("optimizer", opt_ar);
-    const std::string tmp = o.checkpoint_path + ".tmp";
-    try {
-      ar.save_to(tmp);
-    } catch (const std::exception& e) {
-      throw IOError(o.checkpoint_path + ": cannot write the checkpoint (" + std::string(e.what()).substr(0, 200) + ")");
-    }
-    std::error_code ec;
-    fs::rename(tmp, o.checkpoint_path, ec);  // atomic: a kill never leaves half a checkpoint
-    if (ec) throw IOError(o.checkpoint_path + ": cannot write the checkpoint (" + ec.message() + ")");
+    torch_support::save_checkpoint_atomic(ar, o.checkpoint_path);
   };
 
   report.steps_done = start;

@@ -6,6 +6,9 @@
 #include <algorithm>
 #include <atomic>
 #include <cstdint>
+#include <filesystem>
+
+#include "oakink/core/errors.hpp"
 
 namespace oakink::learn::torch_support {
 
@@ -31,6 +34,18 @@ std::string read_string(torch::serialize::InputArchive& ar, const std::string& k
   t = t.contiguous();
   const auto* p = t.data_ptr<std::uint8_t>();
   return std::string(p, p + t.numel());
+}
+
+void save_checkpoint_atomic(torch::serialize::OutputArchive& ar, const std::string& path) {
+  const std::string tmp = path + ".tmp";
+  try {
+    ar.save_to(tmp);
+  } catch (const std::exception& e) {
+    throw IOError(path + ": cannot write the checkpoint (" + std::string(e.what()).substr(0, 200) + ")");
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) throw IOError(path + ": cannot write the checkpoint (" + ec.message() + ")");
 }
 
 }  // namespace oakink::learn::torch_support

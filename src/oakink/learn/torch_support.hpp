@@ -18,4 +18,8 @@ void set_threads(int threads);
 void write_string(torch::serialize::OutputArchive& ar, const std::string& key, const std::string& s);
 std::string read_string(torch::serialize::InputArchive& ar, const std::string& key);
 
+// Saves a checkpoint atomically: to path.tmp, then renamed onto path, so that a kill never
+// leaves half a checkpoint. Throws IOError "PATH: cannot write the checkpoint (...)".
+void save_checkpoint_atomic(torch::serialize::OutputArchive& ar, const std::string& path);
+
 }  // namespace oakink::learn::torch_support
