@@ -254,7 +254,15 @@ TEST(Pickle, TorchTensorsPickledByPythonReadAsArrays) {
          "        'half': torch.tensor([0.5, -2.0], dtype=torch.float16), 'grad': torch.ones(3, requires_grad=True)}\n"
          "for p in (2, 3, 4, 5):\n"
          "    pickle.dump(info, open(d + '/general_info_p%d.pkl' % p, 'wb'), protocol=p)\n"
-         "pickle.dump(torch.zeros(2, 3)[:, 1], open(d + '/column.pkl', 'wb'))\n";
+         "pickle.dump(torch.zeros(2, 3)[:, 1], open(d + '/column.pkl', 'wb'))\n"
+         "import collections, torch._utils\n"
+         "class Hostile:\n"
+         "    def __init__(self, size, stride): self.size, self.stride = size, stride\n"
+         "    def __reduce__(self):\n"
+         "        st = torch.zeros(4).storage()\n"
+         "        return (torch._utils._rebuild_tensor_v2, (st, 0, self.size, self.stride, False, collections.OrderedDict()))\n"
+         "pickle.dump(Hostile((3,), (2 ** 62,)), open(d + '/overflow.pkl', 'wb'))\n"
+         "pickle.dump(Hostile((3,), (2,)), open(d + '/past.pkl', 'wb'))\n";
   }
   if (std::system(("/usr/bin/python3 " + script + " " + dir + " 2>/dev/null").c_str()) != 0)
     GTEST_SKIP() << "python3-torch is needed to write the tensor pickles";
@@ -288,6 +296,16 @@ TEST(Pickle, TorchTensorsPickledByPythonReadAsArrays) {
     EXPECT_EQ(doc.protocol(), p);
   }
   EXPECT_EQ(pickle::parse_file(dir + "/column.pkl").root().array.to_double(), (std::vector<double>{0, 0}));
+  // Views beyond their storage, or whose strides overflow, are refused.
+  for (const auto& [file, what] : std::vector<std::pair<std::string, std::string>>{
+           {"overflow.pkl", "strides overflow"}, {"past.pkl", "runs past its storage"}}) {
+    try {
+      pickle::parse_file(dir + "/" + file);
+      ADD_FAILURE() << file << ": no exception";
+    } catch (const IOError& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  }
   // A storage stream with its element count changed is refused, naming it.
   std::string bytes = oakink::testing::read_text(dir + "/column.pkl");
   const std::size_t at = bytes.find(std::string("\x06\x00\x00\x00\x00\x00\x00\x00", 8));
@@ -298,6 +316,18 @@ TEST(Pickle, TorchTensorsPickledByPythonReadAsArrays) {
     ADD_FAILURE() << "no exception";
   } catch (const IOError& e) {
     EXPECT_NE(std::string(e.what()).find("storage"), std::string::npos) << e.what();
+  }
+}
+
+// The committed tensor pickles (also the fuzzer's seeds) read without python3-torch.
+TEST(Pickle, TorchTensorFixturesRead) {
+  for (const char* file : {"torch_general_info_p2.pkl", "torch_general_info_p4.pkl"}) {
+    SCOPED_TRACE(file);
+    const pickle::Document doc = pickle::parse_file(fixture(file));
+    EXPECT_EQ(doc.root().get("hand_anno")->get("hand_pose")->array.to_double(), (std::vector<double>{0, 1, 2, 3, 4, 5, 6, 7}));
+    EXPECT_EQ(doc.root().get("hand_anno")->get("hand_tsl")->array.to_double(), (std::vector<double>{0.1, 0.2, 0.3}));
+    EXPECT_EQ(doc.root().get("view")->array.shape, (std::vector<int64_t>{2, 2}));
+    EXPECT_EQ(doc.root().get("view")->array.to_double(), (std::vector<double>{4, 8, 6, 10}));
   }
 }
 

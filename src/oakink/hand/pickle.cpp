@@ -739,9 +739,13 @@ class Parser {
         if (!a.empty()) bad();
         return make(Kind::Dict);
       case GlobalId::LoadFromBytes:
+        // A storage stream holds storages only: a tensor inside one (and so a nesting as deep
+        // as the file allows) is refused.
+        if (storage_mode_) fail("a tensor inside a tensor's storage stream");
         if (a.size() != 1 || a[0]->kind != Kind::Bytes) bad();
         return load_torch_storage(a[0]->s);
       case GlobalId::RebuildTensor:
+        if (storage_mode_) fail("a tensor inside a tensor's storage stream");
         return rebuild_tensor(a);
       default:
         bad_call(fn, a.size());
@@ -755,6 +759,7 @@ class Parser {
     const std::span<const uint8_t> b(reinterpret_cast<const uint8_t*>(blob.data()), blob.size());
     Parser sub(b, doc_.source_, opt_, doc_);
     sub.storage_mode_ = true;
+    sub.budget_ = budget_;  // one budget for the whole file: what the stream takes, the file has no more
     Value* const outer_root = doc_.root_;
     const int outer_protocol = doc_.protocol_;
     auto next = [&]() {
@@ -788,6 +793,7 @@ class Parser {
     const Value* data = make_string(Kind::Bytes, sub.take(size_t(count) * size_t(arr.dtype.itemsize)));
     arr.raw = &data->s;
     arr.built = true;
+    budget_ = sub.budget_;
     doc_.root_ = outer_root;
     doc_.protocol_ = outer_protocol;
     return storage;
@@ -807,9 +813,12 @@ class Parser {
     int64_t last = offset, n = 1;
     for (std::size_t k = 0; k < size.size(); ++k) {
       if (stride[k] < 0) fail("a tensor with a negative stride is not supported");
+      int64_t span = 0;
       if (size[k] == 0) n = 0;
-      else last += (size[k] - 1) * stride[k];
-      n *= size[k];
+      else if (mul_overflows(size[k] - 1, stride[k], span) || span > std::numeric_limits<int64_t>::max() - last)
+        fail("a tensor's strides overflow");
+      else last += span;
+      n *= size[k];  // shape_of checked the product
     }
     if (n > 0 && last >= st.shape[0]) fail("a tensor's view runs past its storage");
     Value* v = make(Kind::Array);
