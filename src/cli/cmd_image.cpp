@@ -135,6 +135,18 @@ struct TrainArgs {
   bool no_progress = false;
 };
 
+// The test part predicted into a.pred, then scored as `bench hmr|hope` scores it.
+void predict_and_score(const TrainArgs& a, const image::Dataset& data, const hand::HandLayer& layer, bool hope) {
+  const int n = image::predict_baseline(data, a.split, layer, a.out, a.pred, a.o.threads);
+  print_line("predicted " + std::to_string(n) + " test samples of " + a.split + " into " + a.pred);
+  BenchArgs b;
+  b.data = a.data;
+  b.split = a.split;
+  b.pred = a.pred;
+  b.no_progress = true;
+  run_bench(b, hope);
+}
+
 void run_train(const TrainArgs& a) {
   const image::Dataset data(a.data);
   const ink::OwnedHandLayers layers = ink::hand_layers_from_spec(a.model);
@@ -153,15 +165,7 @@ void run_train(const TrainArgs& a) {
                 rep.epoch_loss.empty() ? 0.0 : rep.epoch_loss.front(), rep.epoch_loss.empty() ? 0.0 : rep.epoch_loss.back(),
                 a.out.c_str());
   print_line(buf);
-  if (a.pred.empty()) return;
-  const int n = image::predict_baseline(data, a.split, *layers.right, a.out, a.pred, a.o.threads);
-  print_line("predicted " + std::to_string(n) + " test samples of " + a.split + " into " + a.pred);
-  BenchArgs b;
-  b.data = a.data;
-  b.split = a.split;
-  b.pred = a.pred;
-  b.no_progress = true;
-  run_bench(b, a.o.task == "hope");
+  if (!a.pred.empty()) predict_and_score(a, data, *layers.right, a.o.task == "hope");
 }
 
 struct ExportArgs {
@@ -412,15 +416,8 @@ void add_image_commands(CLI::App& app) {
   pb->callback([] {
     const image::Dataset data(pa.data);
     const ink::OwnedHandLayers layers = ink::hand_layers_from_spec(pa.model);
-    const int n = image::predict_baseline(data, pa.split, *layers.right, pa.out, pa.pred, pa.o.threads);
-    print_line("predicted " + std::to_string(n) + " test samples of " + pa.split + " into " + pa.pred);
-    BenchArgs b;
-    b.data = pa.data;
-    b.split = pa.split;
-    b.pred = pa.pred;
-    b.no_progress = true;
     const auto meta = nlohmann::json::parse(read_file(pa.out + "/baseline.json", "baseline description"));
-    run_bench(b, meta.at("signature").at("task") == "hope");
+    predict_and_score(pa, data, *layers.right, meta.at("signature").at("task") == "hope");
   });
 }
 

@@ -284,6 +284,21 @@ TEST(ImageExport, ExportSplitAndBenchEndToEnd) {
             oakink::testing::read_text(image::Dataset(e.out).image_path(k)));
   run = run_oakink("image split --data " + out + " --protocol SP0");
   ASSERT_EQ(run.code, 0) << run.err;
+  // The picture of 3 samples: two columns of half-size frames, the joints drawn in green.
+  run = run_oakink("image show " + out + " --out " + out + "/sheet.png --samples 3");
+  ASSERT_EQ(run.code, 0) << run.err;
+  const render::Image sheet = render::read_png(out + "/sheet.png", 3);
+  EXPECT_EQ(sheet.width, 848);
+  EXPECT_EQ(sheet.height, 480);
+  int green = 0, white = 0;
+  for (int v = 0; v < sheet.height; ++v)
+    for (int u = 0; u < sheet.width; ++u) {
+      const std::uint8_t* p = sheet.pixel(u, v);
+      green += p[1] > 150 && p[0] < 80 && p[2] < 120;
+      white += p[0] > 250 && p[1] > 250 && p[2] > 250;
+    }
+  EXPECT_GT(green, 50);  // the skeletons
+  EXPECT_GT(white, 50);  // the hand outlines and captions
   run = run_oakink("bench hmr --data " + out + " --split SP0 --pred " + out + "/image --json --no-progress");
   ASSERT_EQ(run.code, 0) << run.err;
   const json s = json::parse(run.out);

@@ -5,6 +5,7 @@
 
 #include "oakink/annotate/fit.hpp"
 #include "oakink/annotate/overlay.hpp"
+#include "oakink/render/raster.hpp"
 
 namespace oakink::image {
 
@@ -20,32 +21,22 @@ bool project(const Eigen::Matrix3d& K, const Eigen::Vector3d& X, Vec2& uv) {
   return true;
 }
 
-// Coverage of the projected triangles (pixel centres), for the outline.
-std::vector<std::uint8_t> silhouette(const Points& V, const Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor>& F,
-                                     const Eigen::Matrix3d& K, int w, int h) {
-  std::vector<std::uint8_t> in(std::size_t(w) * h, 0);
-  std::vector<Vec2> uv(std::size_t(V.rows()));
-  std::vector<bool> ok(std::size_t(V.rows()));
-  for (int i = 0; i < V.rows(); ++i) ok[std::size_t(i)] = project(K, V.row(i).transpose(), uv[std::size_t(i)]);
-  for (int f = 0; f < F.rows(); ++f) {
-    const int a = F(f, 0), b = F(f, 1), c = F(f, 2);
-    if (!ok[std::size_t(a)] || !ok[std::size_t(b)] || !ok[std::size_t(c)]) continue;
-    const Vec2 A = uv[std::size_t(a)], B = uv[std::size_t(b)], C = uv[std::size_t(c)];
-    const double area = (B - A).x() * (C - A).y() - (B - A).y() * (C - A).x();
-    if (std::abs(area) < 1e-12) continue;
-    const int x0 = std::max(0, int(std::floor(std::min({A.x(), B.x(), C.x()})))),
-              x1 = std::min(w - 1, int(std::ceil(std::max({A.x(), B.x(), C.x()}))));
-    const int y0 = std::max(0, int(std::floor(std::min({A.y(), B.y(), C.y()})))),
-              y1 = std::min(h - 1, int(std::ceil(std::max({A.y(), B.y(), C.y()}))));
-    for (int y = y0; y <= y1; ++y)
-      for (int x = x0; x <= x1; ++x) {
-        const Vec2 p(x + 0.5, y + 0.5);
-        const double l1 = ((B - p).x() * (C - p).y() - (B - p).y() * (C - p).x()) / area;
-        const double l2 = ((C - p).x() * (A - p).y() - (C - p).y() * (A - p).x()) / area;
-        if (l1 >= 0 && l2 >= 0 && l1 + l2 <= 1) in[std::size_t(y) * w + x] = 1;
-      }
-  }
-  return in;
+// The hand's silhouette (pixel centres) by the project's rasteriser, in the camera frame.
+render::Image silhouette(const Points& V, const Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor>& F,
+                         const Eigen::Matrix3d& K, int w, int h) {
+  geom::Mesh mesh;
+  mesh.V = V;
+  mesh.F = F;
+  render::Scene scene;
+  scene.add(mesh);
+  render::Camera cam;  // identity pose: V is in the camera frame
+  cam.intrinsics.fx = K(0, 0);
+  cam.intrinsics.fy = K(1, 1);
+  cam.intrinsics.cx = K(0, 2) + 0.5;  // pixel centres, as annotate's CaptureCamera::render_camera
+  cam.intrinsics.cy = K(1, 2) + 0.5;
+  cam.intrinsics.width = w;
+  cam.intrinsics.height = h;
+  return render::render_mask(scene, cam);
 }
 
 }  // namespace
@@ -57,7 +48,8 @@ render::Image sample_overlay(const Dataset& data, const SampleKey& k, const Over
   const int w = img.width, h = img.height;
   const render::Color white(1, 1, 1);
   if (o.hand_faces && o.hand_faces->size() && o.hand_faces->maxCoeff() < V.rows()) {
-    const auto in = silhouette(V, *o.hand_faces, K, w, h);
+    const render::Image m = silhouette(V, *o.hand_faces, K, w, h);
+    const auto& in = m.data;
     for (int y = 1; y + 1 < h; ++y)
       for (int x = 1; x + 1 < w; ++x) {
         const std::size_t i = std::size_t(y) * w + x;
