@@ -37,7 +37,7 @@ using namespace oakink::annotate;
 // ---- capture simulate ----
 struct SimulateArgs {
   std::string repo, out, model = "open";
-  int sequences = 4;
+  int sequences = 4, handovers = 0;
   SimulateOptions o;
   bool no_progress = false;
 };
@@ -45,10 +45,12 @@ struct SimulateArgs {
 void capture_simulate(SimulateArgs& a) {
   const repo::Repository r = repo::Repository::open(a.repo);
   const std::vector<SimGrasp> grasps = grasps_for_simulation(r, a.sequences);
+  const std::vector<SimHandover> handovers = handovers_for_simulation(r, a.handovers);
   const ink::OwnedHandLayers layers = ink::hand_layers_from_spec(a.model);
   a.o.hand_model = a.model;
-  Progress progress("capture simulate", grasps.size(), !a.no_progress);
-  const auto seqs = simulate_capture(*layers.right, grasps, a.out, a.o, [&](int, int) { progress.advance(); });
+  Progress progress("capture simulate", grasps.size() + 2 * handovers.size(), !a.no_progress);
+  const auto seqs =
+      simulate_capture(*layers.right, grasps, a.out, a.o, [&](int, int) { progress.advance(); }, handovers);
   progress.finish();
   std::cout << "simulated " << seqs.size() << " sequences x " << a.o.frames << " frames x 4 views into " << a.out
             << " (noise " << a.o.noise_px << " px, outliers " << a.o.outliers * 100 << " %)\n";
@@ -59,6 +61,8 @@ struct FitArgs {
   std::string capture, cameras, keypoints, masks, object, object_poses, markers, mocap, mocap_to_world, out;
   std::string side = "right", model = "open", temporal = "second-difference", solver = "lm", format = "auto";
   std::string sequence_id, timestamp = "1970-01-01-00-00-00";
+  std::string layout_id;  // the layout's seq id when it is not sequence_id (a handover's receiver)
+  int sbj_flag = 0;
   bool no_silhouette = false, no_penetration = false, no_object_smoothing = false, triangulate_only = false, no_layout = false, no_progress = false;
   int threads = 0, person = -1;
   double fps = 30;
@@ -130,7 +134,7 @@ json fit_one(const FitArgs& a, const hand::HandLayer& layer, LoadedCapture& s, c
       for (std::size_t c = 0; c < s.input.cameras.size(); ++c) {
         const CaptureCamera& cam = s.input.cameras[c];
         ImageSampleAnno an;
-        an.info = {s.name, a.timestamp, 0, int(f), int(c)};
+        an.info = {a.layout_id.empty() ? s.name : a.layout_id, a.timestamp, a.sbj_flag, int(f), int(c)};
         an.K = cam.K;
         an.T_cam_world = cam.T_cam_world();
         an.joints_cam = (fr.joints * cam.R.transpose()).rowwise() + cam.T.transpose();
@@ -185,8 +189,13 @@ void annotate_fit(const FitArgs& a) {
   // A simulator root (sequences.json) fits every sequence into OUT/<sequence>/.
   std::vector<std::pair<FitArgs, std::string>> jobs;
   if (!a.capture.empty()) {
-    if (const auto names = simulated_sequences(a.capture)) {
-      for (const std::string& name : *names) jobs.emplace_back(with_capture(a, a.capture + "/" + name), a.out + "/" + name);
+    if (const auto entries = simulated_sequences(a.capture)) {
+      for (const SimulatedEntry& e : *entries) {
+        FitArgs one = with_capture(a, a.capture + "/" + e.folder);
+        one.layout_id = e.seq_id;
+        one.sbj_flag = e.sbj_flag;
+        jobs.emplace_back(one, a.out + "/" + e.folder);
+      }
     } else {
       jobs.emplace_back(with_capture(a, a.capture), a.out);
     }
@@ -280,8 +289,8 @@ void picture(const std::string& seq_dir, const SimulatedSequence& truth, const F
 
 void annotate_eval(const EvalArgs& a) {
   std::vector<std::pair<std::string, std::string>> pairs;  // (sequence folder, fit.json)
-  if (const auto names = simulated_sequences(a.truth)) {
-    for (const std::string& name : *names) pairs.emplace_back(a.truth + "/" + name, a.fit + "/" + name + "/fit.json");
+  if (const auto entries = simulated_sequences(a.truth)) {
+    for (const SimulatedEntry& e : *entries) pairs.emplace_back(a.truth + "/" + e.folder, a.fit + "/" + e.folder + "/fit.json");
   } else {
     pairs.emplace_back(a.truth, a.fit + "/fit.json");
   }
@@ -330,11 +339,14 @@ void annotate_eval(const EvalArgs& a) {
     else std::snprintf(b, sizeof b, "%7s", "-");
     return std::string(b);
   };
-  std::printf("%-32s %7s %7s %7s %7s %7s %7s %7s %7s %7s %7s %7s\n", "sequence", "MPJPE", "rel", "PA", "MPVPE", "rel",
+  // The first column as wide as the longest name (a handover receiver's is long), at least 32.
+  int w = 32;
+  for (const auto& s : report.sequences) w = std::max(w, int(s.sequence.size()));
+  std::printf("%-*s %7s %7s %7s %7s %7s %7s %7s %7s %7s %7s %7s\n", w, "sequence", "MPJPE", "rel", "PA", "MPVPE", "rel",
               "pen", "IoU", "obj mm", "obj deg", "jitter", "truth");
   auto row = [&](const SequenceScore& s) {
     const FrameScore& m = s.mean;
-    std::printf("%-32s %s %s %s %s %s %s %s %s %s %s %s\n", s.sequence.substr(0, 32).c_str(), cell(m.mpjpe_mm).c_str(),
+    std::printf("%-*s %s %s %s %s %s %s %s %s %s %s %s\n", w, s.sequence.c_str(), cell(m.mpjpe_mm).c_str(),
                 cell(m.mpjpe_rel_mm).c_str(), cell(m.pa_mpjpe_mm).c_str(), cell(m.mpvpe_mm).c_str(),
                 cell(m.mpvpe_rel_mm).c_str(), cell(m.penetration_mm).c_str(), cell(m.contact_iou).c_str(),
                 cell(m.object_t_mm).c_str(), cell(m.object_r_deg).c_str(), cell(s.jitter_fit).c_str(),
@@ -439,6 +451,9 @@ void add_annotate_commands(CLI::App& app) {
   sim->add_option("--repo", sa.repo, "Repository whose grasps are animated")->required();
   sim->add_option("--out", sa.out, "Output folder")->required();
   sim->add_option("--sequences", sa.sequences, "Number of sequences (one grasp each)")->capture_default_str();
+  sim->add_option("--handovers", sa.handovers,
+                  "Number of handover pairs (two hands: a sequence per hand, the other hand in the pictures)")
+      ->capture_default_str();
   sim->add_option("--frames", sa.o.frames, "Frames per sequence (30 per second)")->capture_default_str();
   sim->add_option("--noise-px", sa.o.noise_px, "Gaussian noise of the 2D labels (px)")->capture_default_str();
   sim->add_option("--outliers", sa.o.outliers, "Fraction of gross outliers among the labels")->capture_default_str();
@@ -482,6 +497,9 @@ void add_annotate_commands(CLI::App& app) {
   fit->add_flag("--no-layout", fa.no_layout, "Do not write the OakInk-Image annotation layout");
   fit->add_option("--sequence-id", fa.sequence_id, "Sequence id of the layout (default: the capture folder's name)");
   fit->add_option("--timestamp", fa.timestamp, "Timestamp part of the layout's sample ids")->capture_default_str();
+  fit->add_option("--sbj-flag", fa.sbj_flag, "sbj_flag of the layout's sample ids (1: a handover's receiver)")
+      ->check(CLI::Range(0, 1))
+      ->capture_default_str();
   fit->add_option("--fps", fa.fps, "Frame rate")->capture_default_str();
   fit->add_option("--threads", fa.threads, "Worker threads (0: all cores)")->capture_default_str();
   fit->add_option("--out", fa.out, "Output folder")->required();

@@ -170,7 +170,7 @@ void run_train(const TrainArgs& a) {
 
 struct ExportArgs {
   std::string repo, out, model = "open";
-  int sequences = 8;
+  int sequences = 8, handovers = -1;  // -1: a quarter of --sequences, rounded up
   image::ExportOptions o;
   bool no_progress = false, json = false;
 };
@@ -179,16 +179,21 @@ void run_export(const ExportArgs& a) {
   if (a.sequences < 1) throw InvalidInputError("image export: --sequences must be at least 1");
   const repo::Repository r = repo::Repository::open(a.repo);
   const std::vector<annotate::SimGrasp> grasps = annotate::grasps_for_simulation(r, a.sequences);
+  const std::vector<annotate::SimHandover> handovers =
+      annotate::handovers_for_simulation(r, a.handovers >= 0 ? a.handovers : (a.sequences + 3) / 4);
   const ink::OwnedHandLayers layers = ink::hand_layers_from_spec(a.model);
-  Progress progress("image export", std::size_t(grasps.size()) * std::size_t(a.o.frames) * std::size_t(a.o.views),
+  Progress progress("image export",
+                    (grasps.size() + handovers.size()) * std::size_t(a.o.frames) * std::size_t(a.o.views),
                     !a.no_progress && !a.json);
-  const image::ExportReport rep =
-      image::export_dataset(*layers.right, grasps, a.out, a.o, [&](int, int) { progress.advance(std::size_t(a.o.views)); });
+  const image::ExportReport rep = image::export_dataset(*layers.right, grasps, handovers, a.out, a.o,
+                                                        [&](int, int) { progress.advance(std::size_t(a.o.views)); });
   progress.finish();
   const double per_s = rep.written / std::max(rep.seconds, 1e-9);
   const json j = {{"out", a.out},
                   {"sequences", rep.sequences},
+                  {"handovers", rep.handovers},
                   {"samples", rep.samples},
+                  {"annotations", rep.annotations},
                   {"written", rep.written},
                   {"kept", rep.kept},
                   {"render_seconds", rep.seconds},
@@ -202,16 +207,18 @@ void run_export(const ExportArgs& a) {
   }
   char buf[400];
   std::snprintf(buf, sizeof buf,
-                "exported %d sequences x %d frames x %d views = %d images into %s/image (%d rendered, %d kept from an "
-                "earlier run; %.1f images/s; %.1f MB, %.0f MB per 1,000 frames)%s",
-                rep.sequences, a.o.frames, a.o.views, rep.samples, a.out.c_str(), rep.written, rep.kept, per_s, rep.bytes / 1e6,
+                "exported %d sequences (%d of them handovers) x %d frames x %d views = %d images, %d hand annotations, "
+                "into %s/image (%d rendered, %d kept from an earlier run; %.1f images/s; %.1f MB, %.0f MB per 1,000 "
+                "frames)%s",
+                rep.sequences, rep.handovers, a.o.frames, a.o.views, rep.samples, rep.annotations, a.out.c_str(),
+                rep.written, rep.kept, per_s, rep.bytes / 1e6,
                 rep.samples ? rep.bytes / 1e6 / rep.samples * 1000 : 0.0,
                 a.o.capture ? "; lab inputs in capture/" : "");
   print_line(buf);
 }
 
 struct ShowArgs {
-  std::string data, out, model = "open", split, pred;
+  std::string data, out, model = "open", split, pred, sequence;
   int samples = 8;
 };
 
@@ -220,8 +227,10 @@ struct ShowArgs {
 void run_show(const ShowArgs& a) {
   if (a.samples < 1) throw InvalidInputError("image show: --samples must be at least 1");
   const image::Dataset data(a.data);
-  const std::vector<image::SampleKey> all = a.split.empty() ? data.samples() : data.split(a.split, "test");
-  if (all.empty()) throw InvalidInputError(a.data + ": no annotated samples to show");
+  std::vector<image::SampleKey> all = a.split.empty() ? data.samples() : data.split(a.split, "test");
+  if (!a.sequence.empty()) std::erase_if(all, [&](const image::SampleKey& k) { return k.seq_id() != a.sequence; });
+  if (all.empty())
+    throw InvalidInputError(a.data + ": no annotated samples to show" + (a.sequence.empty() ? "" : " of sequence " + a.sequence));
   std::optional<image::Predictions> pred;
   if (!a.pred.empty()) pred.emplace(a.pred, all);
   const ink::OwnedHandLayers layers = ink::hand_layers_from_spec(a.model);
@@ -303,6 +312,9 @@ void add_image_commands(CLI::App& app) {
       ->required();
   ex->add_option("--sequences", ea.sequences, "Number of sequences (one grasp each, categories in turn)")
       ->capture_default_str();
+  ex->add_option("--handovers", ea.handovers,
+                 "Number of handover sequences (two hands: the giver sbj_flag 0, the receiver 1; default a quarter of "
+                 "--sequences, rounded up, as many as the repository has)");
   ex->add_option("--views", ea.o.views, "Cameras per frame (1-4: north_east, south_east, north_west, south_west)")
       ->capture_default_str();
   ex->add_option("--frames", ea.o.frames, "Frames per sequence (approach, grasp, lift)")->capture_default_str();
@@ -323,6 +335,7 @@ void add_image_commands(CLI::App& app) {
   show->add_option("DIR", sh.data, "The dataset (the folder holding image/)")->required();
   show->add_option("--out", sh.out, "PNG to write")->required();
   show->add_option("--samples", sh.samples, "How many samples, spread over the dataset")->capture_default_str();
+  show->add_option("--sequence", sh.sequence, "Only this sequence's samples (a seq id)");
   show->add_option("--split", sh.split, "Take them from this split's test part (SP0, SP1, SP2, SP0-HO)");
   show->add_option("--pred", sh.pred, "Predictions to draw (as bench hmr reads them; with --split)");
   show->add_option("--model", sh.model, "Hand model whose faces outline hand_v (MANO pickle, .oakhand or 'open')")

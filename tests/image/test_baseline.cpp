@@ -52,7 +52,7 @@ const std::string& dataset() {
     image::ExportOptions o;
     o.frames = 6;
     o.seed = 2;
-    image::export_dataset(right_layer(), annotate::grasps_for_simulation(r, 3), d + "/data", o);
+    image::export_dataset(right_layer(), annotate::grasps_for_simulation(r, 3), {}, d + "/data", o);
     const image::Dataset data(d + "/data");
     image::write_split(data, image::make_split(data, "SP0", {}));
     return d + "/data";

@@ -11,6 +11,7 @@
 
 #include "oakink/annotate/capture.hpp"
 #include "oakink/annotate/layout.hpp"
+#include "oakink/annotate/simulate.hpp"
 #include "oakink/core/errors.hpp"
 #include "oakink/core/files.hpp"
 #include "oakink/core/npy.hpp"
@@ -76,7 +77,7 @@ const Exported& exported() {
     x.repo = make_repo(x.dir);
     x.out = x.dir + "/export";
     const auto r = repo::Repository::open(x.repo);
-    x.report = image::export_dataset(right_layer(), annotate::grasps_for_simulation(r, 2), x.out, small_options());
+    x.report = image::export_dataset(right_layer(), annotate::grasps_for_simulation(r, 2), {}, x.out, small_options());
     return x;
   }();
   return e;
@@ -244,7 +245,7 @@ TEST(ImageExport, AResumedExportRedoesOnlyWhatIsMissingByteForByte) {
   const auto r = repo::Repository::open(e.repo);
   image::ExportOptions o = small_options();
   o.threads = 1;  // another thread count: the same bytes
-  const image::ExportReport rep = image::export_dataset(right_layer(), annotate::grasps_for_simulation(r, 2), copy, o);
+  const image::ExportReport rep = image::export_dataset(right_layer(), annotate::grasps_for_simulation(r, 2), {}, copy, o);
   EXPECT_EQ(rep.written, 1);
   EXPECT_EQ(rep.kept, 15);
   EXPECT_EQ(oakink::testing::read_text(img), before);
@@ -260,10 +261,10 @@ TEST(ImageExport, BadOptionsAreRefused) {
     image::ExportOptions o = small_options();
     o.views = views;
     o.frames = frames;
-    EXPECT_THROW(image::export_dataset(right_layer(), grasps, out, o), InvalidInputError);
+    EXPECT_THROW(image::export_dataset(right_layer(), grasps, {}, out, o), InvalidInputError);
   }
   const ink::OwnedHandLayers left = ink::hand_layers_from_spec("open");
-  EXPECT_THROW(image::export_dataset(*left.left, grasps, out, small_options()), InvalidInputError);
+  EXPECT_THROW(image::export_dataset(*left.left, grasps, {}, out, small_options()), InvalidInputError);
   EXPECT_FALSE(fs::exists(out));
 }
 
@@ -324,6 +325,153 @@ TEST(ImageExport, ExportSplitAndBenchEndToEnd) {
   EXPECT_EQ(run.code, 1);
   EXPECT_NE(run.err.find("\"joints\" has shape (" + std::to_string(test.size() - 1) + ", 21, 3)"), std::string::npos)
       << run.err;
+}
+
+// A handover: one recording with two hands in every picture (the giver's mask 255, the
+// receiver's 192), an annotation per hand (sbj_flag 0 / 1) under seq id
+// <object>_0004_<giver>_<receiver>. The giver holds the object rigidly at the start, the
+// receiver at the end, each as its grasp in the repository says; the giver has let go and
+// left by then. The lab inputs fit back (annotate fit --capture, one folder per hand) and
+// score as predictions of both hands.
+TEST(ImageExport, AHandoverHasTwoHandsAndAnAnnotationPerHand) {
+  const std::string dir = oakink::testing::temp_dir();
+  auto r = repo::Repository::open(dir + "/repo", repo::OpenMode::Create);
+  r.add_object(repo_testing::box_object("box-h", "mug"));
+  const hand::HandLayer& layer = right_layer();
+  ink::Interaction give;
+  give.id = "box-h/give";
+  give.object_id = "box-h";
+  give.category = "mug";
+  give.intent = ink::Intent::HandOut;
+  give.hand.pose.segment<3>(0) << 0.2, 1.4, 0.1;
+  for (int j = 1; j < 16; ++j) give.hand.pose(3 * j + 2) = 0.3;
+  give.hand.tsl << 0.06, 0.03, 0.02;
+  give.provenance.kind = ink::ProvenanceKind::Synthesised;
+  // The receiver: the same grasp turned half-way about the object's vertical axis.
+  ink::Interaction receive = give;
+  receive.id = "box-h/receive";
+  receive.intent = ink::Intent::Receive;
+  Eigen::Matrix4d half = Eigen::Matrix4d::Identity();
+  half.topLeftCorner<3, 3>() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  hand::Pose48 pose;
+  Eigen::Vector3d tsl;
+  annotate::hand_to_world(layer, half, give.hand.pose, Eigen::VectorXd::Zero(layer.num_shape()), give.hand.tsl, pose, tsl);
+  receive.hand.pose = pose;
+  receive.hand.tsl = tsl;
+  r.add_interaction(give);
+  r.add_interaction(receive);
+  r.add_handover_pair({give.id, receive.id});
+  const auto handovers = annotate::handovers_for_simulation(r, 5);
+  ASSERT_EQ(handovers.size(), 1u);
+  EXPECT_EQ(handovers[0].giver.interaction_id, give.id);
+  EXPECT_EQ(handovers[0].receiver.interaction_id, receive.id);
+  // The halves of a handover are not single grasps.
+  EXPECT_THROW(annotate::grasps_for_simulation(r, 5), InvalidInputError);
+
+  image::ExportOptions o = small_options();
+  o.capture = true;
+  const std::string out = dir + "/export";
+  const image::ExportReport rep = image::export_dataset(layer, {}, handovers, out, o);
+  EXPECT_EQ(rep.sequences, 1);
+  EXPECT_EQ(rep.handovers, 1);
+  EXPECT_EQ(rep.samples, 8);       // 4 frames x 2 views
+  EXPECT_EQ(rep.annotations, 16);  // two hands each
+  const image::SequenceId id = image::SequenceId::parse(rep.sequence_ids.at(0));
+  EXPECT_EQ(id.object, "box-h");
+  EXPECT_EQ(id.intent_code, "0004");
+  EXPECT_FALSE(id.receiver.empty());
+  EXPECT_NE(id.subject, id.receiver);
+
+  const image::Dataset data(out);
+  EXPECT_EQ(data.samples().size(), 16u);
+  const geom::Mesh& mesh = data.object_mesh("box-h");
+  geom::AABB box;
+  for (int v = 0; v < mesh.num_vertices(); ++v) box.extend(mesh.vertex(v));
+  // A hand's vertices in the object's frame (the mesh frame, through obj_transf).
+  auto in_object = [&](const image::SampleKey& k) {
+    const Eigen::Matrix4d T = data.object_transform(k);  // of the box-centred mesh
+    const image::Points V = data.hand_verts(k);
+    return image::Points(((V.rowwise() - T.topRightCorner<3, 1>().transpose()) * T.topLeftCorner<3, 3>()).rowwise() +
+                         box.center().transpose());
+  };
+  auto grasp_verts = [&](const ink::Interaction& x) {
+    return annotate::world_vertices(layer, x.hand.pose, Eigen::VectorXd::Zero(layer.num_shape()), x.hand.tsl);
+  };
+  const std::string seq_ts = rep.sequence_ids[0] + "/2026-12-24-00-00-00";
+  for (int c = 0; c < 2; ++c) {
+    SCOPED_TRACE(c);
+    // The giver holds it as its grasp says at the start; the receiver at the end.
+    EXPECT_LT((in_object({seq_ts, 0, 0, c}) - grasp_verts(give)).cwiseAbs().maxCoeff(), 1e-9);
+    EXPECT_LT((in_object({seq_ts, 1, 3, c}) - grasp_verts(receive)).cwiseAbs().maxCoeff(), 1e-9);
+    // By then the giver has let go and withdrawn: every vertex 5 cm or more from the box.
+    const image::Points gone = in_object({seq_ts, 0, 3, c});
+    double nearest = 1e9;
+    for (int i = 0; i < gone.rows(); ++i) {
+      const Eigen::Vector3d p = gone.row(i).transpose();
+      nearest = std::min(nearest, (p - p.cwiseMax(box.min).cwiseMin(box.max)).norm());
+    }
+    EXPECT_GT(nearest, 0.05);
+    // Both hands are in the mask with their own values where the receiver is near: each
+    // hand's visible vertices fall mostly on its own value.
+    for (int f : {1, 2}) {
+      const std::string rel = seq_ts + "/" + annotate::kOakInkCameras[std::size_t(c)] + "_" + std::to_string(f) + ".png";
+      const render::Image mask = render::read_png(data.image_root() + "/stream_mask/" + rel);
+      for (int flag : {0, 1}) {
+        const image::SampleKey k{seq_ts, flag, f, c};
+        const image::Points V = data.hand_verts(k);
+        const Eigen::Matrix3d K = data.intrinsics(k);
+        int in_image = 0, own = 0;
+        for (int i = 0; i < V.rows(); ++i) {
+          const Eigen::Vector3d p = K * V.row(i).transpose();
+          const int u = int(std::floor(p.x() / p.z())), v = int(std::floor(p.y() / p.z()));
+          if (u < 0 || v < 0 || u >= 848 || v >= 480) continue;
+          ++in_image;
+          own += mask.data[std::size_t(v) * 848 + u] == (flag == 0 ? 255 : 192);
+        }
+        if (in_image > 100) {
+          EXPECT_GT(own, in_image / 3) << "frame " << f << " sbj_flag " << flag;
+        }
+      }
+    }
+  }
+  // A resumed export redoes a picture whose receiver annotation is missing, and only that.
+  const image::SampleKey lost{seq_ts, 1, 2, 1};
+  fs::remove(data.image_root() + "/anno_json/" + lost.stem() + ".json");
+  o.capture = false;
+  const image::ExportReport again = image::export_dataset(layer, {}, handovers, out, o);
+  EXPECT_EQ(again.written, 1);
+  EXPECT_EQ(again.kept, 7);
+  // The lab inputs: a folder per hand, the fit writes each hand's samples, and they score.
+  const auto entries = annotate::simulated_sequences(out + "/capture");
+  ASSERT_TRUE(entries.has_value());
+  ASSERT_EQ(entries->size(), 2u);
+  EXPECT_EQ((*entries)[0].seq_id, rep.sequence_ids[0]);
+  EXPECT_EQ((*entries)[1].seq_id, rep.sequence_ids[0]);
+  EXPECT_EQ((*entries)[0].sbj_flag, 0);
+  EXPECT_EQ((*entries)[1].sbj_flag, 1);
+  EXPECT_NE((*entries)[0].folder, (*entries)[1].folder);
+  auto run = run_oakink("annotate fit --capture " + out + "/capture --timestamp 2026-12-24-00-00-00 --out " + dir +
+                        "/fit --no-progress --threads 2");
+  ASSERT_EQ(run.code, 0) << run.err;
+  EXPECT_TRUE(fs::exists(dir + "/fit/" + (*entries)[1].folder + "/oakink_image/anno/hand_j/" +
+                         image::SampleKey{seq_ts, 1, 0, 0}.stem() + ".pkl"));
+  run = run_oakink("image split --data " + out + " --protocol SP0 --seed 3");
+  ASSERT_EQ(run.code, 0) << run.err;
+  run = run_oakink("bench hmr --data " + out + " --split SP0 --pred " + dir + "/fit --json --no-progress");
+  ASSERT_EQ(run.code, 0) << run.err;
+  const json s = json::parse(run.out);
+  EXPECT_GT(s["mpjpe_mm"].get<double>(), 0.0);
+  EXPECT_LT(s["mpjpe_mm"].get<double>(), 30.0);
+}
+
+// Animating a handover of two different objects is refused.
+TEST(ImageExport, AHandoverOfTwoObjectsIsRefused) {
+  annotate::SimHandover h;
+  h.giver.object_id = "a";
+  h.receiver.object_id = "b";
+  h.giver.object = repo_testing::labelled_box();
+  h.receiver.object = h.giver.object;
+  EXPECT_THROW(annotate::animate_handover(right_layer(), h, annotate::SimulateOptions{}, 1), InvalidInputError);
 }
 
 }  // namespace

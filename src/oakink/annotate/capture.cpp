@@ -122,4 +122,47 @@ std::vector<SimGrasp> grasps_for_simulation(const repo::Repository& r, int n) {
   return grasps;
 }
 
+std::vector<SimHandover> handovers_for_simulation(const repo::Repository& r, int n) {
+  // category -> the usable pairs, in the repository's order (by object, then giver id).
+  std::map<std::string, std::vector<std::pair<ink::Interaction, ink::Interaction>>> by_category;
+  const auto usable = [](const ink::Interaction& x) {
+    return x.review.status != ink::ReviewStatus::Rejected && x.hand.side == hand::Side::Right &&
+           x.provenance.kind != ink::ProvenanceKind::Generated;
+  };
+  for (const ink::HandoverPair& p : r.handover_pairs()) {
+    std::optional<ink::Interaction> g = r.find_interaction(p.giver), x = r.find_interaction(p.receiver);
+    if (!g || !x || !usable(*g) || !usable(*x)) continue;
+    by_category[g->category].emplace_back(std::move(*g), std::move(*x));
+  }
+  std::vector<SimHandover> out;
+  std::map<std::string, oak::Object> objects;
+  for (std::size_t round = 0; int(out.size()) < n; ++round) {
+    bool any = false;
+    for (const auto& [category, pairs] : by_category) {
+      if (round >= pairs.size() || int(out.size()) >= n) continue;
+      any = true;
+      SimHandover h;
+      const std::size_t k = out.size();
+      SimGrasp* half[2] = {&h.giver, &h.receiver};
+      const ink::Interaction* x[2] = {&pairs[round].first, &pairs[round].second};
+      for (int s = 0; s < 2; ++s) {
+        SimGrasp& g = *half[s];
+        g.interaction_id = x[s]->id;
+        g.object_id = x[s]->object_id;
+        g.category = x[s]->category;
+        g.intent = x[s]->intent;
+        char subject[16];
+        std::snprintf(subject, sizeof subject, "%04d", int(2 * k) + s + 1);
+        g.subject = subject;
+        if (!objects.count(g.object_id)) objects.emplace(g.object_id, r.load_object(g.object_id));
+        g.object = objects.at(g.object_id).mesh;
+        g.hand = x[s]->hand;
+      }
+      out.push_back(std::move(h));
+    }
+    if (!any) break;
+  }
+  return out;
+}
+
 }  // namespace oakink::annotate

@@ -47,4 +47,9 @@ LoadedCapture load_capture(const CaptureFiles& files);
 // has them. Subjects are numbered 0001, 0002, ...
 std::vector<SimGrasp> grasps_for_simulation(const repo::Repository& repo, int n);
 
+// Up to n handover pairs of a repository for the simulator (Repository::handover_pairs): both
+// hands right, neither rejected nor generated; one category after another, as above.
+// Subjects: the giver 0001, 0003, ..., the receiver the next number.
+std::vector<SimHandover> handovers_for_simulation(const repo::Repository& repo, int n);
+
 }  // namespace oakink::annotate

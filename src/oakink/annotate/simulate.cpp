@@ -31,6 +31,15 @@ double smoothstep(double x) {
   return x * x * (3 - 2 * x);
 }
 
+// The direction a hand comes from or leaves to: from the object's centre towards the palm,
+// and up.
+Vec3 away_direction(const hand::RowMatXd& verts, const Vec3& centre, double up) {
+  Vec3 away = verts.colwise().mean().transpose() - centre;
+  away.z() = std::max(away.z(), 0.0);
+  if (away.norm() < 1e-6) away = Vec3::UnitX();
+  return (away.normalized() + Vec3(0, 0, up)).normalized();
+}
+
 std::string frame_stem(int f) {
   char buf[16];
   std::snprintf(buf, sizeof buf, "%06d", f);
@@ -109,6 +118,7 @@ SimulatedSequence animate(const hand::HandLayer& layer, const SimGrasp& g, const
   SimulatedSequence seq;
   seq.grasp = g;
   seq.name = safe_name(g.object_id) + "_" + ink::released_intent_id(g.intent) + "_" + g.subject;
+  seq.seq_id = seq.name;
   const int S = layer.num_shape();
   seq.shape = Eigen::VectorXd::Zero(S);
   for (int i = 0; i < std::min(S, 10); ++i) seq.shape(i) = g.hand.shape(i);
@@ -124,15 +134,10 @@ SimulatedSequence animate(const hand::HandLayer& layer, const SimGrasp& g, const
   Vec3 tsl_g;
   hand_to_world(layer, T0, g.hand.pose, seq.shape, g.hand.tsl, pose_g, tsl_g);
   // Where the hand comes from: away from the object, towards the palm, and up.
-  const hand::RowMatXd verts = world_vertices(layer, pose_g, seq.shape, tsl_g);
-  const Vec3 palm = verts.colwise().mean().transpose();
   geom::AABB box;
   for (int v = 0; v < g.object.num_vertices(); ++v) box.extend(g.object.vertex(v));
   const Vec3 centre = R * box.center() + T0.topRightCorner<3, 1>();
-  Vec3 away = palm - centre;
-  away.z() = std::max(away.z(), 0.0);
-  if (away.norm() < 1e-6) away = Vec3::UnitX();
-  away = (away.normalized() + Vec3(0, 0, 0.6)).normalized();
+  const Vec3 away = away_direction(world_vertices(layer, pose_g, seq.shape, tsl_g), centre, 0.6);
   const Vec3 start = tsl_g + 0.2 * away;
   hand::HandOutput out = layer.make_output(false);
   for (int f = 0; f < o.frames; ++f) {
@@ -160,6 +165,93 @@ SimulatedSequence animate(const hand::HandLayer& layer, const SimGrasp& g, const
 
 namespace {
 
+Vec3 horizontal(Vec3 v) {
+  v.z() = 0;
+  return v.norm() < 1e-9 ? Vec3::UnitX() : Vec3(v.normalized());
+}
+
+}  // namespace
+
+std::array<SimulatedSequence, 2> animate_handover(const hand::HandLayer& layer, const SimHandover& h,
+                                                  const SimulateOptions& o, std::uint64_t seed) {
+  require(o.frames >= 3, "capture simulate: at least 3 frames per sequence");
+  if (h.giver.object_id != h.receiver.object_id)
+    throw InvalidInputError("handover " + h.giver.interaction_id + " / " + h.receiver.interaction_id +
+                            ": the giver holds " + h.giver.object_id + ", the receiver " + h.receiver.object_id);
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> U(-1, 1);
+  const SimGrasp* grasp[2] = {&h.giver, &h.receiver};
+  std::array<SimulatedSequence, 2> seq;
+  const std::string id = safe_name(h.giver.object_id) + "_" + ink::released_intent_id(ink::Intent::HandOut) + "_" +
+                         h.giver.subject + "_" + h.receiver.subject;
+  const int S = layer.num_shape();
+  for (int k = 0; k < 2; ++k) {
+    seq[k].grasp = *grasp[k];
+    seq[k].seq_id = id;
+    seq[k].sbj_flag = k;
+    seq[k].name = k == 0 ? id : id + "-receiver";
+    seq[k].shape = Eigen::VectorXd::Zero(S);
+    for (int i = 0; i < std::min(S, 10); ++i) seq[k].shape(i) = grasp[k]->hand.shape(i);
+  }
+  // The object in the air: a random turn about z, its box centre 15 cm above the desk, near the
+  // rig's centre.
+  const geom::Mesh& object = h.giver.object;
+  geom::AABB box;
+  for (int v = 0; v < object.num_vertices(); ++v) box.extend(object.vertex(v));
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(M_PI * U(rng), Vec3::UnitZ()).toRotationMatrix();
+  Eigen::Matrix4d T0 = Eigen::Matrix4d::Identity();
+  T0.topLeftCorner<3, 3>() = R;
+  T0.topRightCorner<3, 1>() = Vec3(0.04 * U(rng), 0.04 * U(rng), 0.15) - R * box.center();
+  const Vec3 centre = R * box.center() + T0.topRightCorner<3, 1>();
+  hand::Pose48 pose[2];
+  Vec3 tsl[2], away[2];
+  for (int k = 0; k < 2; ++k) {
+    hand_to_world(layer, T0, grasp[k]->hand.pose, seq[k].shape, grasp[k]->hand.tsl, pose[k], tsl[k]);
+    away[k] = away_direction(world_vertices(layer, pose[k], seq[k].shape, tsl[k]), centre, 0.3);
+  }
+  // The giver brings the object 6 cm forward (from its side), the receiver takes it 8 cm back.
+  const Vec3 bring = -0.06 * horizontal(away[0]), take = 0.08 * horizontal(away[1]);
+  hand::HandOutput out = layer.make_output(false);
+  for (int f = 0; f < o.frames; ++f) {
+    const double tau = double(f) / (o.frames - 1);
+    const double forward = smoothstep(tau / 0.45), reach = smoothstep(tau / 0.5), close = smoothstep((tau - 0.2) / 0.3);
+    const double release = smoothstep((tau - 0.6) / 0.2), withdraw = smoothstep((tau - 0.65) / 0.35);
+    const double taken = smoothstep((tau - 0.75) / 0.25);
+    const Vec3 shift = (forward - 1) * bring + taken * take;  // of the object from T0
+    TruthFrame tf[2];
+    for (int k = 0; k < 2; ++k) {
+      tf[k].frame = frame_stem(f);
+      tf[k].T_world_object = T0;
+      tf[k].T_world_object.topRightCorner<3, 1>() += shift;
+      tf[k].pose = pose[k];
+    }
+    // The giver: on the object until it lets go, then the fingers open and the hand withdraws
+    // (from where it let go).
+    tf[0].pose.tail<45>() *= 1 - release;
+    // (The object's shift is (forward - 1) * bring until the receiver takes it, after the release.)
+    tf[0].tsl = tsl[0] + (forward - 1) * bring + 0.2 * withdraw * away[0];
+    // The receiver: from 20 cm away, the fingers closing on the way, then with the object.
+    const Vec3 start = tsl[1] + 0.2 * away[1];
+    tf[1].pose.tail<45>() *= close;
+    tf[1].tsl = start + reach * (tsl[1] - start) + taken * take;
+    for (int k = 0; k < 2; ++k) {
+      layer.forward(tf[k].pose.data(), seq[k].shape.data(), tf[k].tsl.data(), out);
+      tf[k].joints = out.keypoints;
+      seq[k].frames.push_back(tf[k]);
+      seq[1 - k].other_hand.push_back(out.verts);
+    }
+  }
+  // One MoCap frame for both (one recording).
+  seq[0].T_world_mocap.topLeftCorner<3, 3>() =
+      (Eigen::AngleAxisd(M_PI / 2 + 0.2 * U(rng), Vec3::UnitZ()) * Eigen::AngleAxisd(0.02 * U(rng), Vec3::UnitX()))
+          .toRotationMatrix();
+  seq[0].T_world_mocap.topRightCorner<3, 1>() = Vec3(0.9 + 0.1 * U(rng), -0.4 + 0.1 * U(rng), 0.02 * U(rng));
+  seq[1].T_world_mocap = seq[0].T_world_mocap;
+  return seq;
+}
+
+namespace {
+
 json truth_json(const SimulatedSequence& s, const SimulateOptions& o, const std::string& side) {
   json frames = json::array();
   for (const auto& f : s.frames) {
@@ -173,6 +265,8 @@ json truth_json(const SimulatedSequence& s, const SimulateOptions& o, const std:
   }
   json j;
   j["sequence"] = s.name;
+  j["seq_id"] = s.seq_id.empty() ? s.name : s.seq_id;
+  j["sbj_flag"] = s.sbj_flag;
   j["interaction_id"] = s.grasp.interaction_id;
   j["object_id"] = s.grasp.object_id;
   j["category"] = s.grasp.category;
@@ -271,6 +365,12 @@ void write_sequence(const hand::HandLayer& layer, const std::vector<CaptureCamer
     render::Scene scene;
     scene.add(object, render::Coloring::Auto);
     scene.add(hand_mesh, render::Coloring::Uniform).color = render::kSkin;
+    geom::Mesh other;  // a handover's other hand (scene object 2; the scene keeps a pointer)
+    if (!s.other_hand.empty()) {
+      other.V = s.other_hand[std::size_t(f)];
+      other.F = layer.model().faces;
+      scene.add(other, render::Coloring::Uniform).color = render::kSkin;
+    }
     for (std::size_t ci = 0; ci < cams.size(); ++ci) {
       const CaptureCamera& cam = cams[ci];
       const std::vector<int>& map = maps[ci];
@@ -296,14 +396,14 @@ void write_sequence(const hand::HandLayer& layer, const std::vector<CaptureCamer
         if (Xc.z() <= 0.01) continue;
         const Vec2 uv = cam.project_camera(Xc);
         if (uv.x() < 0 || uv.y() < 0 || uv.x() > cam.width - 1 || uv.y() > cam.height - 1) continue;
-        // Visibility from the pinhole z-buffer: covered by the object, or by the hand's
-        // surface more than 12 mm in front of the joint (a finger's half-thickness is ~9 mm).
+        // Visibility from the pinhole z-buffer: covered by the object or the other hand, or by
+        // the hand's surface more than 12 mm in front of the joint (a finger's half-thickness is ~9 mm).
         const Vec3 ph = cam.K * (Xc / Xc.z());
         const int x = std::clamp(int(std::lround(ph.x())), 0, cam.width - 1);
         const int y = std::clamp(int(std::lround(ph.y())), 0, cam.height - 1);
         const std::size_t i = std::size_t(y) * gb.width + x;
         const double z = gb.depth.z[i];
-        const bool occluded = gb.object[i] >= 0 && ((gb.object[i] == 0 && z < Xc.z() - 0.002) ||
+        const bool occluded = gb.object[i] >= 0 && ((gb.object[i] != 1 && z < Xc.z() - 0.002) ||
                                                     (gb.object[i] == 1 && z < Xc.z() - 0.012));
         double conf = 0.75 + 0.25 * u01(r), sigma = o.noise_px;
         if (occluded) {
@@ -334,26 +434,39 @@ void write_sequence(const hand::HandLayer& layer, const std::vector<CaptureCamer
 }  // namespace
 
 std::vector<SimulatedSequence> animate_all(const hand::HandLayer& layer, const std::vector<SimGrasp>& grasps,
-                                           const SimulateOptions& o) {
-  require(!grasps.empty(), "capture simulate: no grasps to animate");
+                                           const SimulateOptions& o, const std::vector<SimHandover>& handovers) {
+  require(!grasps.empty() || !handovers.empty(), "capture simulate: no grasps to animate");
   require(o.frames >= 3, "capture simulate: at least 3 frames per sequence");
   std::vector<SimulatedSequence> seqs;
+  // Unique seq ids when an object, intent and subject repeat.
+  const auto unique_id = [&](const std::string& id) {
+    std::string u = id;
+    for (int k = 1; std::any_of(seqs.begin(), seqs.end(), [&](const auto& q) { return q.seq_id == u; }); ++k)
+      u = id + "_" + std::to_string(k);
+    return u;
+  };
   for (std::size_t i = 0; i < grasps.size(); ++i) {
     SimulatedSequence s = animate(layer, grasps[i], o, o.seed * 1000 + i);
-    // Unique names when an object and intent repeat.
-    std::string name = s.name;
-    for (int k = 1; std::any_of(seqs.begin(), seqs.end(), [&](const auto& q) { return q.name == name; }); ++k)
-      name = s.name + "_" + std::to_string(k);
-    s.name = name;
+    s.name = s.seq_id = unique_id(s.seq_id);
     seqs.push_back(std::move(s));
+  }
+  for (std::size_t k = 0; k < handovers.size(); ++k) {
+    std::array<SimulatedSequence, 2> pair = animate_handover(layer, handovers[k], o, o.seed * 1000 + grasps.size() + k);
+    const std::string id = unique_id(pair[0].seq_id);
+    for (SimulatedSequence& s : pair) {
+      s.name = s.sbj_flag == 0 ? id : id + "-receiver";
+      s.seq_id = id;
+      seqs.push_back(std::move(s));
+    }
   }
   return seqs;
 }
 
 std::vector<SimulatedSequence> simulate_capture(const hand::HandLayer& layer, const std::vector<SimGrasp>& grasps,
                                                 const std::string& dir, const SimulateOptions& o,
-                                                const std::function<void(int, int)>& progress) {
-  std::vector<SimulatedSequence> seqs = animate_all(layer, grasps, o);
+                                                const std::function<void(int, int)>& progress,
+                                                const std::vector<SimHandover>& handovers) {
+  std::vector<SimulatedSequence> seqs = animate_all(layer, grasps, o, handovers);
   const std::vector<CaptureCamera> cams = capture_rig(o.seed, o.distortion, o.rig_distance);
   fs::create_directories(dir + "/cameras");
   write_easymocap_cameras(dir + "/cameras", cams);
@@ -364,24 +477,34 @@ std::vector<SimulatedSequence> simulate_capture(const hand::HandLayer& layer, co
   for (std::size_t i = 0; i < seqs.size(); ++i) {
     const SimulatedSequence& s = seqs[i];
     write_sequence(layer, cams, maps, s, dir + "/" + s.name, o, o.seed * 1000 + i);
-    list.push_back({{"sequence", s.name}, {"interaction_id", s.grasp.interaction_id}, {"frames", s.frames.size()}});
+    list.push_back({{"sequence", s.name},
+                    {"seq_id", s.seq_id},
+                    {"sbj_flag", s.sbj_flag},
+                    {"interaction_id", s.grasp.interaction_id},
+                    {"frames", s.frames.size()}});
     if (progress) progress(int(i + 1), int(seqs.size()));
   }
   std::ofstream(dir + "/sequences.json") << json{{"cameras", "cameras"}, {"sequences", list}}.dump(1) << "\n";
   return seqs;
 }
 
-std::optional<std::vector<std::string>> simulated_sequences(const std::string& dir) {
+std::optional<std::vector<SimulatedEntry>> simulated_sequences(const std::string& dir) {
   const std::string path = dir + "/sequences.json";
   if (!fs::exists(path)) return std::nullopt;
   const json j = read_json(path);
   require(j.contains("sequences") && j["sequences"].is_array(), path + ": no \"sequences\" list");
-  std::vector<std::string> names;
+  std::vector<SimulatedEntry> entries;
   for (const auto& s : j["sequences"]) {
     require(s.contains("sequence") && s["sequence"].is_string(), path + ": a sequence without its \"sequence\" name");
-    names.push_back(s["sequence"].get<std::string>());
+    SimulatedEntry e;
+    e.folder = s["sequence"].get<std::string>();
+    e.seq_id = s.contains("seq_id") && s["seq_id"].is_string() ? s["seq_id"].get<std::string>() : e.folder;
+    require(!s.contains("sbj_flag") || (s["sbj_flag"].is_number_integer() && (s["sbj_flag"] == 0 || s["sbj_flag"] == 1)),
+            path + ": sequence " + e.folder + ": sbj_flag must be 0 or 1");
+    e.sbj_flag = s.value("sbj_flag", 0);
+    entries.push_back(std::move(e));
   }
-  return names;
+  return entries;
 }
 
 SimulatedSequence read_truth(const std::string& seq_dir) {
@@ -389,6 +512,8 @@ SimulatedSequence read_truth(const std::string& seq_dir) {
   const json j = read_json(path);
   SimulatedSequence s;
   s.name = j.value("sequence", "");
+  s.seq_id = j.value("seq_id", s.name);
+  s.sbj_flag = j.value("sbj_flag", 0);
   s.grasp.interaction_id = j.value("interaction_id", "");
   s.grasp.object_id = j.value("object_id", "");
   s.grasp.category = j.value("category", "");

@@ -20,6 +20,13 @@
 // observed with marker_noise_m noise and dropouts in a MoCap frame with a known transform,
 // plus a calibration recording of points seen by both systems.
 //
+// Handovers (the giver's hand-out and the receiver's receive grasp of one object): the giver
+// holds the object 15 cm above the desk and brings it 6 cm forward while the receiver's hand
+// approaches and closes on it; then the giver's fingers open and its hand withdraws 20 cm,
+// and the receiver takes the object 8 cm towards itself. Each hand is a sequence of its own
+// (the giver's folder is named by the pair's seq id, the receiver's adds "-receiver"); the
+// other hand is in the pictures, the masks and the occlusion of the labels, not in the labels.
+//
 // Layout of DIR:
 //   cameras/intri.yml, cameras/extri.yml, cameras/cameras.json      the rig (shared)
 //   sequences.json                                                  what was simulated
@@ -28,6 +35,7 @@
 //   <seq>/images/<camera>/<frame>.png                              colour (with images = true)
 //   <seq>/object.obj, markers.json, mocap.csv, mocap_calibration.json
 //   <seq>/truth.json                                               ground truth (world frame)
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -49,6 +57,11 @@ struct SimGrasp {
   std::string subject = "0000";
   geom::Mesh object;
   ink::HandParams hand;
+};
+
+// A handover to animate: both grasps in the object's frame (one object: giver.object).
+struct SimHandover {
+  SimGrasp giver, receiver;  // Intent::HandOut and Intent::Receive
 };
 
 struct SimulateOptions {
@@ -90,26 +103,47 @@ struct SimulatedSequence {
   Eigen::Matrix4d T_world_mocap = Eigen::Matrix4d::Identity();
   std::string side = "right", hand_model = "open";  // read back from truth.json
   double fps = 30;
+  // OakInk-Image identity: the layout's seq id (<object>_<intent>_<subject>[_<receiver>]; a
+  // handover's two hands share it) and sbj_flag (1 for a handover's receiver, else 0).
+  std::string seq_id;
+  int sbj_flag = 0;
+  // A handover's other hand: its world-frame vertices per frame (empty for one hand).
+  std::vector<hand::RowMatXd> other_hand;
+};
+
+// One entry of a simulator root's sequences.json.
+struct SimulatedEntry {
+  std::string folder, seq_id;
+  int sbj_flag = 0;
 };
 
 // The frames of one grasp's sequence (no files).
 SimulatedSequence animate(const hand::HandLayer& layer, const SimGrasp& grasp, const SimulateOptions& options,
                           std::uint64_t seed);
 
-// The sequences of `grasps` as simulate_capture animates them: grasp i with seed
-// options.seed * 1000 + i, names made unique with a suffix _1, _2, ... when an object,
-// intent and subject repeat. \throws InvalidInputError for no grasps or under 3 frames
+// Both hands of a handover (see above): [0] the giver (sbj_flag 0), [1] the receiver
+// (sbj_flag 1), seq id <object>_0004_<giver's subject>_<receiver's subject>.
+// \throws InvalidInputError when the two grasps are not of one object, or under 3 frames
+std::array<SimulatedSequence, 2> animate_handover(const hand::HandLayer& layer, const SimHandover& handover,
+                                                  const SimulateOptions& options, std::uint64_t seed);
+
+// The sequences of `grasps` and then `handovers` as simulate_capture animates them: grasp i
+// with seed options.seed * 1000 + i, handover k with options.seed * 1000 + grasps + k (two
+// sequences each), seq ids made unique with a suffix _1, _2, ... when an object, intent and
+// subject repeat. \throws InvalidInputError for nothing to animate or under 3 frames
 std::vector<SimulatedSequence> animate_all(const hand::HandLayer& layer, const std::vector<SimGrasp>& grasps,
-                                           const SimulateOptions& options);
+                                           const SimulateOptions& options,
+                                           const std::vector<SimHandover>& handovers = {});
 
 // Writes DIR as above; `progress(done, total)` after each sequence. Returns the sequences.
 std::vector<SimulatedSequence> simulate_capture(const hand::HandLayer& layer, const std::vector<SimGrasp>& grasps,
                                                 const std::string& dir, const SimulateOptions& options,
-                                                const std::function<void(int, int)>& progress = {});
+                                                const std::function<void(int, int)>& progress = {},
+                                                const std::vector<SimHandover>& handovers = {});
 
-// The sequence names of a simulator's root folder (its sequences.json), or nullopt when `dir`
-// has none (a sequence folder, or a lab's capture).
-std::optional<std::vector<std::string>> simulated_sequences(const std::string& dir);
+// The sequences of a simulator's root folder (its sequences.json), or nullopt when `dir` has
+// none (a sequence folder, or a lab's capture). An entry without seq_id has its folder's name.
+std::optional<std::vector<SimulatedEntry>> simulated_sequences(const std::string& dir);
 
 // truth.json of a sequence folder.
 SimulatedSequence read_truth(const std::string& seq_dir);

@@ -95,38 +95,58 @@ std::string export_object_id(const std::string& id) {
   return s;
 }
 
-ExportReport export_dataset(const hand::HandLayer& layer, std::vector<annotate::SimGrasp> grasps, const std::string& root,
+ExportReport export_dataset(const hand::HandLayer& layer, std::vector<annotate::SimGrasp> grasps,
+                            std::vector<annotate::SimHandover> handovers, const std::string& root,
                             const ExportOptions& o, const std::function<void(int, int)>& progress) {
   if (o.views < 1 || o.views > 4) throw InvalidInputError("image export: --views must be 1 to 4, not " + std::to_string(o.views));
   if (o.frames < 3) throw InvalidInputError("image export: --frames must be at least 3, not " + std::to_string(o.frames));
   if (o.subjects < 1) throw InvalidInputError("image export: --subjects must be at least 1");
-  if (grasps.empty()) throw InvalidInputError("image export: no grasps to render");
+  if (!handovers.empty() && o.subjects < 2)
+    throw InvalidInputError("image export: a handover needs two subjects; give --subjects 2 or more");
+  if (grasps.empty() && handovers.empty()) throw InvalidInputError("image export: no grasps to render");
   if (layer.model().side != hand::Side::Right)
     throw InvalidInputError("image export: OakInk-Image holds right hands only; give a right-hand model");
-  // Each grasp's object id becomes the exported one (sequence ids split at '_'), and subjects
-  // cycle: grasp i takes subject i mod N + 1, or the next one that has not yet held that object
-  // with that intent (a sequence id names one recording).
+  // Each grasp's object id becomes the exported one (sequence ids split at '_').
   std::map<std::string, std::string> repo_ids;  // exported id -> repository id
-  for (auto& g : grasps) {
+  const auto export_id = [&](annotate::SimGrasp& g) {
     const std::string id = export_object_id(g.object_id);
     const auto [it, fresh] = repo_ids.emplace(id, g.object_id);
     if (!fresh && it->second != g.object_id)
       throw InvalidInputError("image export: objects '" + it->second + "' and '" + g.object_id +
                               "' have the same exported id '" + id + "'");
     g.object_id = id;
-  }
+  };
+  for (auto& g : grasps) export_id(g);
+  for (auto& h : handovers) export_id(h.giver), export_id(h.receiver);
+  // Subjects cycle: sequence i takes subject i mod N + 1 (a handover's receiver the next one),
+  // or the next that has not yet recorded that object with that intent (and receiver): a
+  // sequence id names one recording.
   std::set<std::string> taken;
+  const auto subject_name = [&](std::size_t k) {
+    char b[16];
+    std::snprintf(b, sizeof b, "%04d", int(k % std::size_t(o.subjects)) + 1);
+    return std::string(b);
+  };
+  const auto full = [&](const std::string& object, const char* intent) {
+    return InvalidInputError("image export: all " + std::to_string(o.subjects) + " subjects already " + intent + " " +
+                             object + "; give more --subjects");
+  };
   for (std::size_t i = 0; i < grasps.size(); ++i) {
     const std::string what = grasps[i].object_id + "_" + ink::released_intent_id(grasps[i].intent) + "_";
     bool placed = false;
+    for (int k = 0; k < o.subjects && !placed; ++k)
+      if (taken.insert(what + subject_name(i + std::size_t(k))).second) grasps[i].subject = subject_name(i + std::size_t(k)), placed = true;
+    if (!placed) throw full(grasps[i].object_id, "hold");
+  }
+  for (std::size_t i = 0; i < handovers.size(); ++i) {
+    const std::size_t n = grasps.size() + i;
+    const std::string what = handovers[i].giver.object_id + "_" + ink::released_intent_id(ink::Intent::HandOut) + "_";
+    bool placed = false;
     for (int k = 0; k < o.subjects && !placed; ++k) {
-      char subject[16];
-      std::snprintf(subject, sizeof subject, "%04d", int((i + std::size_t(k)) % std::size_t(o.subjects)) + 1);
-      if (taken.insert(what + subject).second) grasps[i].subject = subject, placed = true;
+      const std::string g = subject_name(n + std::size_t(k)), r = subject_name(n + std::size_t(k) + 1);
+      if (taken.insert(what + g + "_" + r).second) handovers[i].giver.subject = g, handovers[i].receiver.subject = r, placed = true;
     }
-    if (!placed)
-      throw InvalidInputError("image export: all " + std::to_string(o.subjects) + " subjects already hold " +
-                              grasps[i].object_id + " with that intent; give more --subjects");
+    if (!placed) throw full(handovers[i].giver.object_id, "hand over");
   }
   annotate::SimulateOptions so;
   so.frames = o.frames;
@@ -134,7 +154,15 @@ ExportReport export_dataset(const hand::HandLayer& layer, std::vector<annotate::
   so.threads = o.threads;
   so.distortion = false;
   so.rig_distance = kRigDistance;
-  const std::vector<annotate::SimulatedSequence> seqs = annotate::animate_all(layer, grasps, so);
+  const std::vector<annotate::SimulatedSequence> seqs = annotate::animate_all(layer, grasps, so, handovers);
+  // One recording per seq id: one hand, or a handover's two (giver first).
+  std::vector<std::vector<const annotate::SimulatedSequence*>> recordings;
+  for (const auto& s : seqs) {
+    if (s.sbj_flag == 1 && !recordings.empty() && recordings.back().front()->seq_id == s.seq_id)
+      recordings.back().push_back(&s);
+    else
+      recordings.push_back({&s});
+  }
   std::vector<annotate::CaptureCamera> cams = annotate::capture_rig(o.seed, false, kRigDistance);
   cams.resize(std::size_t(o.views));
 
@@ -153,27 +181,34 @@ ExportReport export_dataset(const hand::HandLayer& layer, std::vector<annotate::
   write_file_atomic((img / "obj" / "meta.json").string(), meta.dump(1) + "\n");
 
   ExportReport rep;
-  rep.sequences = int(seqs.size());
-  for (const auto& s : seqs) rep.sequence_ids.push_back(s.name);
+  rep.sequences = int(recordings.size());
+  for (const auto& r : recordings) {
+    rep.sequence_ids.push_back(r.front()->seq_id);
+    rep.handovers += r.size() == 2;
+    rep.annotations += int(r.size()) * o.frames * o.views;
+  }
   const int F = o.frames, V = o.views;
-  rep.samples = int(seqs.size()) * F * V;
+  rep.samples = rep.sequences * F * V;
   std::atomic<int> written{0}, kept{0}, done{0};
   const std::string anno = (img / "anno").string();
   const geom::Mesh desk = desk_mesh();
   const auto start = std::chrono::steady_clock::now();
-  parallel_for(int(seqs.size()) * F, o.threads, [&](int job, int) {
+  parallel_for(rep.sequences * F, o.threads, [&](int job, int) {
     const std::size_t si = std::size_t(job / F);
-    const annotate::SimulatedSequence& s = seqs[si];
-    const annotate::TruthFrame& tf = s.frames[std::size_t(job % F)];
+    const std::vector<const annotate::SimulatedSequence*>& hands = recordings[si];
+    const annotate::SimulatedSequence& s = *hands.front();
     const int frame = job % F;
-    const fs::path seq_dir = fs::path(s.name) / o.timestamp;
-    // What is already whole.
+    const fs::path seq_dir = fs::path(s.seq_id) / o.timestamp;
+    // What is already whole: the picture and every hand's twin.
     std::vector<int> todo;
     for (int c = 0; c < V; ++c) {
-      const annotate::ImageSampleInfo info{s.name, o.timestamp, 0, frame, c};
       const std::string name = std::string(annotate::kOakInkCameras[std::size_t(c)]) + "_" + std::to_string(frame) + ".png";
-      if (twin_whole((img / "anno_json" / (annotate::sample_stem(info) + ".json")).string()) &&
-          fs::exists(img / "stream_release_v2" / seq_dir / name))
+      bool whole = fs::exists(img / "stream_release_v2" / seq_dir / name);
+      for (const auto* h : hands) {
+        const annotate::ImageSampleInfo info{h->seq_id, o.timestamp, h->sbj_flag, frame, c};
+        whole = whole && twin_whole((img / "anno_json" / (annotate::sample_stem(info) + ".json")).string());
+      }
+      if (whole)
         ++kept;
       else
         todo.push_back(c);
@@ -183,17 +218,21 @@ ExportReport export_dataset(const hand::HandLayer& layer, std::vector<annotate::
       return;
     }
     const Look look = look_of(o.seed, si);
+    const Eigen::Matrix4d& T_wo = s.frames[std::size_t(frame)].T_world_object;
     geom::Mesh object = s.grasp.object;
-    geom::transform(object, tf.T_world_object.topLeftCorner<3, 3>(), tf.T_world_object.topRightCorner<3, 1>());
-    hand::HandOutput out = layer.make_output(false);
-    layer.forward(tf.pose.data(), s.shape.data(), tf.tsl.data(), out);
-    geom::Mesh hand_mesh;
-    hand_mesh.V = out.verts;
-    hand_mesh.F = layer.model().faces;
+    geom::transform(object, T_wo.topLeftCorner<3, 3>(), T_wo.topRightCorner<3, 1>());
     render::Scene scene;
-    scene.add(desk, render::Coloring::Uniform).color = look.desk;
-    scene.add(object, render::Coloring::Auto);
-    scene.add(hand_mesh, render::Coloring::Uniform).color = look.skin;
+    scene.add(desk, render::Coloring::Uniform).color = look.desk;  // scene object 0
+    scene.add(object, render::Coloring::Auto);                      // 1
+    std::vector<geom::Mesh> hand_meshes(hands.size());              // 2 + sbj_flag (the scene keeps pointers)
+    for (std::size_t k = 0; k < hands.size(); ++k) {
+      const annotate::TruthFrame& tf = hands[k]->frames[std::size_t(frame)];
+      hand::HandOutput out = layer.make_output(false);
+      layer.forward(tf.pose.data(), hands[k]->shape.data(), tf.tsl.data(), out);
+      hand_meshes[k].V = out.verts;
+      hand_meshes[k].F = layer.model().faces;
+    }
+    for (const geom::Mesh& m : hand_meshes) scene.add(m, render::Coloring::Uniform).color = look.skin;
     geom::AABB box;
     for (int v = 0; v < s.grasp.object.num_vertices(); ++v) box.extend(s.grasp.object.vertex(v));
     for (int c : todo) {
@@ -214,7 +253,7 @@ ExportReport export_dataset(const hand::HandLayer& layer, std::vector<annotate::
         for (int u = 0; u < cam.width; ++u) {
           const std::size_t i = std::size_t(v) * cam.width + u;
           const int obj = gb.object[i];
-          mask.data[i] = obj == 2 ? 255 : obj == 1 ? 128 : 0;
+          mask.data[i] = obj == 2 ? 255 : obj == 3 ? 192 : obj == 1 ? 128 : 0;
           depth.z[i] = obj >= 0 ? gb.depth.z[i] : 0.0f;
           const render::Color lit = obj >= 0 ? colour.get(u, v) : wall;
           const float ch[3] = {lit.x(), lit.y(), lit.z()};
@@ -230,18 +269,22 @@ ExportReport export_dataset(const hand::HandLayer& layer, std::vector<annotate::
       render::write_png((img / "stream_release_v2" / seq_dir / name).string(), colour);
       render::write_png((img / "stream_mask" / seq_dir / name).string(), mask);
       render::write_depth_mm_png((img / "stream_depth" / seq_dir / name).string(), depth);
-      annotate::ImageSampleAnno an;
-      an.info = {s.name, o.timestamp, 0, frame, c};
-      an.K = cam.K;
-      an.T_cam_world = cam.T_cam_world();
-      an.joints_cam = (tf.joints * cam.R.transpose()).rowwise() + cam.T.transpose();
-      an.verts_cam = (out.verts * cam.R.transpose()).rowwise() + cam.T.transpose();
-      an.hand_pose_quat = annotate::pose_quaternions(tf.pose);
-      for (int i = 0; i < std::min<int>(10, int(s.shape.size())); ++i) an.hand_shape(i) = s.shape(i);
-      an.hand_tsl = tf.tsl;
-      an.T_world_object = tf.T_world_object;
-      an.object_aabb_center = box.center();
-      annotate::write_image_anno(anno, an);
+      for (std::size_t k = 0; k < hands.size(); ++k) {
+        const annotate::SimulatedSequence& h = *hands[k];
+        const annotate::TruthFrame& tf = h.frames[std::size_t(frame)];
+        annotate::ImageSampleAnno an;
+        an.info = {h.seq_id, o.timestamp, h.sbj_flag, frame, c};
+        an.K = cam.K;
+        an.T_cam_world = cam.T_cam_world();
+        an.joints_cam = (tf.joints * cam.R.transpose()).rowwise() + cam.T.transpose();
+        an.verts_cam = (hand_meshes[k].V * cam.R.transpose()).rowwise() + cam.T.transpose();
+        an.hand_pose_quat = annotate::pose_quaternions(tf.pose);
+        for (int i = 0; i < std::min<int>(10, int(h.shape.size())); ++i) an.hand_shape(i) = h.shape(i);
+        an.hand_tsl = tf.tsl;
+        an.T_world_object = tf.T_world_object;
+        an.object_aabb_center = box.center();
+        annotate::write_image_anno(anno, an);
+      }
       ++written;
     }
     if (progress) progress(done += V, rep.samples);
@@ -249,17 +292,24 @@ ExportReport export_dataset(const hand::HandLayer& layer, std::vector<annotate::
   rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   rep.written = written;
   rep.kept = kept;
-  if (o.capture) annotate::simulate_capture(layer, grasps, (fs::path(root) / "capture").string(), so);
+  if (o.capture) annotate::simulate_capture(layer, grasps, (fs::path(root) / "capture").string(), so, {}, handovers);
   json seq_list = json::array();
-  for (const auto& s : seqs)
-    seq_list.push_back({{"seq_id", s.name},
-                        {"timestamp", o.timestamp},
-                        {"interaction_id", s.grasp.interaction_id},
-                        {"object_id", s.grasp.object_id},
-                        {"repo_object_id", repo_ids.at(s.grasp.object_id)},
-                        {"category", s.grasp.category},
-                        {"intent", ink::intent_name(s.grasp.intent)},
-                        {"subject", s.grasp.subject}});
+  for (const auto& r : recordings) {
+    const annotate::SimulatedSequence& s = *r.front();
+    json e = {{"seq_id", s.seq_id},
+              {"timestamp", o.timestamp},
+              {"interaction_id", s.grasp.interaction_id},
+              {"object_id", s.grasp.object_id},
+              {"repo_object_id", repo_ids.at(s.grasp.object_id)},
+              {"category", s.grasp.category},
+              {"intent", r.size() == 2 ? "handover" : ink::intent_name(s.grasp.intent)},
+              {"subject", s.grasp.subject}};
+    if (r.size() == 2) {
+      e["receiver_interaction_id"] = r[1]->grasp.interaction_id;
+      e["receiver"] = r[1]->grasp.subject;
+    }
+    seq_list.push_back(e);
+  }
   const json report = {{"sequences", seq_list},
                        {"frames_per_sequence", F},
                        {"views", V},
@@ -268,7 +318,8 @@ ExportReport export_dataset(const hand::HandLayer& layer, std::vector<annotate::
                        {"timestamp", o.timestamp},
                        {"image_size_px", {848, 480}},
                        {"capture", o.capture ? "capture/" : ""},
-                       {"masks", "stream_mask: 0 background and desk, 128 object, 255 hand"},
+                       {"masks", "stream_mask: 0 background and desk, 128 object, 255 hand (sbj_flag 0), 192 a handover's "
+                                 "receiver (sbj_flag 1)"},
                        {"depth", "stream_depth: uint16 PNG, camera z in mm, 0 empty"}};
   write_file_atomic((fs::path(root) / "export.json").string(), report.dump(1) + "\n");
   rep.bytes = folder_bytes(img);

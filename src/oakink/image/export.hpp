@@ -7,6 +7,8 @@
 //   image/stream_release_v2/<seq_id>/<timestamp>/<camera>_<frame>.png   colour (RGB)
 //   image/stream_mask/<seq_id>/<timestamp>/<camera>_<frame>.png        0 background / desk,
 //                                                                      128 object, 255 hand
+//                                                                      (sbj_flag 0), 192 a
+//                                                                      handover's receiver
 //   image/stream_depth/<seq_id>/<timestamp>/<camera>_<frame>.png       uint16 depth, mm (0 empty)
 //   image/anno/..., image/anno_json/<stem>.json                        annotate::write_image_anno
 //   image/obj/<object>.obj + obj/meta.json                             {"<object>": {"category", "repo_object_id"}}
@@ -14,7 +16,9 @@
 //   capture/                                                           with `capture`: the simulator's lab
 //                                                                      inputs of the same sequences
 //                                                                      (`oakink annotate fit --capture`)
-// seq_id = <object>_<intent code>_<subject>; <object> is the repository's object id with
+// seq_id = <object>_<intent code>_<subject>, and <object>_0004_<giver>_<receiver> for a
+// handover (annotate::animate_handover: two hands in every picture, an annotation per hand
+// with sbj_flag 0 for the giver and 1 for the receiver); <object> is the repository's object id with
 // every character outside [A-Za-z0-9-] replaced by '-' (an underscore would split the id).
 // Appearance varies per sequence, seeded: the wall and desk colours, a vertical gradient of
 // the wall, the skin tone, ambient and diffuse light and a light tint, and camera noise.
@@ -41,8 +45,10 @@ struct ExportOptions {
 };
 
 struct ExportReport {
-  int sequences = 0;
+  int sequences = 0;        // seq ids (a handover is one, with two hands)
+  int handovers = 0;        // of them handovers
   int samples = 0;          // images (sequence x frame x view)
+  int annotations = 0;      // hand annotations (two per image of a handover)
   int written = 0;          // samples rendered by this run
   int kept = 0;             // samples found whole and kept (resume)
   double seconds = 0;       // wall time of the rendering
@@ -53,11 +59,13 @@ struct ExportReport {
 // The exported object id of a repository object id (see above).
 std::string export_object_id(const std::string& repo_object_id);
 
-// Renders `grasps` (annotate::grasps_for_simulation) into `root`. `progress(done, total)` is
-// called from worker threads after each sample. \pre layer is a right hand
+// Renders `grasps` (annotate::grasps_for_simulation) and `handovers`
+// (annotate::handovers_for_simulation) into `root`; subjects are given as above (a handover's
+// giver and receiver are two different subjects). `progress(done, total)` is called from
+// worker threads after each frame with the images done. \pre layer is a right hand
 // \throws InvalidInputError for bad options or a left hand, IOError when a file cannot be written
 ExportReport export_dataset(const hand::HandLayer& layer, std::vector<annotate::SimGrasp> grasps,
-                            const std::string& root, const ExportOptions& options,
-                            const std::function<void(int, int)>& progress = {});
+                            std::vector<annotate::SimHandover> handovers, const std::string& root,
+                            const ExportOptions& options, const std::function<void(int, int)>& progress = {});
 
 }  // namespace oakink::image

@@ -61,7 +61,8 @@ struct Predictions::Source {
   std::map<std::string, NpyArray> owned;     // Npz: deflated members, converted
   std::map<std::string, NpyView> arrays;     // Npz: every member, in place
   std::optional<Dataset> anno;               // Anno: one folder
-  std::map<std::string, std::unique_ptr<Dataset>> fits;  // Anno: a fit root, by sequence id
+  std::vector<std::unique_ptr<Dataset>> fit_folders;      // Anno: a fit root's folders
+  std::map<std::pair<std::string, int>, const Dataset*> fits;  // by (seq id, sbj_flag) of their samples
   std::size_t n = 0;                         // Npz rows
   std::int64_t verts = 0;                    // Npz: V
 };
@@ -76,10 +77,14 @@ Predictions::Predictions(const std::string& path, const std::vector<SampleKey>& 
       s.anno.emplace(path);
       return;
     }
-    // The root of `annotate fit --capture ROOT`: <sequence>/oakink_image/anno per sequence.
+    // The root of `annotate fit --capture ROOT`: <folder>/oakink_image/anno per sequence (a
+    // handover's receiver has a folder of its own), found by the samples it holds.
     for (const auto& e : fs::directory_iterator(path))
-      if (fs::is_directory(e.path() / "oakink_image" / "anno", ec))
-        s.fits[e.path().filename().string()] = std::make_unique<Dataset>((e.path() / "oakink_image").string());
+      if (fs::is_directory(e.path() / "oakink_image" / "anno", ec)) {
+        s.fit_folders.push_back(std::make_unique<Dataset>((e.path() / "oakink_image").string()));
+        for (const SampleKey& k : s.fit_folders.back()->samples())
+          s.fits.emplace(std::make_pair(k.seq_id(), k.subject_flag), s.fit_folders.back().get());
+      }
     if (s.fits.empty())
       throw IOError("prediction folder " + path + " has no anno/ (an annotation layout) and no <sequence>/oakink_image/anno "
                     "(the output of `oakink annotate fit --capture ROOT`)");
@@ -182,10 +187,11 @@ Prediction Predictions::get(std::size_t index, const SampleKey& key) const {
       try {
         const Dataset* d = s.anno ? &*s.anno : nullptr;
         if (!d) {
-          const auto it = s.fits.find(key.seq_id());
+          const auto it = s.fits.find({key.seq_id(), key.subject_flag});
           if (it == s.fits.end())
-            throw IOError("no fit of sequence " + key.seq_id() + " (no " + key.seq_id() + "/oakink_image/anno)");
-          d = it->second.get();
+            throw IOError("no fit of sequence " + key.seq_id() + (key.subject_flag ? " (the receiver's hand)" : "") +
+                          " (no <folder>/oakink_image/anno holds its samples)");
+          d = it->second;
         }
         p.joints = d->hand_joints(key);
         p.verts = d->hand_verts(key);
