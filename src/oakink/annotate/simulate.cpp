@@ -225,10 +225,9 @@ std::array<SimulatedSequence, 2> animate_handover(const hand::HandLayer& layer, 
       tf[k].T_world_object.topRightCorner<3, 1>() += shift;
       tf[k].pose = pose[k];
     }
-    // The giver: on the object until it lets go, then the fingers open and the hand withdraws
-    // (from where it let go).
+    // The giver: moves with the object until it lets go (the receiver takes the object only
+    // later), then the fingers open and the hand withdraws from where it let go.
     tf[0].pose.tail<45>() *= 1 - release;
-    // (The object's shift is (forward - 1) * bring until the receiver takes it, after the release.)
     tf[0].tsl = tsl[0] + (forward - 1) * bring + 0.2 * withdraw * away[0];
     // The receiver: from 20 cm away, the fingers closing on the way, then with the object.
     const Vec3 start = tsl[1] + 0.2 * away[1];
