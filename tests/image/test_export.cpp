@@ -398,6 +398,7 @@ TEST(ImageExport, AHandoverHasTwoHandsAndAnAnnotationPerHand) {
     return annotate::world_vertices(layer, x.hand.pose, Eigen::VectorXd::Zero(layer.num_shape()), x.hand.tsl);
   };
   const std::string seq_ts = rep.sequence_ids[0] + "/2026-12-24-00-00-00";
+  int checked[2] = {0, 0};  // views where a hand's mask values were checked
   for (int c = 0; c < 2; ++c) {
     SCOPED_TRACE(c);
     // The giver holds it as its grasp says at the start; the receiver at the end.
@@ -430,10 +431,13 @@ TEST(ImageExport, AHandoverHasTwoHandsAndAnAnnotationPerHand) {
         }
         if (in_image > 100) {
           EXPECT_GT(own, in_image / 3) << "frame " << f << " sbj_flag " << flag;
+          ++checked[flag];
         }
       }
     }
   }
+  EXPECT_GT(checked[0], 0);
+  EXPECT_GT(checked[1], 0);
   // A resumed export redoes a picture whose receiver annotation is missing, and only that.
   const image::SampleKey lost{seq_ts, 1, 2, 1};
   fs::remove(data.image_root() + "/anno_json/" + lost.stem() + ".json");

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 #include <map>
 
 #include "oakink/annotate/silhouette.hpp"
@@ -75,13 +76,51 @@ LoadedCapture load_capture(const CaptureFiles& a) {
   return s;
 }
 
+namespace {
+
+// What the simulator animates: not rejected, a right hand, not generated.
+bool usable_for_simulation(const ink::Interaction& x) {
+  return x.review.status != ink::ReviewStatus::Rejected && x.hand.side == hand::Side::Right &&
+         x.provenance.kind != ink::ProvenanceKind::Generated;
+}
+
+// Round robin over queues: element 0 of each queue in turn, then element 1, ..., up to n.
+template <class T>
+std::vector<T> interleave(const std::vector<std::vector<T>>& queues, std::size_t n) {
+  std::vector<T> out;
+  for (std::size_t round = 0; out.size() < n; ++round) {
+    bool any = false;
+    for (const auto& q : queues)
+      if (round < q.size() && out.size() < n) out.push_back(q[round]), any = true;
+    if (!any) break;
+  }
+  return out;
+}
+
+// A grasp for the simulator, its mesh read once per object.
+SimGrasp sim_grasp(const repo::Repository& r, const ink::Interaction& x, int subject,
+                   std::map<std::string, geom::Mesh>& meshes) {
+  SimGrasp g;
+  g.interaction_id = x.id;
+  g.object_id = x.object_id;
+  g.category = x.category;
+  g.intent = x.intent;
+  char name[16];
+  std::snprintf(name, sizeof name, "%04d", subject);
+  g.subject = name;
+  if (!meshes.count(x.object_id)) meshes.emplace(x.object_id, r.load_object(x.object_id).mesh);
+  g.object = meshes.at(x.object_id);
+  g.hand = x.hand;
+  return g;
+}
+
+}  // namespace
+
 std::vector<SimGrasp> grasps_for_simulation(const repo::Repository& r, int n) {
   // category -> object -> its grasps (sorted by id, so the choice is deterministic).
   std::map<std::string, std::map<std::string, std::vector<ink::Interaction>>> by_category;
   for (auto& x : r.find_interactions()) {
-    if (x.review.status == ink::ReviewStatus::Rejected || x.hand.side != hand::Side::Right) continue;
-    if (x.intent == ink::Intent::HandOut || x.intent == ink::Intent::Receive) continue;
-    if (x.provenance.kind == ink::ProvenanceKind::Generated) continue;
+    if (!usable_for_simulation(x) || x.intent == ink::Intent::HandOut || x.intent == ink::Intent::Receive) continue;
     by_category[x.category][x.object_id].push_back(std::move(x));
   }
   if (by_category.empty()) throw InvalidInputError(r.root() + ": no accepted right-hand grasp to animate");
@@ -89,78 +128,38 @@ std::vector<SimGrasp> grasps_for_simulation(const repo::Repository& r, int n) {
   // each object through its grasps.
   std::vector<std::vector<const ink::Interaction*>> queues;
   for (const auto& [category, objects] : by_category) {
-    std::vector<const ink::Interaction*> q;
-    for (std::size_t round = 0;; ++round) {
-      bool any = false;
-      for (const auto& [id, xs] : objects)
-        if (round < xs.size()) q.push_back(&xs[round]), any = true;
-      if (!any) break;
+    std::vector<std::vector<const ink::Interaction*>> per_object;
+    for (const auto& [id, xs] : objects) {
+      per_object.emplace_back();
+      for (const auto& x : xs) per_object.back().push_back(&x);
     }
-    queues.push_back(std::move(q));
+    queues.push_back(interleave(per_object, std::numeric_limits<std::size_t>::max()));
   }
   std::vector<SimGrasp> grasps;
-  for (std::size_t round = 0; int(grasps.size()) < n; ++round) {
-    bool any = false;
-    for (const auto& q : queues) {
-      if (round >= q.size() || int(grasps.size()) >= n) continue;
-      any = true;
-      const ink::Interaction& x = *q[round];
-      SimGrasp g;
-      g.interaction_id = x.id;
-      g.object_id = x.object_id;
-      g.category = x.category;
-      g.intent = x.intent;
-      char subject[16];
-      std::snprintf(subject, sizeof subject, "%04d", int(grasps.size()) + 1);
-      g.subject = subject;
-      g.object = r.load_object(x.object_id).mesh;
-      g.hand = x.hand;
-      grasps.push_back(std::move(g));
-    }
-    if (!any) break;
-  }
+  std::map<std::string, geom::Mesh> meshes;
+  for (const ink::Interaction* x : interleave(queues, std::size_t(std::max(n, 0))))
+    grasps.push_back(sim_grasp(r, *x, int(grasps.size()) + 1, meshes));
   return grasps;
 }
 
 std::vector<SimHandover> handovers_for_simulation(const repo::Repository& r, int n) {
   // category -> the usable pairs, in the repository's order (by object, then giver id).
   std::map<std::string, std::vector<std::pair<ink::Interaction, ink::Interaction>>> by_category;
-  const auto usable = [](const ink::Interaction& x) {
-    return x.review.status != ink::ReviewStatus::Rejected && x.hand.side == hand::Side::Right &&
-           x.provenance.kind != ink::ProvenanceKind::Generated;
-  };
   for (const ink::HandoverPair& p : r.handover_pairs()) {
     std::optional<ink::Interaction> g = r.find_interaction(p.giver), x = r.find_interaction(p.receiver);
-    if (!g || !x || !usable(*g) || !usable(*x)) continue;
+    if (!g || !x || !usable_for_simulation(*g) || !usable_for_simulation(*x)) continue;
     by_category[g->category].emplace_back(std::move(*g), std::move(*x));
   }
+  std::vector<std::vector<const std::pair<ink::Interaction, ink::Interaction>*>> queues;
+  for (const auto& [category, pairs] : by_category) {
+    queues.emplace_back();
+    for (const auto& p : pairs) queues.back().push_back(&p);
+  }
   std::vector<SimHandover> out;
-  std::map<std::string, oak::Object> objects;
-  for (std::size_t round = 0; int(out.size()) < n; ++round) {
-    bool any = false;
-    for (const auto& [category, pairs] : by_category) {
-      if (round >= pairs.size() || int(out.size()) >= n) continue;
-      any = true;
-      SimHandover h;
-      const std::size_t k = out.size();
-      SimGrasp* half[2] = {&h.giver, &h.receiver};
-      const ink::Interaction* x[2] = {&pairs[round].first, &pairs[round].second};
-      for (int s = 0; s < 2; ++s) {
-        SimGrasp& g = *half[s];
-        g.interaction_id = x[s]->id;
-        g.object_id = x[s]->object_id;
-        g.category = x[s]->category;
-        g.intent = x[s]->intent;
-        char subject[16];
-        std::snprintf(subject, sizeof subject, "%04d", int(2 * k) + s + 1);
-        g.subject = subject;
-        if (!objects.count(g.object_id)) objects.emplace(g.object_id, r.load_object(g.object_id));
-        g.object = objects.at(g.object_id).mesh;
-        g.hand = x[s]->hand;
-      }
-      out.push_back(std::move(h));
-    }
-    if (!any) break;
+  std::map<std::string, geom::Mesh> meshes;
+  for (const auto* pair : interleave(queues, std::size_t(std::max(n, 0)))) {
+    const int k = int(out.size());
+    out.push_back({sim_grasp(r, pair->first, 2 * k + 1, meshes), sim_grasp(r, pair->second, 2 * k + 2, meshes)});
   }
   return out;
 }

@@ -364,11 +364,11 @@ void write_sequence(const hand::HandLayer& layer, const std::vector<CaptureCamer
     render::Scene scene;
     scene.add(object, render::Coloring::Auto);
     scene.add(hand_mesh, render::Coloring::Uniform).color = render::kSkin;
-    geom::Mesh other;  // a handover's other hand (scene object 2; the scene keeps a pointer)
+    geom::Mesh other_mesh;  // a handover's other hand (scene object 2; the scene keeps a pointer)
     if (!s.other_hand.empty()) {
-      other.V = s.other_hand[std::size_t(f)];
-      other.F = layer.model().faces;
-      scene.add(other, render::Coloring::Uniform).color = render::kSkin;
+      other_mesh.V = s.other_hand[std::size_t(f)];
+      other_mesh.F = layer.model().faces;
+      scene.add(other_mesh, render::Coloring::Uniform).color = render::kSkin;
     }
     for (std::size_t ci = 0; ci < cams.size(); ++ci) {
       const CaptureCamera& cam = cams[ci];
@@ -453,7 +453,7 @@ std::vector<SimulatedSequence> animate_all(const hand::HandLayer& layer, const s
     std::array<SimulatedSequence, 2> pair = animate_handover(layer, handovers[k], o, o.seed * 1000 + grasps.size() + k);
     const std::string id = unique_id(pair[0].seq_id);
     for (SimulatedSequence& s : pair) {
-      s.name = s.sbj_flag == 0 ? id : id + "-receiver";
+      s.name = id + s.name.substr(s.seq_id.size());  // the receiver's "-receiver" kept
       s.seq_id = id;
       seqs.push_back(std::move(s));
     }
