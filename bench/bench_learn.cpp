@@ -4,6 +4,8 @@
 //       the reconstructions, time of a 10-shape interpolation path (uncached and cached)
 //   build/bench/bench_learn --benchmark_filter=ReferenceStep   one training step at the
 //       reference size (8 x 512, code 256, 16,384 samples; FACTS.md: ~7 s in PyTorch here)
+//   build/bench/bench_learn --benchmark_filter=Decode   the default decoder's inference
+//       throughput (points per second and GFLOP/s) on 1 and 2 threads, random weights
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
@@ -133,6 +135,32 @@ void BM_ReferenceStep(benchmark::State& state) {
   state.counters["threads"] = threads;
 }
 BENCHMARK(BM_ReferenceStep)->Arg(2)->Arg(1)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+
+// Inference of the default decoder (6 x 128, code 32) on 50,000 points in [-1, 1]^3: what a
+// path shape's coarse-to-fine grid decodes at resolution 48. Random weights: the time does not
+// depend on their values.
+void BM_Decode(benchmark::State& state) {
+  const int threads = int(state.range(0));
+  const learn::DecoderOptions opt;
+  const learn::DeepSdf model(opt, 1);
+  constexpr int kPoints = 50000;
+  std::vector<float> points(3 * kPoints), code(std::size_t(opt.code_size), 0.01f);
+  std::uint32_t x = 1;
+  for (float& p : points) {
+    x = x * 1664525u + 1013904223u;
+    p = float(x >> 8) / float(1u << 24) * 2.f - 1.f;
+  }
+  for (auto _ : state) benchmark::DoNotOptimize(model.decode(code, points, threads));
+  // Multiply-adds of the hidden layers and the output (the latent skip included).
+  const double in0 = opt.code_size + 3, skip_out = opt.width - in0;
+  const double macs = in0 * opt.width + (opt.depth - 2) * double(opt.width) * opt.width +
+                      skip_out * opt.width + double(opt.width) * 1;
+  state.counters["points_per_s"] = benchmark::Counter(double(kPoints), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["GFLOP_per_s"] =
+      benchmark::Counter(2.0 * macs * kPoints * 1e-9, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["threads"] = threads;
+}
+BENCHMARK(BM_Decode)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <numeric>
+#include <utility>
 
 #include "geom/shapes.hpp"
 #include "oakink/core/errors.hpp"
@@ -209,10 +210,36 @@ TEST_F(LearnTrainedSpheres, ReconstructionsAreTheSpheresInMetres) {
 }
 
 TEST_F(LearnTrainedSpheres, CoarseToFineDecodingGivesTheDenseSurface) {
-  const geom::Mesh dense = reconstruct_mesh(*model_, model_->code(1), {.resolution = 33, .coarse_step = 1, .threads = 1});
-  const geom::Mesh fast = reconstruct_mesh(*model_, model_->code(1), {.resolution = 33, .coarse_step = 4, .threads = 1});
-  ASSERT_EQ(dense.num_vertices(), fast.num_vertices());
-  EXPECT_LT((dense.V - fast.V).cwiseAbs().maxCoeff(), 1e-6);
+  // One coarse level (33 nodes from 9), and three (65 from 33 from 17 from 9).
+  for (const auto& [resolution, step] : {std::pair{33, 4}, std::pair{65, 2}}) {
+    for (int shape = 0; shape < 2; ++shape) {
+      const geom::Mesh dense =
+          reconstruct_mesh(*model_, model_->code(shape), {.resolution = resolution, .coarse_step = 1, .threads = 1});
+      const geom::Mesh fast =
+          reconstruct_mesh(*model_, model_->code(shape), {.resolution = resolution, .coarse_step = step, .threads = 1});
+      ASSERT_EQ(dense.num_vertices(), fast.num_vertices()) << resolution << " " << shape;
+      EXPECT_EQ(dense.F, fast.F) << resolution << " " << shape;
+      EXPECT_LT((dense.V - fast.V).cwiseAbs().maxCoeff(), 1e-6) << resolution << " " << shape;
+    }
+  }
+}
+
+TEST_F(LearnTrainedSpheres, InterpolationPathIsTheSameOnTwoThreads) {
+  PathOptions o;
+  o.count = 3;
+  o.reconstruct.resolution = 24;
+  o.reconstruct.threads = 1;
+  const ShapePath one = interpolation_path(*model_, model_->code(0), model_->code(1), o);
+  o.reconstruct.threads = 2;
+  const ShapePath two = interpolation_path(*model_, model_->code(0), model_->code(1), o);
+  EXPECT_EQ(one.key, two.key);  // the thread count is not part of the cache key
+  ASSERT_EQ(two.meshes.size(), 3u);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(one.meshes[i].V, two.meshes[i].V) << i;
+    EXPECT_EQ(one.meshes[i].F, two.meshes[i].F) << i;
+  }
+  o.reconstruct.threads = 0;
+  EXPECT_THROW(interpolation_path(*model_, model_->code(0), model_->code(1), o), InvalidInputError);
 }
 
 TEST_F(LearnTrainedSpheres, InterpolationPathHasMonotoneRadiiAndIsCached) {

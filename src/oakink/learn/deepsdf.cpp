@@ -477,7 +477,9 @@ std::vector<float> DeepSdf::decode(const std::vector<float>& code, const std::ve
   const std::int64_t P = std::int64_t(points.size() / 3);
   std::vector<float> out(static_cast<std::size_t>(P));
   const torch::Tensor z = torch::from_blob(const_cast<float*>(code.data()), {1, c}, torch::kFloat32);
-  constexpr std::int64_t kBatch = 32768;
+  // Points per forward pass: 4,096 x 128 activations (2 MB) stay in cache; 32,768 ran 2.8x
+  // slower on one thread (bench_learn --benchmark_filter=Decode).
+  constexpr std::int64_t kBatch = 4096;
   for (std::int64_t s = 0; s < P; s += kBatch) {
     const std::int64_t nb = std::min(kBatch, P - s);
     const torch::Tensor x = torch::from_blob(const_cast<float*>(points.data() + s * 3), {nb, 3}, torch::kFloat32);

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "oakink/core/errors.hpp"
+#include "oakink/core/parallel.hpp"
 #include "oakink/geom/io.hpp"
 
 namespace oakink::learn {
@@ -90,6 +91,7 @@ ShapePath interpolation_path(const DeepSdf& model, const std::vector<float>& sou
   require(int(source.size()) == c && int(target.size()) == c,
           "interpolation_path: source and target codes must have the model's code size " + std::to_string(c) +
               " (got " + std::to_string(source.size()) + " and " + std::to_string(target.size()) + ")");
+  require(o.reconstruct.threads >= 1, "interpolation_path: threads must be >= 1");
   ShapePath path;
   path.weights = interpolation_weights(o.count);
   for (double w : path.weights) path.codes.push_back(lerp_code(source, target, w));
@@ -104,7 +106,14 @@ ShapePath interpolation_path(const DeepSdf& model, const std::vector<float>& sou
     path.meshes = std::move(cached->meshes);
     path.from_cache = true;
   } else {
-    for (const std::vector<float>& code : path.codes) path.meshes.push_back(reconstruct_mesh(model, code, o.reconstruct));
+    // reconstruct.threads shapes at once, each decoded on one torch thread: the meshes do not
+    // depend on the thread count.
+    path.meshes.resize(path.codes.size());
+    ReconstructOptions one = o.reconstruct;
+    one.threads = 1;
+    parallel_for(int(path.codes.size()), o.reconstruct.threads, [&](int i, int) {
+      path.meshes[std::size_t(i)] = reconstruct_mesh(model, path.codes[std::size_t(i)], one);
+    });
     for (const geom::Mesh& m : path.meshes)
       if (m.empty())
         throw InvalidInputError("interpolation_path: a code on the path decodes to an empty shape; "

@@ -19,7 +19,7 @@ std::vector<float> lerp_code(const std::vector<float>& source, const std::vector
 
 struct PathOptions {
   int count = 10;                   // intermediate shapes (source and target excluded)
-  ReconstructOptions reconstruct;   // grid of each decoded shape
+  ReconstructOptions reconstruct;   // grid of each decoded shape; its threads: shapes decoded at once
   std::string cache_dir;            // empty: no cache
 };
 
