@@ -9,7 +9,7 @@
 //              [--grasps 2] [--steps 800] [--resolution 48] [--coarse 2] [--no-adam]
 //              [--penetration-weight W] [--contact-weight W] [--non-tip-weight W]
 //              [--max-iterations N] [--tolerance T] [--continuation 1,4,16] [--object-penetration-weight W]
-//              [--object-samples N]
+//              [--object-samples N] [--threads T]
 //              [--no-resolution-study]
 //
 // Trained models and decoded paths are cached under DIR (reruns skip training and decoding;
@@ -50,6 +50,7 @@ struct Args {
   std::string out;
   std::vector<std::string> categories = {"mug", "can", "cylinder bottle", "cup"};
   int objects = 5, sources = 2, grasps = 2, steps = 800, resolution = 48, coarse = 2;
+  int threads = 1;  // path shapes decoded and mapping steps prepared at once, per pair
   bool adam = true;
   bool resolution_study = true;  // the path-resolution table (4 more paths per category)
   tink::RefineOptions refine;
@@ -72,6 +73,7 @@ Args parse(int argc, char** argv) {
     else if (k == "--steps") a.steps = std::stoi(next());
     else if (k == "--resolution") a.resolution = std::stoi(next());
     else if (k == "--coarse") a.coarse = std::stoi(next());
+    else if (k == "--threads") a.threads = std::stoi(next());
     else if (k == "--no-adam") a.adam = false;
     else if (k == "--no-resolution-study") a.resolution_study = false;
     else if (k == "--penetration-weight") a.refine.penetration_weight = std::stod(next());
@@ -276,6 +278,7 @@ int main(int argc, char** argv) try {
         learn::PathOptions po;
         po.reconstruct.resolution = args.resolution;
         po.reconstruct.coarse_step = args.coarse;
+        po.reconstruct.threads = args.threads;
         po.cache_dir = args.work + "/paths";
         learn::ShapePath path;
         try {
@@ -291,7 +294,9 @@ int main(int argc, char** argv) try {
         std::vector<geom::Mesh> shapes;
         for (const auto& m : path.meshes)
           if (m.num_faces() > 0) shapes.push_back(m);
-        const tink::ContactMapper mapper(src.mesh, shapes, dst.mesh);
+        tink::MappingOptions mo;
+        mo.threads = args.threads;
+        const tink::ContactMapper mapper(src.mesh, shapes, dst.mesh, mo);
         tm.map_prepare += mapper.preparation().prepare_seconds;
         ++tm.pairs;
         const tink::Refiner& refiner = *refiners[std::size_t(t)];
@@ -401,7 +406,9 @@ int main(int argc, char** argv) try {
   md += "|---|---|---|---|---|---|---|---|---|\n";
   md += termination_rows;
   md += all_ends.row("**all**");
-  md += "\n### Time (s, one thread unless noted)\n\n";
+  md += args.threads == 1 ? "\n### Time (s, one thread unless noted)\n\n"
+                          : "\n### Time (s; path and mapping prep on " + std::to_string(args.threads) +
+                                " threads per pair, the rest on one)\n\n";
   md += "| category | pairs | transfers | training (s, once) | path uncached / pair | path cached / pair | mapping prep (ICP) / pair | mapping / grasp | SDF grid / target | LM / transfer | Adam / transfer |\n";
   md += "|---|---|---|---|---|---|---|---|---|---|---|\n";
   md += timing_rows;

@@ -10,6 +10,7 @@
 
 #include "commands.hpp"
 #include "oakink/core/errors.hpp"
+#include "oakink/core/parallel.hpp"
 #include "oakink/geom/io.hpp"
 #include "oakink/learn/interpolation.hpp"
 #include "oakink/pipeline/metrics_batch.hpp"
@@ -59,9 +60,10 @@ tink::TransferOptions transfer_options(const TinkArgs& a, const repo::Repository
   tink::TransferOptions o;
   o.path.count = a.count;
   o.path.reconstruct.resolution = a.resolution;
-  o.path.reconstruct.threads = 1;
+  o.path.reconstruct.threads = hardware_threads();  // path shapes decoded at once
   o.path.cache_dir = (fs::path(r.root()) / "cache").string();
   o.mapping.method = tink::parse_mapping_method(a.mapping);
+  o.mapping.threads = hardware_threads();  // path steps prepared at once
   o.refine.max_iterations = a.iterations;
   return o;
 }
@@ -125,7 +127,7 @@ void run_path(const TinkArgs& a) {
   learn::PathOptions po;
   po.count = a.count;
   po.reconstruct.resolution = a.resolution;
-  po.reconstruct.threads = 1;
+  po.reconstruct.threads = hardware_threads();  // path shapes decoded at once
   po.cache_dir = (fs::path(r.root()) / "cache").string();
   const learn::ShapePath path =
       learn::interpolation_path(model, pipeline::latent_code(r, model, a.source), pipeline::latent_code(r, model, a.target), po);

@@ -91,6 +91,25 @@ TEST(TinkMapping, ScaledSpherePathMapsToTheRadialProjection) {
   }
 }
 
+// The steps of the path are prepared side by side: the same mapping, bit for bit, for any
+// thread count.
+TEST(TinkMapping, ThreadsDoNotChangeTheMapping) {
+  std::vector<geom::Mesh> path;
+  for (int i = 1; i <= 5; ++i) path.push_back(sphere(0.03 + 0.004 * i));
+  const geom::Mesh src_mesh = sphere(0.03), dst_mesh = sphere(0.055);
+  const ContactPoints src = some_vertices(src_mesh, 37);
+  MappingOptions o = method(MappingMethod::IcpNearest);
+  MappingReport one, two;
+  const ContactPoints a = map_contact(src, src_mesh, path, dst_mesh, o, &one);
+  o.threads = 2;
+  const ContactPoints b = map_contact(src, src_mesh, path, dst_mesh, o, &two);
+  EXPECT_EQ(a.points, b.points);
+  EXPECT_EQ(one.icp_rms_mm, two.icp_rms_mm);
+  ASSERT_EQ(two.icp_rms_mm.size(), 6u);
+  o.threads = 0;
+  EXPECT_THROW(map_contact(src, src_mesh, path, dst_mesh, o), InvalidInputError);
+}
+
 TEST(TinkMapping, IcpFollowsATranslatedCopyWhereNearestNeighbourFails) {
   const Vec3 lo(-0.05, -0.03, -0.02), hi(0.05, 0.03, 0.02), shift(0.02, 0.012, 0.008);
   const geom::Mesh a = geom::shapes::make_box(lo, hi);

@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "oakink/core/errors.hpp"
+#include "oakink/core/parallel.hpp"
 #include "oakink/core/progress.hpp"
 #include "oakink/geom/sampling.hpp"
 #include "oakink/hand/params_json.hpp"
@@ -384,7 +385,10 @@ struct TinkBatch {
       : repo(r), options(o), model(m), groups(g), layers(ink::hand_layers_from_spec(o.model)), transfer(o.transfer),
         report(rep), progress(p) {
     if (transfer.path.cache_dir.empty()) transfer.path.cache_dir = (fs::path(repo.root()) / "cache").string();
-    transfer.path.reconstruct.threads = 1;  // one torch thread per worker (docs/learn.md)
+    // One torch thread per decoded shape (docs/learn.md); the threads a worker has to itself
+    // (more threads than pairs) decode its path's shapes and prepare its mapping side by side.
+    transfer.path.reconstruct.threads = transfer.mapping.threads =
+        std::max(1, o.threads / worker_count(o.threads, int(g.size())));
   }
 
   // One group: its path (decoded and cached, then read back from the cache, so a result does
@@ -512,7 +516,7 @@ TinkRunReport run_tink(repo::Repository& repo, const TinkRunOptions& options) {
       if (fitted) ++report.codes_fitted;
     }
 
-  const int nthreads = std::max(1, std::min<int>(options.threads, int(groups.size())));
+  const int nthreads = worker_count(options.threads, int(groups.size()));
   std::vector<std::thread> pool;
   for (int i = 1; i < nthreads; ++i) pool.emplace_back([&] { batch.work(); });
   batch.work();

@@ -9,6 +9,7 @@
 #include <chrono>
 
 #include "oakink/core/errors.hpp"
+#include "oakink/core/parallel.hpp"
 #include "oakink/geom/bvh.hpp"
 #include "oakink/geom/sampling.hpp"
 #include "oakink/tink/transfer.hpp"
@@ -54,8 +55,8 @@ ContactMapper::ContactMapper(const geom::Mesh& source_mesh, const std::vector<ge
                              const geom::Mesh& target_mesh, const MappingOptions& options)
     : impl_(std::make_unique<Impl>()) {
   const auto t0 = std::chrono::steady_clock::now();
-  if (options.icp_iterations < 0 || options.surface_samples < 3)
-    throw InvalidInputError("contact mapping needs icp_iterations >= 0 and surface_samples >= 3");
+  if (options.icp_iterations < 0 || options.surface_samples < 3 || options.threads < 1)
+    throw InvalidInputError("contact mapping needs icp_iterations >= 0, surface_samples >= 3 and threads >= 1");
   std::vector<const geom::Mesh*> shapes{&source_mesh};
   for (const auto& m : path) shapes.push_back(&m);
   shapes.push_back(&target_mesh);
@@ -69,25 +70,28 @@ ContactMapper::ContactMapper(const geom::Mesh& source_mesh, const std::vector<ge
   Impl& m = *impl_;
   m.options = options;
   const bool icp = options.method == MappingMethod::IcpNearest;
-  geom::MatX3d previous;
-  if (icp) previous = geom::sample_uniform(*shapes[0], options.surface_samples, options.seed).points;
-  for (std::size_t k = 1; k < shapes.size(); ++k) {
-    m.bvh.push_back(std::make_unique<geom::Bvh>(*shapes[k]));
-    Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
-    geom::Vec3 t = geom::Vec3::Zero();
-    if (icp) {
-      geom::MatX3d next = geom::sample_uniform(*shapes[k], options.surface_samples, options.seed).points;
-      geom::IcpOptions io;
-      io.max_iterations = options.icp_iterations;
-      const geom::IcpResult r = geom::icp(previous, next, io);
-      R = r.R;
-      t = r.t;
-      m.prep.icp_rms_mm.push_back(r.rms_m * 1000);
-      previous = std::move(next);
-    }
-    m.R.push_back(R);
-    m.t.push_back(t);
-  }
+  // Every shape sampled with the same seed, then each step's BVH and ICP on its own: the
+  // steps are independent, so options.threads of them run at once.
+  const std::size_t steps = shapes.size() - 1;
+  std::vector<geom::MatX3d> samples(icp ? shapes.size() : 0);
+  parallel_for(int(samples.size()), options.threads, [&](int k, int) {
+    samples[std::size_t(k)] = geom::sample_uniform(*shapes[std::size_t(k)], options.surface_samples, options.seed).points;
+  });
+  m.bvh.resize(steps);
+  m.R.assign(steps, Eigen::Matrix3d::Identity());
+  m.t.assign(steps, geom::Vec3::Zero());
+  std::vector<double> rms_mm(steps, 0);
+  parallel_for(int(steps), options.threads, [&](int k, int) {
+    m.bvh[std::size_t(k)] = std::make_unique<geom::Bvh>(*shapes[std::size_t(k) + 1]);
+    if (!icp) return;
+    geom::IcpOptions io;
+    io.max_iterations = options.icp_iterations;
+    const geom::IcpResult r = geom::icp(samples[std::size_t(k)], samples[std::size_t(k) + 1], io);
+    m.R[std::size_t(k)] = r.R;
+    m.t[std::size_t(k)] = r.t;
+    rms_mm[std::size_t(k)] = r.rms_m * 1000;
+  });
+  if (icp) m.prep.icp_rms_mm = rms_mm;
   m.prep.steps = int(shapes.size()) - 1;
   m.prep.prepare_seconds = seconds_since(t0);
   m.prep.seconds = m.prep.prepare_seconds;

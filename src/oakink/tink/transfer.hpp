@@ -43,6 +43,7 @@ struct MappingOptions {
   int icp_iterations = 30;
   int surface_samples = 4000;  // points sampled on each path shape for ICP / NN
   std::uint64_t seed = 0;
+  int threads = 1;  // path steps prepared at once (the same mapping for any count)
 };
 
 // Contact points: on a surface (m), each with its hand region (0..16) and contactness (0, 1].
