@@ -8,6 +8,7 @@
 // as the object instead.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -203,8 +204,22 @@ void BM_Simulation(benchmark::State& state) {
   SimulationOptions o = Scene::options().simulation;
   o.cull_separated_triangles = state.range(0) != 0;
   static const ConvexDecomposition hull = single_convex_hull(scene().evaluator->closed_object());
-  const GraspSimulator sim(state.range(0) == 2 ? hull : scene().evaluator->collision_object(), o);
-  per_grasp(state, [&](const Scene&, const geom::Mesh& hand) { benchmark::DoNotOptimize(sim.simulate(hand).displacement_cm); });
+  const ConvexDecomposition& object = state.range(0) == 2 ? hull : scene().evaluator->collision_object();
+  const GraspSimulator sim(object, o);
+  // Where the time goes, per grasp and step (SimulationResult's counts; 0 without culling).
+  double in_boxes = 0, tests = 0, contacts = 0, runs = 0;
+  per_grasp(state, [&](const Scene&, const geom::Mesh& hand) {
+    const SimulationResult r = sim.simulate(hand);
+    in_boxes += double(r.triangles_in_boxes);
+    tests += double(r.triangle_tests);
+    contacts += r.contact_points;
+    runs += 1;
+  });
+  const double steps = std::max(1, o.steps) * std::max(1.0, runs);
+  state.counters["parts"] = double(object.parts.size());
+  state.counters["tri_in_boxes_per_step"] = in_boxes / steps;
+  state.counters["gjk_per_step"] = tests / steps;
+  state.counters["contacts_end"] = contacts / std::max(1.0, runs);
   const char* labels[] = {"decomposition, no culling", "decomposition, culling", "single convex hull, culling"};
   state.SetLabel(labels[state.range(0)]);
 }

@@ -52,6 +52,14 @@ TEST(Simulation, PinchedBallStaysAndAFreeOneFalls) {
   EXPECT_LT(held.displacement_cm, 0.5) << held.displacement_cm;
   const auto loose = sim.simulate(plates(0.035));
   EXPECT_NEAR(loose.displacement_cm, free_fall_displacement_cm(z_up()), 1e-6);
+  // The narrow phase's counts: the held ball's plates reach GJK and leave contacts; the
+  // loose plates (6 mm away) never pass the culling, and no contact remains.
+  EXPECT_GT(held.triangle_tests, 0);
+  EXPECT_GE(held.triangles_in_boxes, held.triangle_tests);
+  EXPECT_GT(held.contact_points, 0);
+  EXPECT_EQ(loose.triangle_tests, 0);
+  EXPECT_EQ(loose.contact_points, 0);
+  EXPECT_EQ(sim.simulate(geom::Mesh{}).triangles_in_boxes, 0);
 }
 
 // Non-finite or absurd options are refused (gravity 1e308 or NaN gave a displacement of NaN,

@@ -25,6 +25,11 @@ bool smooth_edge_contact(btManifoldPoint& cp, const btCollisionObjectWrapper* w0
   return true;
 }
 
+// Counts of one simulation's narrow phase (SimulationResult).
+struct TriangleCounts {
+  long in_boxes = 0, tested = 0;
+};
+
 // Separating planes of one convex part, in its shape's frame: the outward normals of the
 // part's faces (near-parallel ones merged), each with the largest offset of the hull's points.
 struct HullPlanes {
@@ -45,8 +50,8 @@ struct HullPlanes {
 class HullMeshAlgorithm : public btActivatingCollisionAlgorithm {
  public:
   HullMeshAlgorithm(const btCollisionAlgorithmConstructionInfo& ci, const btCollisionObjectWrapper* body0,
-                    const btCollisionObjectWrapper* body1, bool swapped)
-      : btActivatingCollisionAlgorithm(ci, body0, body1), swapped_(swapped) {
+                    const btCollisionObjectWrapper* body1, bool swapped, TriangleCounts* counts)
+      : btActivatingCollisionAlgorithm(ci, body0, body1), swapped_(swapped), counts_(counts) {
     const btCollisionObjectWrapper* convex = swapped ? body1 : body0;
     const btCollisionObjectWrapper* mesh = swapped ? body0 : body1;
     manifold_ = m_dispatcher->getNewManifold(convex->getCollisionObject(), mesh->getCollisionObject());
@@ -69,6 +74,7 @@ class HullMeshAlgorithm : public btActivatingCollisionAlgorithm {
     cb.info = &info;
     cb.result = result;
     cb.planes = static_cast<const HullPlanes*>(hull->getUserPointer());
+    cb.counts = counts_;
     cb.triangle_margin = concave->getMargin();
     cb.contact_threshold = manifold_->getContactBreakingThreshold() + result->m_closestPointDistanceThreshold;
     cb.reach = hull->getMargin() + cb.triangle_margin + cb.contact_threshold + btScalar(1e-6);
@@ -92,8 +98,9 @@ class HullMeshAlgorithm : public btActivatingCollisionAlgorithm {
     btCollisionAlgorithm* CreateCollisionAlgorithm(btCollisionAlgorithmConstructionInfo& ci, const btCollisionObjectWrapper* body0,
                                                    const btCollisionObjectWrapper* body1) override {
       void* mem = ci.m_dispatcher1->allocateCollisionAlgorithm(int(sizeof(HullMeshAlgorithm)));
-      return new (mem) HullMeshAlgorithm(ci, body0, body1, m_swapped);
+      return new (mem) HullMeshAlgorithm(ci, body0, body1, m_swapped, counts);
     }
+    TriangleCounts* counts = nullptr;
   };
 
  private:
@@ -105,6 +112,7 @@ class HullMeshAlgorithm : public btActivatingCollisionAlgorithm {
     const btDispatcherInfo* info = nullptr;
     btManifoldResult* result = nullptr;
     const HullPlanes* planes = nullptr;
+    TriangleCounts* counts = nullptr;
     btScalar triangle_margin = 0, contact_threshold = 0, reach = 0;
     btTransform mesh_in_hull;
     btVector3 aabb_min, aabb_max;  // the hull's box in the mesh's frame, grown as Bullet grows it
@@ -137,7 +145,9 @@ class HullMeshAlgorithm : public btActivatingCollisionAlgorithm {
     }
     void processTriangle(btVector3* t, int part, int index) override {
       if (!TestTriangleAgainstAabb2(t, aabb_min, aabb_max)) return;
+      ++counts->in_boxes;
       if (beyond_a_face(t) || bullet_separated(t)) return;  // the first culls more
+      ++counts->tested;
       btDispatcher* dispatcher = algorithm->m_dispatcher;
       btTriangleShape shape(t[0], t[1], t[2]);
       shape.setMargin(triangle_margin);
@@ -165,6 +175,7 @@ class HullMeshAlgorithm : public btActivatingCollisionAlgorithm {
   };
   btPersistentManifold* manifold_ = nullptr;
   bool swapped_;
+  TriangleCounts* counts_;
 };
 
 // gContactAddedCallback is Bullet's one global hook; this module is Bullet's only user.
@@ -255,8 +266,10 @@ SimulationResult GraspSimulator::simulate(const geom::Mesh& hand) const {
 
   btDefaultCollisionConfiguration config;
   btCollisionDispatcher dispatcher(&config);
+  TriangleCounts counts;
   HullMeshAlgorithm::CreateFunc hull_mesh, mesh_hull;
   mesh_hull.m_swapped = true;
+  hull_mesh.counts = mesh_hull.counts = &counts;
   if (o.cull_separated_triangles) {
     dispatcher.registerCollisionCreateFunc(CONVEX_HULL_SHAPE_PROXYTYPE, TRIANGLE_MESH_SHAPE_PROXYTYPE, &hull_mesh);
     dispatcher.registerCollisionCreateFunc(TRIANGLE_MESH_SHAPE_PROXYTYPE, CONVEX_HULL_SHAPE_PROXYTYPE, &mesh_hull);
@@ -339,6 +352,10 @@ SimulationResult GraspSimulator::simulate(const geom::Mesh& hand) const {
 
   // maxSubSteps = 0: exactly one internal step of time_step_s per call, no interpolation.
   for (int s = 0; s < o.steps; ++s) world.stepSimulation(btScalar(o.time_step_s), 0);
+  result.triangles_in_boxes = counts.in_boxes;
+  result.triangle_tests = counts.tested;
+  for (int i = 0; i < dispatcher.getNumManifolds(); ++i)
+    result.contact_points += dispatcher.getManifoldByIndexInternal(i)->getNumContacts();
 
   const btTransform& end = body.getWorldTransform();
   result.com_start = m.com;

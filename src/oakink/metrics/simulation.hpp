@@ -46,6 +46,11 @@ struct SimulationResult {
   double rotation_deg = 0;     // angle the object turned
   geom::Vec3 com_start = geom::Vec3::Zero(), com_end = geom::Vec3::Zero();  // m
   int hand_triangles = 0;      // triangles of the hand's collision mesh
+  // Where the time goes (with cull_separated_triangles; 0 otherwise), summed over the steps:
+  // hand triangles inside an object part's box, those of them that reached Bullet's GJK / EPA
+  // after the exact culling, and the contact points Bullet kept after the last step.
+  long triangles_in_boxes = 0, triangle_tests = 0;
+  int contact_points = 0;
   double time_ms = 0;
 };
 
