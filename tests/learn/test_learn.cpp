@@ -210,7 +210,7 @@ TEST_F(LearnTrainedSpheres, ReconstructionsAreTheSpheresInMetres) {
 }
 
 TEST_F(LearnTrainedSpheres, CoarseToFineDecodingGivesTheDenseSurface) {
-  // One coarse level (33 nodes from 9), and three (65 from 33 from 17 from 9).
+  // 33 nodes per axis from 9 (step 4), and 65 from 33 (step 2, the default step).
   for (const auto& [resolution, step] : {std::pair{33, 4}, std::pair{65, 2}}) {
     for (int shape = 0; shape < 2; ++shape) {
       const geom::Mesh dense =

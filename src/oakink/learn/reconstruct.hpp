@@ -11,12 +11,10 @@ namespace oakink::learn {
 
 struct ReconstructOptions {
   int resolution = 64;  // grid nodes per axis over the normalised cube [-1, 1]^3 (>= 8)
-  // Coarse to fine: decode every `coarse_step`-th node first, then the fine nodes of the
+  // Coarse to fine: decode every `coarse_step`-th node first, then the fine nodes only in
   // coarse cells that may hold surface (corner signs differ or some |sdf| is below half the
-  // cell diagonal), then follow the surface out of them: every fine cell with a sign change
-  // gets all its corners decoded. Elsewhere the coarse values are interpolated. The surface is
-  // the dense grid's (the test CoarseToFineDecodingGivesTheDenseSurface; docs/tink.md, 60
-  // shapes of six categories). 1: decode every node. The resolution is rounded up to
+  // cell diagonal, dilated by one cell); elsewhere the sign cannot change and the coarse values
+  // are interpolated. 1: decode every node. The resolution is rounded up to
   // k * coarse_step + 1.
   int coarse_step = 2;
   // Torch threads for decoding (see TrainOptions::threads). interpolation_path decodes this
