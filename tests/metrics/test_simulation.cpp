@@ -53,7 +53,7 @@ TEST(Simulation, PinchedBallStaysAndAFreeOneFalls) {
   const auto loose = sim.simulate(plates(0.035));
   EXPECT_NEAR(loose.displacement_cm, free_fall_displacement_cm(z_up()), 1e-6);
   // The narrow phase's counts: the held ball's plates reach GJK and leave contacts; the
-  // loose plates (6 mm away) never pass the culling, and no contact remains.
+  // loose plates (5 mm from the ball) never pass the culling, and no contact remains.
   EXPECT_GT(held.triangle_tests, 0);
   EXPECT_GE(held.triangles_in_boxes, held.triangle_tests);
   EXPECT_GT(held.contact_points, 0);
