@@ -5,11 +5,14 @@
 // rerun while the synthesis changes; the build-repo report is the measurement of record.
 //   bench_synth_quality [--work DIR] [--categories a,b] [--grasps 3] [--seed 0] [--per-grasp]
 //                       [--candidates N] [--max-candidates M] [--contact-depth-mm D]   (synthesis options to compare)
-//                       [--shift-um U]
+//                       [--shift-um U] [--coarse-hand V1,V2,...]
 // --shift-um U (default 1; 0: off): every grasp simulated again with its hand moved U um along
 // x, y and z in turn. The simulation is chaotic for a marginal grasp (1 um can turn 1.9 cm
 // into 5.7 cm), and the ranking of candidates keeps the best of several simulations, so the
 // pass rate of the shifted hands says how much of the stored one is luck.
+// --coarse-hand V1,V2 (default off): every grasp simulated again with a coarser collision hand,
+// the closed hand decimated to V vertices (quadric edge collapse), beside the same hands moved
+// 1 um: the change in displacement and pass share, and the simulation's time and triangle tests.
 // DIR (default: a new temporary folder) receives the repository; it must not exist yet.
 #include <unistd.h>
 
@@ -24,7 +27,10 @@
 
 #include "bench_args.hpp"
 #include "oakink/ink/posed_hand.hpp"
+#include "oakink/metrics/close_holes.hpp"
 #include "oakink/metrics/evaluator.hpp"
+#include "oakink/metrics/simulation.hpp"
+#include "oakink/oak/decimate.hpp"
 #include "oakink/pipeline/metrics_batch.hpp"
 #include "oakink/pipeline/report.hpp"
 #include "oakink/pipeline/synth_batch.hpp"
@@ -50,6 +56,7 @@ int main(int argc, char** argv) try {
   std::uint64_t seed = 0;
   bool per_grasp = false;
   double shift_um = 1;
+  std::vector<int> coarse_vertices;
   ink::SynthesisOptions synthesis;
   for (int i = 1; i < argc; ++i) {
     const std::string k = argv[i];
@@ -66,6 +73,8 @@ int main(int argc, char** argv) try {
     else if (k == "--max-candidates") synthesis.max_candidates = std::stoi(next());
     else if (k == "--contact-depth-mm") synthesis.contact_depth_m = std::stod(next()) / 1000;
     else if (k == "--shift-um") shift_um = std::stod(next());
+    else if (k == "--coarse-hand")
+      for (const auto& v : bench::split_commas(next())) coarse_vertices.push_back(std::stoi(v));
     else throw std::runtime_error("unknown option " + k);
   }
   if (work.empty()) work = (fs::temp_directory_path() / ("oakink-synth-quality-" + std::to_string(getpid()))).string();
@@ -155,6 +164,65 @@ int main(int argc, char** argv) try {
     }
     std::printf("| all | %.0f | %.0f (%.1f%%) | %.1f (%.1f%%) | %.2f |\n", all[0], all[1], 100 * all[1] / all[0], all[2],
                 100 * all[2] / all[0], all[3] / all[0]);
+  }
+  if (!coarse_vertices.empty()) {
+    // Rows: the hand as given, the same moved 1 um along x (the simulation's own noise), then
+    // each coarse hand. Sums: |change in displacement| against the hand as given, passing the
+    // filter, simulation ms, triangle tests, decimation ms.
+    struct Row {
+      std::string name;
+      double abs_change = 0, max_change = 0, passing = 0, sim_ms = 0, tests = 0, decimate_ms = 0, disp = 0;
+      int n = 0, faces = 0;
+    };
+    std::vector<Row> rows{{.name = "hand as given"}, {.name = "moved 1 um (noise)"}};
+    for (const int v : coarse_vertices) rows.push_back({.name = "decimated to " + std::to_string(v) + " vertices"});
+    const ink::OwnedHandLayers hands = ink::hand_layers_from_spec("open");
+    for (const auto& listed : r.find_objects()) {
+      const oak::Object o = r.load_object(listed.id);
+      const metrics::MetricsOptions mo = pipeline::repository_metrics_options();
+      const metrics::GraspEvaluator evaluator(o.mesh, mo);
+      const metrics::GraspSimulator sim(evaluator.collision_object(), mo.simulation);
+      for (const auto& x : r.find_interactions({.object_id = o.id, .category = "", .intent = "", .provenance = "synthesised"})) {
+        if (!x.quality) continue;
+        const geom::Mesh hand = ink::hand_mesh(hands.get().get(x.hand.side), x.hand);
+        metrics::GraspMetrics base = evaluator.evaluate(hand);
+        double reference = 0;
+        for (std::size_t k = 0; k < rows.size(); ++k) {
+          geom::Mesh h = hand;
+          double dec_ms = 0;
+          if (k == 1) h.V.col(0).array() += 1e-6;
+          if (k >= 2) {
+            const auto t = std::chrono::steady_clock::now();
+            oak::DecimateOptions dec;
+            dec.target_vertices = coarse_vertices[k - 2];
+            dec.keep_label_boundaries = false;
+            h = oak::decimate(metrics::close_holes_fan(hand), dec);
+            dec_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
+          }
+          const metrics::SimulationResult s = sim.simulate(h);
+          if (k == 0) reference = s.displacement_cm;
+          metrics::GraspMetrics m = base;
+          m.sim_displacement_cm = s.displacement_cm;
+          Row& row = rows[k];
+          row.n += 1;
+          row.faces = h.num_faces();
+          row.abs_change += std::abs(s.displacement_cm - reference);
+          row.max_change = std::max(row.max_change, std::abs(s.displacement_cm - reference));
+          row.passing += pipeline::filter_failure(pipeline::to_quality(m)).empty();
+          row.sim_ms += s.time_ms;
+          row.tests += double(s.triangle_tests);
+          row.decimate_ms += dec_ms;
+          row.disp += s.displacement_cm;
+        }
+      }
+    }
+    std::printf("\ncollision hands (one simulation per grasp; changes against the hand as given):\n");
+    std::printf("| hand | faces | displacement mean (cm) | mean / max change (cm) | passing | simulation (ms) | triangle tests | decimation (ms) |\n");
+    std::printf("|---|---:|---:|---:|---:|---:|---:|---:|\n");
+    for (const Row& row : rows)
+      std::printf("| %s | %d | %.3f | %.3f / %.2f | %.0f of %d | %.1f | %.0f | %.2f |\n", row.name.c_str(), row.faces,
+                  row.disp / row.n, row.abs_change / row.n, row.max_change, row.passing, row.n, row.sim_ms / row.n,
+                  row.tests / row.n, row.decimate_ms / row.n);
   }
   std::printf("time: %d grasps synthesised, %.1f ms per grasp (synthesis), metrics %.1f s, all %.1f s; repository %s\n",
               synthesised, synthesised ? synth_ms / synthesised : 0.0, metrics_s, seconds, work.c_str());
