@@ -126,7 +126,8 @@ TEST(Library, CoversTheRequestedCategoriesWithValidPhrases) {
   }
   EXPECT_EQ(cats.size(), wanted.size());
   // Every category of the taxonomy (the paper's 33 and the release's squeeze tube) has one.
-  EXPECT_EQ(cats.size(), oak::Taxonomy::builtin().categories().size());
+  const oak::Taxonomy taxonomy = oak::Taxonomy::builtin();
+  EXPECT_EQ(cats.size(), taxonomy.categories().size());
   EXPECT_TRUE(oak::has_generator("trigger_sprayer"));  // released folder names resolve too
   EXPECT_TRUE(oak::has_generator("power_drill"));
   EXPECT_TRUE(oak::has_generator("squeezable"));

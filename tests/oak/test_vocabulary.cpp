@@ -77,6 +77,28 @@ TEST(Taxonomy, ResolvesTheReleasedFolderNames) {
   EXPECT_THROW(t.at("toaster"), oakink::ConsistencyError);
 }
 
+// What points into a taxonomy is refused on a temporary one, at compile time: the pointer of
+// `Taxonomy::builtin().find(c)` dangled at the end of its statement (ASan found one in
+// build-repo's scan options).
+template <class T>
+concept FindsOnTemporary = requires(const T& t) { static_cast<const T&&>(t).find(std::string()); };
+template <class T>
+concept AtOnTemporary = requires(const T& t) { static_cast<const T&&>(t).at(std::string()); };
+template <class T>
+concept CategoriesOfTemporary = requires(const T& t) { static_cast<const T&&>(t).categories(); };
+template <class T>
+concept FindsOnLvalue = requires(const T& t) { t.find(std::string()); t.at(std::string()); t.categories(); };
+template <class T>
+concept ResolvesOnTemporary = requires(const T& t) { static_cast<const T&&>(t).resolve(std::string()); };
+template <class T>
+concept PhrasesOfTemporary = requires(const T& t) { static_cast<const T&&>(t).phrases(); };
+static_assert(!FindsOnTemporary<oak::Taxonomy> && !AtOnTemporary<oak::Taxonomy> &&
+              !CategoriesOfTemporary<oak::Taxonomy>);
+static_assert(FindsOnLvalue<oak::Taxonomy>);
+static_assert(!FindsOnTemporary<oak::Vocabulary> && !ResolvesOnTemporary<oak::Vocabulary> &&
+              !PhrasesOfTemporary<oak::Vocabulary>);
+static_assert(requires(const oak::Vocabulary& v) { v.find(std::string()); v.resolve(std::string()); v.phrases(); });
+
 TEST(Taxonomy, AddingValidatesAndLeavesItUnchangedOnError) {
   oak::Taxonomy t = oak::Taxonomy::builtin();
   std::size_t n = t.categories().size();

@@ -73,7 +73,7 @@ Vocabulary Vocabulary::builtin() {
   return v;
 }
 
-const Phrase* Vocabulary::find(const std::string& name) const {
+const Phrase* Vocabulary::find(const std::string& name) const& {
   std::string n = normalize_name(name);
   for (const auto& p : phrases_)
     if (p.name == n) return &p;
@@ -97,7 +97,7 @@ std::vector<const Phrase*> Vocabulary::try_resolve(const std::string& spelling) 
   return {};
 }
 
-std::vector<const Phrase*> Vocabulary::resolve(const std::string& spelling) const {
+std::vector<const Phrase*> Vocabulary::resolve(const std::string& spelling) const& {
   auto out = try_resolve(spelling);
   if (out.empty())
     throw ConsistencyError("unknown attribute phrase '" + spelling +

@@ -33,14 +33,18 @@ class Vocabulary {
   // released toolkit's extra ones (secure, control, illuminate, draw sth; pulled by sth).
   static Vocabulary builtin();
 
-  const std::vector<Phrase>& phrases() const { return phrases_; }
+  // What points into the vocabulary is refused on a temporary one (as Taxonomy's lookups).
+  const std::vector<Phrase>& phrases() const& { return phrases_; }
+  const std::vector<Phrase>& phrases() const&& = delete;
   // The phrase with exactly this canonical name (after normalisation); nullptr when unknown.
-  const Phrase* find(const std::string& name) const;
+  const Phrase* find(const std::string& name) const&;
+  const Phrase* find(const std::string& name) const&& = delete;
   // Every canonical phrase a spelling stands for: canonical names, toolkit spellings
   // ("held_by_hand" -> "hold by sth"), combined spellings ("screwed/unscrewed_by_hand" -> two
   // phrases, "flow in/out sth" -> two) and the toolkit's prefixes ("attach_to_<x>").
   // Throws ConsistencyError naming the spelling when nothing matches.
-  std::vector<const Phrase*> resolve(const std::string& spelling) const;
+  std::vector<const Phrase*> resolve(const std::string& spelling) const&;
+  std::vector<const Phrase*> resolve(const std::string& spelling) const&& = delete;
   // resolve() for a list, without duplicates, in first-seen order; returns canonical names.
   std::vector<std::string> canonicalize(const std::vector<std::string>& spellings) const;
   // Adds a phrase; throws ConsistencyError if its name or an alias already resolves and

@@ -110,7 +110,7 @@ Taxonomy Taxonomy::builtin() {
   return t;
 }
 
-const Category* Taxonomy::find(const std::string& name_or_alias) const {
+const Category* Taxonomy::find(const std::string& name_or_alias) const& {
   std::string n = normalize_name(name_or_alias);
   if (n.empty()) return nullptr;
   for (const auto& c : categories_)
@@ -121,7 +121,7 @@ const Category* Taxonomy::find(const std::string& name_or_alias) const {
   return nullptr;
 }
 
-const Category& Taxonomy::at(const std::string& name_or_alias) const {
+const Category& Taxonomy::at(const std::string& name_or_alias) const& {
   const Category* c = find(name_or_alias);
   if (!c)
     throw ConsistencyError("unknown category '" + name_or_alias +

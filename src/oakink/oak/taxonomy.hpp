@@ -45,11 +45,16 @@ class Taxonomy {
   // The 33 categories of the paper plus the toolkit-only "squeeze tube".
   static Taxonomy builtin();
 
-  const std::vector<Category>& categories() const { return categories_; }
+  // These point into the taxonomy, so they are refused on a temporary one (a pointer from
+  // `Taxonomy::builtin().find(c)` dangled at the end of the statement: ASan found it).
+  const std::vector<Category>& categories() const& { return categories_; }
+  const std::vector<Category>& categories() const&& = delete;
   // Resolves a name or alias (any case, '_' or ' '); nullptr when unknown.
-  const Category* find(const std::string& name_or_alias) const;
+  const Category* find(const std::string& name_or_alias) const&;
+  const Category* find(const std::string& name_or_alias) const&& = delete;
   // As find(), but throws ConsistencyError naming the unknown category.
-  const Category& at(const std::string& name_or_alias) const;
+  const Category& at(const std::string& name_or_alias) const&;
+  const Category& at(const std::string& name_or_alias) const&& = delete;
   // Adds a category. Throws ConsistencyError when its name or an alias is already taken
   // and InvalidInputError when the name is empty. The taxonomy is unchanged on error.
   void add(Category category);

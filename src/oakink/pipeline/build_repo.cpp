@@ -65,10 +65,12 @@ BuildOptions resolve_build_options(const BuildOptions& options) {
   const Preset& p = o.size == BuildSize::Quick ? quick : o.size == BuildSize::Full ? full : standard;
   require(o.label_sources >= 1, "build-repo: at least one labelled source object per scan");
   if (!o.objects_from.empty()) {
-    // The scans' categories are the build's, or join the ones asked for.
-    for (const ScanInput& s : list_scans(o.objects_from, o.object_categories, oak::Taxonomy::builtin())) {
+    // The scans' categories are the build's, or join the ones asked for. (find() points into
+    // the taxonomy, so it must outlive the pointer: a temporary's did not, found by ASan.)
+    const oak::Taxonomy taxonomy = oak::Taxonomy::builtin();
+    for (const ScanInput& s : list_scans(o.objects_from, o.object_categories, taxonomy)) {
       const bool listed = std::any_of(o.categories.begin(), o.categories.end(), [&](const std::string& c) {
-        const oak::Category* k = oak::Taxonomy::builtin().find(c);
+        const oak::Category* k = taxonomy.find(c);
         return k && k->name == s.category;
       });
       if (!listed) o.categories.push_back(s.category);
