@@ -182,10 +182,14 @@ int main(int argc, char** argv) try {
       const metrics::MetricsOptions mo = pipeline::repository_metrics_options();
       const metrics::GraspEvaluator evaluator(o.mesh, mo);
       const metrics::GraspSimulator sim(evaluator.collision_object(), mo.simulation);
+      // The geometric metrics for the filter; the rows below are the only simulations.
+      metrics::MetricsOptions geometric_options = mo;
+      geometric_options.simulate = false;
+      const metrics::GraspEvaluator geometric(o.mesh, geometric_options);
       for (const auto& x : r.find_interactions({.object_id = o.id, .category = "", .intent = "", .provenance = "synthesised"})) {
         if (!x.quality) continue;
         const geom::Mesh hand = ink::hand_mesh(hands.get().get(x.hand.side), x.hand);
-        metrics::GraspMetrics base = evaluator.evaluate(hand);
+        const metrics::GraspMetrics base = geometric.evaluate(hand);
         double reference = 0;
         for (std::size_t k = 0; k < rows.size(); ++k) {
           geom::Mesh h = hand;
