@@ -11,6 +11,7 @@
 #include "oakink/hand/regions.hpp"
 #include "oakink/ink/posed_hand.hpp"
 #include "oakink/ink/synthesis.hpp"
+#include "oakink/metrics/evaluator.hpp"
 #include "oakink/oak/library.hpp"
 
 using namespace oakink;
@@ -86,6 +87,42 @@ TEST(SynthesisTargets, APartTooWideToEncloseIsHeldByItsHandle) {
   oak::Object record = teapot;
   record.mesh = geom::Mesh{};
   EXPECT_EQ(grasp_targets(record, Intent::Hold).primary_part, "body");
+}
+
+TEST(Synthesis, AHandOutOfAPartTooWideToEncloseCarriesItFromBelow) {
+  // A teapot's hand-out leaves the handle free and takes the 15 cm body, which no hand closes
+  // around: the hand comes from below, palm up under the centre, and the object rests on it
+  // (the simulation's gravity is -z); the handle stays free for the receiver.
+  const oak::Object teapot = oak::generate_object("teapot", 3, {.id = "", .target_vertices = 2500});
+  ASSERT_EQ(grasp_targets(teapot, Intent::HandOut).primary_part, "body");
+  SynthesisOptions o = fast_options(2, 3);
+  o.iterations = 60;
+  const GraspSynthesizer synth(right_layer(), teapot, o);
+  const metrics::GraspEvaluator evaluator(teapot.mesh, SynthesisOptions::z_up_metrics());
+  const Eigen::Vector3d centre = teapot.mesh.V.colwise().mean().transpose();
+  int handle = -1;
+  for (std::size_t p = 0; p < teapot.parts.size(); ++p)
+    if (teapot.parts[p].name == "handle") handle = int(p);
+  ASSERT_GE(handle, 0);
+  const std::vector<int>& handle_vertices = teapot.parts[std::size_t(handle)].vertices;
+  ASSERT_FALSE(handle_vertices.empty());
+  for (const auto& r : synth.synthesise(Intent::HandOut)) {
+    EXPECT_TRUE(r.report.success) << r.report.failure;
+    EXPECT_GT(r.report.approach.z(), 0.9) << "from below";
+    const hand::HandOutput h = pose_hand(right_layer(), r.interaction.hand);
+    const Eigen::Vector3d palm = h.verts.colwise().mean().transpose();
+    EXPECT_LT(palm.z(), centre.z() - 0.02) << "the hand is under the object";
+    EXPECT_LT((palm - centre).head<2>().norm(), 0.05) << "under its centre";
+    double to_handle = 1e9;
+    for (int v = 0; v < h.verts.rows(); ++v)
+      for (int i : handle_vertices) to_handle = std::min(to_handle, (h.verts.row(v) - teapot.mesh.V.row(i)).norm());
+    EXPECT_GT(to_handle, 0.005) << "the handle is left free (no contact with it)";
+    const metrics::GraspMetrics m = evaluator.evaluate(hand_mesh(right_layer(), r.interaction.hand));
+    EXPECT_LT(m.sim_displacement_cm, 1.0) << "it rests on the hand";
+  }
+  // A can's 6 cm body is still gripped from the side, low on it.
+  const GraspSynthesizer can_synth(right_layer(), can(), fast_options(2, 2));
+  for (const auto& r : can_synth.synthesise(Intent::HandOut)) EXPECT_LT(std::abs(r.report.approach.z()), 0.5);
 }
 
 TEST(SynthesisTargets, BadInputGivesClearErrors) {

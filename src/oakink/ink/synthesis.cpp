@@ -473,6 +473,23 @@ SynthesisResult GraspSynthesizer::optimise(Intent intent, int k, int candidate, 
   const Eigen::Vector3d e2 = axis.cross(e1);
   // Thumb axis sign: upwards for near-vertical parts (objects are z-up).
   const bool vertical = std::abs(axis.z()) > 0.7;
+  // Hand-out of a part wider than a hand closes around (a teapot's body, the handle left free
+  // for the receiver): the hand carries it from below, palm up under the centre of mass.
+  const bool carry = intent == Intent::HandOut && actuated < 0 && !obstacle && grip_width(object_, grip) > kMaxGripWidthM;
+  // Which way (horizontal, unit) the part lies that the receiver will take; zero if none.
+  Eigen::Vector3d free_dir = Eigen::Vector3d::Zero();
+  if (carry) try {
+      const int p = usable_part(object_, grasp_targets(object_, Intent::Receive).primary_part, Intent::Receive);
+      Eigen::Vector3d c = Eigen::Vector3d::Zero();
+      for (int i : object_.parts[std::size_t(p)].vertices) c += object_.mesh.vertex(i);
+      if (p != grip && !object_.parts[std::size_t(p)].vertices.empty()) {
+        c = c / double(object_.parts[std::size_t(p)].vertices.size()) - obj_centre;
+        c.z() = 0;
+        if (c.norm() > 0.01) free_dir = c.normalized();
+      }
+    } catch (const InvalidInputError&) {
+      // no receive part: any direction
+    }
 
   Problem prob{layer_, impl_->grid, impl_->part_bvh, *impl_->anatomy, targets, o, impl_->flex, P, S};
   prob.actuated_part = actuated;
@@ -557,6 +574,18 @@ SynthesisResult GraspSynthesizer::optimise(Intent intent, int k, int candidate, 
         d = (std::cos(bias) * level - std::sin(bias) * up).normalized();
       }
       Eigen::Vector3d thumb = (flip ? -axis : axis);
+      if (carry) {
+        // Palm up (the approach +z, tilted), the fingers pointing away from the part the
+        // receiver takes (within +-60 degrees over the K grasps), so that it stays free.
+        const Eigen::Vector3d z = Eigen::Vector3d::UnitZ();
+        Eigen::Vector3d away = -free_dir;
+        if (away.squaredNorm() < 1e-12) away = any_perpendicular(z);
+        const double slot = 120 * kDeg / o.num_grasps;
+        const double az = -60 * kDeg + slot * (k + 0.2 + 0.6 * rng.uniform());
+        const Eigen::Vector3d fingers = std::cos(az) * away + std::sin(az) * z.cross(away);
+        thumb = fingers.cross(z);  // palm up (R y = -z), the open hand's fingers point along z x thumb
+        d = (std::cos(tilt) * z + std::sin(tilt) * fingers).normalized();
+      }
       if (blade_thumb.squaredNorm() > 0) {
         // Fingers (R x = -d x thumb) along the edge direction: d = edge x thumb, rolled by up
         // to +-25 deg about the handle over the K grasps.
@@ -578,7 +607,12 @@ SynthesisResult GraspSynthesizer::optimise(Intent intent, int k, int candidate, 
       const Eigen::Vector3d palm = palm_centre();
       // Along a vertical part: lift-up grips its upper half, hand-out its lower half.
       Eigen::Vector3d target_centre = centre;
-      if (vertical && actuated < 0 && (intent == Intent::LiftUp || intent == Intent::HandOut)) {
+      if (carry) {
+        // Under the object's centre, at the bottom of the part.
+        double lo = 1e9;
+        for (int i : grip_ids) lo = std::min(lo, object_.mesh.vertex(i).z());
+        target_centre = Eigen::Vector3d(obj_centre.x(), obj_centre.y(), lo);
+      } else if (vertical && actuated < 0 && (intent == Intent::LiftUp || intent == Intent::HandOut)) {
         const Eigen::Vector3d up = axis.z() >= 0 ? axis : Eigen::Vector3d(-axis);
         double lo = 1e9, hi = -1e9;
         for (int i : grip_ids) {
