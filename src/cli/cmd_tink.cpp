@@ -39,6 +39,7 @@ struct TinkArgs {
   pipeline::FilterOptions filter;  // --max-penetration-cm / --max-displacement-cm
   std::size_t max_pairs = 0;
   std::string mapping = "icp+nn";
+  std::vector<std::string> squeeze;  // --squeeze-deg; empty: SelectOptions' default
   bool store = false;
   // review
   std::string reviewer, comment, pictures;
@@ -65,6 +66,19 @@ tink::TransferOptions transfer_options(const TinkArgs& a, const repo::Repository
   o.mapping.method = tink::parse_mapping_method(a.mapping);
   o.mapping.threads = hardware_threads();  // path steps prepared at once
   o.refine.max_iterations = a.iterations;
+  if (!a.squeeze.empty()) o.select.squeeze_deg.clear();
+  if (!(a.squeeze.size() == 1 && a.squeeze[0] == "none"))
+    for (const std::string& v : a.squeeze) {
+      double d = 0;
+      try {
+        d = std::stod(v);
+      } catch (const std::exception&) {
+        throw InvalidInputError("--squeeze-deg: '" + v + "' is not a number of degrees");
+      }
+      require(std::isfinite(d) && d > 0 && d <= 10, "--squeeze-deg: each angle must be in (0, 10] degrees");
+      o.select.squeeze_deg.push_back(d);
+    }
+  o.select.filter = {a.filter.max_penetration_cm, a.filter.max_sim_displacement_cm};
   return o;
 }
 
@@ -184,8 +198,12 @@ void run_transfer(const TinkArgs& a) {
   const oak::Object so = r.load_object(src.object_id), to = r.load_object(a.target);
   const auto layers = ink::hand_layers_from_spec(a.model);
   const tink::TransferOptions o = transfer_options(a, r);
+  // Stored, the result is measured as tink run measures it, with the same selection.
+  std::optional<metrics::GraspEvaluator> evaluator;
+  if (a.store) evaluator.emplace(to.mesh, pipeline::repository_metrics_options());
   const tink::TransferResult res = tink::transfer(layers.get(), model, src, so.mesh, pipeline::latent_code(r, model, src.object_id),
-                                                  to.mesh, pipeline::latent_code(r, model, a.target), a.target, new_id, o);
+                                                  to.mesh, pipeline::latent_code(r, model, a.target), a.target, new_id, o,
+                                                  evaluator ? &*evaluator : nullptr);
   json out = {{"id", new_id},
               {"source", src.id},
               {"target_object", a.target},
@@ -196,6 +214,7 @@ void run_transfer(const TinkArgs& a) {
               {"total_s", res.total_seconds},
               {"icp_rms_mm", res.mapping.icp_rms_mm},
               {"refine", res.refine.to_json()},
+              {"select", res.interaction.provenance.settings.at("select")},
               {"hand", res.interaction.hand},
               {"stored", a.store}};
   if (a.store) {
@@ -345,6 +364,10 @@ void add_tink_commands(CLI::App& app) {
     c->add_option("--mapping", a.mapping, "Contact mapping: icp+nn (paper, default) or nn (released code)");
     c->add_option("--iterations", a.iterations, "Pose refinement iterations at most (default " + std::to_string(tink::RefineOptions{}.max_iterations) + ")");
     c->add_option("--model", a.model, "Hand model: open (default), or a MANO pickle / .oakhand file");
+    c->add_option("--squeeze-deg", a.squeeze,
+                  "A transfer failing the filter is measured again with its fingers closed by each angle in turn "
+                  "(degrees, comma separated; default 1,2; none: off) and the best kept")
+        ->delimiter(',');
     c->add_option("--max-penetration-cm", a.filter.max_penetration_cm,
                   "Filter: reject deeper penetration (cm, default " + fmt_number(a.filter.max_penetration_cm) + ")");
     c->add_option("--max-displacement-cm", a.filter.max_sim_displacement_cm,

@@ -144,6 +144,22 @@ TEST(TinkCli, TransferPathAndRender) {
   EXPECT_EQ(j["stored"], true);
   EXPECT_GT(j["mapped_points"].get<int>(), 0);
   EXPECT_TRUE(j["metrics"].contains("penetration_depth_cm")) << j.dump();
+  // Stored, it was measured by the selection (as tink run measures), and those metrics are
+  // the stored ones: a squeeze only when the refined hand failed the filter.
+  const int measured = j["select"]["candidates_measured"].get<int>();
+  EXPECT_EQ(j["select"]["passes_filter"], j["filter"] == "passed") << j.dump();
+  if (j["select"]["squeeze_deg"].get<double>() == 0 && measured == 1) {
+    EXPECT_EQ(j["filter"], "passed") << j.dump();
+  }
+  CliRun unstored = run_oakink("tink transfer src/e1/hold e2 --repo " + dir + kCheap + " --json");
+  ASSERT_EQ(unstored.code, 0) << unstored.err;
+  EXPECT_EQ(json::parse(unstored.out)["select"], "off");
+  CliRun bad_squeeze = run_oakink("tink transfer src/e1/hold e2 --repo " + dir + kCheap + " --squeeze-deg 1,x");
+  EXPECT_EQ(bad_squeeze.code, 1);
+  EXPECT_NE(bad_squeeze.err.find("--squeeze-deg"), std::string::npos) << bad_squeeze.err;
+  CliRun none = run_oakink("tink transfer src/e1/hold e2 --repo " + dir + kCheap + " --squeeze-deg none --store --json");
+  ASSERT_EQ(none.code, 0) << none.err;
+  EXPECT_EQ(json::parse(none.out)["select"]["candidates_measured"], 1) << none.out;
   CliRun dup = run_oakink("tink transfer src/e1/hold e3 --repo " + dir + kCheap + " --store");
   EXPECT_EQ(dup.code, 1);
   EXPECT_NE(dup.err.find("already stored"), std::string::npos) << dup.err;

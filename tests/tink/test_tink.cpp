@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 
 #include "geom/shapes.hpp"
 #include "oakink/core/errors.hpp"
@@ -437,6 +438,69 @@ TEST(TinkTransfer, AnalyticPathMovesTheHandOntoALargerSphere) {
   away.hand.tsl.y() += 0.5;
   EXPECT_THROW(transfer(layers, away, a, path, b, "ball-large", "dst/0", o), InvalidInputError);
   EXPECT_THROW(transfer(layers, src, a, path, b, "", "dst/0", o), InvalidInputError);
+}
+
+TEST(TinkSelect, SqueezeClosesTheFingersOnly) {
+  const hand::Anatomy anatomy(right_layer().model());
+  ink::HandParams h = curled_hand();
+  h.tsl = Vec3(0.01, 0.02, 0.03);
+  const ink::HandParams s = squeeze_fingers(anatomy, h, 2.0);
+  EXPECT_EQ(s.tsl, h.tsl);
+  EXPECT_EQ(s.shape, h.shape);
+  EXPECT_EQ(s.pose.head<3>(), h.pose.head<3>());
+  const auto a = anatomy.pose_angles(h.pose), b = anatomy.pose_angles(s.pose);
+  for (int j = 1; j <= 15; ++j) {
+    const double bend = (j >= 13 ? 1.0 : 2.0) * std::numbers::pi / 180;  // the thumb (13-15) by half
+    EXPECT_NEAR(b[(j - 1) * 3 + 2] - a[(j - 1) * 3 + 2], bend, 1e-9) << "joint " << j;
+    EXPECT_NEAR(b[(j - 1) * 3], a[(j - 1) * 3], 1e-9) << "twist of joint " << j;
+    EXPECT_NEAR(b[(j - 1) * 3 + 1], a[(j - 1) * 3 + 1], 1e-9) << "spread of joint " << j;
+  }
+  EXPECT_EQ(squeeze_fingers(anatomy, h, 0.0), h);
+}
+
+TEST(TinkSelect, AFailingTransferIsSqueezedAndTheBestCandidateKept) {
+  const double r0 = 0.03, r1 = 0.045;
+  const ink::Interaction src = palm_on_sphere(r0);
+  const geom::Mesh a = sphere(r0), b = sphere(r1);
+  std::vector<geom::Mesh> path;
+  for (int i = 1; i <= 4; ++i) path.push_back(sphere(r0 + (r1 - r0) * i / 5.0));
+  const ink::HandLayers layers{&right_layer(), nullptr};
+  TransferOptions o;
+  o.refine.sdf_pitch_m = 0.003;
+  o.select.squeeze_deg = {1.0, 2.0, 4.0};
+  metrics::MetricsOptions mo;
+  mo.simulation.gravity = Vec3(0, 0, -9.8);
+  const metrics::GraspEvaluator evaluator(b, mo);
+  const ContactMapper mapper(a, path, b, o.mapping);
+  const Refiner refiner(right_layer(), b, o.refine);
+  const TransferResult plain = transfer(layers, src, a, mapper, refiner, 0, "ball-large", "dst/0", o);
+  EXPECT_FALSE(plain.metrics.has_value());
+  EXPECT_EQ(plain.interaction.provenance.settings.at("select"), "off");
+  auto measure = [&](const ink::HandParams& h) { return evaluator.evaluate(ink::hand_mesh(right_layer(), h)); };
+  // Everything passes: the refined hand is kept, measured once.
+  o.select.filter = {1e9, 1e9};
+  const TransferResult easy = transfer(layers, src, a, mapper, refiner, 0, "ball-large", "dst/0", o, &evaluator);
+  EXPECT_EQ(easy.interaction.hand, plain.interaction.hand);
+  EXPECT_EQ(easy.candidates_measured, 1);
+  EXPECT_EQ(easy.squeeze_deg, 0.0);
+  ASSERT_TRUE(easy.metrics.has_value());
+  EXPECT_DOUBLE_EQ(easy.metrics->sim_displacement_cm, measure(plain.interaction.hand).sim_displacement_cm);
+  // Nothing passes: every squeeze is measured and the lowest score kept, with its metrics.
+  o.select.filter = {-1, -1};
+  const TransferResult hard = transfer(layers, src, a, mapper, refiner, 0, "ball-large", "dst/0", o, &evaluator);
+  EXPECT_EQ(hard.candidates_measured, 4);
+  const hand::Anatomy anatomy(right_layer().model());
+  double best = metrics::candidate_score(measure(plain.interaction.hand), o.select.filter), best_deg = 0;
+  for (double deg : o.select.squeeze_deg) {
+    const double score = metrics::candidate_score(measure(squeeze_fingers(anatomy, plain.interaction.hand, deg)),
+                                                  o.select.filter);
+    if (score < best) best = score, best_deg = deg;
+  }
+  EXPECT_EQ(hard.squeeze_deg, best_deg);
+  EXPECT_EQ(hard.interaction.hand, squeeze_fingers(anatomy, plain.interaction.hand, best_deg));
+  EXPECT_DOUBLE_EQ(metrics::candidate_score(*hard.metrics, o.select.filter), best);
+  EXPECT_EQ(hard.interaction.provenance.settings.at("select").at("squeeze_deg"), best_deg);
+  EXPECT_EQ(hard.interaction.provenance.settings.at("select").at("candidates_measured"), 4);
 }
 
 TEST(TinkTransfer, LearnedPathFromATinyDeepSdfIsCached) {

@@ -382,13 +382,11 @@ SynthesisResult GraspSynthesizer::synthesise_one(Intent intent, int k, const Syn
   if (C == 1) return optimise(intent, k, 0, obstacle);
   // Tier 0: passes the checks and the filter; 1: passes the checks; 2: fails them. Within a
   // tier, the metrics over the OakInk-Shape figures.
+  const metrics::FilterLimits limits{o.filter_max_penetration_cm, o.filter_max_displacement_cm};
   auto rank = [&](const SynthesisResult& r) {
     const metrics::GraspMetrics& m = *r.report.metrics;
-    const double disp = std::isfinite(m.sim_displacement_cm) ? m.sim_displacement_cm : 0.0;
-    const bool filter = m.in_contact && m.penetration_depth_cm <= o.filter_max_penetration_cm &&
-                        disp <= o.filter_max_displacement_cm;
-    const int tier = !r.report.success ? 2 : filter ? 0 : 1;
-    return 1000.0 * tier + disp / 0.94 + m.intersection_volume_cm3 / 0.62 + m.penetration_depth_cm / 0.11;
+    const int tier = !r.report.success ? 2 : metrics::passes_filter(m, limits) ? 0 : 1;
+    return 1000.0 * tier + metrics::quality_score(m);
   };
   std::optional<SynthesisResult> best;
   double best_score = std::numeric_limits<double>::infinity(), time_ms = 0;
@@ -580,8 +578,8 @@ SynthesisResult GraspSynthesizer::optimise(Intent intent, int k, int candidate, 
         const Eigen::Vector3d z = Eigen::Vector3d::UnitZ();
         Eigen::Vector3d away = -free_dir;
         if (away.squaredNorm() < 1e-12) away = any_perpendicular(z);
-        const double slot = 120 * kDeg / o.num_grasps;
-        const double az = -60 * kDeg + slot * (k + 0.2 + 0.6 * rng.uniform());
+        const double span = 120 * kDeg / o.num_grasps;
+        const double az = -60 * kDeg + span * (k + 0.2 + 0.6 * rng.uniform());
         const Eigen::Vector3d fingers = std::cos(az) * away + std::sin(az) * z.cross(away);
         thumb = fingers.cross(z);  // palm up (R y = -z), the open hand's fingers point along z x thumb
         d = (std::cos(tilt) * z + std::sin(tilt) * fingers).normalized();

@@ -37,6 +37,20 @@ std::string GraspMetrics::summary() const {
   return buf;
 }
 
+bool passes_filter(const GraspMetrics& m, const FilterLimits& limits) {
+  return m.in_contact && m.penetration_depth_cm <= limits.max_penetration_cm &&
+         !(m.sim_displacement_cm > limits.max_displacement_cm);
+}
+
+double quality_score(const GraspMetrics& m) {
+  const double disp = std::isfinite(m.sim_displacement_cm) ? m.sim_displacement_cm : 0.0;
+  return disp / 0.94 + m.intersection_volume_cm3 / 0.62 + m.penetration_depth_cm / 0.11;
+}
+
+double candidate_score(const GraspMetrics& m, const FilterLimits& limits) {
+  return (passes_filter(m, limits) ? 0.0 : 1000.0) + quality_score(m);
+}
+
 std::string ObjectPreprocessReport::summary() const {
   char buf[256];
   std::snprintf(buf, sizeof buf,

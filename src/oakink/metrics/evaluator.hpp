@@ -52,6 +52,19 @@ struct GraspMetrics {
   std::string summary() const;
 };
 
+// The automatic filter of the repository (docs/build-repo.md): in contact, penetration depth
+// and simulation displacement within their limits (cm; a displacement not computed passes).
+struct FilterLimits {
+  double max_penetration_cm = 0.5;
+  double max_displacement_cm = 2.0;
+};
+bool passes_filter(const GraspMetrics& m, const FilterLimits& limits = {});
+// How candidates of a grasp are ranked (lower is better): displacement, intersection volume
+// and penetration depth, each over its OakInk-Shape figure (0.94 cm, 0.62 cm^3, 0.11 cm;
+// paper Tab. 3), summed; candidate_score adds 1000 when the filter fails.
+double quality_score(const GraspMetrics& m);
+double candidate_score(const GraspMetrics& m, const FilterLimits& limits = {});
+
 // What the preprocessing of the object did.
 struct ObjectPreprocessReport {
   bool input_watertight = false;    // the object was closed already (no watertight copy made)

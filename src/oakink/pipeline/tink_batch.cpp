@@ -389,6 +389,17 @@ struct TinkBatch {
     // (more threads than pairs) decode its path's shapes and prepare its mapping side by side.
     transfer.path.reconstruct.threads = transfer.mapping.threads =
         std::max(1, o.threads / worker_count(o.threads, int(g.size())));
+    transfer.select.filter = {o.filter.max_penetration_cm, o.filter.max_sim_displacement_cm};
+  }
+
+  // The target's evaluator (the repository's metrics), built once for every group onto it.
+  std::mutex evaluator_mutex;
+  std::map<std::string, std::shared_ptr<const metrics::GraspEvaluator>> evaluators;
+  std::shared_ptr<const metrics::GraspEvaluator> evaluator(const std::string& object_id) {
+    std::lock_guard<std::mutex> lock(evaluator_mutex);
+    auto& e = evaluators[object_id];
+    if (!e) e = std::make_shared<const metrics::GraspEvaluator>(objects.at(object_id).mesh, options.metrics);
+    return e;
   }
 
   // One group: its path (decoded and cached, then read back from the cache, so a result does
@@ -424,7 +435,7 @@ struct TinkBatch {
           auto& refiner = refiners[side == ink::Side::Left ? 1 : 0];
           if (!refiner) refiner.emplace(layers.get().get(side), tgt_mesh, transfer.refine);
           tink::TransferResult r = tink::transfer(layers.get(), *job.source, src_mesh, *mapper, *refiner, empty_shapes,
-                                                  job.target, job.id, transfer);
+                                                  job.target, job.id, transfer, evaluator(g.target_object).get());
           tink::record_path(r, *path, model, path_seconds);
           store(job, r);
           continue;
@@ -442,12 +453,24 @@ struct TinkBatch {
   void store(const Job& job, const tink::TransferResult& r) {
     repo::MappedContact mc{job.id, r.mapped.points, r.mapped.region, r.mapped.contactness,
                            tink::mapping_method_name(transfer.mapping.method)};
+    // The selection measured the kept hand: its metrics and contact are stored with it, as
+    // compute_metrics would store them.
+    std::optional<ink::ContactMap> contact;
+    if (r.metrics) contact = ink::interaction_contact(layers.get(), r.interaction, objects.at(job.target).mesh);
     std::lock_guard<std::mutex> lock(store_mutex);
     if (stop) return;
     repo::Transaction tx(repo);
     tx.add_interaction(r.interaction);
     tx.store_mapped_contact(job.id, mc);
+    if (r.metrics) {
+      tx.store_contact(job.id, *contact, "paper");
+      ink::QualityMetrics q = to_quality(*r.metrics);
+      q.computed_at = repo::utc_now();
+      q.method = metrics_method(options.metrics, options.model);
+      tx.set_quality(job.id, q);
+    }
     tx.commit();
+    if (r.metrics) ++report.metrics_computed;
     ++report.pairs_done;
     report.ids.push_back(job.id);
     pair_seconds += r.total_seconds;
@@ -481,7 +504,7 @@ void measure_and_filter(repo::Repository& repo, const std::vector<std::string>& 
     mo.progress = options.progress;
     mo.model = options.model;
     mo.metrics = options.metrics;
-    report.metrics_computed = compute_metrics(repo, mo).computed;
+    report.metrics_computed += compute_metrics(repo, mo).computed;
   }
   for (const std::string& id : stored) {
     if (!repo.load_interaction(id).quality) continue;

@@ -3,6 +3,7 @@
 #include "oakink/tink/transfer.hpp"
 
 #include <chrono>
+#include <numbers>
 
 #include "oakink/core/errors.hpp"
 
@@ -51,6 +52,10 @@ nlohmann::json TransferOptions::to_json() const {
             {"centroids_on_surface", r.centroids_on_surface},
             {"sdf_pitch_m", r.sdf_pitch_m},
             {"tolerance", r.tolerance}}},
+          {"select",
+           {{"squeeze_deg", select.squeeze_deg},
+            {"filter_max_penetration_cm", select.filter.max_penetration_cm},
+            {"filter_max_displacement_cm", select.filter.max_displacement_cm}}},
           {"contact",
            c.method == ink::ContactMethod::Paper
                ? nlohmann::json{{"method", "paper"},
@@ -76,10 +81,47 @@ std::vector<geom::Mesh> nonempty_shapes(const std::vector<geom::Mesh>& path, int
   return shapes;
 }
 
+ink::HandParams squeeze_fingers(const hand::Anatomy& anatomy, const ink::HandParams& hand, double degrees) {
+  ink::HandParams out = hand;
+  if (degrees == 0) return out;
+  const double s = degrees * std::numbers::pi / 180;
+  Eigen::Matrix<double, 45, 1> a = anatomy.pose_angles(hand.pose);
+  for (int j = 1; j <= 15; ++j) a[(j - 1) * 3 + 2] += (j >= 13 ? 0.5 : 1.0) * s;  // joints 13-15: the thumb
+  out.pose = anatomy.pose_from_angles(a, hand.pose.head<3>());
+  return out;
+}
+
+namespace {
+
+// The selection of SelectOptions on the refined hand: the kept hand, with its metrics.
+ink::HandParams select_hand(const hand::HandLayer& layer, const ink::HandParams& refined,
+                            const metrics::GraspEvaluator& evaluator, const SelectOptions& o, TransferResult& res) {
+  const auto t0 = std::chrono::steady_clock::now();
+  ink::HandParams best = refined;
+  res.metrics = evaluator.evaluate(ink::hand_mesh(layer, refined));
+  res.candidates_measured = 1;
+  double best_score = metrics::candidate_score(*res.metrics, o.filter);
+  if (!metrics::passes_filter(*res.metrics, o.filter) && !o.squeeze_deg.empty()) {
+    const hand::Anatomy anatomy(layer.model());
+    for (double deg : o.squeeze_deg) {
+      const ink::HandParams h = squeeze_fingers(anatomy, refined, deg);
+      const metrics::GraspMetrics m = evaluator.evaluate(ink::hand_mesh(layer, h));
+      ++res.candidates_measured;
+      const double score = metrics::candidate_score(m, o.filter);
+      if (score < best_score) best_score = score, best = h, res.metrics = m, res.squeeze_deg = deg;
+      if (metrics::passes_filter(m, o.filter)) break;
+    }
+  }
+  res.select_seconds = seconds_since(t0);
+  return best;
+}
+
+}  // namespace
+
 TransferResult transfer(const ink::HandLayers& layers, const ink::Interaction& source, const geom::Mesh& source_mesh,
                         const ContactMapper& mapper, const Refiner& refiner, int empty_path_shapes,
                         const std::string& target_object_id, const std::string& target_interaction_id,
-                        const TransferOptions& options) {
+                        const TransferOptions& options, const metrics::GraspEvaluator* evaluator) {
   const auto t0 = std::chrono::steady_clock::now();
   if (target_object_id.empty() || target_interaction_id.empty())
     throw InvalidInputError("transfer: the target object id and interaction id must not be empty");
@@ -92,7 +134,8 @@ TransferResult transfer(const ink::HandLayers& layers, const ink::Interaction& s
     throw InvalidInputError("transfer: source interaction '" + source.id + "' has no contact on its object");
   TransferResult res;
   res.mapped = mapper.map(src, &res.mapping);
-  const ink::HandParams hand = refiner.refine(source.hand, res.mapped, &res.refine);
+  ink::HandParams hand = refiner.refine(source.hand, res.mapped, &res.refine);
+  if (evaluator) hand = select_hand(layers.get(source.hand.side), hand, *evaluator, options.select, res);
   res.total_seconds = seconds_since(t0);
 
   ink::Interaction& in = res.interaction;
@@ -111,10 +154,17 @@ TransferResult transfer(const ink::HandLayers& layers, const ink::Interaction& s
                             {"path_shapes", res.mapping.steps - 1},
                             {"path_shapes_empty", empty_path_shapes},
                             {"refine", res.refine.to_json()},
+                            {"select",
+                             evaluator ? nlohmann::json{{"squeeze_deg", res.squeeze_deg},
+                                                        {"candidates_measured", res.candidates_measured},
+                                                        {"passes_filter", metrics::passes_filter(*res.metrics,
+                                                                                                 options.select.filter)}}
+                                       : nlohmann::json("off")},
                             {"timings",
                              {{"mapping_s", res.mapping.seconds},
                               {"refine_s", res.refine.seconds},
                               {"sdf_grid_s", refiner.build_seconds()},
+                              {"select_s", res.select_seconds},
                               {"total_s", res.total_seconds}}}};
   return res;
 }
@@ -122,7 +172,7 @@ TransferResult transfer(const ink::HandLayers& layers, const ink::Interaction& s
 TransferResult transfer(const ink::HandLayers& layers, const ink::Interaction& source, const geom::Mesh& source_mesh,
                         const std::vector<geom::Mesh>& path, const geom::Mesh& target_mesh,
                         const std::string& target_object_id, const std::string& target_interaction_id,
-                        const TransferOptions& options) {
+                        const TransferOptions& options, const metrics::GraspEvaluator* evaluator) {
   const auto t0 = std::chrono::steady_clock::now();
   if (target_mesh.num_faces() == 0)
     throw InvalidInputError("transfer: the target mesh of object '" + target_object_id + "' is empty");
@@ -133,8 +183,8 @@ TransferResult transfer(const ink::HandLayers& layers, const ink::Interaction& s
   const std::vector<geom::Mesh> shapes = nonempty_shapes(path, &empty);
   const ContactMapper mapper(source_mesh, shapes, target_mesh, options.mapping);
   const Refiner refiner(layer, target_mesh, options.refine);
-  TransferResult res =
-      transfer(layers, source, source_mesh, mapper, refiner, empty, target_object_id, target_interaction_id, options);
+  TransferResult res = transfer(layers, source, source_mesh, mapper, refiner, empty, target_object_id,
+                                target_interaction_id, options, evaluator);
   res.total_seconds = seconds_since(t0);
   res.interaction.provenance.settings["timings"]["total_s"] = res.total_seconds;
   return res;
@@ -156,7 +206,7 @@ TransferResult transfer(const ink::HandLayers& layers, const learn::DeepSdf& mod
                         const geom::Mesh& source_mesh, const std::vector<float>& source_code,
                         const geom::Mesh& target_mesh, const std::vector<float>& target_code,
                         const std::string& target_object_id, const std::string& target_interaction_id,
-                        const TransferOptions& options) {
+                        const TransferOptions& options, const metrics::GraspEvaluator* evaluator) {
   const auto t0 = std::chrono::steady_clock::now();
   const int cs = model.options().code_size;
   if (int(source_code.size()) != cs || int(target_code.size()) != cs)
@@ -166,7 +216,7 @@ TransferResult transfer(const ink::HandLayers& layers, const learn::DeepSdf& mod
   const learn::ShapePath path = learn::interpolation_path(model, source_code, target_code, options.path);
   const double path_seconds = seconds_since(t0);
   TransferResult res = transfer(layers, source, source_mesh, path.meshes, target_mesh, target_object_id,
-                                target_interaction_id, options);
+                                target_interaction_id, options, evaluator);
   record_path(res, path, model, path_seconds);
   return res;
 }

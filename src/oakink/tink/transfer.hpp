@@ -13,16 +13,19 @@
 // the hand parameters).
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
 #include "oakink/geom/mesh.hpp"
+#include "oakink/hand/anatomy.hpp"
 #include "oakink/hand/layer.hpp"
 #include "oakink/ink/contact.hpp"
 #include "oakink/ink/interaction.hpp"
 #include "oakink/ink/posed_hand.hpp"
 #include "oakink/learn/interpolation.hpp"
+#include "oakink/metrics/evaluator.hpp"
 
 namespace oakink::tink {
 
@@ -184,11 +187,29 @@ class Refiner {
 
 // ------------------------------------------------------------------ transfer
 
+// ------------------------------------------------------------------ selection
+
+// Candidates ranked by the grasp metrics (issue 18), as the synthesis ranks its starts. With
+// an evaluator of the target (the repository's metrics), the refined hand is measured; while
+// it fails the filter, its fingers are closed by each of `squeeze_deg` in turn (the MCP, PIP
+// and DIP bends of the four fingers by that angle, the thumb's three joints by half of it:
+// the pose the LM ends at touches the surface, and the simulation's grip comes from the
+// contact it resolves), each measured, and the best kept by metrics::candidate_score. A grasp
+// that passes as refined is kept as it is. Measured in docs/tink.md.
+struct SelectOptions {
+  std::vector<double> squeeze_deg = {1.0, 2.0};  // empty: the refined hand as it is
+  metrics::FilterLimits filter;
+};
+
+// The fingers of `hand` closed by `degrees` (thumb by half), through the anatomy angles.
+ink::HandParams squeeze_fingers(const hand::Anatomy& anatomy, const ink::HandParams& hand, double degrees);
+
 struct TransferOptions {
   learn::PathOptions path;   // count 10, resolution, cache dir
   MappingOptions mapping;
   RefineOptions refine;
   ink::ContactOptions contact;  // how the source contact is computed (paper by default)
+  SelectOptions select;         // used when transfer() is given an evaluator
   nlohmann::json to_json() const;  // recorded in the provenance settings
 };
 
@@ -199,17 +220,24 @@ struct TransferResult {
   RefineReport refine;
   double path_seconds = 0, total_seconds = 0;
   bool path_from_cache = false;
+  // With an evaluator: the kept hand's metrics, its squeeze (0: as refined), the candidates
+  // measured and the time the selection took (metrics included).
+  std::optional<metrics::GraspMetrics> metrics;
+  double squeeze_deg = 0;
+  int candidates_measured = 0;
+  double select_seconds = 0;
 };
 
 // Transfers `source` (a grasp on source_mesh) to target_mesh. Codes are the two objects'
 // latent codes in `model` (trained code or learn::DeepSdf::fit_code). The new interaction's
 // id is `target_interaction_id`, its object `target_object_id`, its intent and side those
 // of the source. Throws InvalidInputError for mismatched inputs or a source with no contact.
+// `evaluator`: the target's (the repository's metrics), for the selection of options.select.
 TransferResult transfer(const ink::HandLayers& layers, const learn::DeepSdf& model, const ink::Interaction& source,
                         const geom::Mesh& source_mesh, const std::vector<float>& source_code,
                         const geom::Mesh& target_mesh, const std::vector<float>& target_code,
                         const std::string& target_object_id, const std::string& target_interaction_id,
-                        const TransferOptions& options = {});
+                        const TransferOptions& options = {}, const metrics::GraspEvaluator* evaluator = nullptr);
 
 // The same with the intermediate shapes given (e.g. analytic shapes, or a path decoded and
 // cached elsewhere): no DeepSdf is needed. path_seconds stays 0. Empty path meshes (a code that
@@ -217,15 +245,16 @@ TransferResult transfer(const ink::HandLayers& layers, const learn::DeepSdf& mod
 TransferResult transfer(const ink::HandLayers& layers, const ink::Interaction& source, const geom::Mesh& source_mesh,
                         const std::vector<geom::Mesh>& path, const geom::Mesh& target_mesh,
                         const std::string& target_object_id, const std::string& target_interaction_id,
-                        const TransferOptions& options = {});
+                        const TransferOptions& options = {}, const metrics::GraspEvaluator* evaluator = nullptr);
 
 // The pair prepared once for every grasp that shares it (the batch): `mapper` built on the
 // source mesh, the path's non-empty shapes and the target mesh; `refiner` on the target for
 // the source's hand side; `empty_path_shapes` the decoded shapes that were dropped.
+// `evaluator` (the target's, optional): the selection of options.select.
 TransferResult transfer(const ink::HandLayers& layers, const ink::Interaction& source, const geom::Mesh& source_mesh,
                         const ContactMapper& mapper, const Refiner& refiner, int empty_path_shapes,
                         const std::string& target_object_id, const std::string& target_interaction_id,
-                        const TransferOptions& options = {});
+                        const TransferOptions& options = {}, const metrics::GraspEvaluator* evaluator = nullptr);
 
 // The path's non-empty shapes (a code may decode to nothing); `empty` counts the others.
 std::vector<geom::Mesh> nonempty_shapes(const std::vector<geom::Mesh>& path, int* empty = nullptr);
