@@ -314,6 +314,11 @@ int main(int argc, char** argv) try {
           ends.add(lm);
           stats["direct copy"].add(judge(refiner, evaluator, layer, init, init, mapped), 0);
           stats["Tink (LM)"].add(judge(refiner, evaluator, layer, tink_hand, init, mapped), lm.seconds);
+          // The batch's selection (tink run): a transfer failing the filter, its fingers closed 1
+          // and 2 degrees, the best kept; its time is the LM's plus the metrics it took.
+          const tink::Selection sel = tink::select_by_metrics(layer, tink_hand, evaluator);
+          stats["Tink (LM) + selection"].add(judge(refiner, evaluator, layer, sel.hand, init, mapped),
+                                             lm.seconds + sel.seconds);
           tink::RefineReport lm4;
           const ink::HandParams eq4_hand = centroid_refiners[std::size_t(t)]->refine(init, mapped, &lm4);
           stats["Tink (LM), eq. 4 centroids"].add(judge(refiner, evaluator, layer, eq4_hand, init, mapped), lm4.seconds);
@@ -330,7 +335,8 @@ int main(int argc, char** argv) try {
     }
     std::ofstream(times_path) << path_times.dump(1);
     if (failed_paths) std::fprintf(stderr, "  %s: %d pairs without a path\n", cat.c_str(), failed_paths);
-    for (const char* m : {"source grasp, own object", "direct copy", "Adam 1500", "Tink (LM), eq. 4 centroids", "Tink (LM)"}) {
+    for (const char* m : {"source grasp, own object", "direct copy", "Adam 1500", "Tink (LM), eq. 4 centroids", "Tink (LM)",
+                          "Tink (LM) + selection"}) {
       if (!stats.count(m)) continue;
       quality_rows += row(cat, m, stats[m]);
       const Stats& s = stats[m];
@@ -399,7 +405,8 @@ int main(int argc, char** argv) try {
   md += "| category | method | transfers | contact error (mm) | penetration (cm) | intersection (cm^3) | sim. displacement (cm) | pass | refine time (s) |\n";
   md += "|---|---|---|---|---|---|---|---|---|\n";
   md += quality_rows;
-  for (const char* m : {"source grasp, own object", "direct copy", "Adam 1500", "Tink (LM), eq. 4 centroids", "Tink (LM)"})
+  for (const char* m : {"source grasp, own object", "direct copy", "Adam 1500", "Tink (LM), eq. 4 centroids", "Tink (LM)",
+                          "Tink (LM) + selection"})
     if (overall.count(m)) md += row("**all**", m, overall[m]);
   md += "\n### How the LM refinements end\n\n";
   md += "| category | transfers | converged (tolerance) | no step decreased the energy | iteration limit | other | iterations (mean) | penetration after (mm, grid, mean) | deeper than 1 mm |\n";

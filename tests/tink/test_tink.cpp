@@ -474,21 +474,23 @@ TEST(TinkSelect, AFailingTransferIsSqueezedAndTheBestCandidateKept) {
   const ContactMapper mapper(a, path, b, o.mapping);
   const Refiner refiner(right_layer(), b, o.refine);
   const TransferResult plain = transfer(layers, src, a, mapper, refiner, 0, "ball-large", "dst/0", o);
-  EXPECT_FALSE(plain.metrics.has_value());
+  EXPECT_FALSE(plain.selection.has_value());
   EXPECT_EQ(plain.interaction.provenance.settings.at("select"), "off");
   auto measure = [&](const ink::HandParams& h) { return evaluator.evaluate(ink::hand_mesh(right_layer(), h)); };
   // Everything passes: the refined hand is kept, measured once.
   o.select.filter = {1e9, 1e9};
   const TransferResult easy = transfer(layers, src, a, mapper, refiner, 0, "ball-large", "dst/0", o, &evaluator);
   EXPECT_EQ(easy.interaction.hand, plain.interaction.hand);
-  EXPECT_EQ(easy.candidates_measured, 1);
-  EXPECT_EQ(easy.squeeze_deg, 0.0);
-  ASSERT_TRUE(easy.metrics.has_value());
-  EXPECT_DOUBLE_EQ(easy.metrics->sim_displacement_cm, measure(plain.interaction.hand).sim_displacement_cm);
+  ASSERT_TRUE(easy.selection.has_value());
+  EXPECT_EQ(easy.selection->candidates_measured, 1);
+  EXPECT_EQ(easy.selection->squeeze_deg, 0.0);
+  EXPECT_EQ(easy.selection->hand, plain.interaction.hand);
+  EXPECT_DOUBLE_EQ(easy.selection->metrics.sim_displacement_cm, measure(plain.interaction.hand).sim_displacement_cm);
   // Nothing passes: every squeeze is measured and the lowest score kept, with its metrics.
   o.select.filter = {-1, -1};
   const TransferResult hard = transfer(layers, src, a, mapper, refiner, 0, "ball-large", "dst/0", o, &evaluator);
-  EXPECT_EQ(hard.candidates_measured, 4);
+  ASSERT_TRUE(hard.selection.has_value());
+  EXPECT_EQ(hard.selection->candidates_measured, 4);
   const hand::Anatomy anatomy(right_layer().model());
   double best = metrics::candidate_score(measure(plain.interaction.hand), o.select.filter), best_deg = 0;
   for (double deg : o.select.squeeze_deg) {
@@ -496,9 +498,9 @@ TEST(TinkSelect, AFailingTransferIsSqueezedAndTheBestCandidateKept) {
                                                   o.select.filter);
     if (score < best) best = score, best_deg = deg;
   }
-  EXPECT_EQ(hard.squeeze_deg, best_deg);
+  EXPECT_EQ(hard.selection->squeeze_deg, best_deg);
   EXPECT_EQ(hard.interaction.hand, squeeze_fingers(anatomy, plain.interaction.hand, best_deg));
-  EXPECT_DOUBLE_EQ(metrics::candidate_score(*hard.metrics, o.select.filter), best);
+  EXPECT_DOUBLE_EQ(metrics::candidate_score(hard.selection->metrics, o.select.filter), best);
   EXPECT_EQ(hard.interaction.provenance.settings.at("select").at("squeeze_deg"), best_deg);
   EXPECT_EQ(hard.interaction.provenance.settings.at("select").at("candidates_measured"), 4);
 }

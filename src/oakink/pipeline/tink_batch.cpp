@@ -456,21 +456,21 @@ struct TinkBatch {
     // The selection measured the kept hand: its metrics and contact are stored with it, as
     // compute_metrics would store them.
     std::optional<ink::ContactMap> contact;
-    if (r.metrics) contact = ink::interaction_contact(layers.get(), r.interaction, objects.at(job.target).mesh);
+    if (r.selection) contact = ink::interaction_contact(layers.get(), r.interaction, objects.at(job.target).mesh);
     std::lock_guard<std::mutex> lock(store_mutex);
     if (stop) return;
     repo::Transaction tx(repo);
     tx.add_interaction(r.interaction);
     tx.store_mapped_contact(job.id, mc);
-    if (r.metrics) {
+    if (r.selection) {
       tx.store_contact(job.id, *contact, "paper");
-      ink::QualityMetrics q = to_quality(*r.metrics);
+      ink::QualityMetrics q = to_quality(r.selection->metrics);
       q.computed_at = repo::utc_now();
       q.method = metrics_method(options.metrics, options.model);
       tx.set_quality(job.id, q);
     }
     tx.commit();
-    if (r.metrics) ++report.metrics_computed;
+    if (r.selection) ++report.metrics_computed;
     ++report.pairs_done;
     report.ids.push_back(job.id);
     pair_seconds += r.total_seconds;

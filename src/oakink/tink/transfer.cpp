@@ -91,32 +91,28 @@ ink::HandParams squeeze_fingers(const hand::Anatomy& anatomy, const ink::HandPar
   return out;
 }
 
-namespace {
-
-// The selection of SelectOptions on the refined hand: the kept hand, with its metrics.
-ink::HandParams select_hand(const hand::HandLayer& layer, const ink::HandParams& refined,
-                            const metrics::GraspEvaluator& evaluator, const SelectOptions& o, TransferResult& res) {
+Selection select_by_metrics(const hand::HandLayer& layer, const ink::HandParams& refined,
+                            const metrics::GraspEvaluator& evaluator, const SelectOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
-  ink::HandParams best = refined;
-  res.metrics = evaluator.evaluate(ink::hand_mesh(layer, refined));
-  res.candidates_measured = 1;
-  double best_score = metrics::candidate_score(*res.metrics, o.filter);
-  if (!metrics::passes_filter(*res.metrics, o.filter) && !o.squeeze_deg.empty()) {
+  Selection sel;
+  sel.hand = refined;
+  sel.metrics = evaluator.evaluate(ink::hand_mesh(layer, refined));
+  sel.candidates_measured = 1;
+  double best_score = metrics::candidate_score(sel.metrics, o.filter);
+  if (!metrics::passes_filter(sel.metrics, o.filter) && !o.squeeze_deg.empty()) {
     const hand::Anatomy anatomy(layer.model());
     for (double deg : o.squeeze_deg) {
       const ink::HandParams h = squeeze_fingers(anatomy, refined, deg);
       const metrics::GraspMetrics m = evaluator.evaluate(ink::hand_mesh(layer, h));
-      ++res.candidates_measured;
+      ++sel.candidates_measured;
       const double score = metrics::candidate_score(m, o.filter);
-      if (score < best_score) best_score = score, best = h, res.metrics = m, res.squeeze_deg = deg;
+      if (score < best_score) best_score = score, sel.hand = h, sel.metrics = m, sel.squeeze_deg = deg;
       if (metrics::passes_filter(m, o.filter)) break;
     }
   }
-  res.select_seconds = seconds_since(t0);
-  return best;
+  sel.seconds = seconds_since(t0);
+  return sel;
 }
-
-}  // namespace
 
 TransferResult transfer(const ink::HandLayers& layers, const ink::Interaction& source, const geom::Mesh& source_mesh,
                         const ContactMapper& mapper, const Refiner& refiner, int empty_path_shapes,
@@ -135,7 +131,10 @@ TransferResult transfer(const ink::HandLayers& layers, const ink::Interaction& s
   TransferResult res;
   res.mapped = mapper.map(src, &res.mapping);
   ink::HandParams hand = refiner.refine(source.hand, res.mapped, &res.refine);
-  if (evaluator) hand = select_hand(layers.get(source.hand.side), hand, *evaluator, options.select, res);
+  if (evaluator) {
+    res.selection = select_by_metrics(layers.get(source.hand.side), hand, *evaluator, options.select);
+    hand = res.selection->hand;
+  }
   res.total_seconds = seconds_since(t0);
 
   ink::Interaction& in = res.interaction;
@@ -155,16 +154,17 @@ TransferResult transfer(const ink::HandLayers& layers, const ink::Interaction& s
                             {"path_shapes_empty", empty_path_shapes},
                             {"refine", res.refine.to_json()},
                             {"select",
-                             evaluator ? nlohmann::json{{"squeeze_deg", res.squeeze_deg},
-                                                        {"candidates_measured", res.candidates_measured},
-                                                        {"passes_filter", metrics::passes_filter(*res.metrics,
-                                                                                                 options.select.filter)}}
-                                       : nlohmann::json("off")},
+                             res.selection
+                                 ? nlohmann::json{{"squeeze_deg", res.selection->squeeze_deg},
+                                                  {"candidates_measured", res.selection->candidates_measured},
+                                                  {"passes_filter",
+                                                   metrics::passes_filter(res.selection->metrics, options.select.filter)}}
+                                 : nlohmann::json("off")},
                             {"timings",
                              {{"mapping_s", res.mapping.seconds},
                               {"refine_s", res.refine.seconds},
                               {"sdf_grid_s", refiner.build_seconds()},
-                              {"select_s", res.select_seconds},
+                              {"select_s", res.selection ? res.selection->seconds : 0.0},
                               {"total_s", res.total_seconds}}}};
   return res;
 }

@@ -204,6 +204,17 @@ struct SelectOptions {
 // The fingers of `hand` closed by `degrees` (thumb by half), through the anatomy angles.
 ink::HandParams squeeze_fingers(const hand::Anatomy& anatomy, const ink::HandParams& hand, double degrees);
 
+struct Selection {
+  ink::HandParams hand;            // the kept candidate
+  metrics::GraspMetrics metrics;   // its metrics (evaluator's options)
+  double squeeze_deg = 0;          // 0: the refined hand as it is
+  int candidates_measured = 0;
+  double seconds = 0;              // metrics included
+};
+// The selection of SelectOptions on a refined hand, with the target's evaluator.
+Selection select_by_metrics(const hand::HandLayer& layer, const ink::HandParams& refined,
+                            const metrics::GraspEvaluator& evaluator, const SelectOptions& options = {});
+
 struct TransferOptions {
   learn::PathOptions path;   // count 10, resolution, cache dir
   MappingOptions mapping;
@@ -220,12 +231,7 @@ struct TransferResult {
   RefineReport refine;
   double path_seconds = 0, total_seconds = 0;
   bool path_from_cache = false;
-  // With an evaluator: the kept hand's metrics, its squeeze (0: as refined), the candidates
-  // measured and the time the selection took (metrics included).
-  std::optional<metrics::GraspMetrics> metrics;
-  double squeeze_deg = 0;
-  int candidates_measured = 0;
-  double select_seconds = 0;
+  std::optional<Selection> selection;  // with an evaluator: the kept candidate and its metrics
 };
 
 // Transfers `source` (a grasp on source_mesh) to target_mesh. Codes are the two objects'
