@@ -382,6 +382,18 @@ ink::Interaction palm_on_sphere(double r) {
   return in;
 }
 
+// The flat hand on a 3 cm sphere, carried to a 4.5 cm one along four spheres between.
+struct SpherePair {
+  double r0 = 0.03, r1 = 0.045;
+  ink::Interaction src = palm_on_sphere(r0);
+  geom::Mesh a = sphere(r0), b = sphere(r1);
+  std::vector<geom::Mesh> path = [this] {
+    std::vector<geom::Mesh> p;
+    for (int i = 1; i <= 4; ++i) p.push_back(sphere(r0 + (r1 - r0) * i / 5.0));
+    return p;
+  }();
+};
+
 void expect_transferred(const TransferResult& res, const ink::Interaction& src) {
   const ink::Interaction& in = res.interaction;
   EXPECT_NO_THROW(ink::validate(in));
@@ -398,11 +410,8 @@ void expect_transferred(const TransferResult& res, const ink::Interaction& src) 
 }
 
 TEST(TinkTransfer, AnalyticPathMovesTheHandOntoALargerSphere) {
-  const double r0 = 0.03, r1 = 0.045;
-  const ink::Interaction src = palm_on_sphere(r0);
-  const geom::Mesh a = sphere(r0), b = sphere(r1);
-  std::vector<geom::Mesh> path;
-  for (int i = 1; i <= 4; ++i) path.push_back(sphere(r0 + (r1 - r0) * i / 5.0));
+  SpherePair pair;
+  auto& [r0, r1, src, a, b, path] = pair;
   path.push_back(geom::Mesh{});  // a code that decoded to nothing is skipped
   const ink::HandLayers layers{&right_layer(), nullptr};
   TransferOptions o;
@@ -459,11 +468,8 @@ TEST(TinkSelect, SqueezeClosesTheFingersOnly) {
 }
 
 TEST(TinkSelect, AFailingTransferIsSqueezedAndTheBestCandidateKept) {
-  const double r0 = 0.03, r1 = 0.045;
-  const ink::Interaction src = palm_on_sphere(r0);
-  const geom::Mesh a = sphere(r0), b = sphere(r1);
-  std::vector<geom::Mesh> path;
-  for (int i = 1; i <= 4; ++i) path.push_back(sphere(r0 + (r1 - r0) * i / 5.0));
+  const SpherePair pair;
+  const auto& [r0, r1, src, a, b, path] = pair;
   const ink::HandLayers layers{&right_layer(), nullptr};
   TransferOptions o;
   o.refine.sdf_pitch_m = 0.003;
