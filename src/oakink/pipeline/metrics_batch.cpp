@@ -65,6 +65,15 @@ std::string metrics_method(const metrics::MetricsOptions& o, const std::string& 
   return buf;
 }
 
+void store_measurement(repo::Transaction& tx, const std::string& interaction_id, const ink::ContactMap& contact,
+                       const metrics::GraspMetrics& m, const std::string& method, const std::string& now) {
+  tx.store_contact(interaction_id, contact, "paper");
+  ink::QualityMetrics q = to_quality(m);
+  q.computed_at = now;
+  q.method = method;
+  tx.set_quality(interaction_id, q);
+}
+
 MetricsBatchReport compute_metrics(repo::Repository& repo, const MetricsBatchOptions& options) {
   require(repo.writable(), "compute_metrics: the repository is open read-only");
   const auto t0 = std::chrono::steady_clock::now();
@@ -116,11 +125,7 @@ MetricsBatchReport compute_metrics(repo::Repository& repo, const MetricsBatchOpt
       t = std::chrono::steady_clock::now();
       const ink::ContactMap contact = ink::interaction_contact(layers.get(), xs[i], object.mesh);
       report.contact_seconds += seconds_since(t);
-      tx.store_contact(xs[i].id, contact, "paper");
-      ink::QualityMetrics q = to_quality(m[i]);
-      q.computed_at = now;
-      q.method = method;
-      tx.set_quality(xs[i].id, q);
+      store_measurement(tx, xs[i].id, contact, m[i], method, now);
     }
     tx.commit();
     report.computed += int(xs.size());

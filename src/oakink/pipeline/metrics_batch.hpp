@@ -11,6 +11,7 @@
 #include "oakink/hand/layer.hpp"
 #include "oakink/ink/posed_hand.hpp"
 
+#include "oakink/ink/contact.hpp"
 #include "oakink/ink/interaction.hpp"
 #include "oakink/metrics/evaluator.hpp"
 #include "oakink/repo/store.hpp"
@@ -48,6 +49,11 @@ ink::QualityMetrics to_quality(const metrics::GraspMetrics& m);
 
 // The QualityMetrics::method string: tool, version, hand model and the metric settings.
 std::string metrics_method(const metrics::MetricsOptions& options, const std::string& model);
+
+// Stores an interaction's measurement in `tx`: its paper contact map and its metrics, with
+// the time (`now`, repo::utc_now) and `method` (metrics_method).
+void store_measurement(repo::Transaction& tx, const std::string& interaction_id, const ink::ContactMap& contact,
+                       const metrics::GraspMetrics& m, const std::string& method, const std::string& now);
 
 // \pre repo writable. Throws ConsistencyError for an unknown id.
 MetricsBatchReport compute_metrics(repo::Repository& repo, const MetricsBatchOptions& options);

@@ -462,13 +462,9 @@ struct TinkBatch {
     repo::Transaction tx(repo);
     tx.add_interaction(r.interaction);
     tx.store_mapped_contact(job.id, mc);
-    if (r.selection) {
-      tx.store_contact(job.id, *contact, "paper");
-      ink::QualityMetrics q = to_quality(r.selection->metrics);
-      q.computed_at = repo::utc_now();
-      q.method = metrics_method(options.metrics, options.model);
-      tx.set_quality(job.id, q);
-    }
+    if (r.selection)
+      store_measurement(tx, job.id, *contact, r.selection->metrics, metrics_method(options.metrics, options.model),
+                        repo::utc_now());
     tx.commit();
     if (r.selection) ++report.metrics_computed;
     ++report.pairs_done;
