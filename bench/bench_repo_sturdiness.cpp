@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "bench_args.hpp"
+#include "moved_check.hpp"
 #include "oakink/core/parallel.hpp"
 #include "oakink/hand/anatomy.hpp"
 #include "oakink/ink/posed_hand.hpp"
@@ -85,13 +86,9 @@ int main(int argc, char** argv) try {
       w.vol = m.intersection_volume_cm3;
       w.pen = m.penetration_depth_cm;
       w.score = metrics::candidate_score(m);
-      for (int axis = 0; axis < 3; ++axis) {
-        geom::Mesh moved = hand;
-        moved.V.col(axis).array() += 1e-6;
-        const metrics::GraspMetrics mm = evaluator.evaluate(moved);
-        w.pass_moved += metrics::passes_filter(mm) / 3.0;
-        w.disp_moved += finite_or_zero(mm.sim_displacement_cm) / 3.0;
-      }
+      const bench::MovedCheck moved = bench::moved_check(evaluator, hand, 1e-6);
+      w.pass_moved = moved.passing;
+      w.disp_moved = moved.displacement_cm;
     });
     std::fprintf(stderr, "[%5.0f s] %s: %zu interactions\n", bench::since(t0), object_id.c_str(), ids.size());
   }

@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "bench_args.hpp"
+#include "moved_check.hpp"
 #include "oakink/ink/posed_hand.hpp"
 #include "oakink/metrics/close_holes.hpp"
 #include "oakink/metrics/evaluator.hpp"
@@ -146,13 +147,9 @@ int main(int argc, char** argv) try {
         auto& c = per_category[o.category];
         c[0] += 1;
         c[1] += pipeline::filter_failure(*x.quality).empty();
-        for (int axis = 0; axis < 3; ++axis) {
-          geom::Mesh moved = hand;
-          moved.V.col(axis).array() += shift_um * 1e-6;
-          const metrics::GraspMetrics m = evaluator.evaluate(moved);
-          c[2] += pipeline::filter_failure(pipeline::to_quality(m)).empty() / 3.0;
-          c[3] += m.sim_displacement_cm / 3.0;
-        }
+        const bench::MovedCheck moved = bench::moved_check(evaluator, hand, shift_um * 1e-6);
+        c[2] += moved.passing;
+        c[3] += moved.displacement_cm;
       }
     }
     std::array<double, 4> all{};
