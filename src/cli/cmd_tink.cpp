@@ -40,6 +40,7 @@ struct TinkArgs {
   std::size_t max_pairs = 0;
   std::string mapping = "icp+nn";
   std::vector<std::string> squeeze;  // --squeeze-deg; empty: SelectOptions' default
+  double object_term = tink::SelectOptions{}.object_penetration_weight;  // --object-term-weight
   bool store = false;
   // review
   std::string reviewer, comment, pictures;
@@ -78,6 +79,9 @@ tink::TransferOptions transfer_options(const TinkArgs& a, const repo::Repository
       require(std::isfinite(d) && d > 0 && d <= 10, "--squeeze-deg: each angle must be in (0, 10] degrees");
       o.select.squeeze_deg.push_back(d);
     }
+  require(std::isfinite(a.object_term) && a.object_term >= 0 && a.object_term <= 100,
+          "--object-term-weight must be in [0, 100] (0: off)");
+  o.select.object_penetration_weight = a.object_term;
   o.select.filter = {a.filter.max_penetration_cm, a.filter.max_sim_displacement_cm};
   return o;
 }
@@ -368,6 +372,13 @@ void add_tink_commands(CLI::App& app) {
                   "A transfer failing the filter is measured again with its fingers closed by each angle in turn "
                   "(degrees, comma separated; default 1,2; none: off) and the best kept")
         ->delimiter(',');
+    c->add_option("--object-term-weight", a.object_term,
+                  "A transfer deeper than " + fmt_number(tink::SelectOptions{}.object_term_deeper_cm) +
+                      " cm, with more than " + fmt_number(tink::SelectOptions{}.object_term_above_cm3) +
+                      " cm^3 of intersection, or failing the filter, is refined again from the source grasp "
+                      "with the object-in-hand term at this weight and the penetration weighted " +
+                      fmt_number(tink::SelectOptions{}.object_term_penetration_scale) +
+                      "x, and the better kept (default " + fmt_number(a.object_term) + "; 0: off)");
     c->add_option("--max-penetration-cm", a.filter.max_penetration_cm,
                   "Filter: reject deeper penetration (cm, default " + fmt_number(a.filter.max_penetration_cm) + ")");
     c->add_option("--max-displacement-cm", a.filter.max_sim_displacement_cm,

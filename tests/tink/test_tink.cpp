@@ -337,6 +337,34 @@ TEST(TinkRefine, SmallObjectInsideThePalmIsFeltAndPushedOut) {
   EXPECT_GT(geom::signed_distance(moved_hand, centre)[0], 0.0015);
 }
 
+TEST(TinkRefine, RefineFromAddsTheObjectTermToARefinerWithoutIt) {
+  // The selection's second candidate: the same solve as a refiner whose options have the
+  // weight, from the start given, with the prior and contact pairing of the source hand.
+  const ink::HandParams truth;
+  const geom::Mesh hand = ink::hand_mesh(right_layer(), truth);
+  const geom::Mesh ball = sphere(0.003, hand.V.colwise().mean().transpose());
+  const ContactPoints contact = anchors_as_contact(truth);
+  RefineOptions off = fast_refine();
+  off.object_penetration_weight = 0;
+  off.object_samples = 400;
+  off.contact_weight = 0.05;
+  RefineOptions on = off;
+  on.object_penetration_weight = 2.0;
+  RefineReport rep_on, rep_from;
+  const ink::HandParams a = Refiner(right_layer(), ball, on).refine(truth, contact, &rep_on);
+  const Refiner without(right_layer(), ball, off);
+  const ink::HandParams b = without.refine_from(truth, truth, contact, 2.0, 1.0, &rep_from);
+  EXPECT_EQ(a, b);
+  EXPECT_EQ(rep_on.iterations, rep_from.iterations);
+  EXPECT_GT(rep_from.before.penetration, 0.0);
+  // Weight 0 from the source hand is refine() itself; a bad weight is refused.
+  EXPECT_EQ(without.refine_from(truth, truth, contact, 0.0), without.refine(truth, contact));
+  EXPECT_THROW(without.refine_from(truth, truth, contact, -1.0), InvalidInputError);
+  RefineOptions none = off;
+  none.object_samples = 0;
+  EXPECT_THROW(Refiner(right_layer(), ball, none).refine_from(truth, truth, contact, 2.0), InvalidInputError);
+}
+
 TEST(TinkRefine, BadInputGivesClearErrors) {
   const Refiner refiner(right_layer(), far_box(), fast_refine());
   const ink::HandParams p = curled_hand();
@@ -492,8 +520,10 @@ TEST(TinkSelect, AFailingTransferIsSqueezedAndTheBestCandidateKept) {
   EXPECT_EQ(easy.selection->squeeze_deg, 0.0);
   EXPECT_EQ(easy.selection->hand, plain.interaction.hand);
   EXPECT_DOUBLE_EQ(easy.selection->metrics.sim_displacement_cm, measure(plain.interaction.hand).sim_displacement_cm);
-  // Nothing passes: every squeeze is measured and the lowest score kept, with its metrics.
+  // Nothing passes: every squeeze is measured and the lowest score kept, with its metrics
+  // (the object-in-hand candidate has its own test).
   o.select.filter = {-1, -1};
+  o.select.object_penetration_weight = 0;
   const TransferResult hard = transfer(layers, src, a, mapper, refiner, 0, "ball-large", "dst/0", o, &evaluator);
   ASSERT_TRUE(hard.selection.has_value());
   EXPECT_EQ(hard.selection->candidates_measured, 4);
@@ -509,6 +539,48 @@ TEST(TinkSelect, AFailingTransferIsSqueezedAndTheBestCandidateKept) {
   EXPECT_DOUBLE_EQ(metrics::candidate_score(hard.selection->metrics, o.select.filter), best);
   EXPECT_EQ(hard.interaction.provenance.settings.at("select").at("squeeze_deg"), best_deg);
   EXPECT_EQ(hard.interaction.provenance.settings.at("select").at("candidates_measured"), 4);
+}
+
+TEST(TinkSelect, AVolumeAboveTheThresholdGetsTheObjectTermCandidate) {
+  // A transfer with more intersection volume than object_term_above_cm3 (or deeper than
+  // object_term_deeper_cm) is refined again from the source hand with the object-in-hand term
+  // and eq. 6 weighted up (Refiner::refine_from), measured, and the better of the two by
+  // candidate_score kept; below both thresholds it is not tried.
+  const SpherePair pair;
+  const auto& [r0, r1, src, a, b, path] = pair;
+  const ink::HandLayers layers{&right_layer(), nullptr};
+  TransferOptions o;
+  o.refine.sdf_pitch_m = 0.003;
+  o.refine.object_samples = 1000;
+  o.select.squeeze_deg = {};
+  o.select.filter = {1e9, 1e9};  // everything passes: only the volume decides
+  metrics::MetricsOptions mo;
+  mo.simulation.gravity = Vec3(0, 0, -9.8);
+  const metrics::GraspEvaluator evaluator(b, mo);
+  const ContactMapper mapper(a, path, b, o.mapping);
+  const Refiner refiner(right_layer(), b, o.refine);
+  auto measure = [&](const ink::HandParams& h) { return evaluator.evaluate(ink::hand_mesh(right_layer(), h)); };
+  const TransferResult plain = transfer(layers, src, a, mapper, refiner, 0, "ball-large", "dst/0", o);
+  const metrics::GraspMetrics m0 = measure(plain.interaction.hand);
+  ASSERT_GT(m0.intersection_volume_cm3, 0.0) << "the case needs a refined hand that holds some of the ball";
+  o.select.object_term_above_cm3 = 1e9;
+  o.select.object_term_deeper_cm = 1e9;
+  const TransferResult below = transfer(layers, src, a, mapper, refiner, 0, "ball-large", "dst/0", o, &evaluator);
+  EXPECT_EQ(below.selection->candidates_measured, 1);
+  EXPECT_FALSE(below.selection->object_term);
+  o.select.object_term_above_cm3 = 0;
+  const TransferResult above = transfer(layers, src, a, mapper, refiner, 0, "ball-large", "dst/0", o, &evaluator);
+  ASSERT_TRUE(above.selection.has_value());
+  EXPECT_EQ(above.selection->candidates_measured, 2);
+  const ink::HandParams again = refiner.refine_from(src.hand, src.hand, above.mapped, 2.0, 16.0);
+  const metrics::GraspMetrics m1 = measure(again);
+  const bool second = metrics::candidate_score(m1, o.select.filter) < metrics::candidate_score(m0, o.select.filter);
+  EXPECT_EQ(above.selection->object_term, second);
+  EXPECT_EQ(above.interaction.hand, second ? again : plain.interaction.hand);
+  EXPECT_EQ(above.interaction.provenance.settings.at("select").at("object_term"), second);
+  EXPECT_LT(m1.intersection_volume_cm3, m0.intersection_volume_cm3) << "the term pushes the ball out of the hand";
+  o.select.object_term_above_cm3 = -1;
+  EXPECT_THROW(transfer(layers, src, a, mapper, refiner, 0, "ball-large", "dst/0", o, &evaluator), InvalidInputError);
 }
 
 TEST(TinkTransfer, LearnedPathFromATinyDeepSdfIsCached) {

@@ -22,6 +22,7 @@
 #include "oakink/core/errors.hpp"
 #include "oakink/geom/sampling.hpp"
 #include "oakink/hand/anatomy.hpp"
+#include "oakink/hand/interior.hpp"
 #include "oakink/hand/regions.hpp"
 #include "oakink/tink/lazy_sdf.hpp"
 #include "oakink/tink/transfer.hpp"
@@ -84,6 +85,13 @@ nlohmann::json RefineReport::to_json() const {
           {"termination", termination}};
 }
 
+// The penetration terms' weights of one solve: eq. 6's multiplied by the continuation's
+// factor, and the object-in-hand term's.
+struct Weights {
+  double penetration_scale = 1.0;
+  double object = 0.0;
+};
+
 struct Refiner::Impl {
   const hand::HandLayer* layer = nullptr;
   RefineOptions o;
@@ -91,6 +99,9 @@ struct Refiner::Impl {
   std::unique_ptr<hand::Anatomy> anatomy;
   geom::MatX3d surface;  // target surface samples for the object-in-hand term
   double build_seconds = 0;
+
+  // The weights of the options (continuation factor 1).
+  Weights weights() const { return {1.0, o.object_penetration_weight}; }
 
   // Anchor targets of a contact set, pairing resolved at the initial hand `x0`.
   std::vector<AnchorTarget> targets(const ContactPoints& mapped, const Eigen::VectorXd& x0) const {
@@ -145,8 +156,9 @@ struct Refiner::Impl {
 
   // Energy at x; with jac, its Gauss-Newton gradient g = J^T r (and H = J^T J when H given).
   RefineEnergy evaluate(const Eigen::VectorXd& x, const Eigen::VectorXd& prior, const std::vector<AnchorTarget>& targets,
-                        hand::HandOutput& out, Eigen::MatrixXd* H, Eigen::VectorXd* g, double* contact_mm = nullptr,
-                        double* penetration_mm = nullptr, double penetration_scale = 1.0) const {
+                        hand::HandOutput& out, Eigen::MatrixXd* H, Eigen::VectorXd* g, double* contact_mm,
+                        double* penetration_mm, const Weights& weights) const {
+    const double penetration_scale = weights.penetration_scale, object_weight = weights.object;
     const int S = layer->num_shape();
     const int P = layer->num_params();
     const bool jac = g != nullptr;
@@ -201,71 +213,20 @@ struct Refiner::Impl {
       else e.penetration += r * r;
     }
     if (penetration_mm) *penetration_mm = 1000 * deepest;
-    // Penetration the other way: target surface samples inside the hand.
-    if (o.object_penetration_weight > 0 && surface.rows() > 0) {
-      const double margin = 0.01;
-      const Eigen::Array3d lo = out.verts.colwise().minCoeff().transpose().array() - margin;
-      const Eigen::Array3d hi = out.verts.colwise().maxCoeff().transpose().array() + margin;
-      std::vector<int> near;
-      for (int i = 0; i < surface.rows(); ++i) {
-        const Eigen::Array3d q = surface.row(i).transpose().array();
-        if ((q >= lo).all() && (q <= hi).all()) near.push_back(i);
-      }
-      if (!near.empty()) {
-        geom::Mesh posed;
-        posed.V = out.verts;
-        posed.F = layer->model().faces;
-        const geom::MatX3d& verts = posed.V;
-        const geom::KdTree tree(verts);
-        const geom::MatX3d normals = geom::vertex_normals(posed);
-        const double w = penetration_scale * o.object_penetration_weight;
-        // The depth under the hand's surface: the signed plane distances (q - v).n of the hand
-        // vertices near q, weighted exp(-(d^2 - d_1^2) / s^2) with d_1 the nearest vertex's
-        // distance and s = 2 mm: the nearest vertices decide (a vertex far round a curved
-        // finger would read a point just outside as inside), and the value does not jump
-        // where the nearest vertex changes (vertices beyond d_1 + 6 mm weigh < 1e-4 and are
-        // left out). The normals are held fixed in the Jacobian.
-        constexpr double kSpread = 0.002, kReach = 0.006;
-        std::vector<int> nn;
-        std::vector<double> wk;
-        for (int i : near) {
-          const geom::Vec3 q = surface.row(i).transpose();
-          double d1 = 0;
-          const int v1 = tree.nearest(q, &d1);
-          if (v1 < 0 || d1 > margin * margin) continue;
-          // Clearly outside by the nearest vertex's plane (> s): the weighted depth is
-          // positive too unless vertices within a few mm disagree by more than s; skipping
-          // these spares the radius query for most samples of the box.
-          if ((q - verts.row(v1).transpose()).dot(normals.row(v1).transpose()) > kSpread) continue;
-          d1 = std::sqrt(d1);
-          tree.radius(q, d1 + kReach, nn);
-          double wsum = 0, depth = 0;
-          wk.resize(nn.size());
-          for (std::size_t k = 0; k < nn.size(); ++k) {
-            const geom::Vec3 dq = q - verts.row(nn[k]).transpose();
-            wk[k] = std::exp(-(dq.squaredNorm() - d1 * d1) / (kSpread * kSpread));
-            wsum += wk[k];
-            depth += wk[k] * dq.dot(normals.row(nn[k]).transpose());
-          }
-          if (!(wsum > 0)) continue;
-          depth /= wsum;  // < 0: inside the hand
-          if (depth >= 0) continue;
-          const double r = w * depth;
-          if (jac) {
-            // d depth / d v_k = (w_k / W) (-n_k + (a_k - depth) d log w_k / d v_k), with
-            // a_k = (q - v_k).n_k and d log w_k / d v_k = 2 (q - v_k) / s^2 (the d_1 factor
-            // of the weights cancels in the ratio); the normals are held fixed.
-            Eigen::RowVectorXd row = Eigen::RowVectorXd::Zero(P);
-            for (std::size_t k = 0; k < nn.size(); ++k) {
-              const geom::Vec3 dq = q - verts.row(nn[k]).transpose();
-              const geom::Vec3 n = normals.row(nn[k]).transpose();
-              const geom::Vec3 dv = -n + (dq.dot(n) - depth) * (2.0 / (kSpread * kSpread)) * dq;
-              row += (w * wk[k] / wsum) * (dv.transpose() * vertex_rows(nn[k]));
-            }
-            add_row(r, row, e.penetration);
-          } else {
-            e.penetration += r * r;
-          }
+    // Penetration the other way: target surface samples inside the hand (hand/interior.hpp).
+    if (object_weight > 0 && surface.rows() > 0) {
+      geom::Mesh posed;
+      posed.V = out.verts;
+      posed.F = layer->model().faces;
+      const double w = penetration_scale * object_weight;
+      for (const auto& q : hand::points_inside_hand(posed, surface, jac)) {
+        const double r = w * q.depth;
+        if (jac) {
+          Eigen::RowVectorXd row = Eigen::RowVectorXd::Zero(P);
+          for (const auto& [v, d] : q.d_vertex) row += w * (d.transpose() * vertex_rows(v));
+          add_row(r, row, e.penetration);
+        } else {
+          e.penetration += r * r;
         }
       }
     }
@@ -300,11 +261,11 @@ struct Refiner::Impl {
   // a relative energy decrease below the tolerance or after max_iterations. Returns the
   // iterations run and says why it stopped in `termination`.
   int solve_lm(Eigen::VectorXd& x, const Eigen::VectorXd& x0, const std::vector<AnchorTarget>& targets,
-               hand::HandOutput& out, hand::HandOutput& probe, double scale, std::string& termination) const {
+               hand::HandOutput& out, hand::HandOutput& probe, const Weights& weights, std::string& termination) const {
     const int P = layer->num_params();
     Eigen::MatrixXd H;
     Eigen::VectorXd g;
-    RefineEnergy e = evaluate(x, x0, targets, out, &H, &g, nullptr, nullptr, scale);
+    RefineEnergy e = evaluate(x, x0, targets, out, &H, &g, nullptr, nullptr, weights);
     double lambda = 1e-3;
     termination = "iteration limit (" + std::to_string(o.max_iterations) + ") reached";
     for (int it = 0; it < o.max_iterations; ++it) {
@@ -326,7 +287,7 @@ struct Refiner::Impl {
           lambda *= 4;
           continue;
         }
-        const RefineEnergy en = evaluate(xn, x0, targets, probe, nullptr, nullptr, nullptr, nullptr, scale);
+        const RefineEnergy en = evaluate(xn, x0, targets, probe, nullptr, nullptr, nullptr, nullptr, weights);
         if (en.total() < e.total()) {
           converged = e.total() - en.total() < o.tolerance * e.total();
           x = xn;
@@ -340,13 +301,48 @@ struct Refiner::Impl {
         termination = "no step decreased the energy (damping " + std::to_string(lambda) + ")";
         return it;
       }
-      e = evaluate(x, x0, targets, out, &H, &g, nullptr, nullptr, scale);
+      e = evaluate(x, x0, targets, out, &H, &g, nullptr, nullptr, weights);
       if (converged) {
         termination = "converged: relative energy decrease below the tolerance";
         return it + 1;
       }
     }
     return o.max_iterations;
+  }
+
+  // Levenberg-Marquardt from `start`, the regulariser's centre and the contact pairing at
+  // `init`, once per stage of the penetration continuation (the penalty grows stage by stage
+  // while contact holds on).
+  ink::HandParams refine(const ink::HandParams& init, const ink::HandParams& start, const ContactPoints& mapped,
+                         double object_weight, double penetration_scale, RefineReport* report) const {
+    const auto t0 = std::chrono::steady_clock::now();
+    check_init(init);
+    const int S = layer->num_shape();
+    const Eigen::VectorXd x0 = params_to_x(init, S);
+    const auto anchor_targets = targets(mapped, x0);
+    hand::HandOutput out = layer->make_output(true);
+    hand::HandOutput probe = layer->make_output(false);
+    RefineReport rep;
+    rep.solver = "lm";
+    Eigen::VectorXd x = params_to_x(start, S);
+    const Weights base{1.0, object_weight};
+    rep.before = evaluate(x, x0, anchor_targets, probe, nullptr, nullptr, &rep.contact_error_mm_before,
+                          &rep.penetration_mm_before, base);
+    std::vector<double> stages = o.penetration_continuation;
+    if (stages.empty()) stages = {1.0};
+    int total_iterations = 0;
+    for (std::size_t stage = 0; stage < stages.size(); ++stage) {
+      const Weights w{penetration_scale * stages[stage], object_weight};
+      if (stage > 0 && evaluate(x, x0, anchor_targets, probe, nullptr, nullptr, nullptr, nullptr, w).penetration <= 0)
+        break;  // nothing left to push out
+      total_iterations += solve_lm(x, x0, anchor_targets, out, probe, w, rep.termination);
+    }
+    rep.iterations = total_iterations;
+    rep.after = evaluate(x, x0, anchor_targets, probe, nullptr, nullptr, &rep.contact_error_mm_after,
+                         &rep.penetration_mm_after, base);
+    rep.seconds = seconds_since(t0);
+    if (report) *report = std::move(rep);
+    return x_to_params(x, S, init.side);
   }
 
   void check_init(const ink::HandParams& init) const {
@@ -382,7 +378,7 @@ Refiner::Refiner(const hand::HandLayer& layer, const geom::Mesh& target, const R
   // padding are enough, nothing outside can penetrate.
   impl_->grid = std::make_unique<detail::LazySdfGrid>(target, o.sdf_pitch_m, std::max(3 * o.sdf_pitch_m, 0.006));
   impl_->anatomy = std::make_unique<hand::Anatomy>(layer.model());
-  if (o.object_penetration_weight > 0 && o.object_samples > 0)
+  if (o.object_samples > 0)  // for the object-in-hand term, here or in refine_from
     impl_->surface = geom::sample_uniform(target, o.object_samples, 0).points;
   impl_->build_seconds = seconds_since(t0);
 }
@@ -404,37 +400,23 @@ RefineEnergy Refiner::energy(const ink::HandParams& params, const ink::HandParam
   const Eigen::VectorXd x = params_to_x(params, S), x0 = params_to_x(prior, S);
   const auto targets = m.targets(mapped, x0);
   hand::HandOutput out = m.layer->make_output(false);
-  return m.evaluate(x, x0, targets, out, nullptr, nullptr, contact_error_mm, penetration_mm);
+  return m.evaluate(x, x0, targets, out, nullptr, nullptr, contact_error_mm, penetration_mm, m.weights());
 }
 
 ink::HandParams Refiner::refine(const ink::HandParams& init, const ContactPoints& mapped, RefineReport* report) const {
-  const auto t0 = std::chrono::steady_clock::now();
-  const Impl& m = *impl_;
-  m.check_init(init);
-  const int S = m.layer->num_shape();
-  const Eigen::VectorXd x0 = params_to_x(init, S);
-  const auto targets = m.targets(mapped, x0);
-  hand::HandOutput out = m.layer->make_output(true);
-  hand::HandOutput probe = m.layer->make_output(false);
-  RefineReport rep;
-  rep.solver = "lm";
-  Eigen::VectorXd x = x0;
-  rep.before = m.evaluate(x, x0, targets, probe, nullptr, nullptr, &rep.contact_error_mm_before, &rep.penetration_mm_before);
-  // Levenberg-Marquardt (as ink/synthesis.cpp), once per stage of the penetration
-  // continuation (the penalty grows stage by stage while contact holds on).
-  std::vector<double> stages = m.o.penetration_continuation;
-  if (stages.empty()) stages = {1.0};
-  int total_iterations = 0;
-  for (std::size_t stage = 0; stage < stages.size(); ++stage) {
-    if (stage > 0 && m.evaluate(x, x0, targets, probe, nullptr, nullptr, nullptr, nullptr, stages[stage]).penetration <= 0)
-      break;  // nothing left to push out
-    total_iterations += m.solve_lm(x, x0, targets, out, probe, stages[stage], rep.termination);
-  }
-  rep.iterations = total_iterations;
-  rep.after = m.evaluate(x, x0, targets, probe, nullptr, nullptr, &rep.contact_error_mm_after, &rep.penetration_mm_after);
-  rep.seconds = seconds_since(t0);
-  if (report) *report = std::move(rep);
-  return x_to_params(x, S, init.side);
+  return impl_->refine(init, init, mapped, impl_->o.object_penetration_weight, 1.0, report);
+}
+
+ink::HandParams Refiner::refine_from(const ink::HandParams& init, const ink::HandParams& start,
+                                     const ContactPoints& mapped, double object_penetration_weight,
+                                     double penetration_scale, RefineReport* report) const {
+  require(object_penetration_weight >= 0 && std::isfinite(object_penetration_weight),
+          "refine_from: the object-in-hand weight must be finite and >= 0");
+  require(penetration_scale > 0 && std::isfinite(penetration_scale), "refine_from: the penetration scale must be > 0");
+  require(impl_->surface.rows() > 0 || object_penetration_weight == 0,
+          "refine_from: the refiner has no target samples (object_samples = 0)");
+  impl_->check_init(start);
+  return impl_->refine(init, start, mapped, object_penetration_weight, penetration_scale, report);
 }
 
 ink::HandParams Refiner::refine_adam(const ink::HandParams& init, const ContactPoints& mapped,
@@ -455,8 +437,8 @@ ink::HandParams Refiner::refine_adam(const ink::HandParams& init, const ContactP
   int since_best = 0;
   for (int it = 0; it < m.o.adam_iterations; ++it) {
     const RefineEnergy e = it == 0 ? m.evaluate(x, x0, targets, out, nullptr, &g, &rep.contact_error_mm_before,
-                                                &rep.penetration_mm_before)
-                                   : m.evaluate(x, x0, targets, out, nullptr, &g);
+                                                &rep.penetration_mm_before, m.weights())
+                                   : m.evaluate(x, x0, targets, out, nullptr, &g, nullptr, nullptr, m.weights());
     if (it == 0) rep.before = e;
     // ReduceLROnPlateau (mode min, relative threshold 1e-4).
     if (e.total() < best * (1 - 1e-4)) {
@@ -473,9 +455,11 @@ ink::HandParams Refiner::refine_adam(const ink::HandParams& init, const ContactP
     x.array() -= lr * (mom.array() / c1) / ((vel.array() / c2).sqrt() + eps);
   }
   if (m.o.adam_iterations == 0) rep.before = m.evaluate(x, x0, targets, out, nullptr, nullptr,
-                                                        &rep.contact_error_mm_before, &rep.penetration_mm_before);
+                                                        &rep.contact_error_mm_before, &rep.penetration_mm_before,
+                                                        m.weights());
   rep.iterations = m.o.adam_iterations;
-  rep.after = m.evaluate(x, x0, targets, out, nullptr, nullptr, &rep.contact_error_mm_after, &rep.penetration_mm_after);
+  rep.after = m.evaluate(x, x0, targets, out, nullptr, nullptr, &rep.contact_error_mm_after, &rep.penetration_mm_after,
+                         m.weights());
   rep.termination = "ran " + std::to_string(m.o.adam_iterations) + " Adam iterations (final rate " +
                     std::to_string(lr) + ")";
   rep.seconds = seconds_since(t0);

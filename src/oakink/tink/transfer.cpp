@@ -3,6 +3,7 @@
 #include "oakink/tink/transfer.hpp"
 
 #include <chrono>
+#include <cmath>
 #include <numbers>
 
 #include "oakink/core/errors.hpp"
@@ -54,6 +55,10 @@ nlohmann::json TransferOptions::to_json() const {
             {"tolerance", r.tolerance}}},
           {"select",
            {{"squeeze_deg", select.squeeze_deg},
+            {"object_penetration_weight", select.object_penetration_weight},
+            {"object_term_above_cm3", select.object_term_above_cm3},
+            {"object_term_deeper_cm", select.object_term_deeper_cm},
+            {"object_term_penetration_scale", select.object_term_penetration_scale},
             {"filter_max_penetration_cm", select.filter.max_penetration_cm},
             {"filter_max_displacement_cm", select.filter.max_displacement_cm}}},
           {"contact",
@@ -92,23 +97,41 @@ ink::HandParams squeeze_fingers(const hand::Anatomy& anatomy, const ink::HandPar
 }
 
 Selection select_by_metrics(const hand::HandLayer& layer, const ink::HandParams& refined,
-                            const metrics::GraspEvaluator& evaluator, const SelectOptions& o) {
+                            const metrics::GraspEvaluator& evaluator, const SelectOptions& o, const Rerefine* again) {
+  require(o.object_penetration_weight >= 0 && std::isfinite(o.object_penetration_weight) &&
+              !(o.object_term_above_cm3 < 0) && !(o.object_term_deeper_cm < 0) &&
+              o.object_term_penetration_scale > 0 && std::isfinite(o.object_term_penetration_scale),
+          "select options need object_penetration_weight >= 0, object_term_above_cm3 >= 0, "
+          "object_term_deeper_cm >= 0 and object_term_penetration_scale > 0");
   const auto t0 = std::chrono::steady_clock::now();
   Selection sel;
   sel.hand = refined;
   sel.metrics = evaluator.evaluate(ink::hand_mesh(layer, refined));
   sel.candidates_measured = 1;
   double best_score = metrics::candidate_score(sel.metrics, o.filter);
+  auto consider = [&](const ink::HandParams& h, double squeeze, bool object_term) {
+    const metrics::GraspMetrics m = evaluator.evaluate(ink::hand_mesh(layer, h));
+    ++sel.candidates_measured;
+    const double score = metrics::candidate_score(m, o.filter);
+    if (score < best_score) {
+      best_score = score, sel.hand = h, sel.metrics = m;
+      sel.squeeze_deg = squeeze, sel.object_term = object_term;
+    }
+    return metrics::passes_filter(m, o.filter);
+  };
+  const bool failed = !metrics::passes_filter(sel.metrics, o.filter);
+  if (again && o.object_penetration_weight > 0 && again->refiner.options().object_samples > 0 &&
+      (failed || sel.metrics.intersection_volume_cm3 > o.object_term_above_cm3 ||
+       sel.metrics.penetration_depth_cm > o.object_term_deeper_cm))
+    consider(again->refiner.refine_from(again->init, again->init, again->mapped, o.object_penetration_weight,
+                                        o.object_term_penetration_scale),
+             0, true);
   if (!metrics::passes_filter(sel.metrics, o.filter) && !o.squeeze_deg.empty()) {
     const hand::Anatomy anatomy(layer.model());
-    for (double deg : o.squeeze_deg) {
-      const ink::HandParams h = squeeze_fingers(anatomy, refined, deg);
-      const metrics::GraspMetrics m = evaluator.evaluate(ink::hand_mesh(layer, h));
-      ++sel.candidates_measured;
-      const double score = metrics::candidate_score(m, o.filter);
-      if (score < best_score) best_score = score, sel.hand = h, sel.metrics = m, sel.squeeze_deg = deg;
-      if (metrics::passes_filter(m, o.filter)) break;
-    }
+    const ink::HandParams base = sel.hand;
+    const bool object_term = sel.object_term;
+    for (double deg : o.squeeze_deg)
+      if (consider(squeeze_fingers(anatomy, base, deg), deg, object_term)) break;
   }
   sel.seconds = seconds_since(t0);
   return sel;
@@ -132,7 +155,8 @@ TransferResult transfer(const ink::HandLayers& layers, const ink::Interaction& s
   res.mapped = mapper.map(src, &res.mapping);
   ink::HandParams hand = refiner.refine(source.hand, res.mapped, &res.refine);
   if (evaluator) {
-    res.selection = select_by_metrics(layers.get(source.hand.side), hand, *evaluator, options.select);
+    const Rerefine again{refiner, source.hand, res.mapped};
+    res.selection = select_by_metrics(layers.get(source.hand.side), hand, *evaluator, options.select, &again);
     hand = res.selection->hand;
   }
   res.total_seconds = seconds_since(t0);
@@ -156,6 +180,7 @@ TransferResult transfer(const ink::HandLayers& layers, const ink::Interaction& s
                             {"select",
                              res.selection
                                  ? nlohmann::json{{"squeeze_deg", res.selection->squeeze_deg},
+                                                  {"object_term", res.selection->object_term},
                                                   {"candidates_measured", res.selection->candidates_measured},
                                                   {"passes_filter",
                                                    metrics::passes_filter(res.selection->metrics, options.select.filter)}}

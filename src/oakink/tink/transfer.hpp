@@ -165,6 +165,16 @@ class Refiner {
   // \pre init.side == the layer's side; mapped non-empty with valid regions
   ink::HandParams refine(const ink::HandParams& init, const ContactPoints& mapped,
                          RefineReport* report = nullptr) const;
+  // Levenberg-Marquardt from `start` with the object-in-hand term at `object_penetration_weight`
+  // (whatever options.object_penetration_weight says) and eq. 6's weight times
+  // `penetration_scale`, the regulariser's centre and the contact pairing at `init` as
+  // refine(init, ...) has them: the selection's candidate for a transfer that sinks a thin
+  // rim or handle into the hand. The report's energies are at the plain weights.
+  // \pre as refine; start on init's side; weight >= 0, scale > 0; options.object_samples > 0
+  // when the weight is
+  ink::HandParams refine_from(const ink::HandParams& init, const ink::HandParams& start, const ContactPoints& mapped,
+                              double object_penetration_weight, double penetration_scale = 1.0,
+                              RefineReport* report = nullptr) const;
   // The same objective solved by Adam (gradient 2 J^T r), options.adam_* (the baseline).
   ink::HandParams refine_adam(const ink::HandParams& init, const ContactPoints& mapped,
                               RefineReport* report = nullptr) const;
@@ -195,9 +205,20 @@ class Refiner {
 // and DIP bends of the four fingers by that angle, the thumb's three joints by half of it:
 // the pose the LM ends at touches the surface, and the simulation's grip comes from the
 // contact it resolves), each measured, and the best kept by metrics::candidate_score. A grasp
-// that passes as refined is kept as it is. Measured in docs/tink.md.
+// that passes as refined is kept as it is, unless it is deeper than `object_term_deeper_cm`
+// or has more intersection volume than `object_term_above_cm3`: a thin rim or handle passes
+// between the hand's vertices, which eq. 6 does not see, or a wall a few mm thick holds the
+// hand where its signed distance stops growing. Then (and when it fails the filter) the
+// source hand is refined again with the object-in-hand term at `object_penetration_weight`
+// and eq. 6's weight times `object_term_penetration_scale` (Refiner::refine_from; it needs the
+// refiner and the mapped contact), measured, and kept if it scores better; the squeezes
+// start from the better of the two. Measured in docs/tink.md.
 struct SelectOptions {
   std::vector<double> squeeze_deg = {1.0, 2.0};  // empty: the refined hand as it is
+  double object_penetration_weight = 2.0;         // 0: no such candidate
+  double object_term_above_cm3 = 0.62;            // OakInk-Shape's means (paper Tab. 3) ...
+  double object_term_deeper_cm = 0.11;            // ... of volume and penetration
+  double object_term_penetration_scale = 16.0;    // eq. 6's weight times this in that candidate
   metrics::FilterLimits filter;
 };
 
@@ -208,12 +229,22 @@ struct Selection {
   ink::HandParams hand;            // the kept candidate
   metrics::GraspMetrics metrics;   // its metrics (evaluator's options)
   double squeeze_deg = 0;          // 0: the refined hand as it is
+  bool object_term = false;        // the candidate refined again (object-in-hand term, eq. 6 weighted up)
   int candidates_measured = 0;
   double seconds = 0;              // metrics included
 };
-// The selection of SelectOptions on a refined hand, with the target's evaluator.
+// What the object-in-hand candidate is refined with: the transfer's refiner, the hand it was
+// refined from (the source grasp) and the mapped contact.
+struct Rerefine {
+  const Refiner& refiner;
+  const ink::HandParams& init;
+  const ContactPoints& mapped;
+};
+// The selection of SelectOptions on a refined hand, with the target's evaluator; without
+// `again`, no object-in-hand candidate.
 Selection select_by_metrics(const hand::HandLayer& layer, const ink::HandParams& refined,
-                            const metrics::GraspEvaluator& evaluator, const SelectOptions& options = {});
+                            const metrics::GraspEvaluator& evaluator, const SelectOptions& options = {},
+                            const Rerefine* again = nullptr);
 
 struct TransferOptions {
   learn::PathOptions path;   // count 10, resolution, cache dir
