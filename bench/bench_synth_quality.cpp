@@ -73,6 +73,8 @@ int main(int argc, char** argv) try {
     else if (k == "--candidates") synthesis.candidates = std::stoi(next());
     else if (k == "--max-candidates") synthesis.max_candidates = std::stoi(next());
     else if (k == "--contact-depth-mm") synthesis.contact_depth_m = std::stod(next()) / 1000;
+    else if (k == "--penetration-weight") synthesis.penetration_weight = std::stod(next());
+    else if (k == "--second-pass-weight") synthesis.second_pass_penetration_weight = std::stod(next());
     else if (k == "--shift-um") shift_um = std::stod(next());
     else if (k == "--coarse-hand")
       for (const auto& v : bench::split_commas(next())) coarse_vertices.push_back(std::stoi(v));

@@ -125,6 +125,48 @@ TEST(Synthesis, AHandOutOfAPartTooWideToEncloseCarriesItFromBelow) {
   for (const auto& r : can_synth.synthesise(Intent::HandOut)) EXPECT_LT(std::abs(r.report.approach.z()), 0.5);
 }
 
+TEST(Synthesis, AGraspSunkIntoAThinWallIsTriedAgainWithThePenetrationWeightedUp) {
+  // A mug's wall is 4.5-6 mm thick: its signed distance stops growing at half of that, where
+  // the gradient vanishes, and contact pulls leave the hold grasps 2-3 mm deep in the wall.
+  // The ranked search then runs the kept start again with eq. 6 at
+  // second_pass_penetration_weight and keeps the better of the two.
+  const oak::Object mug = oak::generate_object("mug", 0, {.id = "", .target_vertices = 5500});
+  SynthesisOptions o = fast_options(0, 3);
+  o.sdf_pitch_m = 0.002;
+  o.iterations = 80;
+  o.candidates = 2;
+  o.max_candidates = 2;
+  SynthesisOptions once = o;
+  once.second_pass_penetration_weight = 0;
+  const auto first = GraspSynthesizer(right_layer(), mug, once).synthesise(Intent::Hold);
+  const auto kept = GraspSynthesizer(right_layer(), mug, o).synthesise(Intent::Hold);
+  ASSERT_EQ(first.size(), kept.size());
+  int deep = 0, second = 0;
+  double depth_first = 0, depth_kept = 0;  // sums over the grasps (cm)
+  for (std::size_t k = 0; k < kept.size(); ++k) {
+    ASSERT_TRUE(first[k].report.metrics && kept[k].report.metrics);
+    EXPECT_FALSE(first[k].report.second_pass);
+    deep += first[k].report.metrics->penetration_depth_cm > o.good_penetration_cm;
+    depth_first += first[k].report.metrics->penetration_depth_cm;
+    depth_kept += kept[k].report.metrics->penetration_depth_cm;
+    EXPECT_LE(rank_score(kept[k], *kept[k].report.metrics), rank_score(first[k], *first[k].report.metrics));
+    EXPECT_EQ(kept[k].interaction.provenance.settings.at("second_pass"), kept[k].report.second_pass);
+    if (kept[k].report.second_pass) {
+      ++second;
+      EXPECT_EQ(kept[k].interaction.provenance.settings.at("weights").at("penetration"), 16.0);
+    } else {
+      EXPECT_EQ(kept[k].interaction.hand, first[k].interaction.hand);
+    }
+  }
+  ASSERT_GT(deep, 0) << "the case needs grasps sunk into the wall";
+  EXPECT_GT(second, 0) << "the second pass never won: it is not exercised";
+  // Measured here: 0.316 cm mean before, 0.180 after (one grasp out of the wall, 0.011 cm).
+  EXPECT_LT(depth_kept, 0.8 * depth_first);
+  SynthesisOptions bad = o;
+  bad.second_pass_penetration_weight = -1;
+  EXPECT_THROW(GraspSynthesizer(right_layer(), mug, bad), InvalidInputError);
+}
+
 TEST(SynthesisTargets, BadInputGivesClearErrors) {
   EXPECT_THROW(parse_intent("juggle"), InvalidInputError);
   oak::Object noparts = can();
@@ -274,8 +316,8 @@ TEST(Synthesis, CandidatesAreRankedByTheGraspMetrics) {
     const metrics::GraspMetrics m0 = evaluator.evaluate(hand_mesh(right_layer(), first[k].interaction.hand));
     EXPECT_LE(rank_score(best[k], mb), rank_score(first[k], m0));
     improved += rank_score(best[k], mb) < rank_score(first[k], m0);
-    // Candidate 0 of the ranked search is the single start.
-    if (best[k].report.candidate == 0) {
+    // Candidate 0 of the ranked search is the single start (unless a second pass won).
+    if (best[k].report.candidate == 0 && !best[k].report.second_pass) {
       EXPECT_EQ(best[k].interaction.hand, first[k].interaction.hand);
     }
   }

@@ -170,6 +170,8 @@ GraspSynthesizer::GraspSynthesizer(const hand::HandLayer& layer, const oak::Obje
                             " anchors; grasp synthesis needs 32");
   if (options.num_grasps < 1 || options.iterations < 0 || !(options.sdf_pitch_m > 0))
     throw InvalidInputError("synthesis options need num_grasps >= 1, iterations >= 0 and sdf_pitch_m > 0");
+  if (!(options.second_pass_penetration_weight >= 0) || !(options.second_pass_above_cm3 >= 0))
+    throw InvalidInputError("synthesis options need second_pass_penetration_weight >= 0 and second_pass_above_cm3 >= 0");
   const geom::Mesh& mesh = object.mesh;
   geom::AABB box;
   for (int i = 0; i < mesh.num_vertices(); ++i) box.extend(mesh.vertex(i));
@@ -236,6 +238,7 @@ struct Problem {
   int actuated_part = -1;  // the part a finger actuates (a trigger), weighted up
   const geom::Bvh* obstacle = nullptr;
   double obstacle_clearance = 0, obstacle_weight = 0;
+  double penetration_weight = 0;  // eq. 6's, in this pass
 
   SynthesisEnergy evaluate(const Eigen::VectorXd& x, hand::HandOutput& out, Eigen::MatrixXd* H,
                            Eigen::VectorXd* g, double* mean_target_m = nullptr) const {
@@ -306,10 +309,9 @@ struct Problem {
       const geom::Vec3 p = out.verts.row(v).transpose();
       const double s = grid.value_and_gradient(p, &grad);
       if (s >= 0) continue;
-      const double r = o.penetration_weight * s;
+      const double r = penetration_weight * s;
       if (jac) {
-        const Eigen::RowVectorXd row =
-            o.penetration_weight * (grad.transpose() * vertex_rows(v));
+        const Eigen::RowVectorXd row = penetration_weight * (grad.transpose() * vertex_rows(v));
         add_row(r, row, e.penetration);
       } else {
         e.penetration += r * r;
@@ -406,16 +408,30 @@ SynthesisResult GraspSynthesizer::synthesise_one(Intent intent, int k, const Syn
         m.intersection_volume_cm3 <= o.good_volume_cm3 && m.penetration_depth_cm <= o.good_penetration_cm)
       break;
   }
+  // Deep in the object, or a rim or wall in the hand: the same start again with eq. 6 weighted
+  // up, kept if it ranks better.
+  const metrics::GraspMetrics& bm = *best->report.metrics;
+  if (o.second_pass_penetration_weight > 0 &&
+      (bm.penetration_depth_cm > o.good_penetration_cm || bm.intersection_volume_cm3 > o.second_pass_above_cm3)) {
+    const auto t0 = std::chrono::steady_clock::now();
+    SynthesisResult again =
+        optimise(intent, k, best->report.candidate, obstacle, nullptr, o.second_pass_penetration_weight);
+    again.report.metrics = evaluator().evaluate(hand_mesh(layer_, again.interaction.hand));
+    time_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    again.report.second_pass = true;
+    if (rank(again) < best_score) best = std::move(again);
+  }
   best->report.candidates_tried = tried;
   best->report.time_ms = time_ms;
   best->interaction.provenance.settings["candidate"] = best->report.candidate;
   best->interaction.provenance.settings["candidates"] = C;
   best->interaction.provenance.settings["max_candidates"] = most;
+  best->interaction.provenance.settings["second_pass"] = best->report.second_pass;
   return std::move(*best);
 }
 
 SynthesisResult GraspSynthesizer::optimise(Intent intent, int k, int candidate, const SynthesisObstacle* obstacle,
-                                           const HandParams* start) const {
+                                           const HandParams* start, double penetration_weight) const {
   const GraspTargets targets = grasp_targets(object_, intent);
   const auto& model = layer_.model();
   const int S = layer_.num_shape();
@@ -491,6 +507,7 @@ SynthesisResult GraspSynthesizer::optimise(Intent intent, int k, int candidate, 
 
   Problem prob{layer_, impl_->grid, impl_->part_bvh, *impl_->anatomy, targets, o, impl_->flex, P, S};
   prob.actuated_part = actuated;
+  prob.penetration_weight = penetration_weight > 0 ? penetration_weight : o.penetration_weight;
   // A knife (a part that cuts beside the grip): the hand's roll is fixed by the blade. The
   // thumb side points along the handle towards the blade, the palm faces the blade's flat
   // side and the fingers leave the palm towards the edge (they wrap under the handle on the
@@ -714,7 +731,7 @@ SynthesisResult GraspSynthesizer::optimise(Intent intent, int k, int candidate, 
     in.hand.tsl = x.tail<3>();
     in.provenance.kind = ProvenanceKind::Synthesised;
     in.provenance.settings = {
-        {"generator", "oakink.synthesis/4"},
+        {"generator", "oakink.synthesis/5"},
         {"seed", o.seed},
         {"index", k},
         {"num_grasps", o.num_grasps},
@@ -727,7 +744,7 @@ SynthesisResult GraspSynthesizer::optimise(Intent intent, int k, int candidate, 
          {{"contact", o.contact_weight},
           {"palm_contact", o.palm_contact_weight},
           {"actuator_contact", o.actuator_contact_weight},
-          {"penetration", o.penetration_weight},
+          {"penetration", prob.penetration_weight},
           {"anatomy", o.anatomy_weight},
           {"pose_prior", o.pose_prior_weight},
           {"shape", o.shape_weight}}}};

@@ -70,6 +70,16 @@ struct SynthesisOptions {
   double filter_max_penetration_cm = 0.5;            // the automatic filter's limits
   double filter_max_displacement_cm = 2.0;
   double good_displacement_cm = 0.5, good_volume_cm3 = 0.8, good_penetration_cm = 0.15;
+  // A second pass for the kept start when it is deeper than good_penetration_cm or has more
+  // intersection volume than `second_pass_above_cm3`: optimised again from the same start
+  // with the penetration weight at `second_pass_penetration_weight`, measured, and the better
+  // kept (0: no second pass). In a wall a few mm thick (a mug's) the signed distance stops
+  // growing at half the thickness, where its gradient vanishes: a hand pulled 2-3 mm into the
+  // wall by its contact targets stays there (the mugs' grasps of stop 34 all did). Weighted
+  // up from the start, the hand stays out; but at that weight for every grasp, solid objects
+  // are held less (their simulated grip comes from shallow contact; docs/ink.md).
+  double second_pass_penetration_weight = 16.0;
+  double second_pass_above_cm3 = 0.62;  // OakInk-Shape's mean volume (paper Tab. 3)
   // The metrics of a z-up object frame (gravity -z), as a repository stores them.
   static metrics::MetricsOptions z_up_metrics() {
     metrics::MetricsOptions m;
@@ -107,6 +117,7 @@ struct SynthesisReport {
   double obstacle_distance_mm = -1;     // closest hand vertex to the obstacle; -1 without one
   int candidate = 0;                    // the start that was kept
   int candidates_tried = 1;
+  bool second_pass = false;             // the kept grasp is the second pass's (penetration weighted up)
   // Metrics of the kept candidate (options.ranking), when candidates were ranked.
   std::optional<metrics::GraspMetrics> metrics;
   bool success = false;
@@ -158,8 +169,9 @@ class GraspSynthesizer {
  private:
   // One start of grasp k (candidate c), optimised and checked; no ranking.
   // start: optimised from that hand instead (refine).
+  // penetration_weight: eq. 6's weight in this pass (0: the options').
   SynthesisResult optimise(Intent intent, int k, int candidate, const SynthesisObstacle* obstacle,
-                           const HandParams* start = nullptr) const;
+                           const HandParams* start = nullptr, double penetration_weight = 0) const;
   const metrics::GraspEvaluator& evaluator() const;
   struct Impl;
   const hand::HandLayer& layer_;
