@@ -422,6 +422,32 @@ struct SpherePair {
   }();
 };
 
+// The sphere pair with what a selection needs: the target's evaluator (gravity -z, as a
+// repository's), the pair's mapper, and a refiner with the options' refinement.
+struct SelectCase {
+  SpherePair pair;
+  ink::HandLayers layers{&right_layer(), nullptr};
+  metrics::GraspEvaluator evaluator;
+  ContactMapper mapper;
+  Refiner refiner;
+  static metrics::MetricsOptions z_down() {
+    metrics::MetricsOptions mo;
+    mo.simulation.gravity = Vec3(0, 0, -9.8);
+    return mo;
+  }
+  explicit SelectCase(const TransferOptions& o)
+      : evaluator(pair.b, z_down()), mapper(pair.a, pair.path, pair.b, o.mapping),
+        refiner(right_layer(), pair.b, o.refine) {}
+  // The transfer of the pair's grasp; with_selection: given the evaluator.
+  TransferResult run(const TransferOptions& o, bool with_selection = true) const {
+    return transfer(layers, pair.src, pair.a, mapper, refiner, 0, "ball-large", "dst/0", o,
+                    with_selection ? &evaluator : nullptr);
+  }
+  metrics::GraspMetrics measure(const ink::HandParams& h) const {
+    return evaluator.evaluate(ink::hand_mesh(right_layer(), h));
+  }
+};
+
 void expect_transferred(const TransferResult& res, const ink::Interaction& src) {
   const ink::Interaction& in = res.interaction;
   EXPECT_NO_THROW(ink::validate(in));
@@ -496,24 +522,17 @@ TEST(TinkSelect, SqueezeClosesTheFingersOnly) {
 }
 
 TEST(TinkSelect, AFailingTransferIsSqueezedAndTheBestCandidateKept) {
-  const SpherePair pair;
-  const auto& [r0, r1, src, a, b, path] = pair;
-  const ink::HandLayers layers{&right_layer(), nullptr};
   TransferOptions o;
   o.refine.sdf_pitch_m = 0.003;
   o.select.squeeze_deg = {1.0, 2.0, 4.0};
-  metrics::MetricsOptions mo;
-  mo.simulation.gravity = Vec3(0, 0, -9.8);
-  const metrics::GraspEvaluator evaluator(b, mo);
-  const ContactMapper mapper(a, path, b, o.mapping);
-  const Refiner refiner(right_layer(), b, o.refine);
-  const TransferResult plain = transfer(layers, src, a, mapper, refiner, 0, "ball-large", "dst/0", o);
+  const SelectCase c(o);
+  const TransferResult plain = c.run(o, false);
   EXPECT_FALSE(plain.selection.has_value());
   EXPECT_EQ(plain.interaction.provenance.settings.at("select"), "off");
-  auto measure = [&](const ink::HandParams& h) { return evaluator.evaluate(ink::hand_mesh(right_layer(), h)); };
+  auto measure = [&](const ink::HandParams& h) { return c.measure(h); };
   // Everything passes: the refined hand is kept, measured once.
   o.select.filter = {1e9, 1e9};
-  const TransferResult easy = transfer(layers, src, a, mapper, refiner, 0, "ball-large", "dst/0", o, &evaluator);
+  const TransferResult easy = c.run(o);
   EXPECT_EQ(easy.interaction.hand, plain.interaction.hand);
   ASSERT_TRUE(easy.selection.has_value());
   EXPECT_EQ(easy.selection->candidates_measured, 1);
@@ -524,7 +543,7 @@ TEST(TinkSelect, AFailingTransferIsSqueezedAndTheBestCandidateKept) {
   // (the object-in-hand candidate has its own test).
   o.select.filter = {-1, -1};
   o.select.object_penetration_weight = 0;
-  const TransferResult hard = transfer(layers, src, a, mapper, refiner, 0, "ball-large", "dst/0", o, &evaluator);
+  const TransferResult hard = c.run(o);
   ASSERT_TRUE(hard.selection.has_value());
   EXPECT_EQ(hard.selection->candidates_measured, 4);
   const hand::Anatomy anatomy(right_layer().model());
@@ -546,41 +565,33 @@ TEST(TinkSelect, AVolumeAboveTheThresholdGetsTheObjectTermCandidate) {
   // object_term_deeper_cm) is refined again from the source hand with the object-in-hand term
   // and eq. 6 weighted up (Refiner::refine_from), measured, and the better of the two by
   // candidate_score kept; below both thresholds it is not tried.
-  const SpherePair pair;
-  const auto& [r0, r1, src, a, b, path] = pair;
-  const ink::HandLayers layers{&right_layer(), nullptr};
   TransferOptions o;
   o.refine.sdf_pitch_m = 0.003;
   o.refine.object_samples = 1000;
   o.select.squeeze_deg = {};
   o.select.filter = {1e9, 1e9};  // everything passes: only the volume decides
-  metrics::MetricsOptions mo;
-  mo.simulation.gravity = Vec3(0, 0, -9.8);
-  const metrics::GraspEvaluator evaluator(b, mo);
-  const ContactMapper mapper(a, path, b, o.mapping);
-  const Refiner refiner(right_layer(), b, o.refine);
-  auto measure = [&](const ink::HandParams& h) { return evaluator.evaluate(ink::hand_mesh(right_layer(), h)); };
-  const TransferResult plain = transfer(layers, src, a, mapper, refiner, 0, "ball-large", "dst/0", o);
-  const metrics::GraspMetrics m0 = measure(plain.interaction.hand);
+  const SelectCase c(o);
+  const TransferResult plain = c.run(o, false);
+  const metrics::GraspMetrics m0 = c.measure(plain.interaction.hand);
   ASSERT_GT(m0.intersection_volume_cm3, 0.0) << "the case needs a refined hand that holds some of the ball";
   o.select.object_term_above_cm3 = 1e9;
   o.select.object_term_deeper_cm = 1e9;
-  const TransferResult below = transfer(layers, src, a, mapper, refiner, 0, "ball-large", "dst/0", o, &evaluator);
+  const TransferResult below = c.run(o);
   EXPECT_EQ(below.selection->candidates_measured, 1);
   EXPECT_FALSE(below.selection->object_term);
   o.select.object_term_above_cm3 = 0;
-  const TransferResult above = transfer(layers, src, a, mapper, refiner, 0, "ball-large", "dst/0", o, &evaluator);
+  const TransferResult above = c.run(o);
   ASSERT_TRUE(above.selection.has_value());
   EXPECT_EQ(above.selection->candidates_measured, 2);
-  const ink::HandParams again = refiner.refine_from(src.hand, src.hand, above.mapped, 2.0, 16.0);
-  const metrics::GraspMetrics m1 = measure(again);
+  const ink::HandParams again = c.refiner.refine_from(c.pair.src.hand, c.pair.src.hand, above.mapped, 2.0, 16.0);
+  const metrics::GraspMetrics m1 = c.measure(again);
   const bool second = metrics::candidate_score(m1, o.select.filter) < metrics::candidate_score(m0, o.select.filter);
   EXPECT_EQ(above.selection->object_term, second);
   EXPECT_EQ(above.interaction.hand, second ? again : plain.interaction.hand);
   EXPECT_EQ(above.interaction.provenance.settings.at("select").at("object_term"), second);
   EXPECT_LT(m1.intersection_volume_cm3, m0.intersection_volume_cm3) << "the term pushes the ball out of the hand";
   o.select.object_term_above_cm3 = -1;
-  EXPECT_THROW(transfer(layers, src, a, mapper, refiner, 0, "ball-large", "dst/0", o, &evaluator), InvalidInputError);
+  EXPECT_THROW(c.run(o), InvalidInputError);
 }
 
 TEST(TinkTransfer, LearnedPathFromATinyDeepSdfIsCached) {
