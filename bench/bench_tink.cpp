@@ -314,9 +314,12 @@ int main(int argc, char** argv) try {
           ends.add(lm);
           stats["direct copy"].add(judge(refiner, evaluator, layer, init, init, mapped), 0);
           stats["Tink (LM)"].add(judge(refiner, evaluator, layer, tink_hand, init, mapped), lm.seconds);
-          // The batch's selection (tink run): a transfer failing the filter, its fingers closed 1
-          // and 2 degrees, the best kept; its time is the LM's plus the metrics it took.
-          const tink::Selection sel = tink::select_by_metrics(layer, tink_hand, evaluator);
+          // The batch's selection (tink run): a deep transfer, or one holding much of the
+          // object, re-solved from the source hand with the object-in-hand term; one failing the
+          // filter also squeezed 1 and 2 degrees; the best kept. Its time is the LM's plus the
+          // selection's (the re-solve and the metrics).
+          const tink::Rerefine again{refiner, init, mapped};
+          const tink::Selection sel = tink::select_by_metrics(layer, tink_hand, evaluator, {}, &again);
           stats["Tink (LM) + selection"].add(judge(refiner, evaluator, layer, sel.hand, init, mapped),
                                              lm.seconds + sel.seconds);
           tink::RefineReport lm4;

@@ -582,10 +582,17 @@ TEST(TinkSelect, AVolumeAboveTheThresholdGetsTheObjectTermCandidate) {
   o.select.object_term_above_cm3 = 0;
   const TransferResult above = c.run(o);
   ASSERT_TRUE(above.selection.has_value());
-  EXPECT_EQ(above.selection->candidates_measured, 2);
-  const ink::HandParams again = c.refiner.refine_from(c.pair.src.hand, c.pair.src.hand, above.mapped, 2.0, 16.0);
+  RefineReport rr;
+  const ink::HandParams again = c.refiner.refine_from(c.pair.src.hand, c.pair.src.hand, above.mapped, 2.0, 16.0, &rr);
   const metrics::GraspMetrics m1 = c.measure(again);
-  const bool second = metrics::candidate_score(m1, o.select.filter) < metrics::candidate_score(m0, o.select.filter);
+  double copy_mm = 0;
+  c.refiner.energy(c.pair.src.hand, c.pair.src.hand, above.mapped, &copy_mm);
+  EXPECT_DOUBLE_EQ(above.selection->object_term_contact_mm, rr.contact_error_mm_after);
+  EXPECT_EQ(below.selection->object_term_contact_mm, -1.0);
+  // Kept when it scores better and stays nearer the mapped contact than the copy.
+  const bool near = rr.contact_error_mm_after <= copy_mm;
+  EXPECT_EQ(above.selection->candidates_measured, near ? 2 : 1) << "measured only when near the mapped contact";
+  const bool second = near && metrics::candidate_score(m1, o.select.filter) < metrics::candidate_score(m0, o.select.filter);
   EXPECT_EQ(above.selection->object_term, second);
   EXPECT_EQ(above.interaction.hand, second ? again : plain.interaction.hand);
   EXPECT_EQ(above.interaction.provenance.settings.at("select").at("object_term"), second);

@@ -122,10 +122,17 @@ Selection select_by_metrics(const hand::HandLayer& layer, const ink::HandParams&
   const bool failed = !metrics::passes_filter(sel.metrics, o.filter);
   if (again && o.object_penetration_weight > 0 && again->refiner.options().object_samples > 0 &&
       (failed || sel.metrics.intersection_volume_cm3 > o.object_term_above_cm3 ||
-       sel.metrics.penetration_depth_cm > o.object_term_deeper_cm))
-    consider(again->refiner.refine_from(again->init, again->init, again->mapped, o.object_penetration_weight,
-                                        o.object_term_penetration_scale),
-             0, true);
+       sel.metrics.penetration_depth_cm > o.object_term_deeper_cm)) {
+    // A candidate farther from the mapped contact than the unrefined copy is no transfer of
+    // the grasp: it is not considered.
+    RefineReport rr;
+    const ink::HandParams h = again->refiner.refine_from(again->init, again->init, again->mapped,
+                                                         o.object_penetration_weight, o.object_term_penetration_scale, &rr);
+    double copy_mm = 0;
+    again->refiner.energy(again->init, again->init, again->mapped, &copy_mm);
+    sel.object_term_contact_mm = rr.contact_error_mm_after;
+    if (rr.contact_error_mm_after <= copy_mm) consider(h, 0, true);
+  }
   if (!metrics::passes_filter(sel.metrics, o.filter) && !o.squeeze_deg.empty()) {
     const hand::Anatomy anatomy(layer.model());
     const ink::HandParams base = sel.hand;
@@ -181,6 +188,7 @@ TransferResult transfer(const ink::HandLayers& layers, const ink::Interaction& s
                              res.selection
                                  ? nlohmann::json{{"squeeze_deg", res.selection->squeeze_deg},
                                                   {"object_term", res.selection->object_term},
+                                                  {"object_term_contact_mm", res.selection->object_term_contact_mm},
                                                   {"candidates_measured", res.selection->candidates_measured},
                                                   {"passes_filter",
                                                    metrics::passes_filter(res.selection->metrics, options.select.filter)}}

@@ -211,8 +211,10 @@ class Refiner {
 // hand where its signed distance stops growing. Then (and when it fails the filter) the
 // source hand is refined again with the object-in-hand term at `object_penetration_weight`
 // and eq. 6's weight times `object_term_penetration_scale` (Refiner::refine_from; it needs the
-// refiner and the mapped contact), measured, and kept if it scores better; the squeezes
-// start from the better of the two. Measured in docs/tink.md.
+// refiner and the mapped contact), measured, and kept if it scores better, unless it ends
+// farther from the mapped contact (mean anchor distance) than the unrefined copy of the
+// source hand: then it is no transfer of the grasp and not considered. The squeezes start
+// from the better of the two. Measured in docs/tink.md.
 struct SelectOptions {
   std::vector<double> squeeze_deg = {1.0, 2.0};  // empty: the refined hand as it is
   double object_penetration_weight = 2.0;         // 0: no such candidate
@@ -230,6 +232,7 @@ struct Selection {
   metrics::GraspMetrics metrics;   // its metrics (evaluator's options)
   double squeeze_deg = 0;          // 0: the refined hand as it is
   bool object_term = false;        // the candidate refined again (object-in-hand term, eq. 6 weighted up)
+  double object_term_contact_mm = -1;  // that candidate's contact error (mm); -1: not tried
   int candidates_measured = 0;
   double seconds = 0;              // metrics included
 };
