@@ -4,7 +4,9 @@
 // quality group and failure breakdown, one line per grasp, and the time per grasp. Quick to
 // rerun while the synthesis changes; the build-repo report is the measurement of record.
 //   bench_synth_quality [--work DIR] [--categories a,b] [--grasps 3] [--seed 0] [--per-grasp]
+//                       [--objects 1] [--intents use,hold,lift-up,hand-out]   (objects per category)
 //                       [--candidates N] [--max-candidates M] [--contact-depth-mm D]   (synthesis options to compare)
+//                       [--penetration-weight W] [--second-pass-weight W] [--through-weight W] [--no-fingers-through]
 //                       [--shift-um U] [--coarse-hand V1,V2,...]
 // --shift-um U (default 1; 0: off): every grasp simulated again with its hand moved U um along
 // x, y and z in turn. The simulation is chaotic for a marginal grasp (1 um can turn 1.9 cm
@@ -59,6 +61,8 @@ int main(int argc, char** argv) try {
   double shift_um = 1;
   std::vector<int> coarse_vertices;
   ink::SynthesisOptions synthesis;
+  int objects = 1;  // per category
+  std::vector<std::string> intents{"use", "hold", "lift-up", "hand-out"};
   for (int i = 1; i < argc; ++i) {
     const std::string k = argv[i];
     auto next = [&]() -> std::string {
@@ -68,6 +72,8 @@ int main(int argc, char** argv) try {
     if (k == "--work") work = next();
     else if (k == "--categories") categories = bench::split_commas(next());
     else if (k == "--grasps") grasps = std::stoi(next());
+    else if (k == "--objects") objects = std::stoi(next());
+    else if (k == "--intents") intents = bench::split_commas(next());
     else if (k == "--seed") seed = std::stoull(next());
     else if (k == "--per-grasp") per_grasp = true;
     else if (k == "--candidates") synthesis.candidates = std::stoi(next());
@@ -75,6 +81,8 @@ int main(int argc, char** argv) try {
     else if (k == "--contact-depth-mm") synthesis.contact_depth_m = std::stod(next()) / 1000;
     else if (k == "--penetration-weight") synthesis.penetration_weight = std::stod(next());
     else if (k == "--second-pass-weight") synthesis.second_pass_penetration_weight = std::stod(next());
+    else if (k == "--through-weight") synthesis.through_weight = std::stod(next());
+    else if (k == "--no-fingers-through") synthesis.fingers_through = false;
     else if (k == "--shift-um") shift_um = std::stod(next());
     else if (k == "--coarse-hand")
       for (const auto& v : bench::split_commas(next())) coarse_vertices.push_back(std::stoi(v));
@@ -85,13 +93,12 @@ int main(int argc, char** argv) try {
   const auto t0 = std::chrono::steady_clock::now();
   repo::Repository r = repo::Repository::open(work, repo::OpenMode::Create);
   repo::ProceduralImport p;
-  p.per_category = 1;
+  p.per_category = objects;
   p.seed = seed;
   p.categories = categories;
   repo::import_procedural(r, p);
   double synth_ms = 0, metrics_s = 0;
   int synthesised = 0;
-  const std::vector<std::string> intents{"use", "hold", "lift-up", "hand-out"};
   for (const auto& cat : categories)
     for (std::size_t i = 0; i < intents.size(); ++i) {
       pipeline::SynthBatchOptions s;  // as build-repo's ink stage

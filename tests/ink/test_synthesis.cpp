@@ -12,6 +12,7 @@
 #include "oakink/ink/posed_hand.hpp"
 #include "oakink/ink/synthesis.hpp"
 #include "oakink/metrics/evaluator.hpp"
+#include "oakink/oak/aperture.hpp"
 #include "oakink/oak/library.hpp"
 
 using namespace oakink;
@@ -68,11 +69,25 @@ TEST(SynthesisTargets, UseOfATriggerPutsTheIndexFingerOnTheTrigger) {
   for (int p : h.region_part) EXPECT_NE(p, trigger);
 }
 
-TEST(SynthesisTargets, MugUseTargetsTheHandle) {
+TEST(SynthesisTargets, MugUseTargetsTheHandleWithTwoFingersThroughIt) {
   const oak::Object mug = oak::generate_object("mug", 1, {.id = "", .target_vertices = 1500});
   const GraspTargets t = grasp_targets(mug, Intent::Use);
   EXPECT_EQ(t.primary_part, "handle");
   for (int p : t.region_part) EXPECT_EQ(p, oak::find_part(mug, "handle"));
+  // The middle and distal segments of the index and middle fingers go to the inner face.
+  for (int r = 0; r < hand::kNumRegions; ++r)
+    EXPECT_EQ(t.region_through[std::size_t(r)], r == 4 || r == 5 || r == 7 || r == 8) << hand::region_name(r);
+  EXPECT_EQ(t.through_fingers, (std::vector<int>{1, 2}));
+  // Not when switched off, nor for the other intents on the handle, nor on the body.
+  EXPECT_TRUE(grasp_targets(mug, Intent::Use, false).through_fingers.empty());
+  for (Intent i : {Intent::Hold, Intent::LiftUp, Intent::HandOut, Intent::Receive})
+    EXPECT_TRUE(grasp_targets(mug, i).through_fingers.empty()) << intent_name(i);
+  // A solid handle (a knife's) has no opening to go through.
+  const oak::Object knife = oak::generate_object("knife", 1, {.id = "", .target_vertices = 1500});
+  EXPECT_TRUE(grasp_targets(knife, Intent::Use).through_fingers.empty());
+  // Scissors have two handles, a finger each: not this rule.
+  const oak::Object scissors = oak::generate_object("scissors", 0, {.id = "", .target_vertices = 3000});
+  EXPECT_TRUE(grasp_targets(scissors, Intent::Use).through_fingers.empty());
 }
 
 TEST(SynthesisTargets, APartTooWideToEncloseIsHeldByItsHandle) {
@@ -419,4 +434,93 @@ TEST(Synthesis, RefineBringsADisplacedGraspBackIntoContact) {
   HandParams left = start;
   left.side = hand::Side::Left;
   EXPECT_THROW(synth.refine(Intent::Hold, left), InvalidInputError);
+}
+
+namespace {
+
+// Fingers (1 index, 2 middle) whose bones cross the opening, measured on the stored hand.
+std::vector<int> fingers_through(const oak::Aperture& ap, const HandParams& h) {
+  const hand::HandOutput out = pose_hand(right_layer(), h);
+  std::vector<int> f;
+  for (int finger = 0; finger < 5; ++finger)
+    for (int b = 0; b < 3; ++b)
+      if (oak::passes_through(ap, out.keypoints.row(1 + 4 * finger + b).transpose(),
+                              out.keypoints.row(2 + 4 * finger + b).transpose())) {
+        f.push_back(finger);
+        break;
+      }
+  return f;
+}
+
+bool has(const std::vector<int>& v, int x) { return std::find(v.begin(), v.end(), x) != v.end(); }
+
+}  // namespace
+
+TEST(Synthesis, MugUsePutsTheIndexAndMiddleFingersThroughTheHandle) {
+  // Issue 18: as people drink from a mug, the index and middle fingers through the handle.
+  // Measured (bench_synth_quality --categories mug --objects 4 --intents use): 23 of 24
+  // grasps over two seeds; without the targets, the fist round the handle had the middle and
+  // ring fingers through, or none.
+  int grasps = 0, through = 0, through_without = 0;
+  for (std::uint64_t seed : {0, 1}) {
+    const oak::Object mug = oak::generate_object("mug", seed, {.id = "", .target_vertices = 5500});
+    const oak::Aperture ap = oak::part_aperture(mug, oak::find_part(mug, "handle"));
+    ASSERT_TRUE(ap.found);
+    SynthesisOptions o;
+    o.num_grasps = 3;
+    o.seed = seed;
+    SynthesisOptions off = o;
+    off.fingers_through = false;
+    const auto with = GraspSynthesizer(right_layer(), mug, o).synthesise(Intent::Use);
+    const auto without = GraspSynthesizer(right_layer(), mug, off).synthesise(Intent::Use);
+    for (const auto& r : with) {
+      ++grasps;
+      const auto f = fingers_through(ap, r.interaction.hand);
+      EXPECT_EQ(f, r.report.fingers_through) << "the report agrees with the stored hand";
+      EXPECT_EQ(r.interaction.provenance.settings.at("fingers_through").get<std::vector<int>>(), f);
+      const bool both = has(f, 1) && has(f, 2);
+      through += both;
+      if (r.report.success) EXPECT_TRUE(both) << "a success has both fingers through";
+      else EXPECT_FALSE(r.report.failure.empty());
+      ASSERT_TRUE(r.report.metrics);
+      EXPECT_LE(r.report.metrics->penetration_depth_cm, 0.3);
+    }
+    for (const auto& r : without) {
+      const auto f = fingers_through(ap, r.interaction.hand);
+      through_without += has(f, 1) && has(f, 2);
+    }
+  }
+  EXPECT_GE(through, grasps - 1) << through << " of " << grasps;
+  EXPECT_LT(through_without, through);
+}
+
+TEST(Synthesis, TriggerSprayerUsePutsTheIndexPadOnTheTrigger) {
+  // Issue 18: the index finger's pad (its distal segment's anchors) on the trigger.
+  const oak::Object sprayer = oak::generate_object("trigger sprayer", 0, {.id = "", .target_vertices = 4000});
+  const int trigger = oak::find_part(sprayer, "trigger");
+  std::vector<int> faces;
+  for (int f = 0; f < sprayer.mesh.num_faces(); ++f) {
+    int in = 0;
+    for (int c = 0; c < 3; ++c) in += sprayer.mesh.labels[std::size_t(sprayer.mesh.F(f, c))] == trigger;
+    if (in == 3) faces.push_back(f);
+  }
+  ASSERT_FALSE(faces.empty());
+  geom::Mesh part;
+  part.V = sprayer.mesh.V;
+  part.F.resize(Eigen::Index(faces.size()), 3);
+  for (std::size_t i = 0; i < faces.size(); ++i) part.F.row(Eigen::Index(i)) = sprayer.mesh.F.row(faces[i]);
+  const geom::Bvh on_trigger(part);
+  SynthesisOptions o;
+  o.num_grasps = 3;
+  const auto grasps = GraspSynthesizer(right_layer(), sprayer, o).synthesise(Intent::Use);
+  int pads = 0;
+  for (const auto& r : grasps) {
+    const hand::HandOutput out = pose_hand(right_layer(), r.interaction.hand);
+    const hand::RowMatXd anchors = hand::anchor_positions(right_layer().model(), out.verts);
+    double nearest = 1e9;
+    for (int a : hand::region_anchors()[5])  // index distal
+      nearest = std::min(nearest, on_trigger.closest_point(anchors.row(a).transpose()).distance);
+    pads += nearest * 1000 <= o.contact_distance_mm;
+  }
+  EXPECT_GE(pads, 2) << pads << " of 3 grasps with the index pad on the trigger";
 }

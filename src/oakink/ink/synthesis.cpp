@@ -13,6 +13,7 @@
 #include "oakink/hand/anatomy.hpp"
 #include "oakink/hand/regions.hpp"
 #include "oakink/ink/posed_hand.hpp"
+#include "oakink/oak/aperture.hpp"
 #include "oakink/oak/knowledge.hpp"
 #include "oakink/oak/phrases.hpp"
 
@@ -68,6 +69,15 @@ void principal_frame(const geom::MatX3d& V, const std::vector<int>& ids, Eigen::
   directions = es.eigenvectors();
 }
 
+// The mesh's vertices with the given faces only (for per-part closest points).
+geom::Mesh submesh(const geom::Mesh& mesh, const std::vector<int>& faces) {
+  geom::Mesh sub;
+  sub.V = mesh.V;
+  sub.F.resize(Eigen::Index(faces.size()), 3);
+  for (std::size_t i = 0; i < faces.size(); ++i) sub.F.row(Eigen::Index(i)) = mesh.F.row(faces[i]);
+  return sub;
+}
+
 // Principal axis (largest spread) and centre of a set of points.
 void principal_axis(const geom::MatX3d& V, const std::vector<int>& ids, Eigen::Vector3d& centre, Eigen::Vector3d& axis) {
   Eigen::Matrix3d directions;
@@ -78,6 +88,11 @@ void principal_axis(const geom::MatX3d& V, const std::vector<int>& ids, Eigen::V
   axis.cwiseAbs().maxCoeff(&k);
   if (axis[k] < 0) axis = -axis;
 }
+
+// The regions that go through a loop handle's opening: the middle and distal segments of the
+// index and middle fingers (the proximal ones lie beside the loop as the fingers wrap it).
+constexpr int kThroughRegions[] = {4, 5, 7, 8};
+constexpr double kThroughFingerSpacingM = 0.018;  // index to middle bone, side by side
 
 // The widest a power grasp closes around (m): thumb to finger tips of an adult hand.
 constexpr double kMaxGripWidthM = 0.11;
@@ -106,7 +121,7 @@ Eigen::Vector3d any_perpendicular(const Eigen::Vector3d& a) {
 
 }  // namespace
 
-GraspTargets grasp_targets(const oak::Object& object, Intent intent) {
+GraspTargets grasp_targets(const oak::Object& object, Intent intent, bool fingers_through) {
   if (object.parts.empty())
     throw InvalidInputError("object '" + object.id + "' has no parts, so no grasp targets for intent '" +
                             intent_name(intent) + "'");
@@ -147,6 +162,15 @@ GraspTargets grasp_targets(const oak::Object& object, Intent intent) {
       t.region_part[2] = primary;  // thumb tip presses
     }
   }
+  // Use of a loop handle (a mug's): the index and middle fingers through its opening. Only
+  // for an object with one handle: scissors' and pliers' two handles take a finger each.
+  int handles = 0;
+  for (const auto& p : object.parts) handles += has_phrase(p, "handled by sth");
+  if (fingers_through && intent == Intent::Use && !actuated && handles == 1 && has_phrase(part, "handled by sth") &&
+      oak::part_aperture(object, primary).found) {
+    for (int r : kThroughRegions) t.region_through[std::size_t(r)] = true;
+    t.through_fingers = {1, 2};
+  }
   return t;
 }
 
@@ -156,6 +180,9 @@ struct GraspSynthesizer::Impl {
   mutable std::once_flag evaluator_once;
   mutable std::unique_ptr<metrics::GraspEvaluator> evaluator;
   std::vector<std::unique_ptr<geom::Bvh>> part_bvh;  // per part (null when it has no faces)
+  // Per part: its opening (handles only) and the closest-point structure of its inner face.
+  std::vector<oak::Aperture> aperture;
+  std::vector<std::unique_ptr<geom::Bvh>> inner_bvh;
   std::unique_ptr<hand::Anatomy> anatomy;
   hand::Pose48 flex = hand::Pose48::Zero();  // initial finger flex (root 0)
 };
@@ -194,11 +221,22 @@ GraspSynthesizer::GraspSynthesizer(const hand::HandLayer& layer, const oak::Obje
       impl_->part_bvh.push_back(nullptr);
       continue;
     }
-    geom::Mesh sub;
-    sub.V = mesh.V;
-    sub.F.resize(Eigen::Index(faces.size()), 3);
-    for (std::size_t i = 0; i < faces.size(); ++i) sub.F.row(Eigen::Index(i)) = mesh.F.row(faces[i]);
-    impl_->part_bvh.push_back(std::make_unique<geom::Bvh>(sub));
+    impl_->part_bvh.push_back(std::make_unique<geom::Bvh>(submesh(mesh, faces)));
+  }
+  // The openings of handles, and their inner faces (the faces with a corner on it).
+  impl_->aperture.resize(object.parts.size());
+  impl_->inner_bvh.resize(object.parts.size());
+  for (std::size_t p = 0; p < object.parts.size(); ++p) {
+    if (!has_phrase(object.parts[p], "handled by sth")) continue;
+    impl_->aperture[p] = oak::part_aperture(object, int(p));
+    if (!impl_->aperture[p].found) continue;
+    std::vector<char> inner(std::size_t(mesh.num_vertices()), 0);
+    for (int i : impl_->aperture[p].inner_vertices) inner[std::size_t(i)] = 1;
+    std::vector<int> faces;
+    for (int f = 0; f < mesh.num_faces(); ++f)
+      if (inner[std::size_t(mesh.F(f, 0))] || inner[std::size_t(mesh.F(f, 1))] || inner[std::size_t(mesh.F(f, 2))])
+        faces.push_back(f);
+    if (!faces.empty()) impl_->inner_bvh[p] = std::make_unique<geom::Bvh>(submesh(mesh, faces));
   }
   impl_->anatomy = std::make_unique<hand::Anatomy>(m);
   Eigen::Matrix<double, 45, 1> angles = Eigen::Matrix<double, 45, 1>::Zero();
@@ -230,6 +268,7 @@ struct Problem {
   const hand::HandLayer& layer;
   const geom::SdfGrid& grid;
   const std::vector<std::unique_ptr<geom::Bvh>>& part_bvh;
+  const std::vector<std::unique_ptr<geom::Bvh>>& inner_bvh;  // per part: its opening's inner face
   const hand::Anatomy& anatomy;
   const GraspTargets& targets;
   const SynthesisOptions& o;
@@ -239,6 +278,8 @@ struct Problem {
   const geom::Bvh* obstacle = nullptr;
   double obstacle_clearance = 0, obstacle_weight = 0;
   double penetration_weight = 0;  // eq. 6's, in this pass
+  std::vector<std::pair<int, Eigen::Vector3d>> bone_targets{};  // finger, point of the opening (m)
+  double through_weight = 0;
 
   SynthesisEnergy evaluate(const Eigen::VectorXd& x, hand::HandOutput& out, Eigen::MatrixXd* H,
                            Eigen::VectorXd* g, double* mean_target_m = nullptr) const {
@@ -280,7 +321,10 @@ struct Problem {
       const int part = targets.region_part[std::size_t(region)];
       if (part < 0 || !part_bvh[std::size_t(part)]) continue;
       const Eigen::Vector3d p(anchors[3 * a], anchors[3 * a + 1], anchors[3 * a + 2]);
-      const auto cp = part_bvh[std::size_t(part)]->closest_point(p);
+      const geom::Bvh& target_bvh = targets.region_through[std::size_t(region)] && inner_bvh[std::size_t(part)]
+                                        ? *inner_bvh[std::size_t(part)]
+                                        : *part_bvh[std::size_t(part)];
+      const auto cp = target_bvh.closest_point(p);
       const double w = o.contact_weight * (region >= 15 ? o.palm_contact_weight : 1.0) *
                        (part == actuated_part ? o.actuator_contact_weight : 1.0);
       dist_sum += (p - cp.point).norm();
@@ -303,6 +347,21 @@ struct Problem {
       }
     }
     if (mean_target_m) *mean_target_m = dist_n ? dist_sum / dist_n : 0;
+    // Fingers through an opening: the middle bone's midpoint (PIP to DIP) on its point of the
+    // opening (one finger above the other).
+    for (const auto& [f, target] : bone_targets) {
+      const int k0 = 2 + 4 * f, k1 = 3 + 4 * f;  // kKeypointOrder: PIP, DIP
+      for (int c = 0; c < 3; ++c) {
+        const double r = through_weight * (0.5 * (out.keypoints(k0, c) + out.keypoints(k1, c)) - target[c]);
+        if (jac) {
+          const Eigen::RowVectorXd row =
+              0.5 * through_weight * (out.d_keypoints.row(3 * k0 + c) + out.d_keypoints.row(3 * k1 + c));
+          add_row(r, row, e.contact);
+        } else {
+          e.contact += r * r;
+        }
+      }
+    }
     // Penetration: hand vertices inside the object.
     for (int v = 0; v < out.verts.rows(); ++v) {
       geom::Vec3 grad;
@@ -432,7 +491,7 @@ SynthesisResult GraspSynthesizer::synthesise_one(Intent intent, int k, const Syn
 
 SynthesisResult GraspSynthesizer::optimise(Intent intent, int k, int candidate, const SynthesisObstacle* obstacle,
                                            const HandParams* start, double penetration_weight) const {
-  const GraspTargets targets = grasp_targets(object_, intent);
+  const GraspTargets targets = grasp_targets(object_, intent, options_.fingers_through);
   const auto& model = layer_.model();
   const int S = layer_.num_shape();
   const int P = layer_.num_params();
@@ -468,6 +527,8 @@ SynthesisResult GraspSynthesizer::optimise(Intent intent, int k, int candidate, 
     outward = centre - act_centre;
     spanv = 80 * kDeg;
   }
+  // Fingers through a loop: from outside the loop, where they wrap its far side.
+  if (!targets.through_fingers.empty()) spanv = 40 * kDeg;
   std::unique_ptr<geom::Bvh> obstacle_bvh;
   if (obstacle) {
     require(!obstacle->mesh.empty() && obstacle->clearance_m > 0 && obstacle->weight > 0,
@@ -505,9 +566,19 @@ SynthesisResult GraspSynthesizer::optimise(Intent intent, int k, int candidate, 
       // no receive part: any direction
     }
 
-  Problem prob{layer_, impl_->grid, impl_->part_bvh, *impl_->anatomy, targets, o, impl_->flex, P, S};
+  Problem prob{layer_, impl_->grid, impl_->part_bvh, impl_->inner_bvh, *impl_->anatomy, targets, o, impl_->flex, P, S};
   prob.actuated_part = actuated;
   prob.penetration_weight = penetration_weight > 0 ? penetration_weight : o.penetration_weight;
+  const oak::Aperture& opening = impl_->aperture[std::size_t(grip)];
+  if (opening.found && !targets.through_fingers.empty()) {
+    // One finger's width apart along the opening's upward direction (the thumb's side up).
+    Eigen::Vector3d up = axis.z() >= 0 ? axis : Eigen::Vector3d(-axis);
+    up = (up - up.dot(opening.axis) * opening.axis).normalized();
+    const double h = std::min(kThroughFingerSpacingM / 2, 0.4 * opening.extent_m);
+    prob.through_weight = o.through_weight;
+    for (int f : targets.through_fingers)
+      prob.bone_targets.emplace_back(f, opening.centre + (f == 1 ? h : -h) * up);
+  }
   // A knife (a part that cuts beside the grip): the hand's roll is fixed by the blade. The
   // thumb side points along the handle towards the blade, the palm faces the blade's flat
   // side and the fingers leave the palm towards the edge (they wrap under the handle on the
@@ -637,6 +708,17 @@ SynthesisResult GraspSynthesizer::optimise(Intent intent, int k, int candidate, 
         target_centre += (intent == Intent::LiftUp ? 0.25 * hi : 0.25 * lo) * up;
       }
       x.tail<3>() = target_centre - palm;
+      // Fingers through an opening: those fingers' targeted segments level with its centre.
+      if (opening.found && !targets.through_fingers.empty()) {
+        layer_.forward(x.data(), x.data() + 48, x.data() + 48 + S, probe);
+        hand::anchor_positions(model, probe.verts.data(), anc);
+        Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+        int n = 0;
+        for (int a = 0; a < hand::kNumAnchors; ++a)
+          if (targets.region_through[std::size_t(hand::anchor_region(a))])
+            mean += Eigen::Vector3d(anc[3 * a], anc[3 * a + 1], anc[3 * a + 2]), ++n;
+        if (n > 0) x.tail<3>() += (opening.centre - mean / n).dot(axis) * axis;
+      }
       for (int step = 0; step < 200; ++step) {
         layer_.forward(x.data(), x.data() + 48, x.data() + 48 + S, probe);
         double mind = 1e9;
@@ -713,6 +795,21 @@ SynthesisResult GraspSynthesizer::optimise(Intent intent, int k, int candidate, 
                     " with the thumb)");
     if (rep.max_anatomy_excess_deg > o.max_anatomy_excess_deg)
       why.push_back("joint limits exceeded by " + fmt("%.1f", rep.max_anatomy_excess_deg) + " deg");
+    // Fingers through the opening: a bone of the finger crosses it (keypoints root to tip).
+    if (opening.found) {
+      for (int f = 0; f < 5; ++f)
+        for (int b = 0; b < 3; ++b)
+          if (oak::passes_through(opening, probe.keypoints.row(1 + 4 * f + b).transpose(),
+                                  probe.keypoints.row(2 + 4 * f + b).transpose())) {
+            rep.fingers_through.push_back(f);
+            break;
+          }
+      std::string missing;
+      for (int f : targets.through_fingers)
+        if (std::find(rep.fingers_through.begin(), rep.fingers_through.end(), f) == rep.fingers_through.end())
+          missing += std::string(missing.empty() ? "" : " and ") + (f == 1 ? "index" : f == 2 ? "middle" : "a");
+      if (!missing.empty()) why.push_back("the " + missing + " finger not through the " + targets.primary_part);
+    }
     rep.success = why.empty();
     for (std::size_t i = 0; i < why.size(); ++i) rep.failure += (i ? "; " : "") + why[i];
     rep.time_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -731,7 +828,7 @@ SynthesisResult GraspSynthesizer::optimise(Intent intent, int k, int candidate, 
     in.hand.tsl = x.tail<3>();
     in.provenance.kind = ProvenanceKind::Synthesised;
     in.provenance.settings = {
-        {"generator", "oakink.synthesis/5"},
+        {"generator", "oakink.synthesis/6"},
         {"seed", o.seed},
         {"index", k},
         {"num_grasps", o.num_grasps},
@@ -748,6 +845,7 @@ SynthesisResult GraspSynthesizer::optimise(Intent intent, int k, int candidate, 
           {"anatomy", o.anatomy_weight},
           {"pose_prior", o.pose_prior_weight},
           {"shape", o.shape_weight}}}};
+    if (opening.found) in.provenance.settings["fingers_through"] = rep.fingers_through;
     if (obstacle) {
       in.provenance.settings["obstacle"] = {{"clearance_m", obstacle->clearance_m}, {"weight", obstacle->weight}};
     }

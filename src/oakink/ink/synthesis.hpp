@@ -56,6 +56,8 @@ struct SynthesisOptions {
   int min_contact_regions = 4;       // regions in contact (at least one of them the thumb)
   double max_anatomy_excess_deg = 5;
   double min_obstacle_distance_mm = 5;  // with an obstacle (a handover's giver hand)
+  bool fingers_through = true;          // use of a loop handle: index and middle through it (GraspTargets)
+  double through_weight = 1.0;          // those fingers' middle bones to their points of the opening (m)
   // Candidates ranked by the grasp metrics (issue 18): grasp k is optimised from up to
   // `candidates` starts (approach and tilt drawn anew for each, candidate 0 being the grasp of
   // a single start) and the best is kept: first those passing the checks above and the
@@ -115,6 +117,7 @@ struct SynthesisReport {
   std::vector<int> contact_regions;     // regions with an anchor within contact_distance_mm of the surface
   double max_anatomy_excess_deg = 0;
   double obstacle_distance_mm = -1;     // closest hand vertex to the obstacle; -1 without one
+  std::vector<int> fingers_through;     // fingers (0 thumb .. 4 little) whose bones cross the part's opening
   int candidate = 0;                    // the start that was kept
   int candidates_tried = 1;
   bool second_pass = false;             // the kept grasp is the second pass's (penetration weighted up)
@@ -133,11 +136,19 @@ struct SynthesisResult {
 // and lift-up take the handle instead of a held part wider than a hand closes around (11 cm
 // across its axis, a teapot's body).
 // Throws InvalidInputError when the object lacks the part the intent needs (or has no parts).
+// Use of the one handle of an object when it is a loop (a mug's: oak::part_aperture finds its
+// opening; not scissors' two) puts the
+// index and middle fingers through it, as people drink from a mug: their middle and distal
+// segments target the part's inner face (the side facing the opening) instead of the whole
+// part, the hand starts with those fingers level with the opening, and a grasp whose two
+// fingers do not both cross it is not a success.
 struct GraspTargets {
   std::string primary_part;               // the part the intent acts on
   std::array<int, 17> region_part{};      // object part index per hand region
+  std::array<bool, 17> region_through{};  // the region targets its part's inner face (the opening)
+  std::vector<int> through_fingers;       // fingers (1 index, 2 middle) that must pass through
 };
-GraspTargets grasp_targets(const oak::Object& object, Intent intent);
+GraspTargets grasp_targets(const oak::Object& object, Intent intent, bool fingers_through = true);
 
 // Holds the object's SDF grid and per-part closest-point structures; reusable for any intent.
 class GraspSynthesizer {
