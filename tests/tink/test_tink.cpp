@@ -601,6 +601,45 @@ TEST(TinkSelect, AVolumeAboveTheThresholdGetsTheObjectTermCandidate) {
   EXPECT_THROW(c.run(o), InvalidInputError);
 }
 
+TEST(TinkSelect, AReSolveNearerTheMappedContactThanItsStartIsKeptWhenItScoresBetter) {
+  // The guard's other side: the re-solved candidate is considered when it ends no farther
+  // from the mapped contact than the hand it starts from (the unrefined copy), and kept when it
+  // scores better. Here the copy starts 2 cm off the ball, so the solve comes nearer, and the
+  // refined hand given to the selection sits 1 cm inside the ball.
+  TransferOptions o;
+  o.refine.sdf_pitch_m = 0.003;
+  o.refine.object_samples = 1000;
+  o.select.squeeze_deg = {};
+  o.select.object_term_above_cm3 = 0;
+  const SelectCase c(o);
+  const TransferResult plain = c.run(o, false);  // its mapped contact
+  const geom::Mesh h0 = ink::hand_mesh(right_layer(), c.pair.src.hand);
+  const Vec3 out = h0.V.colwise().mean().transpose().normalized();  // the ball is at the origin
+  ink::HandParams start = c.pair.src.hand, deep = c.pair.src.hand;
+  start.tsl += 0.02 * out;
+  deep.tsl -= 0.01 * out;
+  const Rerefine again{c.refiner, start, plain.mapped};
+  const Selection sel = select_by_metrics(right_layer(), deep, c.evaluator, o.select, &again);
+  RefineReport rr;
+  const ink::HandParams solved = c.refiner.refine_from(start, start, plain.mapped, 2.0, 16.0, &rr);
+  double copy_mm = 0;
+  c.refiner.energy(start, start, plain.mapped, &copy_mm);
+  ASSERT_LE(rr.contact_error_mm_after, copy_mm) << "the case needs a solve that ends nearer the contact than its start";
+  EXPECT_DOUBLE_EQ(sel.object_term_contact_mm, rr.contact_error_mm_after);
+  EXPECT_EQ(sel.candidates_measured, 2);
+  const metrics::GraspMetrics m_deep = c.measure(deep), m_solved = c.measure(solved);
+  ASSERT_LT(metrics::candidate_score(m_solved, o.select.filter), metrics::candidate_score(m_deep, o.select.filter))
+      << "the case needs a re-solve that scores better than the hand inside the ball";
+  EXPECT_TRUE(sel.object_term);
+  EXPECT_EQ(sel.hand, solved);
+  EXPECT_DOUBLE_EQ(sel.metrics.intersection_volume_cm3, m_solved.intersection_volume_cm3);
+  // Without a Rerefine, the hand inside the ball is all there is.
+  const Selection alone = select_by_metrics(right_layer(), deep, c.evaluator, o.select);
+  EXPECT_FALSE(alone.object_term);
+  EXPECT_EQ(alone.hand, deep);
+  EXPECT_EQ(alone.object_term_contact_mm, -1.0);
+}
+
 TEST(TinkTransfer, LearnedPathFromATinyDeepSdfIsCached) {
   const geom::Mesh a = sphere(0.03), b = sphere(0.045);
   const learn::Normalization norm = learn::category_normalization({&a, &b});
