@@ -640,6 +640,45 @@ TEST(TinkSelect, AReSolveNearerTheMappedContactThanItsStartIsKeptWhenItScoresBet
   EXPECT_EQ(alone.object_term_contact_mm, -1.0);
 }
 
+TEST(TinkSelect, AReSolveFartherFromTheContactIsConsideredOnlyForAHandSunkPastTheFilter) {
+  // The copy of the source hand on the larger ball: its re-solve ends farther from the mapped
+  // contact (14.1 against 7.2 mm measured), so it is refused, unless the refined hand is deeper
+  // than the filter allows (here 1 cm inside the ball): no grasp either, and then it is measured.
+  TransferOptions o;
+  o.refine.sdf_pitch_m = 0.003;
+  o.refine.object_samples = 1000;
+  o.select.squeeze_deg = {};
+  o.select.object_term_above_cm3 = 0;
+  const SelectCase c(o);
+  const TransferResult plain = c.run(o, false);
+  const geom::Mesh h0 = ink::hand_mesh(right_layer(), c.pair.src.hand);
+  const Vec3 out = h0.V.colwise().mean().transpose().normalized();
+  ink::HandParams deep = c.pair.src.hand;
+  deep.tsl -= 0.01 * out;
+  const ink::HandParams& start = c.pair.src.hand;
+  RefineReport rr;
+  const ink::HandParams solved = c.refiner.refine_from(start, start, plain.mapped, 2.0, 16.0, &rr);
+  double copy_mm = 0;
+  c.refiner.energy(start, start, plain.mapped, &copy_mm);
+  ASSERT_GT(rr.contact_error_mm_after, copy_mm) << "the case needs a solve that ends farther from the contact";
+  const metrics::GraspMetrics m_deep = c.measure(deep);
+  ASSERT_GT(m_deep.penetration_depth_cm, o.select.filter.max_penetration_cm) << "the case needs a sunk hand";
+  const Rerefine again{c.refiner, start, plain.mapped};
+  const Selection sunk = select_by_metrics(right_layer(), deep, c.evaluator, o.select, &again);
+  EXPECT_EQ(sunk.candidates_measured, 2);
+  const bool better = metrics::candidate_score(c.measure(solved), o.select.filter) <
+                      metrics::candidate_score(m_deep, o.select.filter);
+  EXPECT_TRUE(better) << "out of the ball scores better than 1 cm inside it";
+  EXPECT_EQ(sunk.object_term, better);
+  EXPECT_EQ(sunk.hand, better ? solved : deep);
+  o.select.filter.max_penetration_cm = 1e9;  // the same hand, now within the filter's limit
+  const Selection within = select_by_metrics(right_layer(), deep, c.evaluator, o.select, &again);
+  EXPECT_EQ(within.candidates_measured, 1);
+  EXPECT_FALSE(within.object_term);
+  EXPECT_EQ(within.hand, deep);
+  EXPECT_DOUBLE_EQ(within.object_term_contact_mm, rr.contact_error_mm_after);
+}
+
 TEST(TinkTransfer, LearnedPathFromATinyDeepSdfIsCached) {
   const geom::Mesh a = sphere(0.03), b = sphere(0.045);
   const learn::Normalization norm = learn::category_normalization({&a, &b});

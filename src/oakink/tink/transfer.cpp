@@ -124,14 +124,16 @@ Selection select_by_metrics(const hand::HandLayer& layer, const ink::HandParams&
       (failed || sel.metrics.intersection_volume_cm3 > o.object_term_above_cm3 ||
        sel.metrics.penetration_depth_cm > o.object_term_deeper_cm)) {
     // A candidate farther from the mapped contact than the unrefined copy is no transfer of
-    // the grasp: it is not considered.
+    // the grasp: it is not considered, unless the refined hand is no grasp either (deeper than
+    // the filter allows: a source mapped onto a much larger object, 3 cm into a box).
     RefineReport rr;
     const ink::HandParams h = again->refiner.refine_from(again->init, again->init, again->mapped,
                                                          o.object_penetration_weight, o.object_term_penetration_scale, &rr);
     double copy_mm = 0;
     again->refiner.energy(again->init, again->init, again->mapped, &copy_mm);
     sel.object_term_contact_mm = rr.contact_error_mm_after;
-    if (rr.contact_error_mm_after <= copy_mm) consider(h, 0, true);
+    const bool sunk = sel.metrics.penetration_depth_cm > o.filter.max_penetration_cm;
+    if (rr.contact_error_mm_after <= copy_mm || sunk) consider(h, 0, true);
   }
   if (!metrics::passes_filter(sel.metrics, o.filter) && !o.squeeze_deg.empty()) {
     const hand::Anatomy anatomy(layer.model());

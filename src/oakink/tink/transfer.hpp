@@ -213,7 +213,8 @@ class Refiner {
 // and eq. 6's weight times `object_term_penetration_scale` (Refiner::refine_from; it needs the
 // refiner and the mapped contact), measured, and kept if it scores better, unless it ends
 // farther from the mapped contact (mean anchor distance) than the unrefined copy of the
-// source hand: then it is no transfer of the grasp and not considered. The squeezes start
+// source hand: then it is no transfer of the grasp and not considered - except when the
+// refined hand is deeper than the filter's limit, no grasp either. The squeezes start
 // from the better of the two. Measured in docs/tink.md.
 struct SelectOptions {
   std::vector<double> squeeze_deg = {1.0, 2.0};  // empty: the refined hand as it is
