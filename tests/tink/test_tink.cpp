@@ -446,6 +446,22 @@ struct SelectCase {
   metrics::GraspMetrics measure(const ink::HandParams& h) const {
     return evaluator.evaluate(ink::hand_mesh(right_layer(), h));
   }
+  // The source hand moved `metres` away from the ball's centre (the origin; negative: into it).
+  ink::HandParams moved_out(double metres) const {
+    const geom::Mesh h = ink::hand_mesh(right_layer(), pair.src.hand);
+    ink::HandParams out = pair.src.hand;
+    out.tsl += metres * Vec3(h.V.colwise().mean().transpose().normalized());
+    return out;
+  }
+  // Options for the re-solve's tests: tried on every transfer, no squeezes.
+  static TransferOptions resolve_options() {
+    TransferOptions o;
+    o.refine.sdf_pitch_m = 0.003;
+    o.refine.object_samples = 1000;
+    o.select.squeeze_deg = {};
+    o.select.object_term_above_cm3 = 0;
+    return o;
+  }
 };
 
 void expect_transferred(const TransferResult& res, const ink::Interaction& src) {
@@ -606,18 +622,10 @@ TEST(TinkSelect, AReSolveNearerTheMappedContactThanItsStartIsKeptWhenItScoresBet
   // from the mapped contact than the hand it starts from (the unrefined copy), and kept when it
   // scores better. Here the copy starts 2 cm off the ball, so the solve comes nearer, and the
   // refined hand given to the selection sits 1 cm inside the ball.
-  TransferOptions o;
-  o.refine.sdf_pitch_m = 0.003;
-  o.refine.object_samples = 1000;
-  o.select.squeeze_deg = {};
-  o.select.object_term_above_cm3 = 0;
+  const TransferOptions o = SelectCase::resolve_options();
   const SelectCase c(o);
   const TransferResult plain = c.run(o, false);  // its mapped contact
-  const geom::Mesh h0 = ink::hand_mesh(right_layer(), c.pair.src.hand);
-  const Vec3 out = h0.V.colwise().mean().transpose().normalized();  // the ball is at the origin
-  ink::HandParams start = c.pair.src.hand, deep = c.pair.src.hand;
-  start.tsl += 0.02 * out;
-  deep.tsl -= 0.01 * out;
+  const ink::HandParams start = c.moved_out(0.02), deep = c.moved_out(-0.01);
   const Rerefine again{c.refiner, start, plain.mapped};
   const Selection sel = select_by_metrics(right_layer(), deep, c.evaluator, o.select, &again);
   RefineReport rr;
@@ -644,17 +652,10 @@ TEST(TinkSelect, AReSolveFartherFromTheContactIsConsideredOnlyForAHandSunkPastTh
   // The copy of the source hand on the larger ball: its re-solve ends farther from the mapped
   // contact (14.1 against 7.2 mm measured), so it is refused, unless the refined hand is deeper
   // than the filter allows (here 1 cm inside the ball): no grasp either, and then it is measured.
-  TransferOptions o;
-  o.refine.sdf_pitch_m = 0.003;
-  o.refine.object_samples = 1000;
-  o.select.squeeze_deg = {};
-  o.select.object_term_above_cm3 = 0;
+  TransferOptions o = SelectCase::resolve_options();
   const SelectCase c(o);
   const TransferResult plain = c.run(o, false);
-  const geom::Mesh h0 = ink::hand_mesh(right_layer(), c.pair.src.hand);
-  const Vec3 out = h0.V.colwise().mean().transpose().normalized();
-  ink::HandParams deep = c.pair.src.hand;
-  deep.tsl -= 0.01 * out;
+  const ink::HandParams deep = c.moved_out(-0.01);
   const ink::HandParams& start = c.pair.src.hand;
   RefineReport rr;
   const ink::HandParams solved = c.refiner.refine_from(start, start, plain.mapped, 2.0, 16.0, &rr);
